@@ -1,0 +1,35 @@
+# reachgrasp — the studies and the tests. Build artefacts live outside the clone so later
+# runs (and CI on the same machine) build incrementally.
+CARGO_TARGET_DIR ?= $(HOME)/.cache/reachgrasp-target
+export CARGO_TARGET_DIR
+CARGO ?= cargo
+BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
+THREADS ?=
+THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
+
+.PHONY: all build test smoothing-study maps render-maps clean
+
+all: smoothing-study
+
+build:
+	$(CARGO) build --release --locked
+
+## The tests (the same command CI runs through .ci/run).
+test:
+	$(CARGO) test --release --locked
+
+## Thesis Appendix I: 2 planners × 2 smoothers × 12 maps × 10 reps + the map-6 follow-up.
+smoothing-study: build
+	$(BIN) run experiments/smoothing-study.toml $(THREAD_FLAG)
+	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/smoothing-study/maps
+
+## Regenerate the committed maps (deterministic; overwrites experiments/maps/).
+maps: build
+	$(BIN) maps generate --seed 2015 --experiment experiments/smoothing-study.toml
+
+## Draw every map with the arm at q_init and q_goal.
+render-maps: build
+	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/maps
+
+clean:
+	rm -rf results/smoothing-study results/maps

@@ -1,0 +1,229 @@
+//! The command line: argument parsing and the commands, each a thin call into the library.
+//! `main.rs` calls [`main_exit_code`]; bad input ends with one line on stderr and code 2.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+use crate::error::InputError;
+use crate::runner::{self, Experiment, RunOptions};
+use crate::store::{self, Format, RunRow};
+use crate::world::{generate, MapFile};
+
+const DEFAULT_EXPERIMENT: &str = "experiments/smoothing-study.toml";
+
+/// reachgrasp: reproducible RRT reach-to-grasp planning experiments.
+#[derive(Debug, Parser)]
+#[command(name = "reachgrasp", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run an experiment file's full design and write results/<study>/runs.parquet.
+    Run {
+        /// The experiment file (TOML).
+        experiment: PathBuf,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output folder (default: results/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override every block's repetition count.
+        #[arg(long)]
+        repetitions: Option<u32>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Parquet)]
+        format: Format,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Generate or draw the planar maps.
+    Maps {
+        #[command(subcommand)]
+        command: MapsCommand,
+    },
+    /// Print the summary of a runs.parquet file.
+    Summary {
+        /// A runs.parquet written by `reachgrasp run`.
+        runs: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum MapsCommand {
+    /// Write the twelve maps (PNG + TOML) deterministically from a seed.
+    Generate {
+        /// Master seed of the generator.
+        #[arg(long)]
+        seed: u64,
+        /// Experiment file giving the arm and planner settings.
+        #[arg(long, default_value = DEFAULT_EXPERIMENT)]
+        experiment: PathBuf,
+        /// Output folder (default: the experiment's maps folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Generate only these map numbers (default 1–12).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<i64>,
+    },
+    /// Draw maps with the arm at q_init (solid black) and q_goal (dashed red) as PNG.
+    Render {
+        /// Map TOML files (default: every map of the experiment).
+        maps: Vec<PathBuf>,
+        /// Experiment file giving the arm.
+        #[arg(long, default_value = DEFAULT_EXPERIMENT)]
+        experiment: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "results/maps")]
+        out: PathBuf,
+    },
+}
+
+/// Parses `args`, runs the command and returns the process exit code.
+pub fn main_exit_code(args: Vec<String>) -> i32 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+                let _ = e.print();
+                return 0;
+            }
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
+            eprintln!("<command line>: {first} (see `reachgrasp --help`)");
+            return 2;
+        }
+    };
+    match dispatch(cli) {
+        Ok(()) => 0,
+        Err(e) => match e.downcast_ref::<InputError>() {
+            Some(ie) => {
+                eprintln!("{ie}");
+                2
+            }
+            None => {
+                eprintln!("error: {e:#}");
+                1
+            }
+        },
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Run { experiment, threads, out, repetitions, format, quiet } => cmd_run(&experiment, threads, out, repetitions, format, quiet),
+        Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => cmd_generate(seed, &experiment, out, &only),
+        Command::Maps { command: MapsCommand::Render { maps, experiment, out } } => cmd_render(&maps, &experiment, &out),
+        Command::Summary { runs } => {
+            let rows = read_runs(&runs)?;
+            print!("{}", runner::summary::render(&rows));
+            Ok(())
+        }
+    }
+}
+
+fn cmd_run(path: &Path, threads: Option<usize>, out: Option<PathBuf>, repetitions: Option<u32>, format: Format, quiet: bool) -> anyhow::Result<()> {
+    if threads == Some(0) {
+        return Err(InputError::flag("--threads", "must be at least 1").into());
+    }
+    if repetitions == Some(0) {
+        return Err(InputError::flag("--repetitions", "must be at least 1").into());
+    }
+    let exp = Experiment::load(path)?;
+    let opts = RunOptions { threads, repetitions, quiet };
+    let trials = runner::expand(&exp, repetitions).len();
+    if !quiet {
+        eprintln!("{}: {trials} trials × {} smoothers", exp.file.study.name, exp.smoothers.len());
+    }
+    let sweep = runner::run(&exp, &opts)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&exp.file.study.name));
+    let meta = runner::metadata(&exp, &opts);
+    let file = runner::write_results(&dir, format, &sweep, &meta, exp.file.world.arm.dof())?;
+    println!("wrote {} rows to {} in {:.2} s", sweep.rows.len(), file.display(), sweep.wall_time_s);
+    print!("{}", runner::summary::render(&sweep.rows));
+    Ok(())
+}
+
+fn cmd_generate(seed: u64, exp_path: &Path, out: Option<PathBuf>, only: &[i64]) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(exp_path).map_err(|e| InputError::new(exp_path, "file", format!("cannot read experiment file: {e}")))?;
+    let file = runner::experiment::ExperimentFile::parse(exp_path, &text)?;
+    runner::experiment::validate_arm(exp_path, &file.world.arm)?;
+    runner::experiment::validate_planner(exp_path, &file.planner)?;
+    let dir = out.unwrap_or_else(|| exp_path.parent().unwrap_or(Path::new(".")).join(&file.world.maps_dir));
+    let ids: Vec<i64> = if only.is_empty() { (1..=12).collect() } else { only.to_vec() };
+    if let Some(bad) = ids.iter().find(|i| !(1..=12).contains(*i)) {
+        return Err(InputError::flag("--only", format!("map numbers run from 1 to 12, got {bad}")).into());
+    }
+    for id in ids {
+        let g = generate::generate_map(seed, id, &file.world.arm, &file.planner).with_context(|| format!("no acceptable candidate for map {id}"))?;
+        let png = dir.join(&g.spec.image);
+        let toml_path = runner::experiment::map_path(&dir, id);
+        let text = format!(
+            "# Generated by `reachgrasp maps generate --seed {seed}` (reachgrasp {}).\n{}",
+            env!("CARGO_PKG_VERSION"),
+            toml::to_string(&g.spec)?
+        );
+        store::write_atomically(&png, |w| Ok(std::io::Write::write_all(w, &g.grid.to_png_bytes())?))?;
+        store::write_atomically(&toml_path, |w| Ok(std::io::Write::write_all(w, text.as_bytes())?))?;
+        println!(
+            "map {id:>2} ({:<6}) density {:.3}, {} candidates, median CD calls RRT-Connect {}{}",
+            g.spec.level.name(),
+            g.spec.density,
+            g.attempts,
+            g.median_cd.0,
+            if g.median_cd.1 > 0 { format!(", goal-biased RRT {}", g.median_cd.1) } else { String::new() }
+        );
+    }
+    Ok(())
+}
+
+fn cmd_render(maps: &[PathBuf], exp_path: &Path, out: &Path) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(exp_path).map_err(|e| InputError::new(exp_path, "file", format!("cannot read experiment file: {e}")))?;
+    let file = runner::experiment::ExperimentFile::parse(exp_path, &text)?;
+    runner::experiment::validate_arm(exp_path, &file.world.arm)?;
+    let list: Vec<PathBuf> = if maps.is_empty() {
+        let dir = exp_path.parent().unwrap_or(Path::new(".")).join(&file.world.maps_dir);
+        (1..=12).map(|i| runner::experiment::map_path(&dir, i)).filter(|p| p.exists()).collect()
+    } else {
+        maps.to_vec()
+    };
+    std::fs::create_dir_all(out)?;
+    for mp in list {
+        let m = MapFile::load(&mp)?;
+        let checker = crate::collision::PlanarArmChecker::new(file.world.arm.clone(), m.grid.clone());
+        runner::experiment::validate_endpoints(&m, &checker)?;
+        let name = mp.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "map".into());
+        let target = out.join(format!("{name}.png"));
+        let tmp = out.join(format!(".{name}.tmp-{}.png", std::process::id()));
+        let r = crate::plots::map_render::render_map(&m.grid, &file.world.arm, &m.spec.q_init_deg, &m.spec.q_goal_deg, &tmp);
+        match r {
+            Ok(()) => std::fs::rename(&tmp, &target)?,
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e);
+            }
+        }
+        println!("wrote {}", target.display());
+    }
+    Ok(())
+}
+
+/// Reads a runs file (Parquet or CSV) back into rows.
+pub fn read_runs(path: &Path) -> anyhow::Result<Vec<RunRow>> {
+    if !path.exists() {
+        return Err(InputError::new(path, "file", "does not exist").into());
+    }
+    if path.extension().is_some_and(|e| e == "csv") {
+        let mut r = csv::Reader::from_path(path)?;
+        return Ok(r.deserialize().collect::<Result<Vec<RunRow>, _>>()?);
+    }
+    let df = store::read_parquet(path).map_err(|e| InputError::new(path, "file", format!("not a readable Parquet file: {e}")))?;
+    RunRow::from_dataframe(&df).map_err(|e| InputError::new(path, "columns", e.to_string()).into())
+}

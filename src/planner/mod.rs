@@ -1,0 +1,324 @@
+//! Sampling-based planners in configuration space (thesis §2.4.3, Figs 12–13).
+//!
+//! A planner gets a [`Problem`], its settings, a [`CountingChecker`] (every configuration
+//! check is one CD call) and the trial's own RNG, and returns a [`PlanOutcome`]: failures
+//! such as the iteration limit are statuses in the outcome, never errors.
+
+pub mod nn;
+pub mod rrt;
+pub mod rrt_connect;
+pub mod tree;
+
+use std::time::Instant;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
+use crate::world::JointBounds;
+pub use nn::{KiddoNn, LinearNn, NearestNeighbors};
+use tree::Tree;
+
+/// A path in configuration space: vertices of `dim` joints in one buffer, degrees.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    dim: usize,
+    data: Vec<f64>,
+}
+
+impl Path {
+    /// A path from a flat buffer of `dim`-joint vertices.
+    pub fn from_flat(dim: usize, data: Vec<f64>) -> Self {
+        assert!(dim > 0 && data.len() % dim == 0, "flat buffer must hold whole vertices");
+        Self { dim, data }
+    }
+
+    /// A path from vertex slices.
+    pub fn from_vertices(vertices: &[&[f64]]) -> Self {
+        let dim = vertices.first().map_or(1, |v| v.len());
+        Self::from_flat(dim, vertices.iter().flat_map(|v| v.iter().copied()).collect())
+    }
+
+    /// Joints per vertex.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.dim
+    }
+
+    /// Whether the path has no vertices.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Vertex `i`.
+    pub fn vertex(&self, i: usize) -> &[f64] {
+        &self.data[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// All vertices as slices.
+    pub fn vertices(&self) -> Vec<&[f64]> {
+        self.data.chunks_exact(self.dim).collect()
+    }
+
+    /// The flat buffer.
+    pub fn as_flat(&self) -> &[f64] {
+        &self.data
+    }
+}
+
+/// A single-query problem: start, goal and the joint limits to sample within.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Start configuration, degrees.
+    pub start: Vec<f64>,
+    /// Goal configuration, degrees.
+    pub goal: Vec<f64>,
+    /// Sampling bounds, degrees.
+    pub bounds: JointBounds,
+}
+
+/// Settings shared by the RRT planners; every field has a default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSettings {
+    /// EXTEND step ε, degrees (default 10, thesis Appendix I).
+    pub epsilon_deg: f64,
+    /// Goal bias K of the goal-biased RRT: probability of sampling the goal (default 0.10).
+    pub goal_bias: f64,
+    /// Iteration limit per run (default 50,000).
+    pub max_iterations: u64,
+    /// Wall-clock limit per run, seconds (default 30).
+    pub time_limit_s: f64,
+    /// Resolution of straight-segment checks (goal connection, smoothing, final path check),
+    /// degrees; defaults to `epsilon_deg`.
+    pub resolution_deg: Option<f64>,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self { epsilon_deg: 10.0, goal_bias: 0.10, max_iterations: 50_000, time_limit_s: 30.0, resolution_deg: None }
+    }
+}
+
+impl PlannerSettings {
+    /// The segment-check resolution actually used, degrees.
+    pub fn resolution(&self) -> f64 {
+        self.resolution_deg.unwrap_or(self.epsilon_deg)
+    }
+}
+
+/// The planners the runner knows, by the names used in experiment files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Algorithm {
+    /// Goal-biased single-tree RRT (LaValle 1998; thesis Fig. 12).
+    #[serde(rename = "goal-biased-rrt")]
+    GoalBiasedRrt,
+    /// Bidirectional RRT-Connect (Kuffner & LaValle 2000; thesis Fig. 13).
+    #[serde(rename = "rrt-connect")]
+    RrtConnect,
+}
+
+impl Algorithm {
+    /// Every registered planner.
+    pub const ALL: [Algorithm; 2] = [Algorithm::GoalBiasedRrt, Algorithm::RrtConnect];
+
+    /// The name used in experiment files and result rows.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::GoalBiasedRrt => "goal-biased-rrt",
+            Self::RrtConnect => "rrt-connect",
+        }
+    }
+
+    /// Looks a planner up by name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|a| a.name() == name)
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// A path was found and verified.
+    Solved,
+    /// The iteration limit was reached.
+    IterationLimit,
+    /// The wall-clock limit was reached.
+    TimeLimit,
+    /// The start configuration is invalid.
+    InvalidStart,
+    /// The goal configuration is invalid.
+    InvalidGoal,
+    /// A path was found but failed the final check at the segment resolution.
+    PathInvalid,
+}
+
+impl Status {
+    /// The name written to result rows.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Solved => "solved",
+            Self::IterationLimit => "iteration_limit",
+            Self::TimeLimit => "time_limit",
+            Self::InvalidStart => "invalid_start",
+            Self::InvalidGoal => "invalid_goal",
+            Self::PathInvalid => "path_invalid",
+        }
+    }
+}
+
+/// Counters of one planning run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlanStats {
+    /// Main-loop iterations.
+    pub iterations: u64,
+    /// Nodes in the start tree.
+    pub nodes_start_tree: u64,
+    /// Nodes in the goal tree (0 for single-tree planners).
+    pub nodes_goal_tree: u64,
+    /// CD calls, including the start/goal checks and the final path check.
+    pub cd_calls: u64,
+    /// Wall-clock planning time, seconds.
+    pub planning_time_s: f64,
+}
+
+/// Result of one planning run: status, the raw path when solved, and counters.
+#[derive(Debug, Clone)]
+pub struct PlanOutcome {
+    /// How the run ended.
+    pub status: Status,
+    /// The raw (unsmoothed) path, start to goal, when `status` is `Solved`.
+    pub path: Option<Path>,
+    /// Counters.
+    pub stats: PlanStats,
+}
+
+/// Iteration and wall-clock limits, checked once per iteration.
+pub struct StopCondition {
+    started: Instant,
+    max_iterations: u64,
+    time_limit_s: f64,
+}
+
+impl StopCondition {
+    /// Starts the clock now.
+    pub fn new(settings: &PlannerSettings) -> Self {
+        Self { started: Instant::now(), max_iterations: settings.max_iterations, time_limit_s: settings.time_limit_s }
+    }
+
+    /// `Some(status)` when iteration `done` (already completed) or the clock says stop.
+    #[inline]
+    pub fn check(&self, done: u64) -> Option<Status> {
+        if done >= self.max_iterations {
+            Some(Status::IterationLimit)
+        } else if self.started.elapsed().as_secs_f64() >= self.time_limit_s {
+            Some(Status::TimeLimit)
+        } else {
+            None
+        }
+    }
+
+    /// Seconds since the start.
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+}
+
+/// Result of one EXTEND (thesis Fig. 12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extend {
+    /// `q` itself was added (or was already a node).
+    Reached(u32),
+    /// A node ε towards `q` was added.
+    Advanced(u32),
+    /// The step collided; nothing was added.
+    Trapped,
+}
+
+/// EXTEND(τ, q): step ε from the nearest node towards `q`.
+///
+/// As in the thesis, q_new costs one CD call. When the segment resolution is finer than ε,
+/// the step's interior is checked at that resolution too, so every tree edge passes the
+/// final path check; at the default resolution (= ε) that adds no CD call.
+pub fn extend<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
+    tree: &mut Tree<N>,
+    q: &[f64],
+    epsilon: f64,
+    motion: &MotionValidator<V>,
+    scratch: &mut Vec<f64>,
+) -> Extend {
+    let near = tree.nearest(q);
+    let qn = tree.config(near);
+    let d = euclidean(qn, q);
+    if d == 0.0 {
+        return Extend::Reached(near);
+    }
+    scratch.clear();
+    let reached = d <= epsilon;
+    if reached {
+        scratch.extend_from_slice(q);
+    } else {
+        let s = epsilon / d;
+        scratch.extend(qn.iter().zip(q).map(|(a, b)| a + (b - a) * s));
+    }
+    if !motion.checker().check(scratch) || !motion.check_motion(qn, scratch) {
+        return Extend::Trapped;
+    }
+    let idx = tree.add(scratch, near);
+    if reached {
+        Extend::Reached(idx)
+    } else {
+        Extend::Advanced(idx)
+    }
+}
+
+/// A uniform sample inside `bounds`.
+pub fn sample_uniform<R: Rng>(bounds: &JointBounds, rng: &mut R, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(bounds.lo.iter().zip(&bounds.hi).map(|(l, h)| l + (h - l) * rng.random::<f64>()));
+}
+
+/// Runs `algorithm` on `problem`, timing it and verifying the path before calling it solved.
+pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+    algorithm: Algorithm,
+    problem: &Problem,
+    settings: &PlannerSettings,
+    checker: &CountingChecker<V>,
+    rng: &mut R,
+) -> PlanOutcome {
+    let stop = StopCondition::new(settings);
+    let calls0 = checker.calls();
+    let mut stats = PlanStats::default();
+    let (status, path) = if !checker.check(&problem.start) {
+        (Status::InvalidStart, None)
+    } else if !checker.check(&problem.goal) {
+        (Status::InvalidGoal, None)
+    } else if problem.start == problem.goal {
+        stats.nodes_start_tree = 1;
+        (Status::Solved, Some(Path::from_vertices(&[&problem.start])))
+    } else {
+        let (status, path) = match algorithm {
+            Algorithm::GoalBiasedRrt => rrt::solve::<N, V, R>(problem, settings, checker, &stop, rng, &mut stats),
+            Algorithm::RrtConnect => rrt_connect::solve::<N, V, R>(problem, settings, checker, &stop, rng, &mut stats),
+        };
+        match path {
+            Some(p) => {
+                let mv = MotionValidator::new(checker, settings.resolution());
+                if mv.check_path(&p.vertices()) {
+                    (status, Some(p))
+                } else {
+                    (Status::PathInvalid, None)
+                }
+            }
+            None => (status, None),
+        }
+    };
+    stats.cd_calls = checker.calls() - calls0;
+    stats.planning_time_s = stop.elapsed_s();
+    PlanOutcome { status, path, stats }
+}

@@ -1,0 +1,81 @@
+//! RRT-Connect (Kuffner & LaValle 2000; thesis Fig. 13): a tree from each end; each iteration
+//! EXTENDs one tree towards a uniform sample and CONNECTs the other to the new node, then the
+//! trees swap roles.
+
+use rand::Rng;
+
+use super::tree::Tree;
+use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanStats, PlannerSettings, Problem, Status, StopCondition};
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
+
+/// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped.
+fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
+    tree: &mut Tree<N>,
+    q: &[f64],
+    eps: f64,
+    motion: &MotionValidator<V>,
+    scratch: &mut Vec<f64>,
+) -> Extend {
+    loop {
+        match extend(tree, q, eps, motion, scratch) {
+            Extend::Advanced(_) => continue,
+            other => return other,
+        }
+    }
+}
+
+pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+    problem: &Problem,
+    settings: &PlannerSettings,
+    checker: &CountingChecker<V>,
+    stop: &StopCondition,
+    rng: &mut R,
+    stats: &mut PlanStats,
+) -> (Status, Option<Path>) {
+    let eps = settings.epsilon_deg;
+    let motion = MotionValidator::new(checker, settings.resolution());
+    let mut trees: [Tree<N>; 2] = [Tree::new(&problem.start), Tree::new(&problem.goal)];
+    // `a` is the tree extended towards the sample this iteration; trees[0] grows from the start.
+    let mut a = 0usize;
+    let (mut q_rand, mut scratch, mut q_new) = (Vec::new(), Vec::new(), Vec::new());
+    let mut done = 0u64;
+    let result = loop {
+        if let Some(s) = stop.check(done) {
+            break (s, None);
+        }
+        done += 1;
+        // 2.1 Sample uniformly; 2.2 EXTEND τ_a.
+        sample_uniform(&problem.bounds, rng, &mut q_rand);
+        let new_a = match extend(&mut trees[a], &q_rand, eps, &motion, &mut scratch) {
+            Extend::Trapped => {
+                a = 1 - a;
+                continue;
+            }
+            Extend::Reached(i) | Extend::Advanced(i) => i,
+        };
+        q_new.clear();
+        q_new.extend_from_slice(trees[a].config(new_a));
+        // 2.2.1 CONNECT τ_b to q_new; a Reached joins the trees.
+        if let Extend::Reached(new_b) = connect(&mut trees[1 - a], &q_new, eps, &motion, &mut scratch) {
+            let (start_leaf, goal_leaf) = if a == 0 { (new_a, new_b) } else { (new_b, new_a) };
+            break (Status::Solved, Some(join(&trees[0], start_leaf, &trees[1], goal_leaf)));
+        }
+        // 2.2.2 SWAP.
+        a = 1 - a;
+    };
+    stats.iterations = done;
+    stats.nodes_start_tree = trees[0].len() as u64;
+    stats.nodes_goal_tree = trees[1].len() as u64;
+    debug_assert!(trees[0].well_formed() && trees[1].well_formed());
+    result
+}
+
+/// Start-tree branch to `s`, then the goal-tree branch from `g` back to its root; `s` and `g`
+/// hold the same configuration, which appears once.
+fn join<N: NearestNeighbors>(start: &Tree<N>, s: u32, goal: &Tree<N>, g: u32) -> Path {
+    let mut verts: Vec<&[f64]> = start.branch_to(s).iter().map(|&i| start.config(i)).collect();
+    let mut back = goal.branch_to(g);
+    back.reverse();
+    verts.extend(back.iter().skip(1).map(|&i| goal.config(i)));
+    Path::from_vertices(&verts)
+}

@@ -1,0 +1,81 @@
+//! A flat, index-based search tree: configurations in one contiguous buffer, parents as
+//! `u32` indices, and a nearest-neighbour structure over the nodes (VAMP/kiddo style).
+
+use super::nn::NearestNeighbors;
+
+/// Parent index of a root node.
+pub const NO_PARENT: u32 = u32::MAX;
+
+/// An RRT: nodes with parents, plus a nearest-neighbour index over them.
+pub struct Tree<N: NearestNeighbors> {
+    dim: usize,
+    configs: Vec<f64>,
+    parents: Vec<u32>,
+    nn: N,
+}
+
+impl<N: NearestNeighbors> Tree<N> {
+    /// A tree with the single root `root`.
+    pub fn new(root: &[f64]) -> Self {
+        let mut t = Self { dim: root.len(), configs: Vec::with_capacity(root.len() * 1024), parents: Vec::with_capacity(1024), nn: N::with_dim(root.len()) };
+        t.add(root, NO_PARENT);
+        t
+    }
+
+    /// Adds `q` as a child of `parent` and returns its index.
+    pub fn add(&mut self, q: &[f64], parent: u32) -> u32 {
+        let idx = self.parents.len() as u32;
+        self.configs.extend_from_slice(q);
+        self.parents.push(parent);
+        self.nn.add(q, idx);
+        idx
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// Whether the tree has no nodes (never true after [`Tree::new`]).
+    pub fn is_empty(&self) -> bool {
+        self.parents.is_empty()
+    }
+
+    /// Configuration of node `i`.
+    #[inline]
+    pub fn config(&self, i: u32) -> &[f64] {
+        let s = i as usize * self.dim;
+        &self.configs[s..s + self.dim]
+    }
+
+    /// Parent of node `i` ([`NO_PARENT`] for the root).
+    pub fn parent(&self, i: u32) -> u32 {
+        self.parents[i as usize]
+    }
+
+    /// Index of the node nearest `q`.
+    #[inline]
+    pub fn nearest(&self, q: &[f64]) -> u32 {
+        self.nn.nearest(q).expect("a tree always holds its root")
+    }
+
+    /// Node indices from the root down to `i`.
+    pub fn branch_to(&self, i: u32) -> Vec<u32> {
+        let mut out = vec![i];
+        let mut cur = i;
+        while self.parents[cur as usize] != NO_PARENT {
+            cur = self.parents[cur as usize];
+            out.push(cur);
+        }
+        out.reverse();
+        out
+    }
+
+    /// Structural check used by tests: every parent precedes its child, one root.
+    pub fn well_formed(&self) -> bool {
+        self.parents[0] == NO_PARENT
+            && self.parents.iter().enumerate().skip(1).all(|(i, &p)| p != NO_PARENT && (p as usize) < i)
+            && self.configs.len() == self.parents.len() * self.dim
+            && self.nn.len() == self.parents.len()
+    }
+}

@@ -1,0 +1,68 @@
+//! Progress reporting: an indicatif bar with rate and ETA on a terminal, plain periodic
+//! lines otherwise (CI logs, pipes).
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Thread-safe progress over a known number of units.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    total: u64,
+    done: AtomicU64,
+    started: Instant,
+    last_line: Mutex<Instant>,
+    label: String,
+}
+
+impl Progress {
+    /// A reporter for `total` units; a bar when stderr is a terminal and `quiet` is false.
+    pub fn new(label: &str, total: u64, quiet: bool) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = ProgressBar::new(total);
+            let style = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})")
+                .expect("static template is valid");
+            b.set_style(style);
+            b.set_message(label.to_string());
+            b
+        });
+        let quiet_lines = quiet || bar.is_some();
+        Self {
+            bar,
+            total,
+            done: AtomicU64::new(0),
+            started: Instant::now(),
+            // Far in the past = print the first line promptly; quiet = never print.
+            last_line: Mutex::new(if quiet_lines { Instant::now() + Duration::from_secs(u32::MAX as u64) } else { Instant::now() }),
+            label: label.to_string(),
+        }
+    }
+
+    /// Marks one unit done.
+    pub fn inc(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(b) = &self.bar {
+            b.inc(1);
+            return;
+        }
+        let mut last = self.last_line.lock().expect("progress lock");
+        let now = Instant::now();
+        if now >= *last + Duration::from_secs(5) || (done == self.total && now >= *last) {
+            *last = now;
+            let el = self.started.elapsed().as_secs_f64();
+            let rate = done as f64 / el.max(1e-9);
+            let eta = (self.total - done) as f64 / rate.max(1e-9);
+            eprintln!("{}: {done}/{} trials ({rate:.1}/s, elapsed {el:.1} s, ETA {eta:.1} s)", self.label, self.total);
+        }
+    }
+
+    /// Ends the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish();
+        }
+    }
+}

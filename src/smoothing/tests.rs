@@ -1,0 +1,143 @@
+use super::*;
+use crate::collision::{CountingChecker, ValidityChecker};
+
+/// 2D C-space with an optional axis-aligned box obstacle [x0,x1]×[y0,y1].
+struct BoxWorld(Option<[f64; 4]>);
+impl ValidityChecker for BoxWorld {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        match self.0 {
+            None => true,
+            Some([x0, x1, y0, y1]) => !(q[0] >= x0 && q[0] <= x1 && q[1] >= y0 && q[1] <= y1),
+        }
+    }
+}
+
+/// Rejects every configuration except the listed vertices (so every non-adjacent pair fails
+/// on its first interior sample, costing exactly one CD call).
+struct OnlyVertices(Vec<[f64; 2]>);
+impl ValidityChecker for OnlyVertices {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.0.iter().any(|v| v[0] == q[0] && v[1] == q[1])
+    }
+}
+
+fn path(vs: &[[f64; 2]]) -> Path {
+    Path::from_vertices(&vs.iter().map(|v| v.as_slice()).collect::<Vec<_>>())
+}
+
+fn length(p: &Path) -> f64 {
+    p.vertices().windows(2).map(|w| crate::collision::euclidean(w[0], w[1])).sum()
+}
+
+#[test]
+fn zigzag_in_empty_space_becomes_the_straight_line() {
+    let zz: Vec<[f64; 2]> = (0..=20).map(|i| [i as f64 * 5.0, if i % 2 == 0 { 0.0 } else { 8.0 }]).collect();
+    for m in Smoother::ALL {
+        let w = BoxWorld(None);
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 1.0);
+        let out = smooth(m, &path(&zz), &SmoothingSettings::default(), &mv);
+        assert_eq!(out.path.len(), 2, "{m:?}");
+        assert_eq!(out.path.vertex(0), &[0.0, 0.0]);
+        assert_eq!(out.path.vertex(1), &[100.0, 0.0]);
+        // One segment of length 100 at resolution 1: 99 interior samples, checked once.
+        assert_eq!(out.cd_calls, 99, "{m:?}");
+        assert_eq!(out.pair_checks, 1);
+    }
+}
+
+#[test]
+fn keeps_a_needed_detour_around_an_obstacle() {
+    // Obstacle across the straight line from (0,0) to (100,0); the path goes over it.
+    let obstacle = [40.0, 60.0, -50.0, 30.0];
+    let detour: Vec<[f64; 2]> = vec![[0.0, 0.0], [10.0, 10.0], [20.0, 20.0], [30.0, 40.0], [50.0, 45.0], [70.0, 40.0], [80.0, 20.0], [90.0, 10.0], [100.0, 0.0]];
+    for m in Smoother::ALL {
+        let w = BoxWorld(Some(obstacle));
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 0.5);
+        let p = path(&detour);
+        let out = smooth(m, &p, &SmoothingSettings::default(), &mv);
+        assert!(out.path.len() >= 3, "{m:?} must keep a vertex above the obstacle");
+        assert!(length(&out.path) < length(&p), "{m:?} shortens");
+        assert_eq!(out.path.vertex(0), p.vertex(0));
+        assert_eq!(out.path.vertex(out.path.len() - 1), p.vertex(p.len() - 1));
+        let check = CountingChecker::new(&w);
+        assert!(MotionValidator::new(&check, 0.5).check_path(&out.path.vertices()), "{m:?} stays valid");
+    }
+}
+
+#[test]
+fn memory_matrix_prevents_repeated_pair_checks() {
+    let vs: Vec<[f64; 2]> = (0..12).map(|i| [i as f64, if i % 2 == 0 { 0.0 } else { 1.0 }]).collect();
+    for m in Smoother::ALL {
+        let w = OnlyVertices(vs.clone());
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 0.5);
+        let p = path(&vs);
+        let verts = p.vertices();
+        let mut memo = MemoryMatrix::new(verts.len());
+        let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion: &mv, k: 16 };
+        let idx: Vec<u32> = (0..12).collect();
+        let s = match m {
+            Smoother::Classical => {
+                let mut s = Vec::new();
+                ctx.classical(&idx, 0, 11, &mut s);
+                ctx.classical(&s.clone(), 0, s.len() - 1, &mut Vec::new());
+                s
+            }
+            Smoother::Triple => {
+                let s = ctx.triple(&idx, 0, 11);
+                ctx.triple(&s, 0, s.len() - 1);
+                s
+            }
+        };
+        assert_eq!(s, idx, "{m:?}: nothing can be removed");
+        // Every validated pair cost exactly one CD call; repeats were answered from memory.
+        assert_eq!(c.calls(), memo.misses(), "{m:?}");
+        assert!(memo.hits() > 0, "{m:?}: the second pass must hit the memory");
+        assert!(memo.misses() <= 12 * 11 / 2);
+    }
+    // Through the public API the second pass costs nothing new.
+    let w = OnlyVertices(vs.clone());
+    let c = CountingChecker::new(&w);
+    let mv = MotionValidator::new(&c, 0.5);
+    let out = smooth(Smoother::Triple, &path(&vs), &SmoothingSettings::default(), &mv);
+    assert_eq!(out.cd_calls, out.pair_checks);
+    assert_eq!(out.passes, 1);
+}
+
+#[test]
+fn triple_never_keeps_more_vertices_than_classical_on_this_case() {
+    // A path whose middle split is unlucky: classical keeps an extra vertex.
+    let obstacle = [45.0, 55.0, -100.0, 18.0];
+    let vs: Vec<[f64; 2]> = vec![[0.0, 0.0], [20.0, 5.0], [40.0, 20.0], [50.0, 25.0], [60.0, 20.0], [80.0, 5.0], [100.0, 0.0]];
+    let w = BoxWorld(Some(obstacle));
+    let run = |m| {
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 0.5);
+        smooth(m, &path(&vs), &SmoothingSettings::default(), &mv).path.len()
+    };
+    assert!(run(Smoother::Triple) <= run(Smoother::Classical));
+}
+
+#[test]
+fn memory_matrix_indexing_is_a_bijection() {
+    let n = 9;
+    let mut m = MemoryMatrix::new(n);
+    let mut seen = std::collections::HashSet::new();
+    for i in 0..n as u32 {
+        for j in i + 1..n as u32 {
+            assert!(seen.insert(m.index(i, j)));
+            assert_eq!(m.index(i, j), m.index(j, i));
+        }
+    }
+    assert_eq!(seen.len(), n * (n - 1) / 2);
+    assert!(m.get_or_check(2, 5, || true));
+    assert!(m.get_or_check(5, 2, || panic!("must not re-check")));
+}

@@ -1,0 +1,154 @@
+//! Map files: one TOML per map naming its bitmap, density level, start and goal.
+//!
+//! The PNG beside it is authoritative for the obstacles; the TOML's rectangle list records
+//! how the generator drew them, for people reading the file.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::bitmap::{OccupancyMap, Rect};
+use crate::error::InputError;
+
+/// Obstacle-density level of a map (thesis Appendix I: Low 1–4, Medium 5–8, High 9–12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DensityLevel {
+    /// Low density (level 1).
+    Low,
+    /// Medium density (level 2).
+    Medium,
+    /// High density (level 3).
+    High,
+}
+
+impl DensityLevel {
+    /// The thesis's numeric level, 1–3.
+    pub fn number(self) -> i64 {
+        match self {
+            Self::Low => 1,
+            Self::Medium => 2,
+            Self::High => 3,
+        }
+    }
+
+    /// The lower-case name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Low => "low",
+            Self::Medium => "medium",
+            Self::High => "high",
+        }
+    }
+}
+
+/// The contents of one map TOML.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapFile {
+    /// Map number, 1–12 in the smoothing study.
+    pub id: i64,
+    /// Density level.
+    pub level: DensityLevel,
+    /// The bitmap, relative to this file's folder.
+    pub image: String,
+    /// Start configuration, degrees.
+    pub q_init_deg: Vec<f64>,
+    /// Goal configuration, degrees.
+    pub q_goal_deg: Vec<f64>,
+    /// Occupied fraction of the bitmap (informational).
+    #[serde(default)]
+    pub density: f64,
+    /// True for the "bug trap" map (thesis Fig. 42).
+    #[serde(default)]
+    pub bug_trap: bool,
+    /// Free-text note from the generator.
+    #[serde(default)]
+    pub note: String,
+    /// The rectangles the generator drew (informational; the image is authoritative).
+    #[serde(default)]
+    pub obstacles: Vec<Rect>,
+}
+
+/// A map file together with its loaded bitmap.
+#[derive(Debug, Clone)]
+pub struct LoadedMap {
+    /// Where the TOML was read from.
+    pub path: PathBuf,
+    /// The parsed TOML.
+    pub spec: MapFile,
+    /// The bitmap.
+    pub grid: OccupancyMap,
+}
+
+impl MapFile {
+    /// Reads and parses a map TOML (syntax and types only).
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(path, "file", format!("cannot read map file: {e}")))?;
+        parse_toml(path, &text)
+    }
+
+    /// Reads the TOML and the bitmap it names.
+    pub fn load(path: &Path) -> Result<LoadedMap, InputError> {
+        let spec = Self::read(path)?;
+        let img = path.parent().unwrap_or(Path::new(".")).join(&spec.image);
+        if !img.exists() {
+            return Err(InputError::new(path, "image", format!("{} does not exist", img.display())));
+        }
+        let grid = OccupancyMap::load_png(&img)?;
+        Ok(LoadedMap { path: path.to_path_buf(), spec, grid })
+    }
+}
+
+/// Parses TOML text into `T`, turning any error into an [`InputError`] that names the key
+/// (a dotted path such as `planner.epsilon_deg`, or `syntax` with a line number).
+pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, InputError> {
+    let de = toml::Deserializer::new(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let at = e.path().to_string();
+        let inner = e.into_inner();
+        let msg = inner.message().replace('\n', " ");
+        let named = field_from_toml_message(&msg);
+        let parent = if at.is_empty() || at == "." { None } else { Some(at) };
+        let field = match (parent, named) {
+            (Some(p), Some(n)) if p == n || p.ends_with(&format!(".{n}")) => p,
+            (Some(p), Some(n)) => format!("{p}.{n}"),
+            (Some(p), None) => p,
+            (None, Some(n)) => n,
+            (None, None) => "syntax".to_string(),
+        };
+        let line = inner.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let msg = match line {
+            Some(l) => format!("{msg} (line {l})"),
+            None => msg,
+        };
+        InputError::new(path, field, msg)
+    })
+}
+
+/// The key named in a serde message such as "missing field `q_goal_deg`", if any.
+fn field_from_toml_message(msg: &str) -> Option<String> {
+    let named = ["missing field", "unknown field", "duplicate field"];
+    if !named.iter().any(|p| msg.starts_with(p)) {
+        return None;
+    }
+    let start = msg.find('`')? + 1;
+    let end = start + msg[start..].find('`')?;
+    Some(msg[start..end].to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_field_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.toml");
+        std::fs::write(&p, "id = 1\nlevel = \"low\"\nimage = \"m.png\"\nq_init_deg = [0.0, 0.0, 0.0]\n").unwrap();
+        let e = MapFile::read(&p).unwrap_err();
+        assert_eq!(e.field, "q_goal_deg");
+        assert!(e.to_string().contains("m.toml"));
+    }
+}

@@ -1,0 +1,13 @@
+//! The world a planner works in: occupancy bitmaps, planar arms and the map files that
+//! pair a bitmap with a start and goal (thesis Appendix I, "Simulation Environment").
+//!
+//! Nothing here counts collision checks or knows about planners; see [`crate::collision`].
+
+pub mod bitmap;
+pub mod generate;
+pub mod map_file;
+pub mod planar_arm;
+
+pub use bitmap::OccupancyMap;
+pub use map_file::{DensityLevel, MapFile};
+pub use planar_arm::{JointBounds, PlanarArm};

@@ -1,0 +1,108 @@
+//! Bad input: one line on stderr naming the file and field, exit code 2, no output left.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(args).output().unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+/// Runs `reachgrasp run` on `study` and asserts a clean exit 2 naming `file_part` and `field`.
+fn assert_bad(study: &Path, file_part: &str, field: &str) {
+    let out = study.parent().unwrap().join("results-out");
+    let (code, err) = run(&["run", study.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(file_part), "names the file {file_part}: {err}");
+    assert!(err.contains(field), "names the field {field}: {err}");
+    assert!(!err.contains("panicked"));
+    assert!(!out.exists(), "no output left behind");
+}
+
+fn edit(dir: &Path, from: &str, to: &str) -> std::path::PathBuf {
+    let p = common::small_study(dir, 1);
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.contains(from), "fixture contains {from}");
+    std::fs::write(&p, text.replace(from, to)).unwrap();
+    p
+}
+
+#[test]
+fn missing_experiment_file() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_bad(&dir.path().join("nope.toml"), "nope.toml", "file");
+}
+
+#[test]
+fn malformed_experiment_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = edit(dir.path(), "[planner]", "[planner");
+    assert_bad(&p, "study.toml", "syntax");
+    let p = edit(dir.path(), "master_seed = 42", "master_seed = \"x\"");
+    assert_bad(&p, "study.toml", "master_seed");
+    let p = edit(dir.path(), "epsilon_deg = 10.0", "epsilon_deg = 10.0\nwobble = 1");
+    assert_bad(&p, "study.toml", "wobble");
+}
+
+#[test]
+fn unknown_algorithm_and_smoother() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = edit(dir.path(), "\"rrt-connect\"]", "\"rrt-star\"]");
+    assert_bad(&p, "study.toml", "blocks[0].factors.algorithm");
+    let p = edit(dir.path(), "methods = [\"classical\", \"triple\"]", "methods = [\"classical\", \"quadruple\"]");
+    assert_bad(&p, "study.toml", "smoothing.methods");
+}
+
+#[test]
+fn non_positive_epsilon_and_resolution() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = edit(dir.path(), "epsilon_deg = 10.0", "epsilon_deg = 0.0");
+    assert_bad(&p, "study.toml", "planner.epsilon_deg");
+    let p = edit(dir.path(), "resolution_deg = 2.0", "resolution_deg = -1.0");
+    assert_bad(&p, "study.toml", "planner.resolution_deg");
+}
+
+#[test]
+fn start_in_collision_or_outside_ranges() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = common::small_study(dir.path(), 1);
+    let maps = dir.path().join("maps");
+    // Map 2: wall at x = 172..178, gap y = 70..130; a straight arm at 30° meets it at y = 141.
+    let m2 = maps.join("map_02.toml");
+    let t = std::fs::read_to_string(&m2).unwrap();
+    std::fs::write(&m2, t.replace("q_init_deg = [180.0, 0.0, 0.0]", "q_init_deg = [30.0, 0.0, 0.0]")).unwrap();
+    assert_bad(&study, "map_02.toml", "q_init_deg");
+    std::fs::write(&m2, t.replace("q_goal_deg = [0.0, 0.0, 0.0]", "q_goal_deg = [0.0, 175.0, 0.0]")).unwrap();
+    assert_bad(&study, "map_02.toml", "q_goal_deg");
+}
+
+#[test]
+fn missing_or_malformed_map_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = edit(dir.path(), "factors.map = [1, 2]", "factors.map = [1, 2, 7]");
+    assert_bad(&p, "map_07.toml", "file");
+    let m1 = dir.path().join("maps/map_01.toml");
+    let t = std::fs::read_to_string(&m1).unwrap();
+    std::fs::write(&m1, t.replace("level = \"low\"", "level = \"extreme\"")).unwrap();
+    assert_bad(&p, "map_01.toml", "level");
+    std::fs::remove_file(dir.path().join("maps/map_01.png")).unwrap();
+    std::fs::write(&m1, &t).unwrap();
+    assert_bad(&p, "map_01.toml", "image");
+}
+
+#[test]
+fn bad_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = common::small_study(dir.path(), 1);
+    let (code, err) = run(&["run", study.to_str().unwrap(), "--threads", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--threads") && err.trim_end().lines().count() == 1, "{err}");
+    let (code, err) = run(&["run", study.to_str().unwrap(), "--format", "xlsx"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("xlsx") && err.trim_end().lines().count() == 1, "{err}");
+    let (code, _) = run(&["frobnicate"]);
+    assert_eq!(code, 2);
+}

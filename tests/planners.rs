@@ -1,0 +1,130 @@
+//! Planner behaviour on small worlds: success on an empty map and through a gap in a wall,
+//! verified paths, and bit-for-bit determinism per seed.
+
+mod common;
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
+use reachgrasp::planner::{Algorithm, PlannerSettings, Problem, Status};
+use reachgrasp::runner::plan;
+use reachgrasp::world::{OccupancyMap, PlanarArm};
+
+fn arm() -> PlanarArm {
+    PlanarArm { base: [100.0, 100.0], link_lengths: vec![40.0, 30.0, 20.0], joint_ranges_deg: vec![[-180.0, 180.0], [-170.0, 170.0], [-170.0, 170.0]] }
+}
+
+fn settings() -> PlannerSettings {
+    PlannerSettings { max_iterations: 20_000, time_limit_s: 60.0, resolution_deg: Some(2.0), ..Default::default() }
+}
+
+fn problem() -> Problem {
+    Problem { start: vec![180.0, 0.0, 0.0], goal: vec![0.0, 0.0, 0.0], bounds: arm().bounds() }
+}
+
+fn success_rate(map: &OccupancyMap, alg: Algorithm, seeds: u64) -> (u64, Vec<u64>) {
+    let checker = PlanarArmChecker::new(arm(), map.clone());
+    let mut cds = Vec::new();
+    let mut ok = 0;
+    for s in 0..seeds {
+        let c = CountingChecker::new(&checker);
+        let o = plan(alg, &problem(), &settings(), &c, &mut Pcg64::seed_from_u64(s));
+        if o.status == Status::Solved {
+            ok += 1;
+            let p = o.path.unwrap();
+            assert_eq!(p.vertex(0), problem().start.as_slice());
+            assert_eq!(p.vertex(p.len() - 1), problem().goal.as_slice());
+            // Independent re-check at a finer resolution than the planner used.
+            let rc = CountingChecker::new(&checker);
+            assert!(MotionValidator::new(&rc, 2.0).check_path(&p.vertices()));
+            // Every edge is at most ε long (EXTEND steps), except a goal connection ≤ ε.
+            for w in p.vertices().windows(2) {
+                assert!(reachgrasp::collision::euclidean(w[0], w[1]) <= 10.0 + 1e-9);
+            }
+        }
+        assert_eq!(o.stats.cd_calls, c.calls(), "all CD calls go through the one counter");
+        cds.push(o.stats.cd_calls);
+    }
+    (ok, cds)
+}
+
+#[test]
+fn both_planners_succeed_on_an_empty_map() {
+    let m = OccupancyMap::empty(200, 200);
+    for alg in Algorithm::ALL {
+        let (ok, _) = success_rate(&m, alg, 10);
+        assert_eq!(ok, 10, "{alg:?}");
+    }
+}
+
+#[test]
+fn both_planners_pass_through_a_gap_in_a_wall() {
+    let m = common::wall_with_gap(70, 130);
+    // The straight C-space line is blocked: the problem is not trivial.
+    let checker = PlanarArmChecker::new(arm(), m.clone());
+    let c = CountingChecker::new(&checker);
+    assert!(!MotionValidator::new(&c, 1.0).check_motion(&problem().start, &problem().goal));
+    assert!(checker.is_valid(&problem().start) && checker.is_valid(&problem().goal));
+    for alg in Algorithm::ALL {
+        let (ok, _) = success_rate(&m, alg, 10);
+        assert_eq!(ok, 10, "{alg:?}");
+    }
+}
+
+#[test]
+fn rrt_connect_needs_fewer_cd_calls_than_goal_biased_through_the_gap() {
+    let m = common::wall_with_gap(70, 130);
+    let (_, gb) = success_rate(&m, Algorithm::GoalBiasedRrt, 10);
+    let (_, rc) = success_rate(&m, Algorithm::RrtConnect, 10);
+    let (sg, sr): (u64, u64) = (gb.iter().sum(), rc.iter().sum());
+    assert!(sr < sg, "RRT-Connect {sr} vs goal-biased {sg} CD calls over 10 seeds");
+}
+
+#[test]
+fn same_seed_same_path_bit_for_bit() {
+    let m = common::wall_with_gap(70, 130);
+    let checker = PlanarArmChecker::new(arm(), m);
+    for alg in Algorithm::ALL {
+        let run = || {
+            let c = CountingChecker::new(&checker);
+            let o = plan(alg, &problem(), &settings(), &c, &mut Pcg64::seed_from_u64(99));
+            (o.path.unwrap(), o.stats.iterations, o.stats.cd_calls)
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a.1, b.1);
+        assert_eq!(a.2, b.2);
+        let bits = |p: &reachgrasp::planner::Path| p.as_flat().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.0), bits(&b.0), "{alg:?}");
+    }
+}
+
+#[test]
+fn invalid_endpoints_and_trivial_problems_are_statuses() {
+    let mut m = OccupancyMap::empty(200, 200);
+    m.fill_rect(reachgrasp::world::bitmap::Rect { x0: 150, y0: 90, x1: 160, y1: 110 });
+    let checker = PlanarArmChecker::new(arm(), m);
+    let c = CountingChecker::new(&checker);
+    let o = plan(Algorithm::RrtConnect, &problem(), &settings(), &c, &mut Pcg64::seed_from_u64(1));
+    assert_eq!(o.status, Status::InvalidGoal);
+    assert!(o.path.is_none());
+    let same = Problem { goal: problem().start.clone(), ..problem() };
+    let o = plan(Algorithm::GoalBiasedRrt, &same, &settings(), &c, &mut Pcg64::seed_from_u64(1));
+    assert_eq!(o.status, Status::Solved);
+    assert_eq!(o.path.unwrap().len(), 1);
+    // A goal in another C-space component (the arm stands in a corridor it cannot leave)
+    // ends at the iteration limit, as a result and not an error.
+    let mut corridor = OccupancyMap::empty(200, 200);
+    corridor.fill_rect(reachgrasp::world::bitmap::Rect { x0: 90, y0: 110, x1: 95, y1: 200 });
+    corridor.fill_rect(reachgrasp::world::bitmap::Rect { x0: 105, y0: 110, x1: 110, y1: 200 });
+    let checker = PlanarArmChecker::new(arm(), corridor);
+    let trapped = Problem { goal: vec![90.0, 0.0, 0.0], ..problem() };
+    assert!(checker.is_valid(&trapped.goal) && checker.is_valid(&trapped.start));
+    for alg in Algorithm::ALL {
+        let c = CountingChecker::new(&checker);
+        let s = PlannerSettings { max_iterations: 300, ..settings() };
+        let o = plan(alg, &trapped, &s, &c, &mut Pcg64::seed_from_u64(1));
+        assert_eq!(o.status, Status::IterationLimit, "{alg:?}");
+        assert_eq!(o.stats.iterations, 300);
+        assert!(o.path.is_none());
+    }
+}

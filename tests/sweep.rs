@@ -1,0 +1,103 @@
+//! The runner end to end: design expansion, thread-count independence, Parquet round trip.
+
+mod common;
+
+use std::process::Command;
+
+use reachgrasp::runner::{self, Experiment, RunOptions};
+use reachgrasp::store::{self, RunRow};
+
+fn opts(threads: usize) -> RunOptions {
+    RunOptions { threads: Some(threads), repetitions: None, quiet: true }
+}
+
+/// Rows with the wall-clock columns blanked (the only columns that may differ between runs).
+fn without_times(rows: &[RunRow]) -> Vec<RunRow> {
+    rows.iter()
+        .map(|r| RunRow { planning_time_s: 0.0, smoothing_time_s: r.smoothing_time_s.map(|_| 0.0), total_time_s: r.total_time_s.map(|_| 0.0), ..r.clone() })
+        .collect()
+}
+
+#[test]
+fn same_rows_with_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let exp = Experiment::load(&common::small_study(dir.path(), 3)).unwrap();
+    let a = runner::run(&exp, &opts(1)).unwrap();
+    let b = runner::run(&exp, &opts(2)).unwrap();
+    assert_eq!(a.rows.len(), 2 * 2 * 3 * 2, "2 algorithms × 2 maps × 3 reps × 2 smoothers");
+    assert_eq!(without_times(&a.rows), without_times(&b.rows));
+    let bits = |p: &[reachgrasp::store::PathRow]| p.iter().map(|r| (r.trial, r.path.clone(), r.q_deg.iter().map(|v| v.to_bits()).collect::<Vec<_>>())).collect::<Vec<_>>();
+    assert_eq!(bits(&a.paths), bits(&b.paths), "paths identical bit for bit");
+    // Design order and keys.
+    assert_eq!(a.rows[0].trial_key, "block=main;algorithm=goal-biased-rrt;map=1;rep=1");
+    assert!(a.rows.iter().all(|r| r.success), "both planners solve the tiny maps");
+    // Paired design: the two smoother rows of a trial share the raw path and planning counters.
+    for pair in a.rows.chunks(2) {
+        assert_eq!(pair[0].trial, pair[1].trial);
+        assert_eq!((pair[0].smoother.as_str(), pair[1].smoother.as_str()), ("classical", "triple"));
+        assert_eq!(pair[0].cd_calls_planning, pair[1].cd_calls_planning);
+        assert_eq!(pair[0].raw_path_length_deg, pair[1].raw_path_length_deg);
+        for r in pair {
+            let (pic, jaic) = (r.pic.unwrap(), r.jaic.unwrap());
+            assert!(pic > 0.0 && pic <= 1.0 && jaic > 0.0 && jaic <= 1.0);
+            assert!(r.path_length_deg.unwrap() <= r.raw_path_length_deg.unwrap() + 1e-9, "smoothing never lengthens");
+            assert!(r.vertices_smoothed.unwrap() <= r.vertices_raw.unwrap());
+        }
+    }
+    // On the empty map (1) both smoothers reach the straight line.
+    assert!(a.rows.iter().filter(|r| r.environment_id == 1).all(|r| r.is_los == Some(true)));
+}
+
+#[test]
+fn parquet_round_trip_with_metadata() {
+    let dir = tempfile::tempdir().unwrap();
+    let exp = Experiment::load(&common::small_study(dir.path(), 1)).unwrap();
+    let sweep = runner::run(&exp, &opts(2)).unwrap();
+    let out = dir.path().join("out");
+    let meta = runner::metadata(&exp, &opts(2));
+    let file = runner::write_results(&out, store::Format::Parquet, &sweep, &meta, 3).unwrap();
+    let df = store::read_parquet(&file).unwrap();
+    let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
+    assert_eq!(names, RunRow::COLUMNS);
+    let back = RunRow::from_dataframe(&df).unwrap();
+    assert_eq!(back, sweep.rows);
+    let md = store::read_parquet_metadata(&file).unwrap();
+    assert_eq!(md["reachgrasp.version"], env!("CARGO_PKG_VERSION"));
+    assert!(md["reachgrasp.experiment"].contains("tiny-study"));
+    assert!(md["reachgrasp.resolved_settings"].contains("\"epsilon_deg\":10.0"));
+    let paths = store::read_parquet(&out.join("paths.parquet")).unwrap();
+    assert_eq!(paths.height(), sweep.paths.len());
+    assert!(paths.column("q3").is_ok());
+    // Nothing temporary is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn binary_runs_a_small_experiment_and_writes_readable_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = common::small_study(dir.path(), 2);
+    let out = dir.path().join("res");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["run", study.to_str().unwrap(), "--threads", "2", "--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("wrote 16 rows"), "{stdout}");
+    assert!(stdout.contains("rrt-connect") && stdout.contains("PIC"), "{stdout}");
+    let rows = reachgrasp::cli::read_runs(&out.join("runs.parquet")).unwrap();
+    assert_eq!(rows.len(), 16);
+    // --repetitions and --format csv.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["run", study.to_str().unwrap(), "--quiet", "--repetitions", "1", "--format", "csv", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv_rows = reachgrasp::cli::read_runs(&out.join("runs.csv")).unwrap();
+    assert_eq!(csv_rows.len(), 8);
+    assert!(out.join("runs.meta.json").exists() && out.join("paths.csv").exists());
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["summary", out.join("runs.parquet").to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("goal-biased-rrt"));
+}
