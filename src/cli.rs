@@ -48,11 +48,50 @@ enum Command {
         #[command(subcommand)]
         command: MapsCommand,
     },
+    /// Fit one model (GLM, or OLS with a Type III ANOVA) on any Parquet or CSV table.
+    Fit {
+        /// The table (Parquet, or CSV by extension).
+        #[arg(long)]
+        data: PathBuf,
+        /// Formula in R notation, e.g. "planning_time_s ~ algorithm * level".
+        #[arg(long)]
+        formula: String,
+        /// Response family.
+        #[arg(long, value_enum)]
+        family: crate::analysis::Family,
+        /// Link (default: identity for gaussian, log for gamma, logit for binomial).
+        #[arg(long, value_enum)]
+        link: Option<crate::analysis::Link>,
+        /// Treat these numeric columns as factors (repeatable or comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        factor: Vec<String>,
+        /// Reference level of a factor, as `column=level` (repeatable).
+        #[arg(long)]
+        reference: Vec<String>,
+        /// Row filter `column op value` (==, !=, <, <=, >, >=; repeatable).
+        #[arg(long)]
+        filter: Vec<String>,
+        /// Coefficient contrasts.
+        #[arg(long, value_enum, default_value_t = ContrastArg::Treatment)]
+        contrasts: ContrastArg,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print the summary of a runs.parquet file.
     Summary {
         /// A runs.parquet written by `reachgrasp run`.
         runs: PathBuf,
     },
+}
+
+/// Factor coding on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ContrastArg {
+    /// Treatment (reference-level) coding.
+    Treatment,
+    /// Sum-to-zero coding.
+    Sum,
 }
 
 #[derive(Debug, Subcommand)]
@@ -121,6 +160,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run { experiment, threads, out, repetitions, format, quiet } => cmd_run(&experiment, threads, out, repetitions, format, quiet),
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => cmd_generate(seed, &experiment, out, &only),
         Command::Maps { command: MapsCommand::Render { maps, experiment, out } } => cmd_render(&maps, &experiment, &out),
+        Command::Fit { data, formula, family, link, factor, reference, filter, contrasts, json } => {
+            let mut coding = crate::analysis::Coding { factors: factor.into_iter().collect(), ..Default::default() };
+            for r in reference {
+                let (k, v) = r.split_once('=').ok_or_else(|| InputError::flag("--reference", format!("`{r}` must be column=level")))?;
+                coding.reference.insert(k.trim().to_string(), v.trim().to_string());
+            }
+            let contrasts = match contrasts {
+                ContrastArg::Treatment => crate::analysis::Contrasts::Treatment,
+                ContrastArg::Sum => crate::analysis::Contrasts::Sum,
+            };
+            let req = crate::analysis::fit::ModelRequest { formula, family, link, filters: filter, coding, contrasts };
+            let report = crate::analysis::fit::fit_glm(&data, &req)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", crate::analysis::fit::render(&report));
+            }
+            Ok(())
+        }
         Command::Summary { runs } => {
             let rows = read_runs(&runs)?;
             print!("{}", runner::summary::render(&rows));

@@ -5,6 +5,7 @@
 //! (RRT variants) → [`smoothing`] → [`metrics`] → [`runner`] (seeded parallel sweeps) →
 //! [`store`] (Parquet/CSV rows) → [`plots`]. The binary in `main.rs` is a thin CLI over it.
 
+pub mod analysis;
 pub mod cli;
 pub mod collision;
 pub mod error;

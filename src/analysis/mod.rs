@@ -1,0 +1,16 @@
+//! The statistics engine: formulas, design matrices, GLMs by IRLS, linear models with Type
+//! III ANOVA and marginal means, and two-sample tests — the analyses of thesis §4.5 and
+//! Appendix I, validated against R (tests/fixtures/stats/).
+
+pub mod design;
+pub mod fit;
+pub mod formula;
+pub mod frame;
+pub mod glm;
+pub mod lm;
+pub mod twosample;
+
+pub use design::{Coding, Contrasts, Design};
+pub use formula::Formula;
+pub use frame::{Col, Frame};
+pub use glm::{Family, GlmFit, Link};

@@ -1,0 +1,235 @@
+//! The statistics engine against golden values from R 4.2 (glm, car::Anova type 3,
+//! car::leveneTest, t.test, predict.lm), computed once by tests/fixtures/stats/make_fixtures.R.
+//! R is not needed to run these tests.
+
+use std::path::{Path, PathBuf};
+
+use reachgrasp::analysis::fit::{fit_glm, prepare, ModelRequest};
+use reachgrasp::analysis::lm::{anova_type3, marginal_means, ols};
+use reachgrasp::analysis::twosample::{levene, t_test, LeveneCenter};
+use reachgrasp::analysis::{Coding, Contrasts, Family, Frame, Col};
+use serde_json::Value;
+
+fn dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/stats")
+}
+
+fn golden() -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir().join("golden.json")).unwrap()).unwrap()
+}
+
+#[track_caller]
+fn close(what: &str, got: f64, want: f64, rel: f64) {
+    assert!((got - want).abs() <= rel * want.abs().max(1e-300), "{what}: got {got:.15e}, R {want:.15e} (rel {:.2e})", ((got - want) / want).abs());
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn req(formula: &str, family: Family, factors: &[&str]) -> ModelRequest {
+    ModelRequest {
+        formula: formula.into(),
+        family,
+        link: None,
+        filters: vec![],
+        coding: Coding { factors: factors.iter().map(|s| s.to_string()).collect(), ..Default::default() },
+        contrasts: Contrasts::Treatment,
+    }
+}
+
+fn check_glm(key: &str, file: &str, r: ModelRequest) {
+    let g = &golden()[key];
+    let rep = fit_glm(&dir().join(file), &r).unwrap();
+    let want = g["coefficients"].as_array().unwrap();
+    assert_eq!(rep.coefficients.len(), want.len(), "{key}");
+    for (c, w) in rep.coefficients.iter().zip(want) {
+        assert_eq!(c.term, w["term"].as_str().unwrap(), "{key} term names follow R");
+        // Estimates and bounds: 1e-6 relative to the larger of |estimate| and its SE, so a
+        // coefficient near zero is judged on the scale of its uncertainty.
+        let scale = num(&w["estimate"]).abs().max(num(&w["std_error"]));
+        let near = |what: &str, got: f64, want: f64| assert!((got - want).abs() <= 1e-6 * scale, "{key} {} {what}: got {got:e}, R {want:e}", c.term);
+        near("estimate", c.estimate, num(&w["estimate"]));
+        close(&format!("{key} {} SE", c.term), c.std_error, num(&w["std_error"]), 1e-6);
+        assert!((c.statistic - num(&w["statistic"])).abs() <= 1e-6 * num(&w["statistic"]).abs().max(1.0), "{key} {} statistic", c.term);
+        assert!((c.p_value - num(&w["p_value"])).abs() <= 1e-5 * num(&w["p_value"]).max(1e-3), "{key} {} p", c.term);
+        near("ci_low", c.ci_low, num(&w["ci_low"]));
+        near("ci_high", c.ci_high, num(&w["ci_high"]));
+    }
+    close(&format!("{key} dispersion"), rep.dispersion, num(&g["dispersion"]), 1e-6);
+    close(&format!("{key} deviance"), rep.deviance, num(&g["deviance"]), 1e-8);
+    close(&format!("{key} logLik"), rep.log_likelihood, num(&g["log_likelihood"]), 1e-8);
+    close(&format!("{key} AIC"), rep.aic, num(&g["aic"]), 1e-8);
+    assert_eq!(rep.n as f64, num(&g["n"]));
+}
+
+#[test]
+fn gamma_log_glm_matches_r() {
+    check_glm("gamma", "gamma.csv", req("y ~ a * b + x", Family::Gamma, &[]));
+}
+
+#[test]
+fn binomial_logit_glm_matches_r() {
+    check_glm("binomial", "binomial.csv", req("s ~ g + z", Family::Binomial, &[]));
+}
+
+#[test]
+fn gaussian_glm_matches_r() {
+    check_glm("gaussian", "gamma.csv", req("x ~ a + b", Family::Gaussian, &[]));
+}
+
+fn check_anova(key: &str, formula: &str) {
+    let g = &golden()[key];
+    let r = req(formula, Family::Gaussian, &["level"]);
+    let (_, d) = prepare(&dir().join("anova.csv"), &r, Contrasts::Sum, "formula").unwrap();
+    let fit = ols(&d).unwrap();
+    let rows = anova_type3(&d, &fit);
+    for w in g.as_array().unwrap() {
+        let src = w["source"].as_str().unwrap();
+        let name = match src {
+            "Residuals" => "Error",
+            s => s,
+        };
+        let row = rows.iter().find(|r| r.source == name).unwrap_or_else(|| panic!("{key}: no row {name}"));
+        close(&format!("{key} {src} SS"), row.sum_sq, num(&w["sum_sq"]), 1e-6);
+        assert_eq!(row.df as f64, num(&w["df"]), "{key} {src} df");
+        if let Some(f) = w["f"].as_f64() {
+            close(&format!("{key} {src} F"), row.f.unwrap(), f, 1e-6);
+            close(&format!("{key} {src} p"), row.p_value.unwrap(), num(&w["p_value"]), 1e-5);
+        }
+    }
+}
+
+#[test]
+fn type3_anova_matches_car() {
+    check_anova("anova3", "yy ~ level * algorithm * smoothing");
+}
+
+#[test]
+fn ancova_matches_car_and_marginal_means_match_predict() {
+    check_anova("ancova", "yy ~ cds + smoothing * level");
+    let r = req("yy ~ cds + smoothing * level", Family::Gaussian, &["level"]);
+    let (_, d) = prepare(&dir().join("anova.csv"), &r, Contrasts::Sum, "formula").unwrap();
+    let fit = ols(&d).unwrap();
+    let emms = marginal_means(&d, &fit, &["smoothing".into(), "level".into()], Contrasts::Sum);
+    let want = golden()["emm"].as_array().unwrap().clone();
+    assert_eq!(emms.len(), want.len());
+    for w in &want {
+        let (s, l) = (w["smoothing"].as_str().unwrap(), w["level"].as_str().map(str::to_string).unwrap_or_else(|| w["level"].to_string()));
+        let e = emms.iter().find(|e| e.cell[0].1 == s && e.cell[1].1 == l).unwrap_or_else(|| panic!("no cell {s} {l}"));
+        close(&format!("emm {s} {l} mean"), e.mean, num(&w["mean"]), 1e-8);
+        close(&format!("emm {s} {l} SE"), e.std_error, num(&w["std_error"]), 1e-6);
+        close(&format!("emm {s} {l} lo"), e.ci_low, num(&w["ci_low"]), 1e-6);
+    }
+    // The same marginal means under treatment coding (they do not depend on the coding).
+    let (_, dt) = prepare(&dir().join("anova.csv"), &r, Contrasts::Treatment, "formula").unwrap();
+    let ft = ols(&dt).unwrap();
+    let et = marginal_means(&dt, &ft, &["smoothing".into(), "level".into()], Contrasts::Treatment);
+    for (a, b) in emms.iter().zip(&et) {
+        close("coding-free emm", a.mean, b.mean, 1e-10);
+    }
+}
+
+fn groups(file: &str, value: &str, group: &str) -> Vec<(String, Vec<f64>)> {
+    let f = Frame::read(&dir().join(file), None).unwrap();
+    let (Col::Num(v), g) = (f.col(value).unwrap().clone(), f.col(group).unwrap().clone()) else { panic!("numeric value column") };
+    let mut out: Vec<(String, Vec<f64>)> = Vec::new();
+    for (i, x) in v.iter().enumerate() {
+        let l = g.label(i).unwrap();
+        match out.iter_mut().find(|(k, _)| *k == l) {
+            Some((_, xs)) => xs.push(x.unwrap()),
+            None => out.push((l, vec![x.unwrap()])),
+        }
+    }
+    out
+}
+
+fn check_tests(key: &str, file: &str, value: &str, group: &str, first: &str) {
+    let g = &golden()[key];
+    let gs = groups(file, value, group);
+    let a = &gs.iter().find(|(k, _)| k == first).unwrap().1;
+    let b = &gs.iter().find(|(k, _)| k != first).unwrap().1;
+    for (name, eq) in [("student", true), ("welch", false)] {
+        let t = t_test(a, b, eq);
+        let w = &g[name];
+        close(&format!("{key} {name} t"), t.t, num(&w["t"]), 1e-6);
+        close(&format!("{key} {name} df"), t.df, num(&w["df"]), 1e-6);
+        close(&format!("{key} {name} p"), t.p_value, num(&w["p_value"]), 1e-5);
+        close(&format!("{key} {name} diff"), t.mean_difference, num(&w["mean_difference"]), 1e-9);
+        close(&format!("{key} {name} se"), t.std_error, num(&w["std_error"]), 1e-6);
+        close(&format!("{key} {name} lo"), t.ci_low, num(&w["ci_low"]), 1e-6);
+    }
+    // R's leveneTest orders groups by factor level; F does not depend on the order.
+    let refs: Vec<&[f64]> = gs.iter().map(|(_, v)| v.as_slice()).collect();
+    for (name, c) in [("levene_mean", LeveneCenter::Mean), ("levene_median", LeveneCenter::Median)] {
+        let l = levene(&refs, c);
+        close(&format!("{key} {name} F"), l.f, num(&g[name]["f"]), 1e-6);
+        assert_eq!((l.df1 as f64, l.df2 as f64), (num(&g[name]["df1"]), num(&g[name]["df2"])));
+        close(&format!("{key} {name} p"), l.p_value, num(&g[name]["p_value"]), 1e-5);
+    }
+}
+
+#[test]
+fn t_tests_and_levene_match_r_on_success_indicators() {
+    check_tests("success_tests", "success.csv", "success", "algorithm", "goal");
+}
+
+#[test]
+fn t_tests_and_levene_match_r_on_continuous_data() {
+    check_tests("gamma_tests", "gamma.csv", "y", "b", "rrt");
+}
+
+#[test]
+fn bad_model_input_is_named() {
+    let data = dir().join("gamma.csv");
+    let e = fit_glm(&data, &req("nope ~ a", Family::Gamma, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert_eq!(e.field, "nope");
+    let e = fit_glm(&data, &req("y ~ a + wobble", Family::Gamma, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert_eq!(e.field, "wobble");
+    let e = fit_glm(&data, &req("a ~ x", Family::Gaussian, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert!(e.message.contains("numeric"), "{e}");
+    // x ~ U(0, 2) has no zeros, but b is a factor; use the 0/1 data for the gamma support check.
+    let e = fit_glm(&dir().join("binomial.csv"), &req("s ~ g", Family::Gamma, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert_eq!(e.field, "s");
+    assert!(e.message.contains("positive"), "{e}");
+    let e = fit_glm(&data, &req("y ~ a", Family::Binomial, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert!(e.message.contains("0/1"), "{e}");
+}
+
+#[test]
+fn perfect_separation_is_reported_not_estimated() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("sep.csv");
+    let mut s = String::from("y,x\n");
+    for i in 0..40 {
+        s += &format!("{},{}\n", (i >= 20) as u8, i as f64 / 4.0);
+    }
+    std::fs::write(&p, s).unwrap();
+    let e = fit_glm(&p, &req("y ~ x", Family::Binomial, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert!(e.message.contains("separation") || e.message.contains("converge"), "{e}");
+}
+
+#[test]
+fn fit_cli_prints_the_documented_json_and_rejects_bad_input() {
+    let bin = env!("CARGO_BIN_EXE_reachgrasp");
+    let data = dir().join("gamma.csv");
+    let o = std::process::Command::new(bin)
+        .args(["fit", "--data", data.to_str().unwrap(), "--formula", "y ~ a * b + x", "--family", "gamma", "--link", "log", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in ["family", "link", "n", "coefficients", "dispersion", "log_likelihood", "aic"] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["family"], "gamma");
+    let c0 = &v["coefficients"][0];
+    for k in ["term", "estimate", "std_error", "statistic", "p_value", "ci_low", "ci_high"] {
+        assert!(c0.get(k).is_some(), "coefficient missing {k}");
+    }
+    close("cli AIC", num(&v["aic"]), num(&golden()["gamma"]["aic"]), 1e-8);
+    let o = std::process::Command::new(bin).args(["fit", "--data", data.to_str().unwrap(), "--formula", "y ~ a + zzz", "--family", "gamma"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("zzz") && err.contains("gamma.csv") && err.trim_end().lines().count() == 1, "{err}");
+}
