@@ -74,6 +74,9 @@ enum Command {
         /// Coefficient contrasts.
         #[arg(long, value_enum, default_value_t = ContrastArg::Treatment)]
         contrasts: ContrastArg,
+        /// Gauss–Hermite points for a mixed model (1 = Laplace, as lme4's nAGQ).
+        #[arg(long, default_value_t = 1)]
+        agq: usize,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -160,7 +163,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run { experiment, threads, out, repetitions, format, quiet } => cmd_run(&experiment, threads, out, repetitions, format, quiet),
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => cmd_generate(seed, &experiment, out, &only),
         Command::Maps { command: MapsCommand::Render { maps, experiment, out } } => cmd_render(&maps, &experiment, &out),
-        Command::Fit { data, formula, family, link, factor, reference, filter, contrasts, json } => {
+        Command::Fit { data, formula, family, link, factor, reference, filter, contrasts, agq, json } => {
+            if agq == 0 || agq > 50 {
+                return Err(InputError::flag("--agq", "must be between 1 and 50").into());
+            }
             let mut coding = crate::analysis::Coding { factors: factor.into_iter().collect(), ..Default::default() };
             for r in reference {
                 let (k, v) = r.split_once('=').ok_or_else(|| InputError::flag("--reference", format!("`{r}` must be column=level")))?;
@@ -170,7 +176,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 ContrastArg::Treatment => crate::analysis::Contrasts::Treatment,
                 ContrastArg::Sum => crate::analysis::Contrasts::Sum,
             };
-            let req = crate::analysis::fit::ModelRequest { formula, family, link, filters: filter, coding, contrasts };
+            let req = crate::analysis::fit::ModelRequest { formula, family, link, filters: filter, coding, contrasts, n_agq: agq };
             let report = crate::analysis::fit::fit_glm(&data, &req)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

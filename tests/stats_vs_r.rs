@@ -35,6 +35,7 @@ fn req(formula: &str, family: Family, factors: &[&str]) -> ModelRequest {
         filters: vec![],
         coding: Coding { factors: factors.iter().map(|s| s.to_string()).collect(), ..Default::default() },
         contrasts: Contrasts::Treatment,
+        n_agq: 1,
     }
 }
 
@@ -232,4 +233,60 @@ fn fit_cli_prints_the_documented_json_and_rejects_bad_input() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("zzz") && err.contains("gamma.csv") && err.trim_end().lines().count() == 1, "{err}");
+}
+
+fn check_glmm(key: &str, formula: &str, family: Family, n_agq: usize, fe_tol: f64, var_tol: f64) {
+    let g = &golden()[key];
+    let mut r = req(formula, family, &[]);
+    r.coding.reference.insert("algorithm".into(), "ikbirrt".into());
+    let (_, d) = prepare(&dir().join("mixed.csv"), &r, Contrasts::Treatment, "formula").unwrap();
+    let fit = reachgrasp::analysis::glmm::fit(&d, family, family.default_link(), n_agq).unwrap();
+    let want = g["coefficients"].as_array().unwrap();
+    for (c, w) in fit.coefficients.iter().zip(want) {
+        assert_eq!(c.term, w["term"].as_str().unwrap());
+        let scale = num(&w["estimate"]).abs().max(num(&w["std_error"]));
+        assert!((c.estimate - num(&w["estimate"])).abs() <= fe_tol * scale, "{key} {} estimate {} vs {}", c.term, c.estimate, num(&w["estimate"]));
+    }
+    for (c, w) in fit.coefficients.iter().zip(want) {
+        close(&format!("{key} {} SE", c.term), c.std_error, num(&w["std_error"]), fe_tol);
+        assert!((c.statistic - num(&w["statistic"])).abs() <= fe_tol * num(&w["statistic"]).abs().max(1.0), "{key} {} z", c.term);
+    }
+    close(&format!("{key} variance"), fit.variance, num(&g["variance"]), var_tol);
+    close(&format!("{key} sigma"), fit.sigma, num(&g["sigma"]), var_tol);
+    close(&format!("{key} BIC"), fit.bic, num(&g["bic"]), 1e-6);
+    close(&format!("{key} logLik"), fit.log_likelihood, num(&g["log_likelihood"]), 1e-6);
+    close(&format!("{key} AIC"), fit.aic, num(&g["aic"]), 1e-6);
+    assert_eq!(fit.n_groups, 6);
+}
+
+#[test]
+fn binomial_glmm_laplace_matches_glmer() {
+    check_glmm("glmm_binomial_laplace", "grasp ~ algorithm + object + (1 | environment)", Family::Binomial, 1, 1e-4, 1e-3);
+}
+
+#[test]
+fn binomial_glmm_agq10_matches_glmer() {
+    check_glmm("glmm_binomial_agq10", "grasp ~ algorithm + object + (1 | environment)", Family::Binomial, 10, 1e-4, 1e-3);
+}
+
+#[test]
+fn gamma_glmm_laplace_matches_glmer() {
+    check_glmm("glmm_gamma_laplace", "time ~ algorithm * object + (1 | environment)", Family::Gamma, 1, 1e-4, 1e-3);
+}
+
+#[test]
+fn fit_cli_fits_mixed_models_with_quadrature() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["fit", "--data", dir().join("mixed.csv").to_str().unwrap(), "--formula", "grasp ~ algorithm + object + (1 | environment)", "--family", "binomial", "--reference", "algorithm=ikbirrt", "--agq", "10", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let g = &golden()["glmm_binomial_agq10"];
+    assert_eq!(v["method"], "agq");
+    assert_eq!(v["n_agq"], 10);
+    assert_eq!(v["random_effects"][0]["group"], "environment");
+    assert_eq!(v["random_effects"][0]["n_groups"], 6);
+    close("cli glmm variance", num(&v["random_effects"][0]["variance"]), num(&g["variance"]), 1e-3);
+    close("cli glmm beta", num(&v["coefficients"][1]["estimate"]), num(&g["coefficients"][1]["estimate"]), 1e-4);
 }

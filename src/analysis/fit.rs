@@ -28,6 +28,21 @@ pub struct ModelRequest {
     pub coding: Coding,
     /// Contrasts for the coefficient table.
     pub contrasts: Contrasts,
+    /// Quadrature points for a mixed model (1 = Laplace).
+    pub n_agq: usize,
+}
+
+/// The random effect of a mixed model.
+#[derive(Debug, Clone, Serialize)]
+pub struct RandomEffect {
+    /// Grouping variable.
+    pub group: String,
+    /// Variance as lme4's `VarCorr` reports it.
+    pub variance: f64,
+    /// Variance on the linear-predictor scale.
+    pub variance_linear_predictor: f64,
+    /// Number of groups.
+    pub n_groups: usize,
 }
 
 /// The JSON printed by `reachgrasp fit --json`.
@@ -51,6 +66,18 @@ pub struct FitReport {
     pub log_likelihood: f64,
     /// AIC.
     pub aic: f64,
+    /// BIC (mixed models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bic: Option<f64>,
+    /// Random effects (mixed models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub random_effects: Option<Vec<RandomEffect>>,
+    /// `laplace` or `agq` (mixed models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
+    /// Quadrature points (mixed models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub n_agq: Option<usize>,
     /// Type III ANOVA (gaussian family only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub anova_type3: Option<Vec<AnovaRow>>,
@@ -86,10 +113,29 @@ pub fn prepare(data: &Path, req: &ModelRequest, contrasts: Contrasts, field: &st
 /// Fits `req` on `data`.
 pub fn fit_glm(data: &Path, req: &ModelRequest) -> Result<FitReport, anyhow::Error> {
     let (formula, design) = prepare(data, req, req.contrasts, "formula")?;
-    if formula.random_intercept.is_some() {
-        return Err(InputError::new("<command line>", "formula", "random-intercept (mixed) models are not supported yet; drop the `(1 | group)` term").into());
-    }
     let link = req.link.unwrap_or(req.family.default_link());
+    if let Some(group) = &formula.random_intercept {
+        if req.family == Family::Gaussian {
+            return Err(InputError::new("<command line>", "family", "mixed models are offered for the binomial and gamma families").into());
+        }
+        let m = super::glmm::fit(&design, req.family, link, req.n_agq).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
+        return Ok(FitReport {
+            formula: formula.to_r(),
+            family: m.family,
+            link: m.link,
+            n: m.n,
+            coefficients: m.coefficients,
+            dispersion: m.sigma * m.sigma,
+            deviance: -2.0 * m.log_likelihood,
+            log_likelihood: m.log_likelihood,
+            aic: m.aic,
+            bic: Some(m.bic),
+            random_effects: Some(vec![RandomEffect { group: group.clone(), variance: m.variance, variance_linear_predictor: m.variance_linear_predictor, n_groups: m.n_groups }]),
+            method: Some(if m.n_agq == 1 { "laplace".into() } else { "agq".into() }),
+            n_agq: Some(m.n_agq),
+            anova_type3: None,
+        });
+    }
     let fit = glm::fit(&design, req.family, link).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
     let anova_type3 = if req.family == Family::Gaussian && link == Link::Identity {
         let (_, sum_design) = prepare(data, req, Contrasts::Sum, "formula")?;
@@ -108,6 +154,10 @@ pub fn fit_glm(data: &Path, req: &ModelRequest) -> Result<FitReport, anyhow::Err
         deviance: fit.deviance,
         log_likelihood: fit.log_likelihood,
         aic: fit.aic,
+        bic: None,
+        random_effects: None,
+        method: None,
+        n_agq: None,
         anova_type3,
     })
 }
@@ -135,6 +185,11 @@ pub fn render(r: &FitReport) -> String {
     for c in &r.coefficients {
         let (lo, hi) = if ratio { (c.ci_low.exp(), c.ci_high.exp()) } else { (c.ci_low, c.ci_high) };
         let _ = writeln!(s, "{:<36} {:>12.6} {:>11.6} {:>9.3} {:>10.3e}{:<3} [{:>9.4}, {:>9.4}]", c.term, c.estimate, c.std_error, c.statistic, c.p_value, stars(c.p_value), lo, hi);
+    }
+    if let Some(re) = &r.random_effects {
+        for e in re {
+            let _ = writeln!(s, "random intercept ({}): variance {:.6} ({} groups); {} with {} point(s)", e.group, e.variance, e.n_groups, r.method.as_deref().unwrap_or(""), r.n_agq.unwrap_or(1));
+        }
     }
     let _ = writeln!(s, "dispersion {:.6}, deviance {:.6}, logLik {:.4}, AIC {:.4}", r.dispersion, r.deviance, r.log_likelihood, r.aic);
     if let Some(a) = &r.anova_type3 {

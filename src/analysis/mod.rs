@@ -7,6 +7,7 @@ pub mod fit;
 pub mod formula;
 pub mod frame;
 pub mod glm;
+pub mod glmm;
 pub mod lm;
 pub mod twosample;
 
