@@ -81,6 +81,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a study's analysis spec (analysis/<study>.toml): tables to results/<study>/tables/.
+    Analyze {
+        /// Study name (or a spec file path ending in .toml).
+        study: String,
+        /// Data file (default: the spec's, else results/<study>/runs.parquet).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// Output folder (default: results/<study>/tables).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the summary of a runs.parquet file.
     Summary {
         /// A runs.parquet written by `reachgrasp run`.
@@ -185,6 +196,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Analyze { study, data, out } => cmd_analyze(&study, data, out),
         Command::Summary { runs } => {
             let rows = read_runs(&runs)?;
             print!("{}", runner::summary::render(&rows));
@@ -276,6 +288,31 @@ fn cmd_render(maps: &[PathBuf], exp_path: &Path, out: &Path) -> anyhow::Result<(
         }
         println!("wrote {}", target.display());
     }
+    Ok(())
+}
+
+fn cmd_analyze(study: &str, data: Option<PathBuf>, out: Option<PathBuf>) -> anyhow::Result<()> {
+    use crate::analysis::spec::{self, AnalysisSpec};
+    let spec_path = if study.ends_with(".toml") { PathBuf::from(study) } else { PathBuf::from("analysis").join(format!("{study}.toml")) };
+    if !spec_path.exists() {
+        return Err(InputError::new(&spec_path, "file", format!("no analysis spec for study `{study}`")).into());
+    }
+    let spec = AnalysisSpec::read(&spec_path)?;
+    let data = data.unwrap_or_else(|| spec.data_path());
+    let frame = crate::analysis::Frame::read(&data, None)?;
+    let result = spec::run(&spec, &spec_path, &frame)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&spec.study).join("tables"));
+    let mut all = format!("# {} — tables\n\nData: `{}` ({} rows).\n\n", spec.study, data.display(), frame.len());
+    for t in &result.tables {
+        store::write_atomically(&dir.join(format!("{}.md", t.name)), |w| Ok(std::io::Write::write_all(w, t.markdown().as_bytes())?))?;
+        store::write_atomically(&dir.join(format!("{}.csv", t.name)), |w| Ok(std::io::Write::write_all(w, t.csv().as_bytes())?))?;
+        all += &t.markdown();
+        all += "\n";
+    }
+    store::write_atomically(&dir.join("tables.md"), |w| Ok(std::io::Write::write_all(w, all.as_bytes())?))?;
+    let json = serde_json::to_string_pretty(&result.models)?;
+    store::write_atomically(&dir.join("models.json"), |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
+    println!("wrote {} tables and models.json to {}", result.tables.len(), dir.display());
     Ok(())
 }
 

@@ -151,7 +151,7 @@ fn check_tests(key: &str, file: &str, value: &str, group: &str, first: &str) {
     let a = &gs.iter().find(|(k, _)| k == first).unwrap().1;
     let b = &gs.iter().find(|(k, _)| k != first).unwrap().1;
     for (name, eq) in [("student", true), ("welch", false)] {
-        let t = t_test(a, b, eq);
+        let t = t_test(a, b, eq).unwrap();
         let w = &g[name];
         close(&format!("{key} {name} t"), t.t, num(&w["t"]), 1e-6);
         close(&format!("{key} {name} df"), t.df, num(&w["df"]), 1e-6);

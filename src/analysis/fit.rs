@@ -45,6 +45,36 @@ pub struct RandomEffect {
     pub n_groups: usize,
 }
 
+/// Wald χ² test of one term's coefficients jointly (as `car::Anova(type = 3)` for GLMs).
+#[derive(Debug, Clone, Serialize)]
+pub struct TermTest {
+    /// Term, e.g. `algorithm:level`.
+    pub term: String,
+    /// Wald χ².
+    pub chi_sq: f64,
+    /// Degrees of freedom (coefficients in the term).
+    pub df: usize,
+    /// p-value.
+    pub p_value: f64,
+}
+
+fn term_tests(design: &Design, coefs: &[Coef], cov: &nalgebra::DMatrix<f64>) -> Vec<TermTest> {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    design
+        .terms
+        .iter()
+        .filter(|(name, _)| name != "(Intercept)")
+        .map(|(name, cols)| {
+            let q = cols.len();
+            let b = nalgebra::DVector::from_iterator(q, cols.clone().map(|j| coefs[j].estimate));
+            let v = nalgebra::DMatrix::from_fn(q, q, |a, c| cov[(cols.start + a, cols.start + c)]);
+            let chi = super::glm::spd_inverse(&v).map_or(f64::NAN, |vi| (b.transpose() * vi * &b)[(0, 0)]);
+            let p = if chi.is_finite() { ChiSquared::new(q as f64).expect("df > 0").sf(chi) } else { f64::NAN };
+            TermTest { term: name.clone(), chi_sq: chi, df: q, p_value: p }
+        })
+        .collect()
+}
+
 /// The JSON printed by `reachgrasp fit --json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct FitReport {
@@ -78,6 +108,8 @@ pub struct FitReport {
     /// Quadrature points (mixed models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub n_agq: Option<usize>,
+    /// Wald χ² test of every term.
+    pub term_tests: Vec<TermTest>,
     /// Type III ANOVA (gaussian family only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub anova_type3: Option<Vec<AnovaRow>>,
@@ -85,8 +117,14 @@ pub struct FitReport {
 
 /// Loads `data` and builds the design for `req` (contrasts as given).
 pub fn prepare(data: &Path, req: &ModelRequest, contrasts: Contrasts, field: &str) -> Result<(Formula, Design), InputError> {
-    let formula = Formula::parse(&req.formula, Path::new("<command line>"), field)?;
     let frame = Frame::read(data, None)?;
+    prepare_frame(&frame, req, contrasts, field)
+}
+
+/// As [`prepare`], on a frame already in memory.
+pub fn prepare_frame(frame: &Frame, req: &ModelRequest, contrasts: Contrasts, field: &str) -> Result<(Formula, Design), InputError> {
+    let data = frame.source.as_path();
+    let formula = Formula::parse(&req.formula, Path::new("<command line>"), field)?;
     for v in formula.variables() {
         if frame.col(&v).is_err() {
             let what = if v == formula.response { "response column" } else { "term" };
@@ -112,14 +150,22 @@ pub fn prepare(data: &Path, req: &ModelRequest, contrasts: Contrasts, field: &st
 
 /// Fits `req` on `data`.
 pub fn fit_glm(data: &Path, req: &ModelRequest) -> Result<FitReport, anyhow::Error> {
-    let (formula, design) = prepare(data, req, req.contrasts, "formula")?;
+    fit_frame(&Frame::read(data, None)?, req)
+}
+
+/// Fits `req` on a frame in memory.
+pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> Result<FitReport, anyhow::Error> {
+    let data = frame.source.as_path();
+    let (formula, design) = prepare_frame(frame, req, req.contrasts, "formula")?;
     let link = req.link.unwrap_or(req.family.default_link());
     if let Some(group) = &formula.random_intercept {
         if req.family == Family::Gaussian {
             return Err(InputError::new("<command line>", "family", "mixed models are offered for the binomial and gamma families").into());
         }
         let m = super::glmm::fit(&design, req.family, link, req.n_agq).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
+        let tests = term_tests(&design, &m.coefficients, &m.covariance);
         return Ok(FitReport {
+            term_tests: tests,
             formula: formula.to_r(),
             family: m.family,
             link: m.link,
@@ -138,13 +184,14 @@ pub fn fit_glm(data: &Path, req: &ModelRequest) -> Result<FitReport, anyhow::Err
     }
     let fit = glm::fit(&design, req.family, link).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
     let anova_type3 = if req.family == Family::Gaussian && link == Link::Identity {
-        let (_, sum_design) = prepare(data, req, Contrasts::Sum, "formula")?;
+        let (_, sum_design) = prepare_frame(frame, req, Contrasts::Sum, "formula")?;
         let lmfit = lm::ols(&sum_design).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
         Some(lm::anova_type3(&sum_design, &lmfit))
     } else {
         None
     };
     Ok(FitReport {
+        term_tests: term_tests(&design, &fit.coefficients, &fit.covariance),
         formula: formula.to_r(),
         family: fit.family,
         link: fit.link,

@@ -230,9 +230,16 @@ pub fn wald_rows(names: &[String], beta: &DVector<f64>, cov: &DMatrix<f64>, df: 
         .map(|(j, name)| {
             let se = cov[(j, j)].max(0.0).sqrt();
             let stat = beta[j] / se;
-            let p = match df {
-                Some(d) => 2.0 * StudentsT::new(0.0, 1.0, d).expect("df > 0").cdf(-stat.abs()),
-                None => 2.0 * Normal::standard().cdf(-stat.abs()),
+            // statrs panics on NaN: a zero SE gives an infinite (or undefined) statistic.
+            let p = if stat.is_nan() {
+                1.0
+            } else if stat.is_infinite() {
+                0.0
+            } else {
+                match df {
+                    Some(d) => 2.0 * StudentsT::new(0.0, 1.0, d).expect("df > 0").cdf(-stat.abs()),
+                    None => 2.0 * Normal::standard().cdf(-stat.abs()),
+                }
             };
             Coef { term: name.clone(), estimate: beta[j], std_error: se, statistic: stat, p_value: p, ci_low: beta[j] - q * se, ci_high: beta[j] + q * se }
         })

@@ -49,6 +49,9 @@ pub struct GlmmFit {
     pub bic: f64,
     /// Quadrature points (1 = Laplace).
     pub n_agq: usize,
+    /// Covariance of the fixed effects.
+    #[serde(skip)]
+    pub covariance: DMatrix<f64>,
 }
 
 struct Problem<'a> {
@@ -330,6 +333,7 @@ pub fn fit(d: &Design, family: Family, link: Link, n_agq: usize) -> Result<GlmmF
         link,
         n,
         coefficients: wald_rows(&d.names, &beta, &cov, None),
+        covariance: cov.clone(),
         variance: sigma * sigma * scale * scale,
         variance_linear_predictor: sigma * sigma,
         sigma: scale,

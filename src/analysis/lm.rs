@@ -64,7 +64,7 @@ pub fn anova_type3(d: &Design, fit: &LmFit) -> Vec<AnovaRow> {
     let dfe = fit.df_residual as f64;
     let f_row = |source: &str, ss: f64, df: usize| {
         let f = (ss / df as f64) / mse;
-        let p = FisherSnedecor::new(df as f64, dfe).expect("df > 0").sf(f);
+        let p = if f.is_finite() { FisherSnedecor::new(df as f64, dfe).expect("df > 0").sf(f) } else if f.is_nan() { 1.0 } else { 0.0 };
         AnovaRow { source: source.to_string(), sum_sq: ss, df, mean_sq: ss / df as f64, f: Some(f), p_value: Some(p) }
     };
     let n = d.y.len();

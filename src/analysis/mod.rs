@@ -9,6 +9,8 @@ pub mod frame;
 pub mod glm;
 pub mod glmm;
 pub mod lm;
+pub mod spec;
+pub mod tables;
 pub mod twosample;
 
 pub use design::{Coding, Contrasts, Design};

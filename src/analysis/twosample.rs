@@ -68,7 +68,8 @@ pub fn levene(groups: &[&[f64]], center: LeveneCenter) -> Levene {
         g.iter().map(|x| (x - m).powi(2)).sum::<f64>()
     }).sum();
     let (df1, df2) = (k - 1, n - k);
-    let f = (between / df1 as f64) / (within / df2 as f64);
+    // No spread within groups: F is 0 when the groups agree too, else unbounded.
+    let f = if within > 0.0 { (between / df1 as f64) / (within / df2 as f64) } else if between > 0.0 { f64::INFINITY } else { 0.0 };
     let p = if f.is_finite() { FisherSnedecor::new(df1 as f64, df2 as f64).expect("df > 0").sf(f) } else { 0.0 };
     Levene { f, df1, df2, p_value: p }
 }
@@ -92,8 +93,12 @@ pub struct TTest {
     pub ci_high: f64,
 }
 
-/// Student's (`equal_var`) or Welch's t-test.
-pub fn t_test(a: &[f64], b: &[f64], equal_var: bool) -> TTest {
+/// Student's (`equal_var`) or Welch's t-test; `None` when the difference has no variance
+/// (both groups constant) or a group has fewer than two values.
+pub fn t_test(a: &[f64], b: &[f64], equal_var: bool) -> Option<TTest> {
+    if a.len() < 2 || b.len() < 2 {
+        return None;
+    }
     let (n1, n2) = (a.len() as f64, b.len() as f64);
     let (v1, v2) = (var(a), var(b));
     let diff = mean(a) - mean(b);
@@ -104,10 +109,13 @@ pub fn t_test(a: &[f64], b: &[f64], equal_var: bool) -> TTest {
         let (s1, s2) = (v1 / n1, v2 / n2);
         ((s1 + s2).sqrt(), (s1 + s2).powi(2) / (s1 * s1 / (n1 - 1.0) + s2 * s2 / (n2 - 1.0)))
     };
+    if !(se > 0.0 && se.is_finite() && df.is_finite() && df > 0.0) {
+        return None;
+    }
     let t = diff / se;
     let dist = StudentsT::new(0.0, 1.0, df).expect("df > 0");
     let q = dist.inverse_cdf(0.975);
-    TTest { t, df, p_value: 2.0 * dist.cdf(-t.abs()), mean_difference: diff, std_error: se, ci_low: diff - q * se, ci_high: diff + q * se }
+    Some(TTest { t, df, p_value: 2.0 * dist.cdf(-t.abs()), mean_difference: diff, std_error: se, ci_low: diff - q * se, ci_high: diff + q * se })
 }
 
 /// Pooled two-proportion z-test of successes x out of n.

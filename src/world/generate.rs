@@ -24,8 +24,11 @@ use crate::runner::seed::trial_seed;
 pub const MAP_SIZE: u32 = 1000;
 /// Seeds of the solvability proof.
 pub const PROOF_SEEDS: u64 = 12;
-/// RRT-Connect must solve each proof run within this fraction of the iteration limit.
-pub const PROOF_ITERATION_FRACTION: f64 = 0.05;
+/// RRT-Connect must solve each proof run within this many iterations (a tenth of what the
+/// study allows, so the study's RRT-Connect runs have a wide margin).
+pub const PROOF_ITERATIONS: u64 = 2_500;
+/// Iteration budget of the goal-biased runs that measure the bug trap.
+pub const BUG_TRAP_ITERATIONS: u64 = 50_000;
 /// Start/goal pairs drawn per candidate layout; the hardest solvable one is kept.
 pub const PAIRS: usize = 8;
 /// The bug trap must cost the goal-biased RRT at least this many times RRT-Connect's median CD calls.
@@ -57,9 +60,9 @@ pub const BUG_TRAP_MAP: i64 = 6;
 
 fn rect_count(level: DensityLevel, rng: &mut Pcg64) -> usize {
     match level {
-        DensityLevel::Low => rng.random_range(6..=8),
-        DensityLevel::Medium => rng.random_range(12..=15),
-        DensityLevel::High => rng.random_range(20..=25),
+        DensityLevel::Low => rng.random_range(9..=11),
+        DensityLevel::Medium => rng.random_range(18..=22),
+        DensityLevel::High => rng.random_range(30..=36),
     }
 }
 
@@ -176,7 +179,7 @@ pub fn generate_map(seed: u64, id: i64, arm: &PlanarArm, settings: &PlannerSetti
     let level = if id == BUG_TRAP_MAP { DensityLevel::Medium } else { level_of(id) };
     let mut proof = settings.clone();
     proof.time_limit_s = f64::INFINITY;
-    let proof_limit = ((settings.max_iterations as f64 * PROOF_ITERATION_FRACTION) as u64).max(100);
+    let proof_limit = PROOF_ITERATIONS;
     let mut best_trap: Option<(f64, GeneratedMap)> = None;
     for attempt in 1..=400u32 {
         let mut rng = Pcg64::seed_from_u64(trial_seed(seed, &format!("map={id};attempt={attempt}")));
@@ -247,7 +250,7 @@ pub fn generate_map(seed: u64, id: i64, arm: &PlanarArm, settings: &PlannerSetti
             return Some(GeneratedMap { spec, grid, attempts: attempt, median_cd: (median(&cd_connect), 0) });
         }
         let mut gb = proof.clone();
-        gb.max_iterations = settings.max_iterations;
+        gb.max_iterations = BUG_TRAP_ITERATIONS;
         let (cd_gb, gb_fails) = proof_runs(&checker, &problem, &gb, Algorithm::GoalBiasedRrt, trial_seed(seed, &format!("map={id};trap")));
         let ratio = median(&cd_gb) as f64 / median(&cd_connect).max(1) as f64;
         spec.note = format!(

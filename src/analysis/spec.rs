@@ -1,0 +1,306 @@
+//! Per-study analysis specs (`analysis/<study>.toml`): which descriptives, two-sample tests
+//! and models reproduce which thesis tables, with their filters, reference levels and
+//! optional backward elimination; `run` fits them all and returns the tables and a JSON-able
+//! record of every model.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::design::{Coding, Contrasts};
+use super::fit::{fit_frame, prepare_frame, FitReport, ModelRequest};
+use super::formula::Formula;
+use super::frame::{Col, Frame};
+use super::glm::{Family, Link};
+use super::lm;
+use super::tables::{self, Table};
+use super::twosample;
+use crate::error::InputError;
+use crate::world::map_file::parse_toml;
+
+/// A descriptive table (thesis Tables 4–7).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DescriptiveSpec {
+    /// Thesis table number.
+    pub table: String,
+    /// Title.
+    pub title: String,
+    /// Numeric column summarised.
+    pub response: String,
+    /// Grouping columns, outermost first.
+    pub by: Vec<String>,
+    /// Extra filters.
+    #[serde(default)]
+    pub filters: Vec<String>,
+}
+
+/// Levene + Student + Welch between the two levels of `by` (thesis Table 10).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TwoSampleSpec {
+    /// Thesis table number.
+    pub table: String,
+    /// Title.
+    pub title: String,
+    /// Numeric (or 0/1) column compared.
+    pub response: String,
+    /// Column with exactly two levels.
+    pub by: String,
+    /// Extra filters.
+    #[serde(default)]
+    pub filters: Vec<String>,
+}
+
+/// A model (GLM, GLMM, or a Type III ANOVA/ANCOVA).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Thesis table number.
+    pub table: String,
+    /// Title.
+    pub title: String,
+    /// `glm` (GLM, or GLMM when the formula has `(1 | g)`) or `anova` (Type III, sum contrasts).
+    pub kind: String,
+    /// R/lme4 formula.
+    pub formula: String,
+    /// Family (`gaussian`, `gamma`, `binomial`); default gaussian.
+    #[serde(default)]
+    pub family: Option<Family>,
+    /// Link; default the family's.
+    #[serde(default)]
+    pub link: Option<Link>,
+    /// Extra filters.
+    #[serde(default)]
+    pub filters: Vec<String>,
+    /// Drop non-significant highest-order terms (Wald p > 0.05), keeping marginality.
+    #[serde(default)]
+    pub eliminate: bool,
+    /// Quadrature points for a GLMM (1 = Laplace).
+    #[serde(default = "one")]
+    pub n_agq: usize,
+    /// Factors of an estimated-marginal-means table (anova kind).
+    #[serde(default)]
+    pub emm: Vec<String>,
+    /// Thesis table number of the marginal means.
+    #[serde(default)]
+    pub emm_table: Option<String>,
+    /// Title of the marginal-means table.
+    #[serde(default)]
+    pub emm_title: Option<String>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// An analysis spec file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    /// Study name.
+    pub study: String,
+    /// Data file, relative to the repository root (default `results/<study>/runs.parquet`).
+    #[serde(default)]
+    pub data: Option<String>,
+    /// Numeric columns treated as factors everywhere.
+    #[serde(default)]
+    pub factors: Vec<String>,
+    /// Reference levels.
+    #[serde(default)]
+    pub reference: BTreeMap<String, String>,
+    /// Filters applied before everything else.
+    #[serde(default)]
+    pub filters: Vec<String>,
+    /// Descriptive tables.
+    #[serde(default)]
+    pub descriptives: Vec<DescriptiveSpec>,
+    /// Two-sample tests.
+    #[serde(default)]
+    pub two_sample: Vec<TwoSampleSpec>,
+    /// Models.
+    #[serde(default)]
+    pub models: Vec<ModelSpec>,
+}
+
+/// One fitted model as recorded in `models.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelRecord {
+    /// Thesis table.
+    pub table: String,
+    /// Title.
+    pub title: String,
+    /// `full` or `final` (after elimination), or `anova`.
+    pub stage: String,
+    /// The fit.
+    pub report: Option<FitReport>,
+    /// Type III rows of an ANOVA.
+    pub anova: Option<Vec<lm::AnovaRow>>,
+    /// Marginal means.
+    pub emm: Option<Vec<lm::Emm>>,
+    /// Why no estimates exist (separation, non-convergence).
+    pub error: Option<String>,
+}
+
+/// Everything an analysis produced.
+pub struct AnalysisOutput {
+    /// Tables in spec order.
+    pub tables: Vec<Table>,
+    /// Model records.
+    pub models: Vec<ModelRecord>,
+}
+
+impl AnalysisSpec {
+    /// Reads a spec file.
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read analysis spec: {e}")))?;
+        parse_toml(path, &text)
+    }
+
+    /// The data path (default `results/<study>/runs.parquet`).
+    pub fn data_path(&self) -> PathBuf {
+        self.data.as_ref().map(PathBuf::from).unwrap_or_else(|| PathBuf::from("results").join(&self.study).join("runs.parquet"))
+    }
+
+    fn coding(&self) -> Coding {
+        Coding { factors: self.factors.iter().cloned().collect(), reference: self.reference.clone() }
+    }
+}
+
+fn table_name(t: &str) -> String {
+    format!("table_{}", t.replace([' ', '/'], "_"))
+}
+
+/// Wald p-value of each term that no other term contains (candidates for elimination).
+fn droppable_pvalues(rep: &FitReport, formula: &Formula) -> Vec<(Vec<String>, f64)> {
+    formula
+        .terms
+        .iter()
+        .filter(|t| !formula.terms.iter().any(|o| o.len() > t.len() && t.iter().all(|v| o.contains(v))))
+        .filter_map(|t| rep.term_tests.iter().find(|x| x.term == t.join(":")).map(|x| (t.clone(), x.p_value)))
+        .collect()
+}
+
+/// Runs every item of `spec` on `frame`.
+pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<AnalysisOutput, anyhow::Error> {
+    let base = frame.apply_filters(&spec.filters, spec_path, "filters")?;
+    let mut tables = Vec::new();
+    let mut models = Vec::new();
+    for d in &spec.descriptives {
+        let f = base.apply_filters(&d.filters, spec_path, &format!("descriptives[{}].filters", d.table))?;
+        let rows = tables::descriptives(&f, &d.response, &d.by)?;
+        tables.push(tables::descriptive_table(&table_name(&d.table), &format!("Table {} - {}", d.table, d.title), &d.by, &rows));
+    }
+    for t in &spec.two_sample {
+        let f = base.apply_filters(&t.filters, spec_path, &format!("two_sample[{}].filters", t.table))?;
+        tables.push(two_sample_table(&f, t)?);
+    }
+    for m in &spec.models {
+        let f = base.apply_filters(&m.filters, spec_path, &format!("models[{}].filters", m.table))?;
+        let family = m.family.unwrap_or(Family::Gaussian);
+        let mut req = ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding: spec.coding(), contrasts: Contrasts::Treatment, n_agq: m.n_agq };
+        let title = format!("Table {} - {}", m.table, m.title);
+        match m.kind.as_str() {
+            "anova" => {
+                let (_, d) = prepare_frame(&f, &req, Contrasts::Sum, &format!("models[{}].formula", m.table))?;
+                let fit = lm::ols(&d).map_err(|e| InputError::new(spec_path, format!("models[{}]", m.table), e.to_string()))?;
+                let rows = lm::anova_type3(&d, &fit);
+                tables.push(tables::anova_table(&table_name(&m.table), &title, &rows));
+                let emm = (!m.emm.is_empty()).then(|| lm::marginal_means(&d, &fit, &m.emm, Contrasts::Sum));
+                if let (Some(e), Some(t)) = (&emm, &m.emm_table) {
+                    let et = m.emm_title.clone().unwrap_or_else(|| format!("Estimated marginal means of {}", m.title));
+                    tables.push(tables::emm_table(&table_name(t), &format!("Table {t} - {et}"), e));
+                }
+                models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: "anova".into(), report: None, anova: Some(rows), emm, error: None });
+            }
+            "glm" => {
+                let mut formula = Formula::parse(&m.formula, spec_path, &format!("models[{}].formula", m.table))?;
+                let mut stage = "full";
+                loop {
+                    req.formula = formula.to_r();
+                    let rep = match fit_frame(&f, &req) {
+                        Ok(r) => r,
+                        Err(e) => match e.downcast::<InputError>() {
+                            // Separation or non-convergence: a result, recorded, not an abort.
+                            Ok(ie) if ie.message.contains("separation") || ie.message.contains("converge") => {
+                                models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: stage.into(), report: None, anova: None, emm: None, error: Some(ie.message.clone()) });
+                                tables.push(Table { name: table_name(&m.table), title: title.clone(), header: vec!["Note".into()], rows: vec![vec![format!("no estimates: {}", ie.message)]], notes: vec![] });
+                                break;
+                            }
+                            Ok(ie) => return Err(ie.into()),
+                            Err(e) => return Err(e),
+                        },
+                    };
+                    let drop = if m.eliminate { droppable_pvalues(&rep, &formula).into_iter().filter(|(_, p)| *p > 0.05).max_by(|a, b| a.1.total_cmp(&b.1)) } else { None };
+                    let ratio = rep.link != Link::Identity;
+                    let mut notes = vec![format!("Model: {}; n = {}; AIC {:.3}", rep.formula, rep.n, rep.aic)];
+                    if let Some(re) = &rep.random_effects {
+                        for r in re {
+                            notes.push(format!("Random intercept ({}): variance {:.4}, {} groups; {} (nAGQ = {})", r.group, r.variance, r.n_groups, rep.method.clone().unwrap_or_default(), rep.n_agq.unwrap_or(1)));
+                        }
+                    }
+                    let is_final = drop.is_none();
+                    let (name, t) = if is_final { (table_name(&m.table), title.clone()) } else { (format!("{}_full", table_name(&m.table)), format!("{title} (full model)")) };
+                    if is_final || stage == "full" {
+                        tables.push(tables::coefficient_table(&name, &t, &rep.coefficients, ratio, notes));
+                    }
+                    models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: if is_final && stage != "full" { "final".into() } else { stage.into() }, report: Some(rep), anova: None, emm: None, error: None });
+                    match drop {
+                        Some((term, _)) => {
+                            formula = formula.without(&term);
+                            stage = "step";
+                        }
+                        None => break,
+                    }
+                }
+            }
+            k => return Err(InputError::new(spec_path, format!("models[{}].kind", m.table), format!("unknown kind `{k}` (known: glm, anova)")).into()),
+        }
+    }
+    Ok(AnalysisOutput { tables, models })
+}
+
+fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {
+    let y = match f.col(&t.response)? {
+        Col::Num(v) => v.clone(),
+        Col::Str(_) => return Err(InputError::new(&f.source, &t.response, "must be numeric")),
+    };
+    let g = f.col(&t.by)?;
+    let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for (i, v) in y.iter().enumerate() {
+        if let (Some(v), Some(l)) = (v, g.label(i)) {
+            groups.entry(l).or_default().push(*v);
+        }
+    }
+    if groups.len() != 2 {
+        return Err(InputError::new(&f.source, &t.by, format!("needs exactly two groups, found {}", groups.len())));
+    }
+    let gs: Vec<(&String, &Vec<f64>)> = groups.iter().collect();
+    let (a, b) = (gs[0].1, gs[1].1);
+    let lev = twosample::levene(&[a, b], twosample::LeveneCenter::Mean);
+    let student = twosample::t_test(a, b, true);
+    let welch = twosample::t_test(a, b, false);
+    let row = |label: &str, lev: Option<&twosample::Levene>, tt: &Option<twosample::TTest>| {
+        let Some(tt) = tt else {
+            return vec![label.to_string(), lev.map_or(String::new(), |l| format!("{:.3}", l.f)), "undefined: no variance in either group".into(), String::new(), String::new(), String::new(), String::new(), String::new()];
+        };
+        vec![
+            label.to_string(),
+            lev.map_or(String::new(), |l| format!("{:.3}{}", l.f, super::fit::stars(l.p_value))),
+            format!("{:.3}", tt.t),
+            format!("{:.3}", tt.df),
+            format!("{:.3e}", tt.p_value),
+            format!("{:.3} ({:.3}){}", tt.mean_difference, tt.std_error, super::fit::stars(tt.p_value)),
+            format!("{:.3}", tt.ci_low),
+            format!("{:.3}", tt.ci_high),
+        ]
+    };
+    Ok(Table {
+        name: table_name(&t.table),
+        title: format!("Table {} - {}", t.table, t.title),
+        header: ["", "Levene's F", "t", "df", "p", "Mean Difference (Std. Error)", "95% CI Lower", "95% CI Upper"].map(String::from).to_vec(),
+        rows: vec![row("Equal variances assumed", Some(&lev), &student), row("Equal variances not assumed", None, &welch)],
+        notes: vec![format!("{} minus {}; Levene's test centred on the mean (as SPSS).", gs[0].0, gs[1].0), tables::STARS_NOTE.into()],
+    })
+}
