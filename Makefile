@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test smoothing-study maps render-maps clean
+.PHONY: all build test smoothing-study maps render-maps fixtures clean
 
 all: smoothing-study
 
@@ -18,10 +18,16 @@ build:
 test:
 	$(CARGO) test --release --locked
 
-## Thesis Appendix I: 2 planners × 2 smoothers × 12 maps × 10 reps + the map-6 follow-up.
+## Thesis Appendix I: 2 planners × 2 smoothers × 12 maps × 10 reps + the map-6 follow-up,
+## then Tables 4–15 and Figs 38–46 (analysis/smoothing-study.toml) and the map renders.
 smoothing-study: build
 	$(BIN) run experiments/smoothing-study.toml $(THREAD_FLAG)
+	$(BIN) analyze smoothing-study
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/smoothing-study/maps
+
+## Regenerate the R golden values of the statistics tests (needs R with lme4, car, jsonlite).
+fixtures:
+	cd tests/fixtures/stats && Rscript make_fixtures.R > r_output.txt
 
 ## Regenerate the committed maps (deterministic; overwrites experiments/maps/).
 maps: build

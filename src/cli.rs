@@ -313,6 +313,13 @@ fn cmd_analyze(study: &str, data: Option<PathBuf>, out: Option<PathBuf>) -> anyh
     let json = serde_json::to_string_pretty(&result.models)?;
     store::write_atomically(&dir.join("models.json"), |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
     println!("wrote {} tables and models.json to {}", result.tables.len(), dir.display());
+    if !spec.figures.is_empty() {
+        let study_dir = data.parent().map(Path::to_path_buf).unwrap_or_default();
+        let fig_dir = dir.parent().map(|p| p.join("figures")).unwrap_or_else(|| PathBuf::from("figures"));
+        let base = frame.apply_filters(&spec.filters, &spec_path, "filters")?;
+        let figs = crate::plots::figures::draw_all(&spec.figures, &spec_path, &base, &frame, &spec.filters, &result.models, &study_dir, &fig_dir)?;
+        println!("wrote {} figures (PNG + SVG) to {}", figs.len(), fig_dir.display());
+    }
     Ok(())
 }
 

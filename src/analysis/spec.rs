@@ -122,6 +122,9 @@ pub struct AnalysisSpec {
     /// Models.
     #[serde(default)]
     pub models: Vec<ModelSpec>,
+    /// Figures.
+    #[serde(default)]
+    pub figures: Vec<crate::plots::figures::FigureSpec>,
 }
 
 /// One fitted model as recorded in `models.json`.

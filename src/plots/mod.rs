@@ -1,3 +1,6 @@
-//! Figures, drawn with plotters. So far: maps with the arm at its start and goal.
+//! Figures, drawn with plotters: map renders, and the study figures (categorical charts with
+//! confidence intervals, C-space paths).
 
+pub mod charts;
+pub mod figures;
 pub mod map_render;

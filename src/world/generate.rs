@@ -219,7 +219,10 @@ pub fn generate_map(seed: u64, id: i64, arm: &PlanarArm, settings: &PlannerSetti
                 let q = random_valid(&checker, &mut rng)?;
                 let c = CountingChecker::new(&checker);
                 let far = euclidean(&q, &q_goal) >= 150.0;
-                (far && !MotionValidator::new(&c, 1.0).check_motion(&q, &q_goal)).then_some(q)
+                // Blocked both at 1° and at the study's own segment resolution, so that no map
+                // is solved by the straight line.
+                let blocked = !MotionValidator::new(&c, 1.0).check_motion(&q, &q_goal) && !MotionValidator::new(&c, settings.resolution()).check_motion(&q, &q_goal);
+                (far && blocked).then_some(q)
             }) else {
                 continue;
             };

@@ -1,0 +1,198 @@
+//! Generic charts for the study figures: grouped bars or points with 95 % CI error bars, lines
+//! over a categorical x with error bars, and 3-joint C-space paths. Each figure is written as
+//! PNG (bundled DejaVu Sans, so it renders the same on every machine) and SVG.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+static FONT: Once = Once::new();
+
+/// Registers the bundled font as "sans-serif" for bitmap text (once per process).
+pub fn ensure_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("fonts/DejaVuSans.ttf"));
+    });
+}
+
+/// Series colours (colour-blind-safe Okabe–Ito palette).
+pub const PALETTE: [RGBColor; 6] = [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233)];
+
+/// One value with its 95 % interval.
+#[derive(Debug, Clone, Copy)]
+pub struct Estimate {
+    /// Point estimate.
+    pub mean: f64,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// A categorical chart: categories on x, one estimate per (series, category).
+#[derive(Debug, Clone)]
+pub struct CategoricalChart {
+    /// Caption.
+    pub title: String,
+    /// x-axis title.
+    pub x_label: String,
+    /// y-axis title (with unit).
+    pub y_label: String,
+    /// Category names, left to right.
+    pub categories: Vec<String>,
+    /// Series: name and one estimate per category (`None` = absent).
+    pub series: Vec<(String, Vec<Option<Estimate>>)>,
+    /// Draw bars (true) or connected points (false).
+    pub bars: bool,
+    /// Whether the y axis starts at 0.
+    pub from_zero: bool,
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("drawing failed: {e:?}")
+}
+
+fn draw_categorical<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CategoricalChart) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let vals: Vec<f64> = c.series.iter().flat_map(|(_, v)| v.iter().flatten().flat_map(|e| [e.lo, e.hi, e.mean])).filter(|v| v.is_finite()).collect();
+    let (mut lo, mut hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if c.from_zero {
+        lo = lo.min(0.0);
+    }
+    let pad = (hi - lo).max(1e-9) * 0.08;
+    let (ylo, yhi) = (if c.from_zero { lo } else { lo - pad }, hi + pad);
+    let n = c.categories.len();
+    let mut chart = ChartBuilder::on(root)
+        .caption(&c.title, ("sans-serif", 26))
+        .margin(18)
+        .x_label_area_size(55)
+        .y_label_area_size(85)
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, ylo..yhi)
+        .map_err(err)?;
+    let cats = c.categories.clone();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n.max(2))
+        .x_label_formatter(&move |x: &f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
+                cats[i as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .x_desc(&c.x_label)
+        .y_desc(&c.y_label)
+        .label_style(("sans-serif", 17))
+        .axis_desc_style(("sans-serif", 19))
+        .draw()
+        .map_err(err)?;
+    let k = c.series.len().max(1);
+    let width = 0.8 / k as f64;
+    for (s, (name, ests)) in c.series.iter().enumerate() {
+        let color = PALETTE[s % PALETTE.len()];
+        let off = |i: usize| i as f64 - 0.4 + width * (s as f64 + 0.5);
+        let pts: Vec<(f64, Estimate)> = ests.iter().enumerate().filter_map(|(i, e)| e.map(|e| (off(i), e))).collect();
+        if c.bars {
+            chart
+                .draw_series(pts.iter().map(|(x, e)| Rectangle::new([(x - width * 0.45, ylo.max(0.0).min(e.mean)), (x + width * 0.45, e.mean)], color.mix(0.85).filled())))
+                .map_err(err)?
+                .label(name.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], color.filled()));
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts.iter().map(|(x, e)| (*x, e.mean)), color.stroke_width(2)).point_size(5))
+                .map_err(err)?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(3)));
+            chart.draw_series(pts.iter().map(|(x, e)| Circle::new((*x, e.mean), 5, color.filled()))).map_err(err)?;
+        }
+        chart
+            .draw_series(pts.iter().filter(|(_, e)| e.hi > e.lo).map(|(x, e)| ErrorBar::new_vertical(*x, e.lo, e.mean, e.hi, BLACK.stroke_width(2), 10)))
+            .map_err(err)?;
+    }
+    if c.series.len() > 1 || !c.series.first().is_some_and(|s| s.0.is_empty()) {
+        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 17)).position(SeriesLabelPosition::UpperRight).draw().map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes `<stem>.png` and `<stem>.svg`.
+pub fn write_categorical(stem: &Path, c: &CategoricalChart) -> anyhow::Result<()> {
+    ensure_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw_categorical(&BitMapBackend::new(&png, (1100, 700)).into_drawing_area(), c)?;
+    draw_categorical(&SVGBackend::new(&svg, (1100, 700)).into_drawing_area(), c)?;
+    Ok(())
+}
+
+/// A 3-joint C-space figure: paths (name, colour index, vertices) and shaded configurations.
+#[derive(Debug, Clone)]
+pub struct CSpaceChart {
+    /// Caption.
+    pub title: String,
+    /// Axis ranges, degrees.
+    pub ranges: [(f64, f64); 3],
+    /// Paths: series index (for colour and legend) and vertices.
+    pub paths: Vec<(usize, Vec<[f64; 3]>)>,
+    /// Legend names per series index.
+    pub series_names: Vec<String>,
+    /// Configurations drawn as grey points (e.g. colliding ones near the goal).
+    pub shaded: Vec<[f64; 3]>,
+    /// Start and goal.
+    pub endpoints: ([f64; 3], [f64; 3]),
+}
+
+fn draw_cspace<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CSpaceChart) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let [(x0, x1), (y0, y1), (z0, z1)] = c.ranges;
+    let mut chart = ChartBuilder::on(root).caption(&c.title, ("sans-serif", 24)).margin(20).build_cartesian_3d(x0..x1, z0..z1, y0..y1).map_err(err)?;
+    chart.with_projection(|mut p| {
+        p.yaw = 0.7;
+        p.pitch = 0.35;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart.configure_axes().label_style(("sans-serif", 14)).max_light_lines(3).draw().map_err(err)?;
+    // Axis titles at the axis ends (plotters' 3D axes carry no descriptions): q1 along x,
+    // q3 vertical, q2 along depth.
+    let font = ("sans-serif", 18).into_font().color(&BLACK);
+    chart.draw_series([Text::new("q1 [deg]", (x1, z0, y0), font.clone()), Text::new("q3 [deg]", (x0, z1, y0), font.clone()), Text::new("q2 [deg]", (x0, z0, y1), font.clone())]).map_err(err)?;
+    chart.draw_series(c.shaded.iter().map(|q| Circle::new((q[0], q[2], q[1]), 1, RGBColor(120, 120, 120).mix(0.25).filled()))).map_err(err)?;
+    let mut labelled = vec![false; c.series_names.len()];
+    for (s, verts) in &c.paths {
+        let color = PALETTE[*s % PALETTE.len()];
+        let ann = chart.draw_series(LineSeries::new(verts.iter().map(|q| (q[0], q[2], q[1])), color.stroke_width(2))).map_err(err)?;
+        if !labelled[*s] {
+            labelled[*s] = true;
+            ann.label(c.series_names[*s].clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(3)));
+        }
+    }
+    let (a, b) = c.endpoints;
+    chart.draw_series([Circle::new((a[0], a[2], a[1]), 7, BLACK.filled()), Circle::new((b[0], b[2], b[1]), 7, RED.filled())]).map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 16)).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes `<stem>.png` and `<stem>.svg`.
+pub fn write_cspace(stem: &Path, c: &CSpaceChart) -> anyhow::Result<()> {
+    ensure_font();
+    draw_cspace(&BitMapBackend::new(&stem.with_extension("png"), (1000, 900)).into_drawing_area(), c)?;
+    draw_cspace(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), c)?;
+    Ok(())
+}

@@ -1,0 +1,234 @@
+//! Study figures declared in the analysis spec (`[[figures]]`): means with 95 % CIs by
+//! category and series (thesis Figs 38, 43, 44), marginal means of a fitted model (Figs
+//! 45–46), and paths in a 3-joint configuration space with colliding configurations near the
+//! goal shaded (Figs 39–41).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+use super::charts::{self, CSpaceChart, CategoricalChart, Estimate};
+use crate::analysis::frame::{Col, Frame};
+use crate::analysis::spec::ModelRecord;
+use crate::collision::ValidityChecker;
+use crate::error::InputError;
+
+/// One figure of an analysis spec.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureSpec {
+    /// Thesis figure number(s), e.g. "43".
+    pub figure: String,
+    /// Caption.
+    pub title: String,
+    /// `means`, `emm` or `cspace`.
+    pub kind: String,
+    /// Column summarised (`means`).
+    #[serde(default)]
+    pub response: Option<String>,
+    /// Category column on the x axis (`means`, `emm`).
+    #[serde(default)]
+    pub x: Option<String>,
+    /// Columns whose combinations form the series (`means`, `emm`).
+    #[serde(default)]
+    pub series: Vec<String>,
+    /// Extra filters.
+    #[serde(default)]
+    pub filters: Vec<String>,
+    /// Whether the spec's global filters apply (default true).
+    #[serde(default = "yes")]
+    pub global_filters: bool,
+    /// Bars (default) or connected points.
+    #[serde(default = "yes")]
+    pub bars: bool,
+    /// x-axis title.
+    #[serde(default)]
+    pub x_label: Option<String>,
+    /// y-axis title with unit.
+    #[serde(default)]
+    pub y_label: Option<String>,
+    /// Table number of the model whose marginal means are drawn (`emm`).
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Map number (`cspace`).
+    #[serde(default)]
+    pub map: Option<i64>,
+    /// Design block whose paths are drawn (`cspace`).
+    #[serde(default)]
+    pub block: Option<String>,
+    /// Which path: `raw` or a smoother name (`cspace`, default `triple`).
+    #[serde(default)]
+    pub path: Option<String>,
+    /// Experiment file giving the world (`cspace`).
+    #[serde(default)]
+    pub experiment: Option<String>,
+    /// Half-width of the shaded box around the goal, degrees (`cspace`, default 40).
+    #[serde(default)]
+    pub shade_radius_deg: Option<f64>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn sorted_levels(labels: impl Iterator<Item = String>) -> Vec<String> {
+    let set: BTreeSet<String> = labels.collect();
+    let mut v: Vec<String> = set.into_iter().collect();
+    if v.iter().all(|l| l.parse::<f64>().is_ok()) {
+        v.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
+    }
+    v
+}
+
+fn mean_ci(v: &[f64]) -> Estimate {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return Estimate { mean: m, lo: m, hi: m };
+    }
+    let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let q = StudentsT::new(0.0, 1.0, n - 1.0).expect("df > 0").inverse_cdf(0.975);
+    Estimate { mean: m, lo: m - q * sd / n.sqrt(), hi: m + q * sd / n.sqrt() }
+}
+
+fn means_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<CategoricalChart, InputError> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let resp = spec.response.as_ref().ok_or_else(|| InputError::new(path, field("response"), "is required for kind = \"means\""))?;
+    let x = spec.x.as_ref().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
+    let y = match f.col(resp)? {
+        Col::Num(v) => v.clone(),
+        Col::Str(_) => return Err(InputError::new(&f.source, resp, "must be numeric")),
+    };
+    let xc = f.col(x)?;
+    let sc: Vec<&Col> = spec.series.iter().map(|s| f.col(s)).collect::<Result<_, _>>()?;
+    let mut cells: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
+    for (i, v) in y.iter().enumerate() {
+        let (Some(v), Some(xl)) = (v, xc.label(i)) else { continue };
+        let Some(sl) = sc.iter().map(|c| c.label(i)).collect::<Option<Vec<_>>>() else { continue };
+        cells.entry((sl.join(" + "), xl)).or_default().push(*v);
+    }
+    let cats = sorted_levels(cells.keys().map(|k| k.1.clone()));
+    let names = sorted_levels(cells.keys().map(|k| k.0.clone()));
+    let series = names.iter().map(|n| (n.clone(), cats.iter().map(|c| cells.get(&(n.clone(), c.clone())).map(|v| mean_ci(v))).collect())).collect();
+    Ok(CategoricalChart {
+        title: format!("Fig. {} - {}", spec.figure, spec.title),
+        x_label: spec.x_label.clone().unwrap_or_else(|| x.clone()),
+        y_label: spec.y_label.clone().unwrap_or_else(|| resp.clone()),
+        categories: cats,
+        series,
+        bars: spec.bars,
+        from_zero: spec.bars,
+    })
+}
+
+fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<CategoricalChart, InputError> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let t = spec.model.as_ref().ok_or_else(|| InputError::new(path, field("model"), "is required for kind = \"emm\""))?;
+    let rec = models.iter().find(|m| &m.table == t && m.emm.is_some()).ok_or_else(|| InputError::new(path, field("model"), format!("no model for table {t} with marginal means")))?;
+    let emm = rec.emm.as_ref().expect("checked");
+    let x = spec.x.clone().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
+    let level = |e: &crate::analysis::lm::Emm, f: &str| e.cell.iter().find(|(k, _)| k == f).map(|(_, l)| l.clone()).unwrap_or_default();
+    let cats = sorted_levels(emm.iter().map(|e| level(e, &x)));
+    let key = |e: &crate::analysis::lm::Emm| spec.series.iter().map(|s| level(e, s)).collect::<Vec<_>>().join(" + ");
+    let names = sorted_levels(emm.iter().map(key));
+    let series = names
+        .iter()
+        .map(|n| (n.clone(), cats.iter().map(|c| emm.iter().find(|e| &key(e) == n && &level(e, &x) == c).map(|e| Estimate { mean: e.mean, lo: e.ci_low, hi: e.ci_high })).collect()))
+        .collect();
+    Ok(CategoricalChart {
+        title: format!("Fig. {} - {}", spec.figure, spec.title),
+        x_label: spec.x_label.clone().unwrap_or(x),
+        y_label: spec.y_label.clone().unwrap_or_else(|| "estimated marginal mean".into()),
+        categories: cats,
+        series,
+        bars: false,
+        from_zero: false,
+    })
+}
+
+fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path) -> anyhow::Result<CSpaceChart> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let map = spec.map.ok_or_else(|| InputError::new(spec_path, field("map"), "is required for kind = \"cspace\""))?;
+    let exp_path = PathBuf::from(spec.experiment.clone().ok_or_else(|| InputError::new(spec_path, field("experiment"), "is required for kind = \"cspace\""))?);
+    let exp = crate::runner::Experiment::load(&exp_path)?;
+    let checker = exp.checkers.get(&map).ok_or_else(|| InputError::new(spec_path, field("map"), format!("map {map} is not in {}", exp_path.display())))?;
+    if checker.dim() != 3 {
+        return Err(InputError::new(spec_path, field("map"), "C-space figures need a 3-joint arm").into());
+    }
+    let which = spec.path.clone().unwrap_or_else(|| "triple".into());
+    // Trials of this map (and block) with their algorithm.
+    let (Col::Num(trial), Col::Num(env)) = (runs.col("trial")?, runs.col("environment_id")?) else {
+        return Err(InputError::new(&runs.source, "trial", "trial and environment_id must be numeric").into());
+    };
+    let alg = runs.col("algorithm")?;
+    let block = runs.col("block")?;
+    let mut algo_of: BTreeMap<u64, String> = BTreeMap::new();
+    for i in 0..runs.len() {
+        if env[i] == Some(map as f64) && spec.block.as_ref().is_none_or(|b| block.label(i).as_ref() == Some(b)) {
+            if let (Some(t), Some(a)) = (trial[i], alg.label(i)) {
+                algo_of.insert(t as u64, a);
+            }
+        }
+    }
+    let paths_file = study_dir.join("paths.parquet");
+    let pf = Frame::read(&paths_file, None)?;
+    let (Col::Num(pt), Col::Num(q1), Col::Num(q2), Col::Num(q3)) = (pf.col("trial")?, pf.col("q1")?, pf.col("q2")?, pf.col("q3")?) else {
+        return Err(InputError::new(&paths_file, "q1", "joint columns must be numeric").into());
+    };
+    let kind = pf.col("path")?;
+    let names: Vec<String> = sorted_levels(algo_of.values().cloned());
+    let mut by_trial: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
+    for i in 0..pf.len() {
+        let Some(t) = pt[i].map(|t| t as u64) else { continue };
+        if algo_of.contains_key(&t) && kind.label(i).as_deref() == Some(which.as_str()) {
+            by_trial.entry(t).or_default().push([q1[i].unwrap_or(0.0), q2[i].unwrap_or(0.0), q3[i].unwrap_or(0.0)]);
+        }
+    }
+    let paths: Vec<(usize, Vec<[f64; 3]>)> = by_trial.into_iter().map(|(t, v)| (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v)).collect();
+    let m = &exp.maps[&map].spec;
+    let (start, goal) = ([m.q_init_deg[0], m.q_init_deg[1], m.q_init_deg[2]], [m.q_goal_deg[0], m.q_goal_deg[1], m.q_goal_deg[2]]);
+    let r = spec.shade_radius_deg.unwrap_or(40.0);
+    let step = r / 10.0;
+    let mut shaded = Vec::new();
+    for i in -10..=10 {
+        for j in -10..=10 {
+            for k in -10..=10 {
+                let q = [goal[0] + i as f64 * step, goal[1] + j as f64 * step, goal[2] + k as f64 * step];
+                if !checker.is_valid(&q) {
+                    shaded.push(q);
+                }
+            }
+        }
+    }
+    let b = exp.file.world.arm.bounds();
+    Ok(CSpaceChart {
+        title: format!("Fig. {} - {}", spec.figure, spec.title),
+        ranges: [(b.lo[0], b.hi[0]), (b.lo[1], b.hi[1]), (b.lo[2], b.hi[2])],
+        paths,
+        series_names: names,
+        shaded,
+        endpoints: (start, goal),
+    })
+}
+
+/// Draws every figure into `out`; returns the stems written.
+pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, global: &[String], models: &[ModelRecord], study_dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(out)?;
+    let mut written = Vec::new();
+    for s in specs {
+        let stem = out.join(format!("fig_{}", s.figure.replace([' ', '/', ','], "_")));
+        let frame = if s.global_filters { base.clone() } else { all.clone() };
+        let _ = global;
+        let f = frame.apply_filters(&s.filters, spec_path, &format!("figures[{}].filters", s.figure))?;
+        match s.kind.as_str() {
+            "means" => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
+            "emm" => charts::write_categorical(&stem, &emm_chart(models, s, spec_path)?)?,
+            "cspace" => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, study_dir)?)?,
+            k => return Err(InputError::new(spec_path, format!("figures[{}].kind", s.figure), format!("unknown kind `{k}` (known: means, emm, cspace)")).into()),
+        }
+        written.push(stem);
+    }
+    Ok(written)
+}

@@ -1,0 +1,138 @@
+//! `reachgrasp analyze` end to end on a small study: tables, models.json and figures.
+
+mod common;
+
+use std::process::Command;
+
+use reachgrasp::runner::{self, Experiment, RunOptions};
+
+const SPEC: &str = r#"
+study = "tiny-study"
+factors = ["level"]
+filters = ['block == "main"']
+[reference]
+algorithm = "goal-biased-rrt"
+
+[[descriptives]]
+table = "4"
+title = "Success rate by algorithm"
+response = "success"
+by = ["algorithm"]
+
+[[descriptives]]
+table = "7"
+title = "Planning time"
+response = "planning_time_s"
+by = ["environment_id", "algorithm"]
+
+[[models]]
+table = "11"
+title = "ANOVA for PIC"
+kind = "anova"
+formula = "pic ~ algorithm * smoother"
+filters = ["success == true"]
+
+[[models]]
+table = "13"
+title = "GLM for CD calls"
+kind = "glm"
+formula = "cd_calls_planning ~ algorithm * smoother"
+family = "gamma"
+eliminate = true
+
+[[figures]]
+figure = "43"
+title = "Success rate by algorithm"
+kind = "means"
+response = "success"
+x = "algorithm"
+y_label = "Success rate"
+
+[[figures]]
+figure = "40"
+title = "Paths in C-space"
+kind = "cspace"
+map = 2
+block = "main"
+experiment = "EXPERIMENT"
+"#;
+
+#[test]
+fn analyze_writes_tables_models_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = common::small_study(dir.path(), 4);
+    let exp = Experiment::load(&study).unwrap();
+    let opts = RunOptions { threads: Some(2), repetitions: None, quiet: true };
+    let sweep = runner::run(&exp, &opts).unwrap();
+    let res = dir.path().join("results");
+    runner::write_results(&res, reachgrasp::store::Format::Parquet, &sweep, &runner::metadata(&exp, &opts), 3).unwrap();
+    let spec = dir.path().join("tiny-study.toml");
+    std::fs::write(&spec, SPEC.replace("EXPERIMENT", study.to_str().unwrap())).unwrap();
+    let out = dir.path().join("results/tables");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["analyze", spec.to_str().unwrap(), "--data", res.join("runs.parquet").to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Table 4: both planners solve every tiny run; 2 maps × 4 reps × 2 smoothers = 16 rows each.
+    let t4 = std::fs::read_to_string(out.join("table_4.csv")).unwrap();
+    assert!(t4.contains("goal-biased-rrt,1.000,16,0.000") && t4.contains("rrt-connect,1.000,16,0.000"), "{t4}");
+    // Table 7 has a Total row per map.
+    let t7 = std::fs::read_to_string(out.join("table_7.csv")).unwrap();
+    assert_eq!(t7.lines().filter(|l| l.contains("Total")).count(), 2, "{t7}");
+    // The ANOVA has SPSS's rows.
+    let t11 = std::fs::read_to_string(out.join("table_11.md")).unwrap();
+    for row in ["Corrected Model", "Intercept", "algorithm * smoother", "Error", "Corrected Total"] {
+        assert!(t11.contains(row), "{row} in {t11}");
+    }
+    // Elimination: the full model is kept beside the final one when a term was dropped, and
+    // models.json records every stage.
+    let models: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("models.json")).unwrap()).unwrap();
+    let stages: Vec<&str> = models.as_array().unwrap().iter().filter(|m| m["table"] == "13").map(|m| m["stage"].as_str().unwrap()).collect();
+    assert_eq!(stages[0], "full");
+    if stages.len() > 1 {
+        assert!(out.join("table_13_full.md").exists());
+        assert_eq!(*stages.last().unwrap(), "final");
+    }
+    assert!(out.join("table_13.md").exists() && out.join("tables.md").exists());
+    // Figures: PNG and SVG, with drawn content.
+    let figs = dir.path().join("results/figures");
+    for f in ["fig_43", "fig_40"] {
+        let png = image::open(figs.join(format!("{f}.png"))).unwrap().to_rgb8();
+        let coloured = png.pixels().filter(|p| !(p.0[0] == p.0[1] && p.0[1] == p.0[2])).count();
+        assert!(coloured > 1000, "{f} has drawn series ({coloured} coloured pixels)");
+        assert!(std::fs::read_to_string(figs.join(format!("{f}.svg"))).unwrap().contains("<svg"));
+    }
+}
+
+#[test]
+fn analyze_rejects_bad_specs() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = common::small_study(dir.path(), 1);
+    let exp = Experiment::load(&study).unwrap();
+    let opts = RunOptions { threads: Some(1), repetitions: None, quiet: true };
+    let sweep = runner::run(&exp, &opts).unwrap();
+    let res = dir.path().join("results");
+    runner::write_results(&res, reachgrasp::store::Format::Parquet, &sweep, &runner::metadata(&exp, &opts), 3).unwrap();
+    let spec = dir.path().join("bad.toml");
+    let run = |text: &str| {
+        std::fs::write(&spec, text).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+            .args(["analyze", spec.to_str().unwrap(), "--data", res.join("runs.parquet").to_str().unwrap(), "--out", dir.path().join("t").to_str().unwrap()])
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"pic ~ nosuch\"\nfamily = \"gamma\"\n");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("nosuch") && err.trim_end().lines().count() == 1, "{err}");
+    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"planning_time_s ~ algorithm\"\nfamily = \"binomial\"\n");
+    assert_eq!(code, Some(2));
+    assert!(err.contains("planning_time_s") && err.contains("0/1"), "{err}");
+    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"algorithm ~ smoother\"\nfamily = \"gaussian\"\n");
+    assert_eq!(code, Some(2));
+    assert!(err.contains("numeric"), "{err}");
+    let (code, err) = run("study = \"x\"\nwobble = 1\n");
+    assert_eq!(code, Some(2));
+    assert!(err.contains("wobble"), "{err}");
+}
