@@ -12,6 +12,7 @@ pub mod error;
 pub mod metrics;
 pub mod planner;
 pub mod plots;
+pub mod robot;
 pub mod runner;
 pub mod smoothing;
 pub mod store;

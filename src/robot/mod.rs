@@ -1,0 +1,176 @@
+//! Serial manipulators from Denavit–Hartenberg parameters (standard convention,
+//! A_i = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i), θ_i = q_i + offset_i): forward kinematics to every
+//! joint frame and the TCP (tool offset T_e^w, thesis eq. 4), joint limits and speeds, and
+//! the collision skeleton (points along every link). Robots are data files under
+//! `experiments/robots/`; closed-form inverse kinematics lives in [`ik`].
+
+pub mod ik;
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+use crate::world::map_file::parse_toml;
+
+/// One DH row.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DhRow {
+    /// Link length a_i (scene units).
+    pub a: f64,
+    /// Link twist α_i, radians.
+    pub alpha: f64,
+    /// Link offset d_i (scene units).
+    pub d: f64,
+    /// Joint-angle offset, radians: θ_i = q_i + offset_i.
+    #[serde(default)]
+    pub offset: f64,
+}
+
+/// A robot file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Name used on the command line.
+    pub name: String,
+    /// Where the numbers come from.
+    #[serde(default)]
+    pub source: String,
+    /// Length unit of a, d, the tool and the skeleton (`mm`, `scene`).
+    pub unit: String,
+    /// DH rows, base to flange.
+    pub dh: Vec<DhRow>,
+    /// Joint limits [lo, hi], degrees.
+    pub limits_deg: Vec<[f64; 2]>,
+    /// Maximum joint speeds, degrees per second.
+    pub max_speed_deg_s: Vec<f64>,
+    /// Tool offset T_e^w from the flange: translation (units) and roll-pitch-yaw (degrees).
+    #[serde(default)]
+    pub tool_xyz: [f64; 3],
+    /// Tool rotation, extrinsic roll-pitch-yaw about x, y, z, degrees.
+    #[serde(default)]
+    pub tool_rpy_deg: [f64; 3],
+    /// Collision radius of each link, units.
+    pub link_radius: Vec<f64>,
+    /// Base pose in the world: translation.
+    #[serde(default)]
+    pub base_xyz: [f64; 3],
+}
+
+/// A serial chain ready for kinematics.
+#[derive(Debug, Clone)]
+pub struct SerialChain {
+    /// The file it came from.
+    pub file: RobotFile,
+    /// Base pose in the world.
+    pub base: Isometry3<f64>,
+    /// Flange → TCP.
+    pub tool: Isometry3<f64>,
+}
+
+/// Builds a pose from a translation and extrinsic roll-pitch-yaw angles (radians).
+pub fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]))
+}
+
+/// The DH transform of one row at DH angle θ.
+pub fn dh_transform(r: &DhRow, theta: f64) -> Isometry3<f64> {
+    let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta);
+    let rx = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r.alpha);
+    Isometry3::from_parts(Translation3::new(0.0, 0.0, r.d), rz) * Isometry3::from_parts(Translation3::new(r.a, 0.0, 0.0), rx)
+}
+
+impl SerialChain {
+    /// Loads and validates a robot file.
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read robot file: {e}")))?;
+        let file: RobotFile = parse_toml(path, &text)?;
+        let n = file.dh.len();
+        for (field, len) in [("limits_deg", file.limits_deg.len()), ("max_speed_deg_s", file.max_speed_deg_s.len()), ("link_radius", file.link_radius.len())] {
+            if len != n {
+                return Err(InputError::new(path, field, format!("has {len} entries for {n} joints")));
+            }
+        }
+        if let Some(i) = file.limits_deg.iter().position(|l| !(l[0] < l[1])) {
+            return Err(InputError::new(path, format!("limits_deg[{i}]"), "must be [lo, hi] with lo < hi"));
+        }
+        let rpy = file.tool_rpy_deg.map(f64::to_radians);
+        Ok(Self { base: pose(file.base_xyz, [0.0; 3]), tool: pose(file.tool_xyz, rpy), file })
+    }
+
+    /// Loads a robot by name from `experiments/robots/<name>.toml` (relative to `root`).
+    pub fn by_name(root: &Path, name: &str) -> Result<Self, InputError> {
+        let p = root.join("experiments/robots").join(format!("{name}.toml"));
+        if !p.exists() {
+            return Err(InputError::new(&p, "robot", format!("unknown robot `{name}` (no such file)")));
+        }
+        Self::load(&p)
+    }
+
+    /// Joints.
+    pub fn dof(&self) -> usize {
+        self.file.dh.len()
+    }
+
+    /// Joint limits in radians.
+    pub fn limits(&self) -> Vec<(f64, f64)> {
+        self.file.limits_deg.iter().map(|l| (l[0].to_radians(), l[1].to_radians())).collect()
+    }
+
+    /// Whether `q` (radians) lies within the limits (with a 1e-9 rad tolerance).
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        self.limits().iter().zip(q).all(|((lo, hi), v)| *v >= lo - 1e-9 && *v <= hi + 1e-9)
+    }
+
+    /// World poses of the base frame and every joint frame 1..n (n + 1 poses); `q` in radians.
+    pub fn frames(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let mut t = self.base;
+        let mut out = Vec::with_capacity(self.dof() + 1);
+        out.push(t);
+        for (r, qi) in self.file.dh.iter().zip(q) {
+            t *= dh_transform(r, qi + r.offset);
+            out.push(t);
+        }
+        out
+    }
+
+    /// World pose of the flange.
+    pub fn flange(&self, q: &[f64]) -> Isometry3<f64> {
+        *self.frames(q).last().expect("at least the base frame")
+    }
+
+    /// World pose of the TCP: flange · T_e^w.
+    pub fn tcp(&self, q: &[f64]) -> Isometry3<f64> {
+        self.flange(q) * self.tool
+    }
+
+    /// Collision skeleton: points along every link (both the d and the a segment of each DH
+    /// row) at spacing ≤ `spacing`, each with its link's radius.
+    pub fn skeleton(&self, q: &[f64], spacing: f64) -> Vec<(Vector3<f64>, f64)> {
+        let frames = self.frames(q);
+        let mut pts = Vec::new();
+        for (i, r) in self.file.dh.iter().enumerate() {
+            let f0 = frames[i];
+            let theta = q[i] + r.offset;
+            let mid = f0 * Isometry3::from_parts(Translation3::new(0.0, 0.0, r.d), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta));
+            let (p0, p1, p2) = (f0.translation.vector, mid.translation.vector, frames[i + 1].translation.vector);
+            for (a, b) in [(p0, p1), (p1, p2)] {
+                let len = (b - a).norm();
+                let n = (len / spacing).ceil().max(1.0) as usize;
+                for k in 0..=n {
+                    pts.push((a + (b - a) * (k as f64 / n as f64), self.file.link_radius[i]));
+                }
+            }
+        }
+        pts
+    }
+
+    /// The rotation part of a pose as a matrix, row by row (for printing).
+    pub fn rotation_rows(p: &Isometry3<f64>) -> [[f64; 3]; 3] {
+        let m: Rotation3<f64> = p.rotation.to_rotation_matrix();
+        let m = m.matrix();
+        [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]]
+    }
+}
