@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test smoothing-study maps render-maps fixtures clean
+.PHONY: all build test smoothing-study maps render-maps render-scenes bench-cd fixtures clean
 
 all: smoothing-study
 
@@ -32,6 +32,15 @@ fixtures:
 ## Regenerate the committed maps (deterministic; overwrites experiments/maps/).
 maps: build
 	$(BIN) maps generate --seed 2015 --experiment experiments/smoothing-study.toml
+
+## Draw the 3D scenes (each orchard location and each home composition) into results/scenes/.
+render-scenes: build
+	for t in 1 2 3 4 5 6; do $(BIN) scene render orchard --target location-$$t; done
+	for k in 1 2 3 4 5 6; do $(BIN) scene render home-$$k; done
+
+## CD calls per second, KD-tree against the naive scan.
+bench-cd: build
+	$(BIN) bench cd
 
 ## Draw every map with the arm at q_init and q_goal.
 render-maps: build

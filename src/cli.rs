@@ -92,11 +92,200 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Inspect a robot: forward and inverse kinematics.
+    Robot {
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+    /// Inspect a 3D scene.
+    Scene {
+        #[command(subcommand)]
+        command: SceneCommand,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
     /// Print the summary of a runs.parquet file.
     Summary {
         /// A runs.parquet written by `reachgrasp run`.
         runs: PathBuf,
     },
+}
+
+#[derive(Debug, Subcommand)]
+enum RobotCommand {
+    /// TCP pose for joint angles (degrees): position, then the rotation matrix row by row.
+    Fk {
+        /// `orchard-arm`, `up6`, or any experiments/robots/<name>.toml.
+        robot: String,
+        /// Joint angles, degrees.
+        #[arg(allow_negative_numbers = true, num_args = 1..)]
+        q: Vec<f64>,
+    },
+    /// Every IK solution within limits (degrees, one per line) for a TCP pose.
+    ///
+    /// The pose is x y z (robot units) and rx ry rz in degrees: extrinsic rotations about the
+    /// fixed x, then y, then z axes (roll-pitch-yaw, R = Rz(rz)·Ry(ry)·Rx(rx)).
+    Ik {
+        /// `orchard-arm`, `up6`, or any experiments/robots/<name>.toml.
+        robot: String,
+        /// x y z rx ry rz.
+        #[arg(allow_negative_numbers = true, num_args = 6)]
+        pose: Vec<f64>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum SceneCommand {
+    /// Write a PNG of the scene's cloud with the arm (three orthogonal views and one oblique).
+    Render {
+        /// A scene file (experiments/scenes/*.toml) or a scene name.
+        scene: String,
+        /// Arm configuration q1,...,q6 in degrees (default: the scene's q_init).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        config: Vec<f64>,
+        /// Draw only this target (e.g. `location-5`, `mug`); default: all of them.
+        #[arg(long)]
+        target: Option<String>,
+        /// Output PNG (default: results/scenes/<name>[-<target>].png).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchCommand {
+    /// CD calls per second on random configurations: KD-tree against the naive scan.
+    Cd {
+        /// Scene files or names (default: orchard and home-1).
+        scenes: Vec<String>,
+        /// Random configurations per checker.
+        #[arg(long, default_value_t = 20_000)]
+        configs: usize,
+        /// Configurations for the naive scan (it is slow).
+        #[arg(long, default_value_t = 500)]
+        naive_configs: usize,
+    },
+}
+
+fn scene_path(s: &str) -> PathBuf {
+    if s.ends_with(".toml") { PathBuf::from(s) } else { PathBuf::from("experiments/scenes").join(format!("{s}.toml")) }
+}
+
+fn cmd_robot(cmd: RobotCommand) -> anyhow::Result<()> {
+    match cmd {
+        RobotCommand::Fk { robot, q } => {
+            let chain = crate::robot::SerialChain::by_name(Path::new("."), &robot)?;
+            if q.len() != chain.dof() {
+                return Err(InputError::flag("q", format!("{robot} has {} joints, got {} angles", chain.dof(), q.len())).into());
+            }
+            let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
+            let t = chain.tcp(&qr);
+            let p = t.translation.vector;
+            println!("{:.6} {:.6} {:.6}", p.x, p.y, p.z);
+            for row in crate::robot::SerialChain::rotation_rows(&t) {
+                println!("{:.9} {:.9} {:.9}", row[0], row[1], row[2]);
+            }
+            if !chain.within_limits(&qr) {
+                eprintln!("note: the configuration is outside the joint limits");
+            }
+            Ok(())
+        }
+        RobotCommand::Ik { robot, pose } => {
+            let chain = crate::robot::SerialChain::by_name(Path::new("."), &robot)?;
+            let solver = crate::robot::ik::IkSolver::new(&chain).map_err(|e| InputError::flag("robot", e.to_string()))?;
+            let t = crate::robot::pose([pose[0], pose[1], pose[2]], [pose[3].to_radians(), pose[4].to_radians(), pose[5].to_radians()]);
+            let sols = solver.solve(&t);
+            for s in &sols {
+                println!("{}", s.iter().map(|v| format!("{:.6}", v.to_degrees())).collect::<Vec<_>>().join(" "));
+            }
+            eprintln!("{} solution(s) within limits", sols.len());
+            Ok(())
+        }
+    }
+}
+
+fn cmd_scene(cmd: SceneCommand) -> anyhow::Result<()> {
+    let SceneCommand::Render { scene, config, target, out } = cmd;
+    let path = scene_path(&scene);
+    let s = crate::world::scene::SceneFile::read(&path)?;
+    let chain = s.arm(Path::new("."), &path)?;
+    let q = if config.is_empty() { s.q_init_deg.clone() } else { config };
+    if q.len() != chain.dof() {
+        return Err(InputError::flag("--config", format!("needs {} joint angles, got {}", chain.dof(), q.len())).into());
+    }
+    let clouds = s.clouds();
+    let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
+    let mut arm: Vec<nalgebra::Vector3<f64>> = Vec::new();
+    let frames = chain.frames(&qr);
+    for (i, r) in chain.file.dh.iter().enumerate() {
+        arm.push(frames[i].translation.vector);
+        arm.push((frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d)).coords);
+    }
+    arm.push(frames[chain.dof()].translation.vector);
+    arm.push(chain.tcp(&qr).translation.vector);
+    let chosen: Vec<usize> = match &target {
+        None => (0..s.targets.len()).collect(),
+        Some(t) => vec![s.targets.iter().position(|x| &x.name == t).ok_or_else(|| InputError::flag("--target", format!("no target `{t}` in {}", path.display())))?],
+    };
+    let targets: Vec<[f64; 3]> = chosen.iter().flat_map(|&i| clouds.targets[i].iter().copied()).collect();
+    let stem = match &target {
+        Some(t) => format!("{}-{t}", s.name),
+        None => s.name.clone(),
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("results/scenes").join(format!("{stem}.png")));
+    if let Some(d) = out.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    let view = crate::plots::scene_render::SceneView {
+        title: format!("{}{} — {} obstacle points, arm at [{}] deg", s.name, target.as_ref().map(|t| format!(" / {t}")).unwrap_or_default(), clouds.obstacles.len(), q.iter().map(|v| format!("{v:.0}")).collect::<Vec<_>>().join(", ")),
+        obstacles: &clouds.obstacles,
+        targets: &targets,
+        arm,
+        lo: s.workspace_min,
+        hi: s.workspace_max,
+        unit: s.unit.clone(),
+    };
+    let tmp = out.with_extension("tmp.png");
+    match crate::plots::scene_render::render_scene(&view, &tmp) {
+        Ok(()) => std::fs::rename(&tmp, &out)?,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    }
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn cmd_bench(cmd: BenchCommand) -> anyhow::Result<()> {
+    use crate::collision::ValidityChecker;
+    use rand::{Rng, SeedableRng};
+    let BenchCommand::Cd { scenes, configs, naive_configs } = cmd;
+    let list = if scenes.is_empty() { vec!["orchard".to_string(), "home-1".to_string()] } else { scenes };
+    println!("{:<12} {:>9} {:>16} {:>16} {:>9}", "scene", "points", "KD-tree CD/s", "naive CD/s", "speed-up");
+    for name in list {
+        let path = scene_path(&name);
+        let s = crate::world::scene::SceneFile::read(&path)?;
+        let (kd, clouds) = s.checker(Path::new("."), &path, None)?;
+        let naive = crate::collision::cloud::NaiveCloudChecker::new(kd.arm.clone(), &clouds.obstacles);
+        let lims = kd.arm.chain.limits();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let qs: Vec<Vec<f64>> = (0..configs).map(|_| lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect()).collect();
+        let t0 = std::time::Instant::now();
+        let valid_kd = qs.iter().filter(|q| kd.is_valid(q)).count();
+        let kd_rate = configs as f64 / t0.elapsed().as_secs_f64();
+        let n = naive_configs.min(configs);
+        let t1 = std::time::Instant::now();
+        let valid_naive = qs[..n].iter().filter(|q| naive.is_valid(q)).count();
+        let naive_rate = n as f64 / t1.elapsed().as_secs_f64();
+        let agree = qs[..n].iter().filter(|q| kd.is_valid(q) == naive.is_valid(q)).count();
+        println!("{:<12} {:>9} {:>16.0} {:>16.0} {:>8.0}x", s.name, clouds.obstacles.len(), kd_rate, naive_rate, kd_rate / naive_rate);
+        println!("{:<12} valid {valid_kd}/{configs} (KD), {valid_naive}/{n} (naive); verdicts agree on {agree}/{n}", "");
+    }
+    Ok(())
 }
 
 /// Factor coding on the command line.
@@ -197,6 +386,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Analyze { study, data, out } => cmd_analyze(&study, data, out),
+        Command::Robot { command } => cmd_robot(command),
+        Command::Scene { command } => cmd_scene(command),
+        Command::Bench { command } => cmd_bench(command),
         Command::Summary { runs } => {
             let rows = read_runs(&runs)?;
             print!("{}", runner::summary::render(&rows));

@@ -5,6 +5,7 @@
 //!
 //! Planners and smoothers see only these types, never bitmaps or point clouds (OMPL's seam).
 
+pub mod cloud;
 pub mod planar;
 
 use std::cell::Cell;

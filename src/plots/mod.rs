@@ -4,3 +4,4 @@
 pub mod charts;
 pub mod figures;
 pub mod map_render;
+pub mod scene_render;

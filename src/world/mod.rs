@@ -7,6 +7,7 @@ pub mod bitmap;
 pub mod generate;
 pub mod map_file;
 pub mod planar_arm;
+pub mod scene;
 
 pub use bitmap::OccupancyMap;
 pub use map_file::{DensityLevel, MapFile};

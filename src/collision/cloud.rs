@@ -1,0 +1,186 @@
+//! Validity of a serial arm in a point-cloud scene (thesis §3.3.1): inside joint limits and
+//! the workspace, every skeleton point farther than d_min + its link radius from the nearest
+//! obstacle point (kiddo KD-tree, built once per scene), and no two non-adjacent links closer
+//! than the sum of their radii. [`NaiveCloudChecker`] answers the same question with an
+//! O(n_p) scan; tests require identical verdicts.
+
+use kiddo::immutable::float::kdtree::ImmutableKdTree;
+use kiddo::SquaredEuclidean;
+use nalgebra::Vector3;
+
+use super::ValidityChecker;
+use crate::robot::SerialChain;
+
+/// Closest distance between segments p1–q1 and p2–q2 (Ericson, Real-Time Collision Detection
+/// §5.1.9). Written out because parry3d's segment query works on its own vector types.
+pub fn segment_distance(p1: Vector3<f64>, q1: Vector3<f64>, p2: Vector3<f64>, q2: Vector3<f64>) -> f64 {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.dot(&d1), d2.dot(&d2), d2.dot(&r));
+    let eps = 1e-12;
+    let (s, t);
+    if a <= eps && e <= eps {
+        return r.norm();
+    }
+    if a <= eps {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(&r);
+        if e <= eps {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > eps { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
+}
+
+/// What both checkers share: the arm, clearance and workspace.
+#[derive(Debug, Clone)]
+pub struct ArmInScene {
+    /// The arm (base placed in the scene).
+    pub chain: SerialChain,
+    /// d_min.
+    pub d_min: f64,
+    /// Skeleton spacing (derived from d_min).
+    pub spacing: f64,
+    /// Workspace min corner.
+    pub lo: [f64; 3],
+    /// Workspace max corner.
+    pub hi: [f64; 3],
+}
+
+impl ArmInScene {
+    /// Skeleton points (with radii) for `q_deg`, or `None` when the configuration violates the
+    /// joint limits, the workspace or self-collision.
+    fn skeleton_if_plausible(&self, q_deg: &[f64]) -> Option<Vec<(Vector3<f64>, f64)>> {
+        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
+        if !self.chain.within_limits(&q) {
+            return None;
+        }
+        let frames = self.chain.frames(&q);
+        // Link segments (d then a part of each row), dropping zero-length ones.
+        let mut segs: Vec<(Vector3<f64>, Vector3<f64>, f64)> = Vec::new();
+        for (i, r) in self.chain.file.dh.iter().enumerate() {
+            let mid = frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d);
+            let (a, b, c) = (frames[i].translation.vector, mid.coords, frames[i + 1].translation.vector);
+            for (s, e) in [(a, b), (b, c)] {
+                if (e - s).norm() > 1e-9 {
+                    segs.push((s, e, self.chain.file.link_radius[i]));
+                }
+            }
+        }
+        // Consecutive segments share a joint and the next pair shares a short offset link;
+        // pairs three or more apart must keep their radii apart.
+        for i in 0..segs.len() {
+            for j in i + 3..segs.len() {
+                if segment_distance(segs[i].0, segs[i].1, segs[j].0, segs[j].1) <= segs[i].2 + segs[j].2 {
+                    return None;
+                }
+            }
+        }
+        let pts = self.chain.skeleton(&q, self.spacing);
+        let inside = |p: &Vector3<f64>| (0..3).all(|k| p[k] >= self.lo[k] - 1e-9 && p[k] <= self.hi[k] + 1e-9);
+        pts.iter().all(|(p, _)| inside(p)).then_some(pts)
+    }
+}
+
+/// The KD-tree checker used by the planners.
+pub struct CloudChecker {
+    /// Arm and limits.
+    pub arm: ArmInScene,
+    tree: ImmutableKdTree<f64, u64, 3, 32>,
+    n_points: usize,
+}
+
+impl CloudChecker {
+    /// Builds the KD-tree over `points` once.
+    pub fn new(arm: ArmInScene, points: &[[f64; 3]]) -> Self {
+        Self { arm, tree: ImmutableKdTree::new_from_slice(points), n_points: points.len() }
+    }
+
+    /// Points in the cloud.
+    pub fn len(&self) -> usize {
+        self.n_points
+    }
+
+    /// Whether the cloud is empty.
+    pub fn is_empty(&self) -> bool {
+        self.n_points == 0
+    }
+}
+
+impl ValidityChecker for CloudChecker {
+    fn dim(&self) -> usize {
+        self.arm.chain.dof()
+    }
+
+    fn is_valid(&self, q: &[f64]) -> bool {
+        let Some(pts) = self.arm.skeleton_if_plausible(q) else { return false };
+        if self.n_points == 0 {
+            return true;
+        }
+        // A bounded search ("any point within d_min + r?") prunes far more than a full
+        // nearest-neighbour query: about 8x faster on the orchard cloud.
+        let one = std::num::NonZero::new(1).expect("1 is not zero");
+        pts.iter().all(|(p, r)| {
+            let lim = self.arm.d_min + r;
+            self.tree.nearest_n_within::<SquaredEuclidean>(&[p.x, p.y, p.z], lim * lim, one, false).is_empty()
+        })
+    }
+}
+
+/// The O(n_p) reference checker.
+pub struct NaiveCloudChecker {
+    /// Arm and limits.
+    pub arm: ArmInScene,
+    points: Vec<[f64; 3]>,
+}
+
+impl NaiveCloudChecker {
+    /// Keeps a copy of the cloud.
+    pub fn new(arm: ArmInScene, points: &[[f64; 3]]) -> Self {
+        Self { arm, points: points.to_vec() }
+    }
+}
+
+impl ValidityChecker for NaiveCloudChecker {
+    fn dim(&self) -> usize {
+        self.arm.chain.dof()
+    }
+
+    fn is_valid(&self, q: &[f64]) -> bool {
+        let Some(pts) = self.arm.skeleton_if_plausible(q) else { return false };
+        pts.iter().all(|(p, r)| {
+            let lim = self.arm.d_min + r;
+            self.points.iter().all(|o| (o[0] - p.x).powi(2) + (o[1] - p.y).powi(2) + (o[2] - p.z).powi(2) > lim * lim)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_distance_cases() {
+        let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        assert!((segment_distance(v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 1.0), v(1.0, 1.0, 1.0)) - 2f64.sqrt()).abs() < 1e-12);
+        assert!(segment_distance(v(0.0, 0.0, 0.0), v(2.0, 2.0, 0.0), v(0.0, 2.0, 0.0), v(2.0, 0.0, 0.0)) < 1e-12);
+        assert!((segment_distance(v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(3.0, 0.0, 0.0), v(4.0, 0.0, 0.0)) - 2.0).abs() < 1e-12);
+        assert!((segment_distance(v(0.0, 0.0, 0.0), v(0.0, 0.0, 0.0), v(-1.0, 1.0, 0.0), v(1.0, 1.0, 0.0)) - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,86 @@
+//! Draws a point-cloud scene with the arm at a configuration in three orthogonal views (top,
+//! front, side) and one oblique view, so a person can check a scene file.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use plotters::prelude::*;
+
+use super::charts::ensure_font;
+
+/// What to draw.
+pub struct SceneView<'a> {
+    /// Caption.
+    pub title: String,
+    /// Obstacle points.
+    pub obstacles: &'a [[f64; 3]],
+    /// Target points.
+    pub targets: &'a [[f64; 3]],
+    /// Arm polyline (base → joints → TCP).
+    pub arm: Vec<Vector3<f64>>,
+    /// Workspace corners.
+    pub lo: [f64; 3],
+    /// Workspace corners.
+    pub hi: [f64; 3],
+    /// Length unit for axis titles.
+    pub unit: String,
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("drawing failed: {e:?}")
+}
+
+/// Writes the four-view PNG.
+pub fn render_scene(v: &SceneView, out: &Path) -> anyhow::Result<()> {
+    ensure_font();
+    let root = BitMapBackend::new(out, (1600, 1400)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(&v.title, ("sans-serif", 30)).map_err(err)?;
+    let panels = root.split_evenly((2, 2));
+    // Oblique projection: yaw 35° about z, then pitch 25° towards the viewer.
+    let (yaw, pitch) = (35f64.to_radians(), 25f64.to_radians());
+    let oblique = move |p: &Vector3<f64>| {
+        let x = p.x * yaw.cos() - p.y * yaw.sin();
+        let y = p.x * yaw.sin() + p.y * yaw.cos();
+        (x, p.z * pitch.cos() + y * pitch.sin())
+    };
+    let corners: Vec<Vector3<f64>> = (0..8).map(|i| Vector3::new(if i & 1 == 0 { v.lo[0] } else { v.hi[0] }, if i & 2 == 0 { v.lo[1] } else { v.hi[1] }, if i & 4 == 0 { v.lo[2] } else { v.hi[2] })).collect();
+    type Proj = Box<dyn Fn(&Vector3<f64>) -> (f64, f64)>;
+    let views: [(&str, &str, &str, Proj); 4] = [
+        ("top view (x-y)", "x", "y", Box::new(|p: &Vector3<f64>| (p.x, p.y))),
+        ("front view (x-z)", "x", "z", Box::new(|p: &Vector3<f64>| (p.x, p.z))),
+        ("side view (y-z)", "y", "z", Box::new(|p: &Vector3<f64>| (p.y, p.z))),
+        ("oblique view", "", "", Box::new(oblique)),
+    ];
+    let step = (v.obstacles.len() / 40_000).max(1);
+    for (panel, (name, xl, yl, proj)) in panels.iter().zip(views.iter()) {
+        let pts: Vec<(f64, f64)> = corners.iter().map(|c| proj(c)).collect();
+        let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
+        // Equal aspect: widen the narrower range.
+        let (w, h) = (x1 - x0, y1 - y0);
+        if w > h {
+            let d = (w - h) / 2.0;
+            y0 -= d;
+            y1 += d;
+        } else {
+            let d = (h - w) / 2.0;
+            x0 -= d;
+            x1 += d;
+        }
+        let mut chart = ChartBuilder::on(panel).caption(*name, ("sans-serif", 22)).margin(12).x_label_area_size(40).y_label_area_size(55).build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.label_style(("sans-serif", 14)).light_line_style(WHITE);
+        if !xl.is_empty() {
+            mesh.x_desc(format!("{xl} [{}]", v.unit)).y_desc(format!("{yl} [{}]", v.unit));
+        } else {
+            mesh.disable_x_axis().disable_y_axis();
+        }
+        mesh.draw().map_err(err)?;
+        chart.draw_series(v.obstacles.iter().step_by(step).map(|p| Pixel::new(proj(&Vector3::from(*p)), RGBColor(40, 110, 40).mix(0.6)))).map_err(err)?;
+        chart.draw_series(v.targets.iter().map(|p| Circle::new(proj(&Vector3::from(*p)), 2, RED.filled()))).map_err(err)?;
+        chart.draw_series(std::iter::once(PathElement::new(v.arm.iter().map(|p| proj(p)).collect::<Vec<_>>(), BLUE.stroke_width(5)))).map_err(err)?;
+        chart.draw_series(v.arm.iter().map(|p| Circle::new(proj(p), 5, BLACK.filled()))).map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

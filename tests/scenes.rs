@@ -1,0 +1,174 @@
+//! 3D scenes: point clouds, the KD-tree checker against the naive scan, the orchard's six
+//! apple locations and the home compositions.
+
+use std::path::Path;
+use std::process::Command;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use reachgrasp::collision::cloud::{CloudChecker, NaiveCloudChecker};
+use reachgrasp::collision::ValidityChecker;
+use reachgrasp::robot::ik::IkSolver;
+use reachgrasp::world::scene::SceneFile;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scene(name: &str) -> (SceneFile, std::path::PathBuf) {
+    let p = root().join("experiments/scenes").join(format!("{name}.toml"));
+    (SceneFile::read(&p).unwrap(), p)
+}
+
+#[test]
+fn kdtree_checker_agrees_with_the_naive_scan() {
+    for (name, stride) in [("orchard", 15), ("home-3", 4)] {
+        let (s, p) = scene(name);
+        let (full, clouds) = s.checker(root(), &p, None).unwrap();
+        // A thinned cloud keeps the O(n_p) scan fast enough for thousands of configurations.
+        let pts: Vec<[f64; 3]> = clouds.obstacles.iter().step_by(stride).copied().collect();
+        let kd = CloudChecker::new(full.arm.clone(), &pts);
+        let naive = NaiveCloudChecker::new(full.arm.clone(), &pts);
+        let lims = kd.arm.chain.limits();
+        let mut rng = Pcg64::seed_from_u64(11);
+        let (mut valid, n) = (0, 3000);
+        for _ in 0..n {
+            let q: Vec<f64> = lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect();
+            let (a, b) = (kd.is_valid(&q), naive.is_valid(&q));
+            assert_eq!(a, b, "{name}: verdicts differ at {q:?}");
+            valid += a as usize;
+        }
+        assert!(valid > n / 10 && valid < n * 9 / 10, "{name}: a mix of verdicts ({valid}/{n} valid)");
+    }
+}
+
+#[test]
+fn clouds_are_deterministic_and_targets_kept_apart() {
+    let (s, p) = scene("orchard");
+    let (a, b) = (s.clouds(), s.clouds());
+    assert_eq!(a.obstacles, b.obstacles);
+    assert!(a.obstacles.len() > 20_000, "four trees make a dense cloud ({})", a.obstacles.len());
+    assert_eq!(a.targets.len(), 6);
+    for (t, pts) in s.targets.iter().zip(&a.targets) {
+        let c = t.center();
+        assert!(pts.iter().all(|q| ((Vector3::from(*q) - c).norm() - 4.0).abs() < 1e-9), "apple points lie on r = 4");
+        assert!(a.obstacles.iter().all(|q| (Vector3::from(*q) - c).norm() > t.clearance), "no foliage inside the pocket");
+    }
+    // Planning against the target too: the apple's own points become obstacles.
+    let (with, _) = s.checker(root(), &p, Some(0)).unwrap();
+    let (without, _) = s.checker(root(), &p, None).unwrap();
+    assert_eq!(with.len(), without.len() + a.targets[0].len());
+    // Workspace 300 × 300 × 200 and trees of 88 × 108 × 180.
+    assert_eq!((s.workspace_max, s.workspace_min), ([300.0, 300.0, 200.0], [0.0; 3]));
+    for o in &s.obstacles {
+        match o {
+            reachgrasp::world::scene::Shape::Tree { size, .. } => assert_eq!(*size, [88.0, 108.0, 180.0]),
+            other => panic!("unexpected obstacle {other:?}"),
+        }
+    }
+}
+
+/// Collision-free IK solutions for TCP poses at the target's centre, approaching along
+/// `dirs` Fibonacci directions with `rolls` rolls each.
+fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usize) -> usize {
+    let (chk, _) = s.checker(root(), p, None).unwrap();
+    let ik = IkSolver::new(&chk.arm.chain).unwrap();
+    let c = s.targets[target].center();
+    let mut ok = 0;
+    for i in 0..dirs {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / dirs as f64;
+        let r = (1.0 - z * z).sqrt();
+        let th = 2.399_963_229_728_653 * i as f64;
+        let dir = Vector3::new(r * th.cos(), r * th.sin(), z);
+        for k in 0..rolls {
+            let rot = UnitQuaternion::rotation_between(&Vector3::z(), &dir).unwrap_or_else(UnitQuaternion::identity) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::PI / rolls as f64);
+            for sol in ik.solve(&Isometry3::from_parts(Translation3::from(c), rot)) {
+                let deg: Vec<f64> = sol.iter().map(|v| v.to_degrees()).collect();
+                ok += chk.is_valid(&deg) as usize;
+            }
+        }
+    }
+    ok
+}
+
+#[test]
+fn every_apple_location_admits_collision_free_grasps_and_difficult_ones_are_deep() {
+    let (s, p) = scene("orchard");
+    let clouds = s.clouds();
+    let depth = |i: usize| clouds.obstacles.iter().filter(|q| (Vector3::from(**q) - s.targets[i].center()).norm() < 25.0).count();
+    let levels: Vec<&str> = s.targets.iter().map(|t| t.level.as_str()).collect();
+    assert_eq!(levels, ["simple", "simple", "moderate", "moderate", "difficult", "difficult"]);
+    for i in 0..6 {
+        let n = valid_grasps(&s, &p, i, 150, 2);
+        assert!(n > 0, "location {} has no collision-free grasp", i + 1);
+    }
+    let simple = depth(0).max(depth(1));
+    for i in [4, 5] {
+        assert!(depth(i) > 3 * simple, "location {} is deep in foliage ({} vs {simple} points within 25)", i + 1, depth(i));
+    }
+    let (chk, _) = s.checker(root(), &p, None).unwrap();
+    assert!(chk.is_valid(&s.q_init_deg), "the initial configuration is collision-free");
+}
+
+#[test]
+fn six_home_compositions_with_mug_and_pan_at_one_pose() {
+    for k in 1..=6 {
+        let (s, p) = scene(&format!("home-{k}"));
+        assert_eq!(s.robot, "up6");
+        let names: Vec<&str> = s.targets.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, ["mug", "pan"]);
+        let (m, pan) = (s.targets[0].center(), s.targets[1].center());
+        assert!((m.xy() - pan.xy()).norm() < 1e-9, "home-{k}: mug and pan share the pose");
+        if k == 1 {
+            assert_eq!(s.obstacles.len(), 1, "composition 1 has only the table");
+        } else {
+            assert!(s.obstacles.len() > 1, "home-{k} has cubes");
+        }
+        let (chk, _) = s.checker(root(), &p, None).unwrap();
+        assert!(chk.is_valid(&s.q_init_deg), "home-{k}: q_init valid");
+        for t in 0..2 {
+            assert!(valid_grasps(&s, &p, t, 60, 2) > 0, "home-{k}: target {t} reachable");
+        }
+    }
+}
+
+#[test]
+fn robot_cli_prints_fk_and_every_ik_solution() {
+    let bin = env!("CARGO_BIN_EXE_reachgrasp");
+    let o = Command::new(bin).current_dir(root()).args(["robot", "fk", "up6", "0", "0", "0", "0", "0", "0"]).output().unwrap();
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    let first: Vec<f64> = out.lines().next().unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect();
+    assert!((first[0] - 1035.0).abs() < 1e-6 && first[1].abs() < 1e-6 && (first[2] - 1150.0).abs() < 1e-6, "flange 885 + 150 mm tool: {out}");
+    assert_eq!(out.lines().count(), 4);
+    // A reachable pose: FK of a known configuration, given as x y z and roll-pitch-yaw.
+    let chain = reachgrasp::robot::SerialChain::by_name(root(), "orchard-arm").unwrap();
+    let target = chain.tcp(&[0.3, -0.6, 0.4, 0.2, 0.9, -0.5]);
+    let (rx, ry, rz) = target.rotation.euler_angles();
+    let p = target.translation.vector;
+    let args: Vec<String> = [p.x, p.y, p.z, rx.to_degrees(), ry.to_degrees(), rz.to_degrees()].iter().map(|v| format!("{v:.9}")).collect();
+    let o = Command::new(bin).current_dir(root()).args(["robot", "ik", "orchard-arm"]).args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines: Vec<String> = String::from_utf8_lossy(&o.stdout).lines().map(str::to_string).collect();
+    assert_eq!(lines.len(), 8, "a generic pose of the orchard arm has 8 solutions: {lines:?}");
+    for l in lines {
+        let q: Vec<f64> = l.split_whitespace().map(|v| v.parse::<f64>().unwrap().to_radians()).collect();
+        let t = chain.tcp(&q);
+        assert!((t.translation.vector - target.translation.vector).norm() < 1e-3 && t.rotation.angle_to(&target.rotation) < 1e-5, "{l}");
+    }
+    let o = Command::new(bin).current_dir(root()).args(["robot", "fk", "nosuch", "0"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn scene_render_writes_a_four_view_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["scene", "render", "orchard", "--out", out.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&out).unwrap().to_rgb8();
+    let green = img.pixels().filter(|p| p.0[1] > p.0[0] + 30 && p.0[1] > p.0[2] + 30).count();
+    let blue = img.pixels().filter(|p| p.0[2] > 200 && p.0[0] < 60 && p.0[1] < 60).count();
+    assert!(green > 5000 && blue > 200, "foliage {green}, arm {blue}");
+}
