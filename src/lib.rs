@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod cli;
 pub mod collision;
 pub mod error;
+pub mod grasp;
 pub mod metrics;
 pub mod planner;
 pub mod plots;
