@@ -107,6 +107,14 @@ enum Command {
         #[command(subcommand)]
         command: BenchCommand,
     },
+    /// Learn an object's grasp knowledge: graspability map → regions → mixtures, plus WGRs.
+    Learn {
+        /// `apple`, `mug`, `pan` (experiments/objects/<name>.toml).
+        object: String,
+        /// Rebuild even when the cached model's inputs are unchanged.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the summary of a runs.parquet file.
     Summary {
         /// A runs.parquet written by `reachgrasp run`.
@@ -168,6 +176,44 @@ enum BenchCommand {
         #[arg(long, default_value_t = 500)]
         naive_configs: usize,
     },
+}
+
+fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
+    use crate::grasp::learn::{self, GraspModel, LearnSettings, MapRow};
+    let obj = crate::grasp::object::GraspObject::load(Path::new("."), name)?;
+    let settings = LearnSettings::default();
+    let key = format!("{:016x}", crate::runner::seed::fnv1a(format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(&settings)?, env!("CARGO_PKG_VERSION"), learn::ALGORITHM_REVISION).as_bytes()));
+    let model_path = PathBuf::from("results/grasp-models").join(format!("{name}.json"));
+    let map_path = PathBuf::from("results/grasp-maps").join(format!("{name}.parquet"));
+    let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let started = std::time::Instant::now();
+    let model = match cached {
+        Some(m) if m.input_key == key && !force && map_path.exists() => {
+            println!("{name}: inputs unchanged, using {}", model_path.display());
+            m
+        }
+        _ => {
+            let map = learn::graspability_map(&obj);
+            let meta = std::collections::BTreeMap::from([("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()), ("reachgrasp.object".to_string(), obj.source.clone())]);
+            store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
+            let m = learn::learn(&obj, &map, &settings, key);
+            let json = serde_json::to_string_pretty(&m)?;
+            store::write_atomically(&model_path, |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
+            m
+        }
+    };
+    let comps: Vec<usize> = model.regions.iter().map(|r| r.gmm.weights.len()).collect();
+    println!(
+        "{name}: map {} poses, {} successful ({:.1} %); {} grasp regions; GMM components per region {}; {} WGRs ({:.1} s)",
+        model.map_size,
+        model.map_successes,
+        100.0 * model.map_successes as f64 / model.map_size.max(1) as f64,
+        model.regions.len(),
+        if comps.is_empty() { "-".to_string() } else { format!("{}–{}", comps.iter().min().unwrap_or(&0), comps.iter().max().unwrap_or(&0)) },
+        model.wgrs.len(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 fn scene_path(s: &str) -> PathBuf {
@@ -387,6 +433,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Analyze { study, data, out } => cmd_analyze(&study, data, out),
         Command::Robot { command } => cmd_robot(command),
+        Command::Learn { object, force } => cmd_learn(&object, force),
         Command::Scene { command } => cmd_scene(command),
         Command::Bench { command } => cmd_bench(command),
         Command::Summary { runs } => {

@@ -4,4 +4,7 @@
 //! hierarchical fit-and-split decomposition that turns successful grasps into regions.
 
 pub mod gmm;
+pub mod learn;
 pub mod mvbb;
+pub mod object;
+pub mod quality;

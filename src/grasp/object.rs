@@ -1,0 +1,209 @@
+//! Target objects as parry3d shapes (compounds of primitives) with a centre of mass, the
+//! two-finger parallel gripper, and surface point clouds with normals (thesis §2.6.2,
+//! Appendix III). Dimensions live in `experiments/objects/` and `experiments/grippers/`.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::query::{Ray, RayCast};
+use parry3d_f64::shape::{Ball, Compound, Cuboid, Cylinder, Shape, SharedShape};
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+use crate::world::map_file::parse_toml;
+
+/// One primitive of an object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Part {
+    /// A ball.
+    Sphere {
+        /// Centre.
+        center: [f64; 3],
+        /// Radius.
+        radius: f64,
+    },
+    /// An axis-aligned box.
+    Cuboid {
+        /// Centre.
+        center: [f64; 3],
+        /// Half edge lengths.
+        half_extents: [f64; 3],
+    },
+    /// A solid cylinder along z.
+    Cylinder {
+        /// Centre.
+        center: [f64; 3],
+        /// Radius.
+        radius: f64,
+        /// Half height.
+        half_height: f64,
+    },
+    /// An open-topped cylindrical vessel along z: a floor disc and a wall of 36 staves.
+    Tube {
+        /// Centre of the floor's underside.
+        base: [f64; 3],
+        /// Outer radius.
+        outer_radius: f64,
+        /// Inner radius.
+        inner_radius: f64,
+        /// Height.
+        height: f64,
+        /// Floor thickness.
+        floor: f64,
+    },
+}
+
+/// The gripper file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gripper {
+    /// Name.
+    pub name: String,
+    /// Length unit.
+    pub unit: String,
+    /// Pad width (TCP y).
+    pub finger_width: f64,
+    /// Pad length (TCP z, the approach axis).
+    pub finger_length: f64,
+    /// Finger thickness (TCP x, the closing axis).
+    pub finger_thickness: f64,
+    /// Distance between the open pads.
+    pub max_opening: f64,
+    /// Palm depth behind the pads.
+    pub palm_depth: f64,
+}
+
+/// The object file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectFile {
+    /// Name.
+    pub name: String,
+    /// Length unit.
+    pub unit: String,
+    /// Gripper (`experiments/grippers/<name>.toml`).
+    pub gripper: String,
+    /// Friction coefficient μ (friction angle atan μ).
+    pub friction: f64,
+    /// Parts.
+    pub parts: Vec<Part>,
+    /// Graspability map: spacing of TCP positions.
+    pub map_spacing: f64,
+    /// Graspability map: margin around the object's box.
+    pub map_margin: f64,
+    /// Graspability map: approach directions.
+    pub map_directions: usize,
+    /// Graspability map: rolls in [0, π).
+    pub map_rolls: usize,
+}
+
+/// An object ready for queries.
+#[derive(Clone)]
+pub struct GraspObject {
+    /// The file.
+    pub file: ObjectFile,
+    /// Its gripper.
+    pub gripper: Gripper,
+    /// The shape (object frame).
+    pub shape: Arc<Compound>,
+    /// Centre of mass (uniform density).
+    pub com: Vector3<f64>,
+    /// Source texts (for cache keys).
+    pub source: String,
+}
+
+fn at(c: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::translation(c[0], c[1], c[2])
+}
+
+/// Parts as (pose, shape) pairs; cylinders are turned from parry's y axis to z.
+fn shapes(parts: &[Part]) -> Vec<(Isometry3<f64>, SharedShape)> {
+    let to_z = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+    let mut out = Vec::new();
+    for p in parts {
+        match p {
+            Part::Sphere { center, radius } => out.push((at(*center), SharedShape::new(Ball::new(*radius)))),
+            Part::Cuboid { center, half_extents } => out.push((at(*center), SharedShape::new(Cuboid::new(Vector3::from(*half_extents))))),
+            Part::Cylinder { center, radius, half_height } => out.push((Isometry3::from_parts(Translation3::from(Vector3::from(*center)), to_z), SharedShape::new(Cylinder::new(*half_height, *radius)))),
+            Part::Tube { base, outer_radius, inner_radius, height, floor } => {
+                let b = Vector3::from(*base);
+                out.push((Isometry3::from_parts(Translation3::from(b + Vector3::z() * (floor / 2.0)), to_z), SharedShape::new(Cylinder::new(floor / 2.0, *outer_radius))));
+                let n = 36;
+                let r = (outer_radius + inner_radius) / 2.0;
+                let t = (outer_radius - inner_radius) / 2.0;
+                let w = std::f64::consts::PI * outer_radius / n as f64 * 1.05;
+                for i in 0..n {
+                    let a = std::f64::consts::TAU * i as f64 / n as f64;
+                    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a);
+                    let c = b + Vector3::new(r * a.cos(), r * a.sin(), height / 2.0);
+                    out.push((Isometry3::from_parts(Translation3::from(c), rot), SharedShape::new(Cuboid::new(Vector3::new(t, w, height / 2.0)))));
+                }
+            }
+        }
+    }
+    out
+}
+
+impl GraspObject {
+    /// Loads `experiments/objects/<name>.toml` and its gripper (paths relative to `root`).
+    pub fn load(root: &Path, name: &str) -> Result<Self, InputError> {
+        let path = root.join("experiments/objects").join(format!("{name}.toml"));
+        if !path.exists() {
+            return Err(InputError::new(&path, "object", format!("unknown object `{name}` (known: apple, mug, pan)")));
+        }
+        let text = std::fs::read_to_string(&path).map_err(|e| InputError::new(&path, "file", e.to_string()))?;
+        let file: ObjectFile = parse_toml(&path, &text)?;
+        if file.parts.is_empty() {
+            return Err(InputError::new(&path, "parts", "needs at least one part"));
+        }
+        if !(file.friction > 0.0) {
+            return Err(InputError::new(&path, "friction", "must be positive"));
+        }
+        let gpath = root.join("experiments/grippers").join(format!("{}.toml", file.gripper));
+        let gtext = std::fs::read_to_string(&gpath).map_err(|e| InputError::new(&path, "gripper", format!("{}: {e}", gpath.display())))?;
+        let gripper: Gripper = parse_toml(&gpath, &gtext)?;
+        let shape = Compound::new(shapes(&file.parts));
+        let com = shape.mass_properties(1.0).local_com.coords;
+        Ok(Self { file, gripper, shape: Arc::new(shape), com, source: format!("{text}\n{gtext}") })
+    }
+
+    /// Local bounding box of the object: (min, max).
+    pub fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let a = self.shape.local_aabb();
+        (a.mins.coords, a.maxs.coords)
+    }
+
+    /// Surface points with outward normals, by casting parallel ray bundles from 26 directions
+    /// at spacing `res` (the outside surface a depth sensor would see).
+    pub fn surface_cloud(&self, res: f64) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let (lo, hi) = self.aabb();
+        let c = (lo + hi) / 2.0;
+        let r = (hi - lo).norm() / 2.0 + res;
+        let mut out = Vec::new();
+        let id = Isometry3::identity();
+        for dx in -1i32..=1 {
+            for dy in -1i32..=1 {
+                for dz in -1i32..=1 {
+                    if dx == 0 && dy == 0 && dz == 0 {
+                        continue;
+                    }
+                    let d = -Vector3::new(dx as f64, dy as f64, dz as f64).normalize();
+                    let helper = if d.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+                    let (u, v) = (d.cross(&helper).normalize(), d.cross(&d.cross(&helper).normalize()));
+                    let n = (2.0 * r / res).ceil() as i32;
+                    for i in -n / 2..=n / 2 {
+                        for j in -n / 2..=n / 2 {
+                            let o = c - d * (2.0 * r) + u * (i as f64 * res) + v * (j as f64 * res);
+                            if let Some(hit) = self.shape.cast_ray_and_get_normal(&id, &Ray::new(Point3::from(o), d), 4.0 * r, true) {
+                                out.push((o + d * hit.time_of_impact, hit.normal));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}

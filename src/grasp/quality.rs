@@ -1,0 +1,128 @@
+//! Grasp quality of a TCP pose relative to the object (thesis §2.6.2, Figs 15–16): close the
+//! two fingers along the closing axis by ray casting, reject penetration or an empty grasp,
+//! then grade force closure (contact angles against the friction angle atan μ, soft contacts)
+//! and stability (distance from the centre of mass to the grasp line, normalised by the
+//! finger width).
+//!
+//! The thesis does not publish its grade. Ours (reference/algorithms.md):
+//! G = 0 for an invalid pose or max(α1, α2) ≥ φ; otherwise
+//! G = w·(1 − max(α1, α2)/φ) + (1 − w)·(1 − min(SD / SD_max, 1)), w = 0.5, with SD_max the
+//! larger of the finger width and half the object's longest box edge (so a pan, wider than
+//! any opening, can still be held by its rim). The reported stability is SD / finger width.
+//! A grasp succeeds when G ≥ 0.7 (thesis §4.4).
+//!
+//! TCP frame: x is the closing axis (the fingers sit at ±x), z the approach direction, the TCP
+//! at the centre of the open pads.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::query::{intersection_test, Ray, RayCast};
+use parry3d_f64::shape::Cuboid;
+use serde::{Deserialize, Serialize};
+
+use super::object::GraspObject;
+
+/// The grade threshold of a successful grasp (thesis §4.4).
+pub const SUCCESS_GRADE: f64 = 0.7;
+/// Weight of the force-closure term.
+pub const FC_WEIGHT: f64 = 0.5;
+
+/// Why a pose scored what it scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspVerdict {
+    /// Force closure; graded.
+    Graded,
+    /// The open gripper intersects the object.
+    Penetration,
+    /// A finger closes on nothing.
+    Empty,
+    /// Contact angles exceed the friction angle.
+    NoForceClosure,
+}
+
+/// The evaluation of one pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GraspQuality {
+    /// Grade in [0, 1].
+    pub grade: f64,
+    /// Verdict.
+    pub verdict: GraspVerdict,
+    /// Larger contact angle, radians (0 when not graded).
+    pub max_contact_angle: f64,
+    /// Stability distance normalised by the finger width (0 when not graded).
+    pub stability: f64,
+}
+
+impl GraspQuality {
+    fn zero(verdict: GraspVerdict) -> Self {
+        Self { grade: 0.0, verdict, max_contact_angle: 0.0, stability: 0.0 }
+    }
+
+    /// Whether the grade reaches the success threshold.
+    pub fn success(&self) -> bool {
+        self.grade >= SUCCESS_GRADE
+    }
+}
+
+/// Evaluates the TCP pose `tcp` given in the object frame.
+pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
+    let g = &obj.gripper;
+    let (half_open, t, w, l) = (g.max_opening / 2.0, g.finger_thickness, g.finger_width, g.finger_length);
+    let id = Isometry3::identity();
+    // 1. The open gripper must not intersect the object: two fingers and the palm.
+    let finger = Cuboid::new(Vector3::new(t / 2.0, w / 2.0, l / 2.0));
+    let palm = Cuboid::new(Vector3::new(half_open + t, w / 2.0, g.palm_depth / 2.0));
+    let parts = [
+        (tcp * Isometry3::translation(-(half_open + t / 2.0), 0.0, 0.0), finger),
+        (tcp * Isometry3::translation(half_open + t / 2.0, 0.0, 0.0), finger),
+        (tcp * Isometry3::translation(0.0, 0.0, -(l / 2.0 + g.palm_depth / 2.0)), palm),
+    ];
+    for (pose, c) in &parts {
+        if intersection_test(pose, c, &id, obj.shape.as_ref()).unwrap_or(true) {
+            return GraspQuality::zero(GraspVerdict::Penetration);
+        }
+    }
+    // 2. Close each pad along the closing axis: a 3 × 3 grid of rays over the pad; the first
+    //    hit stops the (rigid) pad, and hits within a thin patch behind it form the soft contact.
+    let x = tcp.rotation * Vector3::x();
+    let contact = |side: f64| -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let dir = -x * side;
+        let mut hits = Vec::new();
+        for iy in [-0.8, 0.0, 0.8] {
+            for iz in [-0.8, 0.0, 0.8] {
+                let o = tcp * Point3::new(side * half_open, iy * w / 2.0, iz * l / 2.0);
+                if let Some(h) = obj.shape.cast_ray_and_get_normal(&id, &Ray::new(o, dir), 2.0 * half_open, true) {
+                    hits.push((h.time_of_impact, o.coords + dir * h.time_of_impact, h.normal));
+                }
+            }
+        }
+        let first = hits.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
+        if !first.is_finite() {
+            return None;
+        }
+        let patch: Vec<_> = hits.iter().filter(|h| h.0 <= first + 0.1 * w).collect();
+        let p = patch.iter().fold(Vector3::zeros(), |a, h| a + h.1) / patch.len() as f64;
+        let n = patch.iter().fold(Vector3::zeros(), |a, h| a + h.2);
+        Some((p, if n.norm() > 0.0 { n.normalize() } else { -dir }))
+    };
+    let (Some((p1, n1)), Some((p2, n2))) = (contact(-1.0), contact(1.0)) else {
+        return GraspQuality::zero(GraspVerdict::Empty);
+    };
+    if (p2 - p1).norm() < 1e-9 {
+        return GraspQuality::zero(GraspVerdict::Empty);
+    }
+    // 3. Force closure and stability.
+    let u = (p2 - p1).normalize();
+    let a1 = (-n1).dot(&u).clamp(-1.0, 1.0).acos();
+    let a2 = n2.dot(&u).clamp(-1.0, 1.0).acos();
+    let phi = obj.file.friction.atan();
+    let fca = a1.max(a2);
+    if fca >= phi {
+        return GraspQuality { grade: 0.0, verdict: GraspVerdict::NoForceClosure, max_contact_angle: fca, stability: 0.0 };
+    }
+    let sd = (obj.com - p1).cross(&u).norm();
+    let (lo, hi) = obj.aabb();
+    let sd_max = w.max((hi - lo).max() / 2.0);
+    let grade = (FC_WEIGHT * (1.0 - fca / phi) + (1.0 - FC_WEIGHT) * (1.0 - (sd / sd_max).min(1.0))).clamp(0.0, 1.0);
+    GraspQuality { grade, verdict: GraspVerdict::Graded, max_contact_angle: fca, stability: sd / w }
+}
