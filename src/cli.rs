@@ -202,6 +202,11 @@ fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
             m
         }
     };
+    let map = MapRow::from_dataframe(&store::read_parquet(&map_path)?)?;
+    let (lo, hi) = obj.aabb();
+    let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / 40.0).into_iter().map(|(p, _)| p).collect();
+    let fig_dir = PathBuf::from("results/grasp-models/figures");
+    crate::plots::grasp_figures::write_all(&fig_dir, name, &obj.file.unit, &model, &map, &cloud)?;
     let comps: Vec<usize> = model.regions.iter().map(|r| r.gmm.weights.len()).collect();
     println!(
         "{name}: map {} poses, {} successful ({:.1} %); {} grasp regions; GMM components per region {}; {} WGRs ({:.1} s)",

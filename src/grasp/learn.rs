@@ -20,7 +20,7 @@ use super::object::GraspObject;
 use super::quality::{evaluate, GraspVerdict};
 
 /// Bumped whenever grading, map or learning code changes, so cached models are rebuilt.
-pub const ALGORITHM_REVISION: u32 = 2;
+pub const ALGORITHM_REVISION: u32 = 3;
 
 crate::row_schema! {
     /// One graded TCP pose of a graspability map (object frame).
@@ -207,8 +207,8 @@ pub struct LearnSettings {
 impl Default for LearnSettings {
     fn default() -> Self {
         Self {
-            regions: DecompositionSettings { theta_max: 0.9, min_points: 40, max_boxes: 60 },
-            wgr: DecompositionSettings { theta_max: 0.85, min_points: 30, max_boxes: 12 },
+            regions: DecompositionSettings { theta_max: 0.97, min_points: 30, max_boxes: 60, cell: 0.0 },
+            wgr: DecompositionSettings { theta_max: 0.97, min_points: 30, max_boxes: 12, cell: 0.0 },
             gmm: GmmSettings { n_init: 2, ..GmmSettings::default() },
             max_components: 8,
             max_fit_points: 1500,
@@ -222,7 +222,8 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
     let ok: Vec<&MapRow> = map.iter().filter(|r| r.success).collect();
     let pos: Vec<Vector3<f64>> = ok.iter().map(|r| Vector3::new(r.x, r.y, r.z)).collect();
     let mut rng = Pcg64::seed_from_u64(s.seed);
-    let boxes = mvbb::decompose(&pos, &s.regions);
+    // Each TCP position stands for a cell of the map's grid.
+    let boxes = mvbb::decompose(&pos, &DecompositionSettings { cell: obj.file.map_spacing, ..s.regions.clone() });
     let regions = boxes
         .into_iter()
         .filter_map(|(obb, pts)| {
@@ -273,7 +274,7 @@ pub fn shape_wgrs(obj: &GraspObject, s: &LearnSettings) -> Vec<Wgr> {
     let (lo, hi) = obj.aabb();
     let res = (hi - lo).max() / 40.0;
     let cloud: Vec<Vector3<f64>> = obj.surface_cloud(res).into_iter().map(|(p, _)| p).collect();
-    mvbb::decompose(&cloud, &s.wgr)
+    mvbb::decompose(&cloud, &DecompositionSettings { cell: res, ..s.wgr.clone() })
         .into_iter()
         .enumerate()
         .map(|(i, (b, _))| {

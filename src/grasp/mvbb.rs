@@ -164,11 +164,16 @@ pub struct DecompositionSettings {
     pub min_points: usize,
     /// Maximum number of boxes.
     pub max_boxes: usize,
+    /// Size of the cell each point stands for (a grid's spacing): volumes are computed with
+    /// every half extent grown by cell / 2, so a flat slice of grid points is not a
+    /// zero-volume box that any split would "save".
+    #[serde(default)]
+    pub cell: f64,
 }
 
 impl Default for DecompositionSettings {
     fn default() -> Self {
-        Self { theta_max: 0.9, min_points: 8, max_boxes: 200 }
+        Self { theta_max: 0.9, min_points: 8, max_boxes: 200, cell: 0.0 }
     }
 }
 
@@ -225,18 +230,19 @@ pub fn decompose(pts: &[Vector3<f64>], s: &DecompositionSettings) -> Vec<(Obb, V
     if pts.is_empty() {
         return Vec::new();
     }
+    let vol = |b: &Obb| b.half_extents.iter().map(|h| 2.0 * (h + s.cell / 2.0)).product::<f64>();
     let mut boxes: Vec<(Obb, Vec<Vector3<f64>>, bool)> = vec![(fit_box(pts), pts.to_vec(), true)];
     loop {
         let Some(i) = boxes.iter().position(|b| b.2) else { break };
         if boxes.len() >= s.max_boxes {
             break;
         }
-        let total: f64 = boxes.iter().map(|b| b.0.volume()).sum();
+        let total: f64 = boxes.iter().map(|b| vol(&b.0)).sum();
         let (parent, ppts, _) = boxes[i].clone();
         let accepted = best_split(&ppts, &parent, s.min_points).and_then(|(l, r)| {
             let (bl, br) = (fit_box(&l), fit_box(&r));
-            let rest = total - parent.volume();
-            let theta = (bl.volume() + br.volume() + rest) / (parent.volume() + rest);
+            let rest = total - vol(&parent);
+            let theta = (vol(&bl) + vol(&br) + rest) / (vol(&parent) + rest);
             (theta < s.theta_max).then_some(((bl, l), (br, r)))
         });
         match accepted {

@@ -1,0 +1,189 @@
+//! Figures of the grasp knowledge (thesis Figs 23–26, 55–57): the graspability map, the
+//! successful TCP positions with their region boxes, the mixtures' 95 % ellipses over
+//! position and orientation, and the shape-based WGR boxes on the object's cloud.
+
+use std::path::Path;
+
+use nalgebra::{Matrix2, SymmetricEigen, Vector3};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::charts::{ensure_font, PALETTE};
+use crate::grasp::learn::{GraspModel, MapRow};
+use crate::grasp::mvbb::Obb;
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("drawing failed: {e:?}")
+}
+
+/// The 12 edges of a box.
+fn box_edges(b: &Obb) -> Vec<[Vector3<f64>; 2]> {
+    let c = Vector3::from(b.center);
+    let ax: Vec<Vector3<f64>> = (0..3).map(|k| Vector3::from(b.axes[k]) * b.half_extents[k]).collect();
+    let corner = |s: [f64; 3]| c + ax[0] * s[0] + ax[1] * s[1] + ax[2] * s[2];
+    let mut out = Vec::new();
+    for k in 0..3 {
+        for a in [-1.0, 1.0] {
+            for bb in [-1.0, 1.0] {
+                let mut s0 = [0.0; 3];
+                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                s0[i] = a;
+                s0[j] = bb;
+                let mut s1 = s0;
+                s0[k] = -1.0;
+                s1[k] = 1.0;
+                out.push([corner(s0), corner(s1)]);
+            }
+        }
+    }
+    out
+}
+
+/// Coloured points and boxes in 3D.
+struct Scene3<'a> {
+    title: String,
+    unit: &'a str,
+    points: Vec<(Vector3<f64>, RGBColor)>,
+    boxes: Vec<(Obb, RGBColor)>,
+}
+
+fn draw3<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene3) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for (p, _) in &s.points {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    for (b, _) in &s.boxes {
+        for e in box_edges(b) {
+            for p in e {
+                lo = lo.inf(&p);
+                hi = hi.sup(&p);
+            }
+        }
+    }
+    if !lo.x.is_finite() {
+        lo = Vector3::repeat(-1.0);
+        hi = Vector3::repeat(1.0);
+    }
+    let c = (lo + hi) / 2.0;
+    let h = (hi - lo).max() / 2.0 * 1.05 + 1e-9;
+    let mut chart = ChartBuilder::on(root).caption(&s.title, ("sans-serif", 24)).margin(20).build_cartesian_3d(c.x - h..c.x + h, c.z - h..c.z + h, c.y - h..c.y + h).map_err(err)?;
+    chart.with_projection(|mut p| {
+        p.yaw = 0.6;
+        p.pitch = 0.4;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart.configure_axes().label_style(("sans-serif", 13)).max_light_lines(3).draw().map_err(err)?;
+    let font = ("sans-serif", 17).into_font().color(&BLACK);
+    chart
+        .draw_series([
+            Text::new(format!("x [{}]", s.unit), (c.x + h, c.z - h, c.y - h), font.clone()),
+            Text::new(format!("z [{}]", s.unit), (c.x - h, c.z + h, c.y - h), font.clone()),
+            Text::new(format!("y [{}]", s.unit), (c.x - h, c.z - h, c.y + h), font.clone()),
+        ])
+        .map_err(err)?;
+    chart.draw_series(s.points.iter().map(|(p, col)| Circle::new((p.x, p.z, p.y), 2, col.filled()))).map_err(err)?;
+    for (b, col) in &s.boxes {
+        for e in box_edges(b) {
+            chart.draw_series(LineSeries::new(e.iter().map(|p| (p.x, p.z, p.y)), col.stroke_width(2))).map_err(err)?;
+        }
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn write3(stem: &Path, s: &Scene3) -> anyhow::Result<()> {
+    draw3(&BitMapBackend::new(&stem.with_extension("png"), (1000, 900)).into_drawing_area(), s)?;
+    draw3(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), s)?;
+    Ok(())
+}
+
+fn grade_colour(g: f64) -> RGBColor {
+    let g = g.clamp(0.0, 1.0);
+    RGBColor((255.0 * g) as u8, (60.0 + 100.0 * (1.0 - (2.0 * g - 1.0).abs())) as u8, (255.0 * (1.0 - g)) as u8)
+}
+
+/// 95 % ellipse of a 2×2 covariance around a mean.
+fn ellipse(mean: (f64, f64), cov: Matrix2<f64>) -> Vec<(f64, f64)> {
+    let e = SymmetricEigen::new(cov);
+    let k = 5.991f64.sqrt(); // χ²(2, 0.95)
+    (0..=72)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / 72.0;
+            let v = e.eigenvectors.column(0) * (e.eigenvalues[0].max(0.0).sqrt() * k * t.cos()) + e.eigenvectors.column(1) * (e.eigenvalues[1].max(0.0).sqrt() * k * t.sin());
+            (mean.0 + v[0], mean.1 + v[1])
+        })
+        .collect()
+}
+
+fn draw_ellipses<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, model: &GraspModel, ok: &[&MapRow], unit: &str) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let panels = root.split_evenly((1, 2));
+    let views: [(usize, usize, String, String); 2] = [(0, 1, format!("x [{unit}]"), format!("y [{unit}]")), (3, 4, "roll [rad]".into(), "pitch [rad]".into())];
+    for (panel, (a, b, xl, yl)) in panels.iter().zip(views.iter()) {
+        let mut curves: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
+        for (ri, r) in model.regions.iter().enumerate() {
+            let d = r.gmm.dim;
+            for (m, c) in r.gmm.means.iter().zip(&r.gmm.covariances) {
+                let cov = Matrix2::new(c[a * d + a], c[a * d + b], c[b * d + a], c[b * d + b]);
+                curves.push((ri, ellipse((m[*a], m[*b]), cov)));
+            }
+        }
+        let pts: Vec<(f64, f64)> = ok.iter().map(|r| {
+            let v = [r.x, r.y, r.z, r.roll, r.pitch, r.yaw];
+            (v[*a], v[*b])
+        }).collect();
+        let all: Vec<(f64, f64)> = pts.iter().copied().chain(curves.iter().flat_map(|c| c.1.iter().copied())).collect();
+        let (x0, x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.0), s.1.max(p.0)));
+        let (y0, y1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.1), s.1.max(p.1)));
+        let (px, py) = (((x1 - x0) * 0.05).max(1e-6), ((y1 - y0) * 0.05).max(1e-6));
+        let mut chart = ChartBuilder::on(panel).margin(15).x_label_area_size(45).y_label_area_size(60).build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py).map_err(err)?;
+        chart.configure_mesh().x_desc(xl.as_str()).y_desc(yl.as_str()).label_style(("sans-serif", 14)).axis_desc_style(("sans-serif", 16)).draw().map_err(err)?;
+        chart.draw_series(pts.iter().map(|p| Circle::new(*p, 1, RGBColor(150, 150, 150).filled()))).map_err(err)?;
+        for (ri, c) in curves {
+            chart.draw_series(LineSeries::new(c, PALETTE[ri % PALETTE.len()].stroke_width(2))).map_err(err)?;
+        }
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes `<object>_map`, `<object>_regions`, `<object>_gmm` and `<object>_wgr` (PNG + SVG)
+/// into `dir`.
+pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: &[MapRow], cloud: &[Vector3<f64>]) -> anyhow::Result<()> {
+    ensure_font();
+    std::fs::create_dir_all(dir)?;
+    let grey = RGBColor(170, 170, 170);
+    let cloud_pts: Vec<(Vector3<f64>, RGBColor)> = cloud.iter().step_by((cloud.len() / 3000).max(1)).map(|p| (*p, grey)).collect();
+    // Map: per TCP position, the best grade over orientations.
+    let mut best: std::collections::BTreeMap<(i64, i64, i64), (Vector3<f64>, f64)> = std::collections::BTreeMap::new();
+    for r in map {
+        let key = ((r.x * 1e6).round() as i64, (r.y * 1e6).round() as i64, (r.z * 1e6).round() as i64);
+        let e = best.entry(key).or_insert((Vector3::new(r.x, r.y, r.z), 0.0));
+        e.1 = e.1.max(r.grade);
+    }
+    let mut pts = cloud_pts.clone();
+    pts.extend(best.values().filter(|(_, g)| *g > 0.0).map(|(p, g)| (*p, grade_colour(*g))));
+    write3(&dir.join(format!("{object}_map")), &Scene3 { title: format!("{object}: graspability map (best grade per TCP position; red = 1)"), unit, points: pts, boxes: vec![] })?;
+    let ok: Vec<&MapRow> = map.iter().filter(|r| r.success).collect();
+    let mut pts = cloud_pts.clone();
+    pts.extend(ok.iter().step_by((ok.len() / 6000).max(1)).map(|r| (Vector3::new(r.x, r.y, r.z), RGBColor(30, 30, 30))));
+    let boxes = model.regions.iter().enumerate().map(|(i, r)| (r.obb.clone(), PALETTE[i % PALETTE.len()])).collect();
+    write3(&dir.join(format!("{object}_regions")), &Scene3 { title: format!("{object}: successful TCP positions and {} grasp regions", model.regions.len()), unit, points: pts, boxes })?;
+    let t = format!("{object}: GMM components, 95 % ellipses (position x-y, orientation roll-pitch)");
+    draw_ellipses(&BitMapBackend::new(&dir.join(format!("{object}_gmm.png")), (1600, 800)).into_drawing_area(), &t, model, &ok, unit)?;
+    draw_ellipses(&SVGBackend::new(&dir.join(format!("{object}_gmm.svg")), (1600, 800)).into_drawing_area(), &t, model, &ok, unit)?;
+    let boxes = model.wgrs.iter().enumerate().map(|(i, w)| (w.frame.clone(), PALETTE[i % PALETTE.len()])).collect();
+    write3(&dir.join(format!("{object}_wgr")), &Scene3 { title: format!("{object}: {} shape-based WGRs", model.wgrs.len()), unit, points: cloud_pts, boxes })?;
+    Ok(())
+}
