@@ -112,7 +112,7 @@ fn ancova_matches_car_and_marginal_means_match_predict() {
     let r = req("yy ~ cds + smoothing * level", Family::Gaussian, &["level"]);
     let (_, d) = prepare(&dir().join("anova.csv"), &r, Contrasts::Sum, "formula").unwrap();
     let fit = ols(&d).unwrap();
-    let emms = marginal_means(&d, &fit, &["smoothing".into(), "level".into()], Contrasts::Sum);
+    let emms = marginal_means(&d, &fit, &["smoothing".into(), "level".into()], Contrasts::Sum).unwrap();
     let want = golden()["emm"].as_array().unwrap().clone();
     assert_eq!(emms.len(), want.len());
     for w in &want {
@@ -125,7 +125,8 @@ fn ancova_matches_car_and_marginal_means_match_predict() {
     // The same marginal means under treatment coding (they do not depend on the coding).
     let (_, dt) = prepare(&dir().join("anova.csv"), &r, Contrasts::Treatment, "formula").unwrap();
     let ft = ols(&dt).unwrap();
-    let et = marginal_means(&dt, &ft, &["smoothing".into(), "level".into()], Contrasts::Treatment);
+    let et = marginal_means(&dt, &ft, &["smoothing".into(), "level".into()], Contrasts::Treatment).unwrap();
+    assert_eq!(marginal_means(&dt, &ft, &["cds".into()], Contrasts::Treatment).unwrap_err(), "cds", "a covariate is not a factor");
     for (a, b) in emms.iter().zip(&et) {
         close("coding-free emm", a.mean, b.mean, 1e-10);
     }
@@ -163,7 +164,7 @@ fn check_tests(key: &str, file: &str, value: &str, group: &str, first: &str) {
     // R's leveneTest orders groups by factor level; F does not depend on the order.
     let refs: Vec<&[f64]> = gs.iter().map(|(_, v)| v.as_slice()).collect();
     for (name, c) in [("levene_mean", LeveneCenter::Mean), ("levene_median", LeveneCenter::Median)] {
-        let l = levene(&refs, c);
+        let l = levene(&refs, c).unwrap();
         close(&format!("{key} {name} F"), l.f, num(&g[name]["f"]), 1e-6);
         assert_eq!((l.df1 as f64, l.df2 as f64), (num(&g[name]["df1"]), num(&g[name]["df2"])));
         close(&format!("{key} {name} p"), l.p_value, num(&g[name]["p_value"]), 1e-5);

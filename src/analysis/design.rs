@@ -54,6 +54,27 @@ enum Var {
     Numeric(Vec<f64>),
 }
 
+/// The contrast-coded row of level `j` of a `k`-level factor: treatment coding gives the
+/// indicators of levels 1..k (level 0 is the reference), sum coding e_j for j < k − 1 and
+/// −1 everywhere for the last level. `None` averages the codes over all levels with equal
+/// weights (emmeans' rule for factors outside the reference grid).
+pub fn factor_code(k: usize, level: Option<usize>, contrasts: Contrasts) -> Vec<f64> {
+    let one = |j: usize| -> Vec<f64> {
+        match contrasts {
+            Contrasts::Treatment => (1..k).map(|c| (c == j) as u8 as f64).collect(),
+            Contrasts::Sum => (0..k - 1).map(|c| if j == c { 1.0 } else if j == k - 1 { -1.0 } else { 0.0 }).collect(),
+        }
+    };
+    match level {
+        Some(j) => one(j),
+        None => (0..k).map(one).fold(vec![0.0; k - 1], |a, b| a.iter().zip(&b).map(|(x, y)| x + y / k as f64).collect()),
+    }
+}
+
+fn missing(frame: &Frame, col: &str) -> InputError {
+    InputError::new(&frame.source, col, "has missing values (drop incomplete rows before building a design)")
+}
+
 fn levels_of(labels: &[String], numeric: bool, reference: Option<&String>) -> Vec<String> {
     let mut lv: Vec<String> = labels.iter().cloned().collect::<BTreeSet<_>>().into_iter().collect();
     if numeric {
@@ -73,7 +94,7 @@ impl Design {
     pub fn build(formula: &Formula, frame: &Frame, coding: &Coding, contrasts: Contrasts, field: &str) -> Result<Self, InputError> {
         let n = frame.len();
         let y = match frame.col(&formula.response)? {
-            Col::Num(v) => DVector::from_iterator(n, v.iter().map(|x| x.expect("complete cases"))),
+            Col::Num(v) => DVector::from_vec(v.iter().map(|x| x.ok_or_else(|| missing(frame, &formula.response))).collect::<Result<Vec<_>, _>>()?),
             Col::Str(_) => return Err(InputError::new(&frame.source, &formula.response, "the response must be numeric (or boolean)")),
         };
         let mut vars: BTreeMap<String, Var> = BTreeMap::new();
@@ -87,19 +108,23 @@ impl Design {
                 let col = frame.col(v).map_err(|_| InputError::new(&frame.source, field, format!("unknown term `{v}`: no such column")))?;
                 let var = match col {
                     Col::Num(x) if !coding.factors.contains(v) => {
-                        let xs: Vec<f64> = x.iter().map(|a| a.expect("complete cases")).collect();
+                        let xs: Vec<f64> = x.iter().map(|a| a.ok_or_else(|| missing(frame, v))).collect::<Result<_, _>>()?;
                         covariate_means.insert(v.clone(), xs.iter().sum::<f64>() / n.max(1) as f64);
                         Var::Numeric(xs)
                     }
                     c => {
-                        let labels: Vec<String> = (0..n).map(|i| c.label(i).expect("complete cases")).collect();
+                        let labels: Vec<String> = (0..n).map(|i| c.label(i).ok_or_else(|| missing(frame, v))).collect::<Result<_, _>>()?;
                         let lv = levels_of(&labels, matches!(c, Col::Num(_)), coding.reference.get(v));
+                        if lv.len() < 2 {
+                            return Err(InputError::new(&frame.source, v, format!("factor has {} level(s) after filtering; a factor needs at least 2", lv.len())));
+                        }
                         if let Some(r) = coding.reference.get(v) {
                             if !lv.contains(r) {
                                 return Err(InputError::new(&frame.source, v, format!("reference level `{r}` does not occur")));
                             }
                         }
-                        let idx = labels.iter().map(|l| lv.iter().position(|x| x == l).expect("level exists")).collect();
+                        // Every label is one of the levels, by construction.
+                        let idx = labels.iter().map(|l| lv.iter().position(|x| x == l).unwrap_or(0)).collect();
                         levels.insert(v.clone(), lv.clone());
                         Var::Factor { levels: lv, idx }
                     }
@@ -113,12 +138,16 @@ impl Design {
                 Var::Numeric(x) => vec![(name.to_string(), x.clone())],
                 Var::Factor { levels, idx } => {
                     let k = levels.len();
-                    match contrasts {
-                        Contrasts::Treatment => (1..k).map(|j| (format!("{name}{}", levels[j]), idx.iter().map(|&i| (i == j) as u8 as f64).collect())).collect(),
-                        Contrasts::Sum => (0..k.saturating_sub(1))
-                            .map(|j| (format!("{name}{}", j + 1), idx.iter().map(|&i| if i == j { 1.0 } else if i == k - 1 { -1.0 } else { 0.0 }).collect()))
-                            .collect(),
-                    }
+                    let codes: Vec<Vec<f64>> = (0..k).map(|j| factor_code(k, Some(j), contrasts)).collect();
+                    (0..k - 1)
+                        .map(|c| {
+                            let name = match contrasts {
+                                Contrasts::Treatment => format!("{name}{}", levels[c + 1]),
+                                Contrasts::Sum => format!("{name}{}", c + 1),
+                            };
+                            (name, idx.iter().map(|&i| codes[i][c]).collect())
+                        })
+                        .collect()
                 }
             }
         };
@@ -156,9 +185,9 @@ impl Design {
             None => None,
             Some(g) => {
                 let c = frame.col(g).map_err(|_| InputError::new(&frame.source, field, format!("unknown grouping variable `{g}`")))?;
-                let labels: Vec<String> = (0..n).map(|i| c.label(i).expect("complete cases")).collect();
+                let labels: Vec<String> = (0..n).map(|i| c.label(i).ok_or_else(|| missing(frame, g))).collect::<Result<_, _>>()?;
                 let lv = levels_of(&labels, matches!(c, Col::Num(_)), None);
-                let idx = labels.iter().map(|l| lv.iter().position(|x| x == l).expect("level exists")).collect();
+                let idx = labels.iter().map(|l| lv.iter().position(|x| x == l).unwrap_or(0)).collect();
                 Some((idx, lv))
             }
         };

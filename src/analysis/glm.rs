@@ -151,6 +151,9 @@ pub enum FitError {
     /// XᵀWX is singular.
     #[error("the design matrix is rank deficient (collinear or empty columns: {0})")]
     RankDeficient(String),
+    /// A mixed model was asked for without a `(1 | group)` term, or for the gaussian family.
+    #[error("a mixed model needs a `(1 | group)` term and the binomial or gamma family")]
+    NoGroups,
     /// Too few rows for the parameters.
     #[error("{n} rows cannot estimate {p} coefficients")]
     TooFewRows {

@@ -274,19 +274,12 @@ fn bfgs(f: &dyn Fn(&DVector<f64>) -> f64, mut p: DVector<f64>) -> Result<DVector
     Err(FitError::NotConverged(500))
 }
 
-/// lme4's deviance (−2 log L) of the model at (β, σ), for profiling and checks.
-pub fn deviance_at(d: &Design, family: Family, link: Link, n_agq: usize, beta: &DVector<f64>, sigma: f64) -> f64 {
-    let (idx, labels) = d.groups.as_ref().expect("a mixed model needs a grouping variable");
-    let mut groups = vec![Vec::new(); labels.len()];
-    for (i, &g) in idx.iter().enumerate() {
-        groups[g].push(i);
-    }
-    Problem { d, family, link, groups, nodes: gauss_hermite_normal(n_agq.max(1)) }.objective(beta, sigma)
-}
-
 /// Fits the random-intercept GLMM of `d` (which must carry groups) with `n_agq` points.
 pub fn fit(d: &Design, family: Family, link: Link, n_agq: usize) -> Result<GlmmFit, FitError> {
-    let (idx, labels) = d.groups.as_ref().expect("a mixed model needs a grouping variable");
+    let (idx, labels) = d.groups.as_ref().ok_or(FitError::NoGroups)?;
+    if family == Family::Gaussian {
+        return Err(FitError::NoGroups);
+    }
     let mut groups = vec![Vec::new(); labels.len()];
     for (i, &g) in idx.iter().enumerate() {
         groups[g].push(i);

@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
 
-use super::design::{Contrasts, Design};
+use super::design::{factor_code, Contrasts, Design};
 use super::glm::{spd_inverse, FitError};
 
 /// One row of a Type III ANOVA table.
@@ -105,28 +105,20 @@ pub struct Emm {
 }
 
 /// Marginal means over the grid of `factors`, other factors averaged with equal weights and
-/// covariates at their means (emmeans' defaults).
-pub fn marginal_means(d: &Design, fit: &LmFit, factors: &[String], contrasts: Contrasts) -> Vec<Emm> {
+/// covariates at their means (emmeans' defaults). Errs with the first name that is not a
+/// factor of the model.
+pub fn marginal_means(d: &Design, fit: &LmFit, factors: &[String], contrasts: Contrasts) -> Result<Vec<Emm>, String> {
+    if let Some(f) = factors.iter().find(|f| !d.levels.contains_key(*f)) {
+        return Err(f.clone());
+    }
     let grid: Vec<Vec<(String, usize)>> = factors.iter().fold(vec![vec![]], |acc, f| {
         let k = d.levels.get(f).map_or(0, |l| l.len());
         acc.into_iter().flat_map(|c| (0..k).map(move |j| c.iter().cloned().chain(std::iter::once((f.clone(), j))).collect::<Vec<_>>())).collect()
     });
     let q = StudentsT::new(0.0, 1.0, fit.df_residual as f64).expect("df > 0").inverse_cdf(0.975);
-    // Coding of one factor at a level (or averaged over levels when `None`).
-    let code = |f: &str, level: Option<usize>| -> Vec<f64> {
-        let k = d.levels[f].len();
-        let one = |j: usize| -> Vec<f64> {
-            match contrasts {
-                Contrasts::Treatment => (1..k).map(|c| (c == j) as u8 as f64).collect(),
-                Contrasts::Sum => (0..k - 1).map(|c| if j == c { 1.0 } else if j == k - 1 { -1.0 } else { 0.0 }).collect(),
-            }
-        };
-        match level {
-            Some(j) => one(j),
-            None => (0..k).map(one).fold(vec![0.0; k - 1], |a, b| a.iter().zip(&b).map(|(x, y)| x + y / k as f64).collect()),
-        }
-    };
-    grid.into_iter()
+    let code = |f: &str, level: Option<usize>| factor_code(d.levels[f].len(), level, contrasts);
+    Ok(grid
+        .into_iter()
         .map(|cell| {
             let mut x0 = vec![0.0; d.x.ncols()];
             for (name, cols) in &d.terms {
@@ -158,5 +150,5 @@ pub fn marginal_means(d: &Design, fit: &LmFit, factors: &[String], contrasts: Co
                 ci_high: mean + q * se,
             }
         })
-        .collect()
+        .collect())
 }

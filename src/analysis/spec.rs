@@ -210,7 +210,11 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
                 let fit = lm::ols(&d).map_err(|e| InputError::new(spec_path, format!("models[{}]", m.table), e.to_string()))?;
                 let rows = lm::anova_type3(&d, &fit);
                 tables.push(tables::anova_table(&table_name(&m.table), &title, &rows));
-                let emm = (!m.emm.is_empty()).then(|| lm::marginal_means(&d, &fit, &m.emm, Contrasts::Sum));
+                let emm = if m.emm.is_empty() {
+                    None
+                } else {
+                    Some(lm::marginal_means(&d, &fit, &m.emm, Contrasts::Sum).map_err(|f| InputError::new(spec_path, format!("models[{}].emm", m.table), format!("`{f}` is not a factor of the model")))?)
+                };
                 if let (Some(e), Some(t)) = (&emm, &m.emm_table) {
                     let et = m.emm_title.clone().unwrap_or_else(|| format!("Estimated marginal means of {}", m.title));
                     tables.push(tables::emm_table(&table_name(t), &format!("Table {t} - {et}"), e));
@@ -303,7 +307,7 @@ fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {
         name: table_name(&t.table),
         title: format!("Table {} - {}", t.table, t.title),
         header: ["", "Levene's F", "t", "df", "p", "Mean Difference (Std. Error)", "95% CI Lower", "95% CI Upper"].map(String::from).to_vec(),
-        rows: vec![row("Equal variances assumed", Some(&lev), &student), row("Equal variances not assumed", None, &welch)],
+        rows: vec![row("Equal variances assumed", lev.as_ref(), &student), row("Equal variances not assumed", None, &welch)],
         notes: vec![format!("{} minus {}; Levene's test centred on the mean (as SPSS).", gs[0].0, gs[1].0), tables::STARS_NOTE.into()],
     })
 }

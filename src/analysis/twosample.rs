@@ -47,8 +47,13 @@ fn median(v: &[f64]) -> f64 {
     }
 }
 
-/// Levene's test: one-way ANOVA on |y − centre(group)|.
-pub fn levene(groups: &[&[f64]], center: LeveneCenter) -> Levene {
+/// Levene's test: one-way ANOVA on |y − centre(group)|; `None` without at least two groups
+/// and more values than groups (no degrees of freedom).
+pub fn levene(groups: &[&[f64]], center: LeveneCenter) -> Option<Levene> {
+    let n_all: usize = groups.iter().map(|g| g.len()).sum();
+    if groups.len() < 2 || n_all <= groups.len() || groups.iter().any(|g| g.is_empty()) {
+        return None;
+    }
     let z: Vec<Vec<f64>> = groups
         .iter()
         .map(|g| {
@@ -71,7 +76,7 @@ pub fn levene(groups: &[&[f64]], center: LeveneCenter) -> Levene {
     // No spread within groups: F is 0 when the groups agree too, else unbounded.
     let f = if within > 0.0 { (between / df1 as f64) / (within / df2 as f64) } else if between > 0.0 { f64::INFINITY } else { 0.0 };
     let p = if f.is_finite() { FisherSnedecor::new(df1 as f64, df2 as f64).expect("df > 0").sf(f) } else { 0.0 };
-    Levene { f, df1, df2, p_value: p }
+    Some(Levene { f, df1, df2, p_value: p })
 }
 
 /// A two-sample t-test (group 1 minus group 2).
