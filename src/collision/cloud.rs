@@ -53,6 +53,8 @@ pub fn segment_distance(p1: Vector3<f64>, q1: Vector3<f64>, p2: Vector3<f64>, q2
 pub struct ArmInScene {
     /// The arm (base placed in the scene).
     pub chain: SerialChain,
+    /// Joint limits in radians (cached: the hot loop checks them on every call).
+    limits: Vec<(f64, f64)>,
     /// d_min.
     pub d_min: f64,
     /// Skeleton spacing (derived from d_min).
@@ -64,25 +66,20 @@ pub struct ArmInScene {
 }
 
 impl ArmInScene {
+    /// Builds the shared part of both checkers.
+    pub fn new(chain: SerialChain, d_min: f64, spacing: f64, lo: [f64; 3], hi: [f64; 3]) -> Self {
+        let limits = chain.limits();
+        Self { chain, limits, d_min, spacing, lo, hi }
+    }
+
     /// Skeleton points (with radii) for `q_deg`, or `None` when the configuration violates the
-    /// joint limits, the workspace or self-collision.
+    /// joint limits, the workspace or self-collision. Frames are computed once per call.
     fn skeleton_if_plausible(&self, q_deg: &[f64]) -> Option<Vec<(Vector3<f64>, f64)>> {
         let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
-        if !self.chain.within_limits(&q) {
+        if !self.limits.iter().zip(&q).all(|((lo, hi), v)| *v >= lo - 1e-9 && *v <= hi + 1e-9) {
             return None;
         }
-        let frames = self.chain.frames(&q);
-        // Link segments (d then a part of each row), dropping zero-length ones.
-        let mut segs: Vec<(Vector3<f64>, Vector3<f64>, f64)> = Vec::new();
-        for (i, r) in self.chain.file.dh.iter().enumerate() {
-            let mid = frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d);
-            let (a, b, c) = (frames[i].translation.vector, mid.coords, frames[i + 1].translation.vector);
-            for (s, e) in [(a, b), (b, c)] {
-                if (e - s).norm() > 1e-9 {
-                    segs.push((s, e, self.chain.file.link_radius[i]));
-                }
-            }
-        }
+        let segs: Vec<(Vector3<f64>, Vector3<f64>, f64)> = self.chain.link_segments(&self.chain.frames(&q)).into_iter().filter(|(a, b, _)| (b - a).norm() > 1e-9).collect();
         // Consecutive segments share a joint and the next pair shares a short offset link;
         // pairs three or more apart must keep their radii apart.
         for i in 0..segs.len() {
@@ -92,7 +89,7 @@ impl ArmInScene {
                 }
             }
         }
-        let pts = self.chain.skeleton(&q, self.spacing);
+        let pts = crate::robot::sample_segments(&segs, self.spacing);
         let inside = |p: &Vector3<f64>| (0..3).all(|k| p[k] >= self.lo[k] - 1e-9 && p[k] <= self.hi[k] + 1e-9);
         pts.iter().all(|(p, _)| inside(p)).then_some(pts)
     }

@@ -82,6 +82,16 @@ pub fn dh_transform(r: &DhRow, theta: f64) -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::new(0.0, 0.0, r.d), rz) * Isometry3::from_parts(Translation3::new(r.a, 0.0, 0.0), rx)
 }
 
+/// Points along each (start, end, radius) segment at spacing ≤ `spacing`, both ends included.
+pub fn sample_segments(segs: &[(Vector3<f64>, Vector3<f64>, f64)], spacing: f64) -> Vec<(Vector3<f64>, f64)> {
+    let mut pts = Vec::with_capacity(64);
+    for (a, b, r) in segs {
+        let n = ((b - a).norm() / spacing).ceil().max(1.0) as usize;
+        pts.extend((0..=n).map(|k| (a + (b - a) * (k as f64 / n as f64), *r)));
+    }
+    pts
+}
+
 impl SerialChain {
     /// Loads and validates a robot file.
     pub fn load(path: &Path) -> Result<Self, InputError> {
@@ -149,22 +159,21 @@ impl SerialChain {
     /// Collision skeleton: points along every link (both the d and the a segment of each DH
     /// row) at spacing ≤ `spacing`, each with its link's radius.
     pub fn skeleton(&self, q: &[f64], spacing: f64) -> Vec<(Vector3<f64>, f64)> {
-        let frames = self.frames(q);
-        let mut pts = Vec::new();
+        sample_segments(&self.link_segments(&self.frames(q)), spacing)
+    }
+
+    /// The two segments of every DH row (along z_{i-1} by d_i, then along x_i by a_i) with the
+    /// link's radius, from frames computed by [`Self::frames`]; zero-length ones included.
+    pub fn link_segments(&self, frames: &[Isometry3<f64>]) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
+        let mut out = Vec::with_capacity(2 * self.dof());
         for (i, r) in self.file.dh.iter().enumerate() {
-            let f0 = frames[i];
-            let theta = q[i] + r.offset;
-            let mid = f0 * Isometry3::from_parts(Translation3::new(0.0, 0.0, r.d), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta));
-            let (p0, p1, p2) = (f0.translation.vector, mid.translation.vector, frames[i + 1].translation.vector);
-            for (a, b) in [(p0, p1), (p1, p2)] {
-                let len = (b - a).norm();
-                let n = (len / spacing).ceil().max(1.0) as usize;
-                for k in 0..=n {
-                    pts.push((a + (b - a) * (k as f64 / n as f64), self.file.link_radius[i]));
-                }
-            }
+            let (a, c) = (frames[i].translation.vector, frames[i + 1].translation.vector);
+            // The end of the d part: z_{i-1} does not depend on θ_i.
+            let b = (frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d)).coords;
+            out.push((a, b, self.file.link_radius[i]));
+            out.push((b, c, self.file.link_radius[i]));
         }
-        pts
+        out
     }
 
     /// The rotation part of a pose as a matrix, row by row (for printing).

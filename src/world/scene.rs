@@ -320,7 +320,7 @@ impl SceneFile {
         if let Some(i) = include_target {
             pts.extend(clouds.targets.get(i).ok_or_else(|| InputError::new(path, "targets", format!("no target {i}")))?);
         }
-        let arm = crate::collision::cloud::ArmInScene { chain, d_min: self.d_min, spacing: self.d_min.max(self.resolution * 0.5), lo: self.workspace_min, hi: self.workspace_max };
+        let arm = crate::collision::cloud::ArmInScene::new(chain, self.d_min, self.d_min.max(self.resolution * 0.5), self.workspace_min, self.workspace_max);
         Ok((crate::collision::cloud::CloudChecker::new(arm, &pts), clouds))
     }
 }
