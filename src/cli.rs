@@ -187,10 +187,11 @@ fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
     let map_path = PathBuf::from("results/grasp-maps").join(format!("{name}.parquet"));
     let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
     let started = std::time::Instant::now();
-    let model = match cached {
+    let (model, map) = match cached {
         Some(m) if m.input_key == key && !force && map_path.exists() => {
             println!("{name}: inputs unchanged, using {}", model_path.display());
-            m
+            let map = MapRow::from_dataframe(&store::read_parquet(&map_path)?)?;
+            (m, map)
         }
         _ => {
             let map = learn::graspability_map(&obj);
@@ -199,10 +200,9 @@ fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
             let m = learn::learn(&obj, &map, &settings, key);
             let json = serde_json::to_string_pretty(&m)?;
             store::write_atomically(&model_path, |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
-            m
+            (m, map)
         }
     };
-    let map = MapRow::from_dataframe(&store::read_parquet(&map_path)?)?;
     let (lo, hi) = obj.aabb();
     let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / 40.0).into_iter().map(|(p, _)| p).collect();
     let fig_dir = PathBuf::from("results/grasp-models/figures");
@@ -269,13 +269,8 @@ fn cmd_scene(cmd: SceneCommand) -> anyhow::Result<()> {
     }
     let clouds = s.clouds();
     let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
-    let mut arm: Vec<nalgebra::Vector3<f64>> = Vec::new();
-    let frames = chain.frames(&qr);
-    for (i, r) in chain.file.dh.iter().enumerate() {
-        arm.push(frames[i].translation.vector);
-        arm.push((frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d)).coords);
-    }
-    arm.push(frames[chain.dof()].translation.vector);
+    let mut arm: Vec<nalgebra::Vector3<f64>> = chain.link_segments(&chain.frames(&qr)).iter().map(|s| s.0).collect();
+    arm.push(chain.flange(&qr).translation.vector);
     arm.push(chain.tcp(&qr).translation.vector);
     let chosen: Vec<usize> = match &target {
         None => (0..s.targets.len()).collect(),
@@ -561,7 +556,7 @@ fn cmd_analyze(study: &str, data: Option<PathBuf>, out: Option<PathBuf>) -> anyh
         let study_dir = data.parent().map(Path::to_path_buf).unwrap_or_default();
         let fig_dir = dir.parent().map(|p| p.join("figures")).unwrap_or_else(|| PathBuf::from("figures"));
         let base = frame.apply_filters(&spec.filters, &spec_path, "filters")?;
-        let figs = crate::plots::figures::draw_all(&spec.figures, &spec_path, &base, &frame, &spec.filters, &result.models, &study_dir, &fig_dir)?;
+        let figs = crate::plots::figures::draw_all(&spec.figures, &spec_path, &base, &frame, &result.models, &study_dir, &fig_dir)?;
         println!("wrote {} figures (PNG + SVG) to {}", figs.len(), fig_dir.display());
     }
     Ok(())

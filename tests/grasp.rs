@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use reachgrasp::grasp::learn::{self, LearnSettings};
@@ -73,7 +73,6 @@ fn apple_map_regions_and_wgrs() {
     assert!((vb - 512.0).abs() < 1e-9 && (vi - 8.0 * 4f64.powi(3) / (3.0 * 3f64.sqrt())).abs() < 1e-9);
     let s = model.wgrs[1].sample(&mut rng);
     assert!(s.translation.vector.norm() <= 4.0 + 1e-9, "a Bounded WGR sample lies inside the apple");
-    let _ = Vector3::<f64>::zeros();
 }
 
 #[test]

@@ -226,12 +226,10 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
     let boxes = mvbb::decompose(&pos, &DecompositionSettings { cell: obj.file.map_spacing, ..s.regions.clone() });
     let regions = boxes
         .into_iter()
-        .filter_map(|(obb, pts)| {
-            let members: Vec<DVector<f64>> = ok
-                .iter()
-                .filter(|r| pts.iter().any(|p| (p.x - r.x).abs() < 1e-12 && (p.y - r.y).abs() < 1e-12 && (p.z - r.z).abs() < 1e-12))
-                .map(|r| DVector::from_vec(vec![r.x, r.y, r.z, r.roll, r.pitch, r.yaw]))
-                .collect();
+        .filter_map(|(obb, mut idx)| {
+            // Map order, so subsampling and EM start from the same sequence whatever the split order.
+            idx.sort_unstable();
+            let members: Vec<DVector<f64>> = idx.iter().map(|&i| ok[i]).map(|r| DVector::from_vec(vec![r.x, r.y, r.z, r.roll, r.pitch, r.yaw])).collect();
             if members.len() < 7 {
                 return None;
             }

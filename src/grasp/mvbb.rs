@@ -179,8 +179,9 @@ impl Default for DecompositionSettings {
 
 /// Best split of `pts` inside `b`: the partition minimising the summed areas of the two
 /// parts' rectangles, relative to the whole rectangle, on one of the box's face projections.
-fn best_split(pts: &[Vector3<f64>], b: &Obb, min_points: usize) -> Option<(Vec<Vector3<f64>>, Vec<Vector3<f64>>)> {
-    let local: Vec<Vector3<f64>> = pts.iter().map(|p| b.local(p)).collect();
+/// `members` indexes `pts`; the two parts come back as index lists.
+fn best_split(pts: &[Vector3<f64>], members: &[usize], b: &Obb, min_points: usize) -> Option<(Vec<usize>, Vec<usize>)> {
+    let local: Vec<Vector3<f64>> = members.iter().map(|&i| b.local(&pts[i])).collect();
     let n = local.len();
     if n < 2 * min_points {
         return None;
@@ -222,27 +223,30 @@ fn best_split(pts: &[Vector3<f64>], b: &Obb, min_points: usize) -> Option<(Vec<V
         }
     }
     let (_, cut, order) = best?;
-    Some((order[..cut].iter().map(|&i| pts[i]).collect(), order[cut..].iter().map(|&i| pts[i]).collect()))
+    Some((order[..cut].iter().map(|&i| members[i]).collect(), order[cut..].iter().map(|&i| members[i]).collect()))
 }
 
-/// Fit-and-split decomposition of `pts` into boxes, each with the points it covers.
-pub fn decompose(pts: &[Vector3<f64>], s: &DecompositionSettings) -> Vec<(Obb, Vec<Vector3<f64>>)> {
+/// Fit-and-split decomposition of `pts` into boxes, each with the indices of the points it
+/// covers (every point in exactly one box).
+pub fn decompose(pts: &[Vector3<f64>], s: &DecompositionSettings) -> Vec<(Obb, Vec<usize>)> {
     if pts.is_empty() {
         return Vec::new();
     }
+    let fit = |idx: &[usize]| fit_box(&idx.iter().map(|&i| pts[i]).collect::<Vec<_>>());
     let vol = |b: &Obb| b.half_extents.iter().map(|h| 2.0 * (h + s.cell / 2.0)).product::<f64>();
-    let mut boxes: Vec<(Obb, Vec<Vector3<f64>>, bool)> = vec![(fit_box(pts), pts.to_vec(), true)];
-    loop {
-        let Some(i) = boxes.iter().position(|b| b.2) else { break };
+    let all: Vec<usize> = (0..pts.len()).collect();
+    // (box, members, may still split)
+    let mut boxes: Vec<(Obb, Vec<usize>, bool)> = vec![(fit(&all), all, true)];
+    while let Some(i) = boxes.iter().position(|b| b.2) {
         if boxes.len() >= s.max_boxes {
             break;
         }
         let total: f64 = boxes.iter().map(|b| vol(&b.0)).sum();
-        let (parent, ppts, _) = boxes[i].clone();
-        let accepted = best_split(&ppts, &parent, s.min_points).and_then(|(l, r)| {
-            let (bl, br) = (fit_box(&l), fit_box(&r));
-            let rest = total - vol(&parent);
-            let theta = (vol(&bl) + vol(&br) + rest) / (vol(&parent) + rest);
+        let (parent, members) = (&boxes[i].0, &boxes[i].1);
+        let accepted = best_split(pts, members, parent, s.min_points).and_then(|(l, r)| {
+            let (bl, br) = (fit(&l), fit(&r));
+            let rest = total - vol(parent);
+            let theta = (vol(&bl) + vol(&br) + rest) / (vol(parent) + rest);
             (theta < s.theta_max).then_some(((bl, l), (br, r)))
         });
         match accepted {

@@ -213,14 +213,14 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
     })
 }
 
-/// Draws every figure into `out`; returns the stems written.
-pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, global: &[String], models: &[ModelRecord], study_dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
+/// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
+/// Returns the stems written.
+pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, models: &[ModelRecord], study_dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out)?;
     let mut written = Vec::new();
     for s in specs {
         let stem = out.join(format!("fig_{}", s.figure.replace([' ', '/', ','], "_")));
-        let frame = if s.global_filters { base.clone() } else { all.clone() };
-        let _ = global;
+        let frame = if s.global_filters { base } else { all };
         let f = frame.apply_filters(&s.filters, spec_path, &format!("figures[{}].filters", s.figure))?;
         match s.kind.as_str() {
             "means" => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
