@@ -196,6 +196,12 @@ fn bad_model_input_is_named() {
     assert!(e.message.contains("positive"), "{e}");
     let e = fit_glm(&data, &req("y ~ a", Family::Binomial, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
     assert!(e.message.contains("0/1"), "{e}");
+    // A factor left with one level by the filters is an input error, not a panic.
+    let mut one = req("y ~ b", Family::Gamma, &[]);
+    one.filters = vec!["b == \"rrt\"".into()];
+    let e = fit_glm(&data, &one).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    assert_eq!(e.field, "b");
+    assert!(e.message.contains("1 level"), "{e}");
 }
 
 #[test]
