@@ -179,30 +179,11 @@ enum BenchCommand {
 }
 
 fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
-    use crate::grasp::learn::{self, GraspModel, LearnSettings, MapRow};
-    let obj = crate::grasp::object::GraspObject::load(Path::new("."), name)?;
-    let settings = LearnSettings::default();
-    let key = format!("{:016x}", crate::runner::seed::fnv1a(format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(&settings)?, env!("CARGO_PKG_VERSION"), learn::ALGORITHM_REVISION).as_bytes()));
-    let model_path = PathBuf::from("results/grasp-models").join(format!("{name}.json"));
-    let map_path = PathBuf::from("results/grasp-maps").join(format!("{name}.parquet"));
-    let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
     let started = std::time::Instant::now();
-    let (model, map) = match cached {
-        Some(m) if m.input_key == key && !force && map_path.exists() => {
-            println!("{name}: inputs unchanged, using {}", model_path.display());
-            let map = MapRow::from_dataframe(&store::read_parquet(&map_path)?)?;
-            (m, map)
-        }
-        _ => {
-            let map = learn::graspability_map(&obj);
-            let meta = std::collections::BTreeMap::from([("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()), ("reachgrasp.object".to_string(), obj.source.clone())]);
-            store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
-            let m = learn::learn(&obj, &map, &settings, key);
-            let json = serde_json::to_string_pretty(&m)?;
-            store::write_atomically(&model_path, |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
-            (m, map)
-        }
-    };
+    let crate::grasp::learn::Learned { object: obj, model, map, cached } = crate::grasp::learn::load_or_learn(Path::new("."), name, force)?;
+    if cached {
+        println!("{name}: inputs unchanged, using results/grasp-models/{name}.json");
+    }
     let (lo, hi) = obj.aabb();
     let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / 40.0).into_iter().map(|(p, _)| p).collect();
     let fig_dir = PathBuf::from("results/grasp-models/figures");
@@ -218,6 +199,8 @@ fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
         model.wgrs.len(),
         started.elapsed().as_secs_f64()
     );
+    let (gr, wgr) = crate::grasp::learn::sampler_success(&obj, &model, 4000, 7);
+    println!("{name}: of 4,000 seeded draws, {:.1} % from the grasp regions (GR-RRT) and {:.1} % from the WGRs (IKBiRRT) grade as successful grasps", 100.0 * gr, 100.0 * wgr);
     Ok(())
 }
 
@@ -267,7 +250,7 @@ fn cmd_scene(cmd: SceneCommand) -> anyhow::Result<()> {
     if q.len() != chain.dof() {
         return Err(InputError::flag("--config", format!("needs {} joint angles, got {}", chain.dof(), q.len())).into());
     }
-    let clouds = s.clouds();
+    let clouds = s.clouds(Path::new("."), &path)?;
     let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
     let mut arm: Vec<nalgebra::Vector3<f64>> = chain.link_segments(&chain.frames(&qr)).iter().map(|s| s.0).collect();
     arm.push(chain.flange(&qr).translation.vector);
@@ -293,6 +276,8 @@ fn cmd_scene(cmd: SceneCommand) -> anyhow::Result<()> {
         lo: s.workspace_min,
         hi: s.workspace_max,
         unit: s.unit.clone(),
+        paths: Vec::new(),
+        series_names: Vec::new(),
     };
     let tmp = out.with_extension("tmp.png");
     match crate::plots::scene_render::render_scene(&view, &tmp) {
@@ -451,8 +436,11 @@ fn cmd_run(path: &Path, threads: Option<usize>, out: Option<PathBuf>, repetition
     if repetitions == Some(0) {
         return Err(InputError::flag("--repetitions", "must be at least 1").into());
     }
-    let exp = Experiment::load(path)?;
     let opts = RunOptions { threads, repetitions, quiet };
+    if std::fs::read_to_string(path).is_ok_and(|t| runner::reach::is_reach_file(&t)) {
+        return run_reach(path, &opts, out, format);
+    }
+    let exp = Experiment::load(path)?;
     let trials = runner::expand(&exp, repetitions).len();
     if !quiet {
         eprintln!("{}: {trials} trials × {} smoothers", exp.file.study.name, exp.smoothers.len());
@@ -463,6 +451,22 @@ fn cmd_run(path: &Path, threads: Option<usize>, out: Option<PathBuf>, repetition
     let file = runner::write_results(&dir, format, &sweep, &meta, exp.file.world.arm.dof())?;
     println!("wrote {} rows to {} in {:.2} s", sweep.rows.len(), file.display(), sweep.wall_time_s);
     print!("{}", runner::summary::render(&sweep.rows));
+    Ok(())
+}
+
+fn run_reach(path: &Path, opts: &RunOptions, out: Option<PathBuf>, format: Format) -> anyhow::Result<()> {
+    let exp = runner::reach::ReachExperiment::load(path, opts.repetitions, opts.quiet)?;
+    if !opts.quiet {
+        eprintln!("{}: {} trials × {} smoothers", exp.file.study.name, exp.trials.len(), exp.smoothers.len());
+    }
+    let sweep = runner::reach::run(&exp, opts)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&exp.file.study.name));
+    let meta = runner::reach::metadata(&exp, opts);
+    let file = runner::reach::write_results(&dir, format, &sweep, &meta, exp.chain.dof())?;
+    let n = sweep.rows.len() / exp.smoothers.len().max(1);
+    let times: Vec<f64> = sweep.rows.iter().step_by(exp.smoothers.len().max(1)).map(|r| r.planning_time_s).collect();
+    println!("wrote {} rows to {} in {:.2} s ({n} plans)", sweep.rows.len(), file.display(), sweep.wall_time_s);
+    print!("{}", runner::summary::render_reach(&sweep.rows, &times));
     Ok(())
 }
 
@@ -539,7 +543,15 @@ fn cmd_analyze(study: &str, data: Option<PathBuf>, out: Option<PathBuf>) -> anyh
     let spec = AnalysisSpec::read(&spec_path)?;
     let data = data.unwrap_or_else(|| spec.data_path());
     let frame = crate::analysis::Frame::read(&data, None)?;
-    let result = spec::run(&spec, &spec_path, &frame)?;
+    let mut result = spec::run(&spec, &spec_path, &frame)?;
+    let headline = match &spec.headlines {
+        Some(h) => {
+            let t = spec::headline_table(&frame.apply_filters(&spec.filters, &spec_path, "filters")?, h)?;
+            result.tables.push(t.clone());
+            Some(t)
+        }
+        None => None,
+    };
     let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&spec.study).join("tables"));
     let mut all = format!("# {} — tables\n\nData: `{}` ({} rows).\n\n", spec.study, data.display(), frame.len());
     for t in &result.tables {
@@ -557,7 +569,10 @@ fn cmd_analyze(study: &str, data: Option<PathBuf>, out: Option<PathBuf>) -> anyh
         let fig_dir = dir.parent().map(|p| p.join("figures")).unwrap_or_else(|| PathBuf::from("figures"));
         let base = frame.apply_filters(&spec.filters, &spec_path, "filters")?;
         let figs = crate::plots::figures::draw_all(&spec.figures, &spec_path, &base, &frame, &result.models, &study_dir, &fig_dir)?;
-        println!("wrote {} figures (PNG + SVG) to {}", figs.len(), fig_dir.display());
+        println!("wrote {} figures to {}", figs.len(), fig_dir.display());
+    }
+    if let Some(t) = headline {
+        print!("\n{}", t.markdown());
     }
     Ok(())
 }

@@ -46,7 +46,7 @@ fn kdtree_checker_agrees_with_the_naive_scan() {
 #[test]
 fn clouds_are_deterministic_and_targets_kept_apart() {
     let (s, p) = scene("orchard");
-    let (a, b) = (s.clouds(), s.clouds());
+    let (a, b) = (s.clouds(root(), &p).unwrap(), s.clouds(root(), &p).unwrap());
     assert_eq!(a.obstacles, b.obstacles);
     assert!(a.obstacles.len() > 20_000, "four trees make a dense cloud ({})", a.obstacles.len());
     assert_eq!(a.targets.len(), 6);
@@ -95,7 +95,7 @@ fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usiz
 #[test]
 fn every_apple_location_admits_collision_free_grasps_and_difficult_ones_are_deep() {
     let (s, p) = scene("orchard");
-    let clouds = s.clouds();
+    let clouds = s.clouds(root(), &p).unwrap();
     let depth = |i: usize| clouds.obstacles.iter().filter(|q| (Vector3::from(**q) - s.targets[i].center()).norm() < 25.0).count();
     let levels: Vec<&str> = s.targets.iter().map(|t| t.level.as_str()).collect();
     assert_eq!(levels, ["simple", "simple", "moderate", "moderate", "difficult", "difficult"]);

@@ -77,6 +77,9 @@ pub struct ModelSpec {
     /// Drop non-significant highest-order terms (Wald p > 0.05), keeping marginality.
     #[serde(default)]
     pub eliminate: bool,
+    /// Reference levels for this model only, over the spec's `[reference]`.
+    #[serde(default)]
+    pub reference: BTreeMap<String, String>,
     /// Quadrature points for a GLMM (1 = Laplace).
     #[serde(default = "one")]
     pub n_agq: usize,
@@ -93,6 +96,35 @@ pub struct ModelSpec {
 
 fn one() -> usize {
     1
+}
+
+/// One algorithm's headline figures as the thesis reports them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThesisHeadline {
+    /// Our algorithm name (the `algorithm` column).
+    pub algorithm: String,
+    /// The thesis's name for it.
+    pub label: String,
+    /// Path success rate, [0, 1].
+    pub path_success: f64,
+    /// Grasp success rate, [0, 1].
+    pub grasp_success: f64,
+    /// Mean planning time, seconds (thesis machine: MATLAB on an i7-3770K).
+    pub planning_time_s: f64,
+}
+
+/// `[headlines]`: our path success, grasp success and mean planning time by algorithm beside
+/// the thesis's; printed at the end of `analyze`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadlineSpec {
+    /// Title.
+    pub title: String,
+    /// Where the thesis numbers come from.
+    pub source: String,
+    /// The thesis's figures per algorithm.
+    pub thesis: Vec<ThesisHeadline>,
 }
 
 /// An analysis spec file.
@@ -125,6 +157,9 @@ pub struct AnalysisSpec {
     /// Figures.
     #[serde(default)]
     pub figures: Vec<crate::plots::figures::FigureSpec>,
+    /// Headline comparison with the thesis.
+    #[serde(default)]
+    pub headlines: Option<HeadlineSpec>,
 }
 
 /// One fitted model as recorded in `models.json`.
@@ -202,7 +237,9 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
     for m in &spec.models {
         let f = base.apply_filters(&m.filters, spec_path, &format!("models[{}].filters", m.table))?;
         let family = m.family.unwrap_or(Family::Gaussian);
-        let mut req = ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding: spec.coding(), contrasts: Contrasts::Treatment, n_agq: m.n_agq };
+        let mut coding = spec.coding();
+        coding.reference.extend(m.reference.iter().map(|(k, v)| (k.clone(), v.clone())));
+        let mut req = ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding, contrasts: Contrasts::Treatment, n_agq: m.n_agq };
         let title = format!("Table {} - {}", m.table, m.title);
         match m.kind.as_str() {
             "anova" => {
@@ -266,6 +303,43 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
         }
     }
     Ok(AnalysisOutput { tables, models })
+}
+
+/// Our headline figures by algorithm (each row one plan) beside the thesis's.
+pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> {
+    let alg = f.col("algorithm")?;
+    let num = |c: &str| -> Result<Vec<Option<f64>>, InputError> {
+        match f.col(c)? {
+            Col::Num(v) => Ok(v.clone()),
+            Col::Str(_) => Err(InputError::new(&f.source, c, "must be numeric")),
+        }
+    };
+    let (ok, grasp, time) = (num("success")?, num("grasp_success")?, num("planning_time_s")?);
+    let mut rows = Vec::new();
+    for t in &h.thesis {
+        let idx: Vec<usize> = (0..f.len()).filter(|&i| alg.label(i).as_deref() == Some(t.algorithm.as_str())).collect();
+        let mean = |v: &[Option<f64>]| {
+            let xs: Vec<f64> = idx.iter().filter_map(|&i| v[i]).collect();
+            if xs.is_empty() { f64::NAN } else { xs.iter().sum::<f64>() / xs.len() as f64 }
+        };
+        rows.push(vec![
+            format!("{} ({})", t.label, t.algorithm),
+            idx.len().to_string(),
+            format!("{:.1} %", 100.0 * mean(&ok)),
+            format!("{:.1} %", 100.0 * t.path_success),
+            format!("{:.1} %", 100.0 * mean(&grasp)),
+            format!("{:.1} %", 100.0 * t.grasp_success),
+            format!("{:.3}", mean(&time)),
+            format!("{:.3}", t.planning_time_s),
+        ]);
+    }
+    Ok(Table {
+        name: "headlines".into(),
+        title: h.title.clone(),
+        header: ["Algorithm", "Plans", "Path success", "Thesis", "Grasp success", "Thesis", "Mean planning time [s]", "Thesis [s]"].map(String::from).to_vec(),
+        rows,
+        notes: vec![format!("Thesis values: {}", h.source), "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); compare ratios between algorithms.".into()],
+    })
 }
 
 fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {

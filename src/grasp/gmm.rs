@@ -122,7 +122,7 @@ impl Gmm {
     }
 
     /// One draw from the mixture.
-    pub fn sample<R: Rng>(&self, rng: &mut R) -> DVector<f64> {
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> DVector<f64> {
         let u: f64 = rng.random();
         let mut acc = 0.0;
         let mut k = self.weights.len() - 1;
@@ -142,7 +142,7 @@ impl Gmm {
 
     /// A draw from the mixture truncated to the box [lo, hi] (rejection sampling). After
     /// `max_tries` rejections it returns a uniform draw in the box, so it never leaves it.
-    pub fn sample_truncated<R: Rng>(&self, lo: &[f64], hi: &[f64], max_tries: usize, rng: &mut R) -> DVector<f64> {
+    pub fn sample_truncated<R: Rng + ?Sized>(&self, lo: &[f64], hi: &[f64], max_tries: usize, rng: &mut R) -> DVector<f64> {
         for _ in 0..max_tries {
             let x = self.sample(rng);
             if x.iter().zip(lo.iter().zip(hi)).all(|(v, (l, h))| v >= l && v <= h) {
@@ -267,9 +267,17 @@ pub fn fit<R: Rng>(data: &[DVector<f64>], k: usize, settings: &GmmSettings, rng:
 
 /// Fits K = k_min..=k_max and keeps the K with the lowest BIC; returns it with every (K, BIC).
 pub fn select_by_bic<R: Rng>(data: &[DVector<f64>], k_min: usize, k_max: usize, settings: &GmmSettings, rng: &mut R) -> Result<(Gmm, Vec<(usize, f64)>), GmmError> {
+    let ks: Vec<usize> = (k_min.max(1)..=k_max).collect();
+    select_by_bic_over(data, &ks, settings, rng)
+}
+
+/// Fits every K of `ks` (those ≤ the number of points) and keeps the lowest BIC; returns it
+/// with every (K, BIC). A sparse grid of K keeps large mixtures affordable.
+pub fn select_by_bic_over<R: Rng>(data: &[DVector<f64>], ks: &[usize], settings: &GmmSettings, rng: &mut R) -> Result<(Gmm, Vec<(usize, f64)>), GmmError> {
+    let k_min = ks.iter().copied().min().unwrap_or(1);
     let mut scores = Vec::new();
     let mut best: Option<(Gmm, f64)> = None;
-    for k in k_min.max(1)..=k_max.min(data.len()) {
+    for &k in ks.iter().filter(|&&k| k >= 1 && k <= data.len()) {
         let (g, _) = fit(data, k, settings, rng)?;
         let b = g.bic(data)?;
         scores.push((k, b));

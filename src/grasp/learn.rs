@@ -144,7 +144,7 @@ impl Wgr {
     }
 
     /// A uniform sample T_sample^w mapped to the object frame: T_w · T_sample.
-    pub fn sample<R: Rng>(&self, rng: &mut R) -> Isometry3<f64> {
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Isometry3<f64> {
         let v: Vec<f64> = (0..6).map(|k| self.lo[k] + (self.hi[k] - self.lo[k]) * rng.random::<f64>()).collect();
         let ax = self.frame.axes;
         let rot = nalgebra::Rotation3::from_basis_unchecked(&[Vector3::from(ax[0]), Vector3::from(ax[1]), Vector3::from(ax[2])]);
@@ -172,7 +172,7 @@ pub struct GraspModel {
 
 impl GraspModel {
     /// Draws a grasp pose (object frame): a region by weight, then its truncated mixture.
-    pub fn sample<R: Rng>(&self, rng: &mut R) -> Option<Isometry3<f64>> {
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<Isometry3<f64>> {
         let total: f64 = self.regions.iter().map(|r| r.weight()).sum();
         if self.regions.is_empty() || !(total > 0.0) {
             return None;
@@ -196,8 +196,8 @@ pub struct LearnSettings {
     pub wgr: DecompositionSettings,
     /// EM settings.
     pub gmm: GmmSettings,
-    /// Largest number of components tried per region.
-    pub max_components: usize,
+    /// Numbers of components tried per region (BIC picks one; at most one per 30 poses).
+    pub components: Vec<usize>,
     /// Poses per region used for fitting (a seeded subsample above this).
     pub max_fit_points: usize,
     /// Seed of subsampling and EM.
@@ -207,11 +207,11 @@ pub struct LearnSettings {
 impl Default for LearnSettings {
     fn default() -> Self {
         Self {
-            regions: DecompositionSettings { theta_max: 0.97, min_points: 30, max_boxes: 60, cell: 0.0 },
+            regions: DecompositionSettings { theta_max: 0.995, min_points: 20, max_boxes: 60, cell: 0.0 },
             wgr: DecompositionSettings { theta_max: 0.97, min_points: 30, max_boxes: 12, cell: 0.0 },
             gmm: GmmSettings { n_init: 2, ..GmmSettings::default() },
-            max_components: 8,
-            max_fit_points: 1500,
+            components: vec![1, 2, 3, 4, 6, 8, 12, 16, 24, 32],
+            max_fit_points: 3000,
             seed: 2015,
         }
     }
@@ -246,8 +246,9 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
             } else {
                 members.clone()
             };
-            let kmax = s.max_components.min(fit.len() / 30).max(1);
-            let (g, bic) = gmm::select_by_bic(&fit, 1, kmax, &s.gmm, &mut rng).ok()?;
+            let kmax = (fit.len() / 30).max(1);
+            let ks: Vec<usize> = s.components.iter().copied().filter(|&k| k <= kmax).collect();
+            let (g, bic) = gmm::select_by_bic_over(&fit, &ks, &s.gmm, &mut rng).ok()?;
             Some(GraspRegion { obb, lo, hi, n_poses: members.len(), gmm: g, bic })
         })
         .collect();
@@ -280,4 +281,57 @@ pub fn shape_wgrs(obj: &GraspObject, s: &LearnSettings) -> Vec<Wgr> {
             Wgr { name: format!("box-{}", i + 1), frame: b, lo: l, hi: h }
         })
         .collect()
+}
+
+/// A grasp model with its map, from the cache or freshly learned.
+pub struct Learned {
+    /// The object.
+    pub object: GraspObject,
+    /// The model.
+    pub model: GraspModel,
+    /// Its graspability map.
+    pub map: Vec<MapRow>,
+    /// Whether the cache was used.
+    pub cached: bool,
+}
+
+/// The cache key of an object's model: object and gripper files, settings, crate version and
+/// [`ALGORITHM_REVISION`].
+pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> String {
+    let text = format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(settings).expect("settings serialise"), env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
+    format!("{:016x}", crate::runner::seed::fnv1a(text.as_bytes()))
+}
+
+/// Loads `results/grasp-models/<name>.json` (and its map) under `root` when its inputs are
+/// unchanged, else builds map and model and saves both (temp file + rename).
+pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool) -> anyhow::Result<Learned> {
+    let object = GraspObject::load(root, name)?;
+    let settings = LearnSettings::default();
+    let key = input_key(&object, &settings);
+    let model_path = root.join("results/grasp-models").join(format!("{name}.json"));
+    let map_path = root.join("results/grasp-maps").join(format!("{name}.parquet"));
+    let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
+    if let Some(m) = cached.filter(|m| m.input_key == key && !force) {
+        if let Ok(map) = crate::store::read_parquet(&map_path).map_err(anyhow::Error::from).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
+            return Ok(Learned { object, model: m, map, cached: true });
+        }
+    }
+    let map = graspability_map(&object);
+    let meta = std::collections::BTreeMap::from([("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()), ("reachgrasp.object".to_string(), object.source.clone())]);
+    crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
+    let model = learn(&object, &map, &settings, key);
+    let json = serde_json::to_string_pretty(&model)?;
+    crate::store::write_atomically(&model_path, |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
+    Ok(Learned { object, model, map, cached: false })
+}
+
+/// Share of `n` seeded draws from the grasp regions (GR-RRT) and from the WGRs (IKBiRRT, all
+/// by volume) that the evaluator grades successful: how good each sampler's goals are before
+/// reachability and collisions thin them.
+pub fn sampler_success(obj: &GraspObject, model: &GraspModel, n: usize, seed: u64) -> (f64, f64) {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let regions = (0..n).filter_map(|_| model.sample(&mut rng)).filter(|p| evaluate(obj, p).success()).count();
+    let src = super::sampler::GoalSource::Wgrs(&model.wgrs);
+    let wgrs = (0..n).filter_map(|_| src.draw(&mut rng)).filter(|p| evaluate(obj, p).success()).count();
+    (regions as f64 / n as f64, wgrs as f64 / n as f64)
 }

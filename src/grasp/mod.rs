@@ -8,3 +8,4 @@ pub mod learn;
 pub mod mvbb;
 pub mod object;
 pub mod quality;
+pub mod sampler;

@@ -73,6 +73,9 @@ pub struct Gripper {
     pub max_opening: f64,
     /// Palm depth behind the pads.
     pub palm_depth: f64,
+    /// T_e^w: distance from the last joint's frame (the flange) to the TCP along its z axis;
+    /// the planners use it as the arm's tool transform.
+    pub tcp_offset: f64,
 }
 
 /// The object file.

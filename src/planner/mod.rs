@@ -4,6 +4,7 @@
 //! check is one CD call) and the trial's own RNG, and returns a [`PlanOutcome`]: failures
 //! such as the iteration limit are statuses in the outcome, never errors.
 
+pub mod goal_regions;
 pub mod nn;
 pub mod rrt;
 pub mod rrt_connect;
@@ -96,11 +97,13 @@ pub struct PlannerSettings {
     /// Resolution of straight-segment checks (goal connection, smoothing, final path check),
     /// degrees; defaults to `epsilon_deg`.
     pub resolution_deg: Option<f64>,
+    /// IKBiRRT / GR-RRT: probability per iteration of drawing a new goal pose (default 0.1).
+    pub p_sample: f64,
 }
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        Self { epsilon_deg: 10.0, goal_bias: 0.10, max_iterations: 50_000, time_limit_s: 30.0, resolution_deg: None }
+        Self { epsilon_deg: 10.0, goal_bias: 0.10, max_iterations: 50_000, time_limit_s: 30.0, resolution_deg: None, p_sample: 0.1 }
     }
 }
 

@@ -9,7 +9,7 @@ use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanStats, P
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
 /// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped.
-fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
+pub(super) fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
     tree: &mut Tree<N>,
     q: &[f64],
     eps: f64,
@@ -72,7 +72,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
 
 /// Start-tree branch to `s`, then the goal-tree branch from `g` back to its root; `s` and `g`
 /// hold the same configuration, which appears once.
-fn join<N: NearestNeighbors>(start: &Tree<N>, s: u32, goal: &Tree<N>, g: u32) -> Path {
+pub(super) fn join<N: NearestNeighbors>(start: &Tree<N>, s: u32, goal: &Tree<N>, g: u32) -> Path {
     let mut verts: Vec<&[f64]> = start.branch_to(s).iter().map(|&i| start.config(i)).collect();
     let mut back = goal.branch_to(g);
     back.reverse();

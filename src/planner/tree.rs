@@ -22,7 +22,17 @@ impl<N: NearestNeighbors> Tree<N> {
         t
     }
 
-    /// Adds `q` as a child of `parent` and returns its index.
+    /// A tree with no node yet (a goal tree whose roots arrive during planning).
+    pub fn empty(dim: usize) -> Self {
+        Self { dim, configs: Vec::with_capacity(dim * 1024), parents: Vec::with_capacity(1024), nn: N::with_dim(dim) }
+    }
+
+    /// Adds `q` as a further root (IKBiRRT's goal tree) and returns its index.
+    pub fn add_root(&mut self, q: &[f64]) -> u32 {
+        self.add(q, NO_PARENT)
+    }
+
+    /// Adds `q` as a child of `parent` ([`NO_PARENT`] for a root) and returns its index.
     pub fn add(&mut self, q: &[f64], parent: u32) -> u32 {
         let idx = self.parents.len() as u32;
         self.configs.extend_from_slice(q);
@@ -53,10 +63,20 @@ impl<N: NearestNeighbors> Tree<N> {
         self.parents[i as usize]
     }
 
-    /// Index of the node nearest `q`.
+    /// Index of the node nearest `q`. Panics on an empty tree (planners grow only trees that
+    /// hold a root).
     #[inline]
     pub fn nearest(&self, q: &[f64]) -> u32 {
-        self.nn.nearest(q).expect("a tree always holds its root")
+        self.nn.nearest(q).expect("a tree grown by a planner holds a root")
+    }
+
+    /// The root of the branch holding node `i`.
+    pub fn root_of(&self, i: u32) -> u32 {
+        let mut cur = i;
+        while self.parents[cur as usize] != NO_PARENT {
+            cur = self.parents[cur as usize];
+        }
+        cur
     }
 
     /// Node indices from the root down to `i`.
@@ -69,6 +89,17 @@ impl<N: NearestNeighbors> Tree<N> {
         }
         out.reverse();
         out
+    }
+
+    /// Structural check used by tests: every parent precedes its child, node 0 is a root, and
+    /// at most `max_roots` roots.
+    pub fn well_formed_with_roots(&self, max_roots: usize) -> bool {
+        let roots = self.parents.iter().filter(|&&p| p == NO_PARENT).count();
+        (self.parents.is_empty() || self.parents[0] == NO_PARENT)
+            && roots <= max_roots
+            && self.parents.iter().enumerate().all(|(i, &p)| p == NO_PARENT || (p as usize) < i)
+            && self.configs.len() == self.parents.len() * self.dim
+            && self.nn.len() == self.parents.len()
     }
 
     /// Structural check used by tests: every parent precedes its child, one root.

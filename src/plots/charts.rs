@@ -196,3 +196,127 @@ pub fn write_cspace(stem: &Path, c: &CSpaceChart) -> anyhow::Result<()> {
     draw_cspace(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), c)?;
     Ok(())
 }
+
+/// Five-number summary of one box (Tukey whiskers: the most extreme values within 1.5 IQR).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoxStats {
+    /// Lower whisker.
+    pub whisker_lo: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Upper whisker.
+    pub whisker_hi: f64,
+}
+
+impl BoxStats {
+    /// Quartiles by linear interpolation (R's type 7); `None` for no data.
+    pub fn of(v: &[f64]) -> Option<Self> {
+        let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        if s.is_empty() {
+            return None;
+        }
+        s.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            let h = (s.len() - 1) as f64 * p;
+            let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+            s[lo] + (h - lo as f64) * (s[hi] - s[lo])
+        };
+        let (q1, median, q3) = (q(0.25), q(0.5), q(0.75));
+        let iqr = q3 - q1;
+        let whisker_lo = s.iter().copied().find(|x| *x >= q1 - 1.5 * iqr).unwrap_or(q1);
+        let whisker_hi = s.iter().rev().copied().find(|x| *x <= q3 + 1.5 * iqr).unwrap_or(q3);
+        Some(Self { whisker_lo, q1, median, q3, whisker_hi })
+    }
+}
+
+/// Box plots over a categorical x, one box per (series, category).
+#[derive(Debug, Clone)]
+pub struct BoxChart {
+    /// Caption.
+    pub title: String,
+    /// x-axis title.
+    pub x_label: String,
+    /// y-axis title (with unit).
+    pub y_label: String,
+    /// Category names, left to right.
+    pub categories: Vec<String>,
+    /// Series: name and one box per category.
+    pub series: Vec<(String, Vec<Option<BoxStats>>)>,
+}
+
+fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &BoxChart) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let vals: Vec<f64> = c.series.iter().flat_map(|(_, v)| v.iter().flatten().flat_map(|b| [b.whisker_lo, b.whisker_hi])).collect();
+    let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    let (lo, hi) = if lo.is_finite() { (lo.min(0.0), hi.max(lo + 1e-9)) } else { (0.0, 1.0) };
+    let yhi = hi + (hi - lo) * 0.08;
+    let n = c.categories.len();
+    let mut chart = ChartBuilder::on(root)
+        .caption(&c.title, ("sans-serif", 26))
+        .margin(18)
+        .x_label_area_size(55)
+        .y_label_area_size(85)
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, lo..yhi)
+        .map_err(err)?;
+    let cats = c.categories.clone();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n.max(2))
+        .x_label_formatter(&move |x: &f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
+                cats[i as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .x_desc(&c.x_label)
+        .y_desc(&c.y_label)
+        .label_style(("sans-serif", 17))
+        .axis_desc_style(("sans-serif", 19))
+        .draw()
+        .map_err(err)?;
+    let k = c.series.len().max(1);
+    let width = 0.8 / k as f64;
+    for (s, (name, boxes)) in c.series.iter().enumerate() {
+        let color = PALETTE[s % PALETTE.len()];
+        let pts: Vec<(f64, BoxStats)> = boxes.iter().enumerate().filter_map(|(i, b)| b.map(|b| (i as f64 - 0.4 + width * (s as f64 + 0.5), b))).collect();
+        let hw = width * 0.38;
+        chart
+            .draw_series(pts.iter().map(|(x, b)| Rectangle::new([(x - hw, b.q1), (x + hw, b.q3)], color.mix(0.35).filled())))
+            .map_err(err)?
+            .label(name.clone())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], color.filled()));
+        chart.draw_series(pts.iter().map(|(x, b)| Rectangle::new([(x - hw, b.q1), (x + hw, b.q3)], color.stroke_width(2)))).map_err(err)?;
+        chart.draw_series(pts.iter().map(|(x, b)| PathElement::new(vec![(x - hw, b.median), (x + hw, b.median)], BLACK.stroke_width(3)))).map_err(err)?;
+        for (x, b) in &pts {
+            chart
+                .draw_series([
+                    PathElement::new(vec![(*x, b.q3), (*x, b.whisker_hi)], color.stroke_width(2)),
+                    PathElement::new(vec![(*x, b.q1), (*x, b.whisker_lo)], color.stroke_width(2)),
+                    PathElement::new(vec![(x - hw / 2.0, b.whisker_hi), (x + hw / 2.0, b.whisker_hi)], color.stroke_width(2)),
+                    PathElement::new(vec![(x - hw / 2.0, b.whisker_lo), (x + hw / 2.0, b.whisker_lo)], color.stroke_width(2)),
+                ])
+                .map_err(err)?;
+        }
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 17)).position(SeriesLabelPosition::UpperRight).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes `<stem>.png` and `<stem>.svg`.
+pub fn write_boxes(stem: &Path, c: &BoxChart) -> anyhow::Result<()> {
+    ensure_font();
+    draw_boxes(&BitMapBackend::new(&stem.with_extension("png"), (1300, 720)).into_drawing_area(), c)?;
+    draw_boxes(&SVGBackend::new(&stem.with_extension("svg"), (1300, 720)).into_drawing_area(), c)?;
+    Ok(())
+}

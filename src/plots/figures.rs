@@ -67,6 +67,15 @@ pub struct FigureSpec {
     /// Half-width of the shaded box around the goal, degrees (`cspace`, default 40).
     #[serde(default)]
     pub shade_radius_deg: Option<f64>,
+    /// Scene of a reach-to-grasp study (`scene-paths`, `solutions`).
+    #[serde(default)]
+    pub scene: Option<String>,
+    /// Target in that scene (`scene-paths`, `solutions`).
+    #[serde(default)]
+    pub target: Option<String>,
+    /// Paths drawn per series (`scene-paths`, default 10).
+    #[serde(default)]
+    pub max_paths: Option<usize>,
 }
 
 fn yes() -> bool {
@@ -213,6 +222,122 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
     })
 }
 
+fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxChart, InputError> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let resp = spec.response.as_ref().ok_or_else(|| InputError::new(path, field("response"), "is required for kind = \"boxplot\""))?;
+    let x = spec.x.as_ref().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
+    let Col::Num(y) = f.col(resp)? else { return Err(InputError::new(&f.source, resp, "must be numeric")) };
+    let xc = f.col(x)?;
+    let sc: Vec<&Col> = spec.series.iter().map(|s| f.col(s)).collect::<Result<_, _>>()?;
+    let mut cells: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
+    for (i, v) in y.iter().enumerate() {
+        let (Some(v), Some(xl)) = (v, xc.label(i)) else { continue };
+        let Some(sl) = sc.iter().map(|c| c.label(i)).collect::<Option<Vec<_>>>() else { continue };
+        cells.entry((sl.join(" + "), xl)).or_default().push(*v);
+    }
+    let cats = sorted_levels(cells.keys().map(|k| k.1.clone()));
+    let names = sorted_levels(cells.keys().map(|k| k.0.clone()));
+    let series = names.iter().map(|n| (n.clone(), cats.iter().map(|c| cells.get(&(n.clone(), c.clone())).and_then(|v| charts::BoxStats::of(v))).collect())).collect();
+    Ok(charts::BoxChart { title: format!("Fig. {} - {}", spec.figure, spec.title), x_label: spec.x_label.clone().unwrap_or_else(|| x.clone()), y_label: spec.y_label.clone().unwrap_or_else(|| resp.clone()), categories: cats, series })
+}
+
+/// Joint paths of `trials` (path kind `which`) from the study's paths.parquet, in vertex order.
+fn read_paths(study_dir: &Path, trials: &BTreeSet<u64>, which: &str) -> anyhow::Result<BTreeMap<u64, Vec<Vec<f64>>>> {
+    let paths_file = study_dir.join("paths.parquet");
+    let pf = Frame::read(&paths_file, None)?;
+    let Col::Num(pt) = pf.col("trial")? else { return Err(InputError::new(&paths_file, "trial", "must be numeric").into()) };
+    let kind = pf.col("path")?;
+    let mut qs: Vec<&Vec<Option<f64>>> = Vec::new();
+    for j in 1.. {
+        match pf.col(&format!("q{j}")) {
+            Ok(Col::Num(v)) => qs.push(v),
+            _ => break,
+        }
+    }
+    let mut out: BTreeMap<u64, Vec<Vec<f64>>> = BTreeMap::new();
+    for i in 0..pf.len() {
+        let Some(t) = pt[i].map(|t| t as u64) else { continue };
+        if trials.contains(&t) && kind.label(i).as_deref() == Some(which) {
+            out.entry(t).or_default().push(qs.iter().map(|c| c[i].unwrap_or(0.0)).collect());
+        }
+    }
+    Ok(out)
+}
+
+fn scene_of(spec: &FigureSpec, spec_path: &Path) -> anyhow::Result<(crate::runner::reach::FigureScene, String, String)> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let need = |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind)));
+    let (exp, scene, target) = (need(&spec.experiment, "experiment")?, need(&spec.scene, "scene")?, need(&spec.target, "target")?);
+    Ok((crate::runner::reach::FigureScene::load(Path::new(&exp), &scene, &target)?, scene, target))
+}
+
+/// Rows of `f` in `scene` and `target` that found a path: (trial, algorithm, row index).
+fn reach_trials(f: &Frame, scene: &str, target: &str) -> anyhow::Result<Vec<(u64, String, usize)>> {
+    let Col::Num(trial) = f.col("trial")? else { return Err(InputError::new(&f.source, "trial", "must be numeric").into()) };
+    let (sc, tc, alg, ok) = (f.col("scene")?, f.col("target")?, f.col("algorithm")?, f.col("success")?);
+    let mut out = Vec::new();
+    for i in 0..f.len() {
+        if sc.label(i).as_deref() == Some(scene) && tc.label(i).as_deref() == Some(target) && matches!(ok, Col::Num(v) if v[i] == Some(1.0)) {
+            if let (Some(t), Some(a)) = (trial[i], alg.label(i)) {
+                out.push((t as u64, a, i));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> anyhow::Result<()> {
+    let (fs, scene, target) = scene_of(spec, spec_path)?;
+    let which = spec.path.clone().unwrap_or_else(|| "triple".into());
+    let rows = reach_trials(f, &scene, &target)?;
+    let names = sorted_levels(rows.iter().map(|r| r.1.clone()));
+    let k = spec.max_paths.unwrap_or(10);
+    let mut chosen: BTreeMap<u64, usize> = BTreeMap::new();
+    for (ni, n) in names.iter().enumerate() {
+        for (t, _, _) in rows.iter().filter(|r| &r.1 == n).take(k) {
+            chosen.insert(*t, ni);
+        }
+    }
+    let paths = read_paths(study_dir, &chosen.keys().copied().collect(), &which)?;
+    let traces: Vec<(usize, Vec<nalgebra::Vector3<f64>>)> = paths.iter().map(|(t, q)| (chosen[t], fs.tcp_trace(q, 2.0))).collect();
+    let view = super::scene_render::SceneView {
+        title: format!("Fig. {} - {} ({} paths per algorithm, {which})", spec.figure, spec.title, k),
+        obstacles: &fs.clouds.obstacles,
+        targets: &fs.clouds.targets[fs.target],
+        arm: fs.arm_polyline(&fs.file.q_init_deg),
+        lo: fs.file.workspace_min,
+        hi: fs.file.workspace_max,
+        unit: fs.file.unit.clone(),
+        paths: traces,
+        series_names: names,
+    };
+    super::scene_render::render_scene(&view, &out.with_extension("png"))
+}
+
+fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> anyhow::Result<()> {
+    let (fs, scene, target) = scene_of(spec, spec_path)?;
+    let which = spec.path.clone().unwrap_or_else(|| "triple".into());
+    let rows = reach_trials(f, &scene, &target)?;
+    let (Col::Num(nde), Col::Num(ndcb)) = (f.col("nd_e")?, f.col("nd_cb")?) else { return Err(InputError::new(&f.source, "nd_e", "must be numeric").into()) };
+    // The most and the least convoluted solutions, as the thesis's two examples.
+    let scored: Vec<(u64, f64, f64)> = rows.iter().filter_map(|(t, _, i)| Some((*t, nde[*i]?, ndcb[*i]?))).collect();
+    let hi = scored.iter().max_by(|a, b| a.1.total_cmp(&b.1));
+    let lo = scored.iter().filter(|s| s.1 > 0.0).min_by(|a, b| a.1.total_cmp(&b.1)).or_else(|| scored.iter().min_by(|a, b| a.1.total_cmp(&b.1)));
+    let picks: Vec<&(u64, f64, f64)> = [hi, lo].into_iter().flatten().collect();
+    let paths = read_paths(study_dir, &picks.iter().map(|p| p.0).collect(), &which)?;
+    let sols: Vec<super::scene_render::Solution> = picks
+        .iter()
+        .filter_map(|p| {
+            let q = paths.get(&p.0)?;
+            Some(super::scene_render::Solution { label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2), tcp: fs.tcp_trace(q, 2.0), arm: fs.arm_polyline(q.last()?), q: q.clone() })
+        })
+        .collect();
+    if sols.is_empty() {
+        return Err(InputError::new(spec_path, format!("figures[{}]", spec.figure), format!("no solved path in scene `{scene}` for target `{target}`")).into());
+    }
+    super::scene_render::render_solutions(&format!("Fig. {} - {}", spec.figure, spec.title), &sols, &fs.clouds.obstacles, &fs.clouds.targets[fs.target], &out.with_extension("png"))
+}
+
 /// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
 /// Returns the stems written.
 pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, models: &[ModelRecord], study_dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
@@ -226,7 +351,10 @@ pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Fram
             "means" => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
             "emm" => charts::write_categorical(&stem, &emm_chart(models, s, spec_path)?)?,
             "cspace" => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, study_dir)?)?,
-            k => return Err(InputError::new(spec_path, format!("figures[{}].kind", s.figure), format!("unknown kind `{k}` (known: means, emm, cspace)")).into()),
+            "boxplot" => charts::write_boxes(&stem, &box_chart(&f, s, spec_path)?)?,
+            "scene-paths" => scene_paths(&f, s, spec_path, study_dir, &stem)?,
+            "solutions" => solutions(&f, s, spec_path, study_dir, &stem)?,
+            k => return Err(InputError::new(spec_path, format!("figures[{}].kind", s.figure), format!("unknown kind `{k}` (known: means, emm, cspace, boxplot, scene-paths, solutions)")).into()),
         }
         written.push(stem);
     }

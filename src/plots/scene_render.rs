@@ -6,7 +6,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 
-use super::charts::ensure_font;
+use super::charts::{ensure_font, PALETTE};
 
 /// What to draw.
 pub struct SceneView<'a> {
@@ -24,6 +24,10 @@ pub struct SceneView<'a> {
     pub hi: [f64; 3],
     /// Length unit for axis titles.
     pub unit: String,
+    /// TCP traces of planned paths: series index (colour) and points.
+    pub paths: Vec<(usize, Vec<Vector3<f64>>)>,
+    /// Legend names of the path series.
+    pub series_names: Vec<String>,
 }
 
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
@@ -78,8 +82,84 @@ pub fn render_scene(v: &SceneView, out: &Path) -> anyhow::Result<()> {
         mesh.draw().map_err(err)?;
         chart.draw_series(v.obstacles.iter().step_by(step).map(|p| Pixel::new(proj(&Vector3::from(*p)), RGBColor(40, 110, 40).mix(0.6)))).map_err(err)?;
         chart.draw_series(v.targets.iter().map(|p| Circle::new(proj(&Vector3::from(*p)), 2, RED.filled()))).map_err(err)?;
+        let mut labelled = vec![false; v.series_names.len()];
+        for (k, pts) in &v.paths {
+            let color = PALETTE[*k % PALETTE.len()];
+            let ann = chart.draw_series(std::iter::once(PathElement::new(pts.iter().map(|p| proj(p)).collect::<Vec<_>>(), color.stroke_width(2)))).map_err(err)?;
+            if !labelled.get(*k).copied().unwrap_or(true) {
+                labelled[*k] = true;
+                ann.label(v.series_names[*k].clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(3)));
+            }
+        }
+        if !v.series_names.is_empty() {
+            chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 15)).draw().map_err(err)?;
+        }
         chart.draw_series(std::iter::once(PathElement::new(v.arm.iter().map(|p| proj(p)).collect::<Vec<_>>(), BLUE.stroke_width(5)))).map_err(err)?;
         chart.draw_series(v.arm.iter().map(|p| Circle::new(proj(p), 5, BLACK.filled()))).map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One solution of Fig. 29: its joint path and TCP trace.
+pub struct Solution {
+    /// Row caption (e.g. ND_e and ND_cb).
+    pub label: String,
+    /// Vertices, degrees (6 joints).
+    pub q: Vec<Vec<f64>>,
+    /// TCP trace (densely interpolated).
+    pub tcp: Vec<Vector3<f64>>,
+    /// Arm polyline at the final configuration.
+    pub arm: Vec<Vector3<f64>>,
+}
+
+/// Thesis Fig. 29: per solution, the path in two 3-joint C-space views (q1–q3, q4–q6) and in
+/// the workspace (oblique view of the obstacles with the TCP trace and the final arm).
+pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], target: &[[f64; 3]], out: &Path) -> anyhow::Result<()> {
+    ensure_font();
+    let root = BitMapBackend::new(out, (1800, 650 * sols.len().max(1) as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 28)).map_err(err)?;
+    let rows = root.split_evenly((sols.len().max(1), 3));
+    let (yaw, pitch) = (35f64.to_radians(), 25f64.to_radians());
+    let oblique = move |p: &Vector3<f64>| {
+        let x = p.x * yaw.cos() - p.y * yaw.sin();
+        let y = p.x * yaw.sin() + p.y * yaw.cos();
+        (x, p.z * pitch.cos() + y * pitch.sin())
+    };
+    for (r, sol) in sols.iter().enumerate() {
+        for (c, joints) in [[0usize, 1, 2], [3, 4, 5]].iter().enumerate() {
+            let panel = &rows[r * 3 + c];
+            let range = |j: usize| {
+                let (a, b) = sol.q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q[j]), b.max(q[j])));
+                let pad = ((b - a) * 0.1).max(5.0);
+                (a - pad)..(b + pad)
+            };
+            let (x, y, z) = (range(joints[0]), range(joints[2]), range(joints[1]));
+            let mut chart = ChartBuilder::on(panel).caption(format!("{} — q{}, q{}, q{} [deg]", sol.label, joints[0] + 1, joints[1] + 1, joints[2] + 1), ("sans-serif", 18)).margin(15).build_cartesian_3d(x, y, z).map_err(err)?;
+            chart.with_projection(|mut p| {
+                p.yaw = 0.7;
+                p.pitch = 0.35;
+                p.scale = 0.8;
+                p.into_matrix()
+            });
+            chart.configure_axes().label_style(("sans-serif", 12)).max_light_lines(3).draw().map_err(err)?;
+            let pts: Vec<(f64, f64, f64)> = sol.q.iter().map(|q| (q[joints[0]], q[joints[2]], q[joints[1]])).collect();
+            chart.draw_series(LineSeries::new(pts.iter().copied(), PALETTE[0].stroke_width(2))).map_err(err)?;
+            if let (Some(a), Some(b)) = (pts.first(), pts.last()) {
+                chart.draw_series([Circle::new(*a, 6, BLACK.filled()), Circle::new(*b, 6, RED.filled())]).map_err(err)?;
+            }
+        }
+        let panel = &rows[r * 3 + 2];
+        let all: Vec<(f64, f64)> = obstacles.iter().map(|p| oblique(&Vector3::from(*p))).chain(sol.tcp.iter().map(oblique)).chain(sol.arm.iter().map(oblique)).collect();
+        let (x0, x1, y0, y1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
+        let mut chart = ChartBuilder::on(panel).caption("workspace (oblique view)", ("sans-serif", 18)).margin(15).build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1.max(y0 + 1.0)).map_err(err)?;
+        chart.configure_mesh().disable_x_axis().disable_y_axis().light_line_style(WHITE).draw().map_err(err)?;
+        let step = (obstacles.len() / 30_000).max(1);
+        chart.draw_series(obstacles.iter().step_by(step).map(|p| Pixel::new(oblique(&Vector3::from(*p)), RGBColor(40, 110, 40).mix(0.5)))).map_err(err)?;
+        chart.draw_series(target.iter().map(|p| Circle::new(oblique(&Vector3::from(*p)), 1, RED.filled()))).map_err(err)?;
+        chart.draw_series(std::iter::once(PathElement::new(sol.tcp.iter().map(oblique).collect::<Vec<_>>(), PALETTE[1].stroke_width(3)))).map_err(err)?;
+        chart.draw_series(std::iter::once(PathElement::new(sol.arm.iter().map(oblique).collect::<Vec<_>>(), BLUE.stroke_width(4)))).map_err(err)?;
     }
     root.present().map_err(err)?;
     Ok(())

@@ -135,6 +135,7 @@ pub fn validate_planner(path: &Path, p: &PlannerSettings) -> Result<(), InputErr
         check(pos(r), path, "planner.resolution_deg", || format!("must be a positive number of degrees, got {r}"))?;
     }
     check((0.0..=1.0).contains(&p.goal_bias), path, "planner.goal_bias", || format!("must lie in [0, 1], got {}", p.goal_bias))?;
+    check(p.p_sample > 0.0 && p.p_sample <= 1.0, path, "planner.p_sample", || format!("must lie in (0, 1], got {}", p.p_sample))?;
     check(p.max_iterations > 0, path, "planner.max_iterations", || "must be at least 1".into())?;
     check(pos(p.time_limit_s), path, "planner.time_limit_s", || format!("must be a positive number of seconds, got {}", p.time_limit_s))
 }

@@ -7,6 +7,7 @@
 
 pub mod experiment;
 pub mod progress;
+pub mod reach;
 pub mod seed;
 pub mod summary;
 

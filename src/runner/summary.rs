@@ -61,3 +61,48 @@ pub fn render(rows: &[RunRow]) -> String {
     }
     s
 }
+
+fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) / 2.0 }
+}
+
+/// Summary of a reach-to-grasp sweep by algorithm × object (each trial once): path success,
+/// grasp success, planning time and line-of-sight rate; `times` are the planning times of
+/// every plan, summarised at the end.
+pub fn render_reach(rows: &[crate::store::ReachRow], times: &[f64]) -> String {
+    let mut s = String::new();
+    let mut seen = std::collections::HashSet::new();
+    let mut by: BTreeMap<(String, String), Vec<&crate::store::ReachRow>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| seen.insert(r.trial)) {
+        by.entry((r.algorithm.clone(), r.object.clone())).or_default().push(r);
+    }
+    let _ = writeln!(s, "Reach-to-grasp by algorithm × object (each trial once)");
+    let _ = writeln!(s, "{:<18} {:<8} {:>6} {:>9} {:>9} {:>12} {:>12} {:>7} {:>7}", "algorithm", "object", "runs", "path ok", "grasp ok", "mean t [s]", "median [s]", "IsLOS", "ND_e");
+    for ((alg, obj), rs) in &by {
+        let n = rs.len() as f64;
+        let t: Vec<f64> = rs.iter().map(|r| r.planning_time_s).collect();
+        let ok = rs.iter().filter(|r| r.success).count() as f64;
+        let gs = rs.iter().filter(|r| r.grasp_success).count() as f64;
+        let los: Vec<f64> = rs.iter().filter_map(|r| r.is_los.map(|b| b as u8 as f64)).collect();
+        let nde: Vec<f64> = rs.iter().filter_map(|r| r.nd_e).collect();
+        let _ = writeln!(
+            s,
+            "{alg:<18} {obj:<8} {:>6} {:>8.1}% {:>8.1}% {:>12} {:>12} {:>6.1}% {:>7}",
+            rs.len(),
+            100.0 * ok / n,
+            100.0 * gs / n,
+            fmt_opt(mean(&t), 4),
+            fmt_opt(median(&t), 4),
+            100.0 * mean(&los),
+            fmt_opt(mean(&nde), 3)
+        );
+    }
+    let _ = writeln!(s, "planning time per plan: mean {} s, median {} s over {} plans", fmt_opt(mean(times), 4), fmt_opt(median(times), 4), times.len());
+    s
+}

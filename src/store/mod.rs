@@ -15,7 +15,7 @@ use anyhow::Context;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
-pub use rows::{PathRow, RunRow};
+pub use rows::{PathRow, ReachRow, RunRow};
 
 /// Output format of the runner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]

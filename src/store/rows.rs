@@ -122,3 +122,102 @@ impl PathRow {
         out
     }
 }
+
+crate::row_schema! {
+    /// One reach-to-grasp run (IKBiRRT or GR-RRT) smoothed by one method: the unit of analysis
+    /// of the apple-harvest and home-environment studies (thesis ch. 4, Appendix II).
+    pub struct ReachRow {
+        /// Study name.
+        pub study: String,
+        /// Design block.
+        pub block: String,
+        /// Trial number in design order, from 0.
+        pub trial: u64,
+        /// Stable trial key the seed is derived from.
+        pub trial_key: String,
+        /// The trial's RNG seed.
+        pub seed: u64,
+        /// Planner name (`gr-rrt`, `ikbirrt`, `ikbirrt-bounding`, ...).
+        pub algorithm: String,
+        /// Smoother name.
+        pub smoother: String,
+        /// Scene name (`orchard`, `home-3`).
+        pub scene: String,
+        /// Scene number in the block's list, from 1 (the home environment id).
+        pub environment_id: i64,
+        /// Target name in the scene (`location-4`, `mug`).
+        pub target: String,
+        /// Target number in the scene, from 1 (the apple's location id).
+        pub location_id: i64,
+        /// Grasp model (`apple`, `mug`, `pan`).
+        pub object: String,
+        /// Reachability level name (`simple`, `moderate`, `difficult`; `object` at home).
+        pub level_name: String,
+        /// Reachability level 1–3 (0 when the scene has none).
+        pub level: i64,
+        /// Repetition, from 1.
+        pub repetition: i64,
+        /// How planning ended.
+        pub status: String,
+        /// Whether a verified path was found (path success).
+        pub success: bool,
+        /// Planning wall time, seconds (incl. goal sampling and IK).
+        pub planning_time_s: f64,
+        /// Smoothing wall time, seconds.
+        pub smoothing_time_s: Option<f64>,
+        /// Iterations of the RRT engine.
+        pub iterations: u64,
+        /// Nodes in both trees.
+        pub nodes: u64,
+        /// Goal poses drawn.
+        pub goal_samples: u64,
+        /// IK solutions of those poses.
+        pub ik_solutions: u64,
+        /// Collision-free solutions added as goal roots.
+        pub goal_roots: u64,
+        /// CD calls while planning.
+        pub cd_calls_planning: u64,
+        /// CD calls while smoothing.
+        pub cd_calls_smoothing: Option<u64>,
+        /// Raw path vertices.
+        pub vertices_raw: Option<u64>,
+        /// Smoothed path vertices.
+        pub vertices_smoothed: Option<u64>,
+        /// Raw path length, Euclidean, degrees.
+        pub raw_path_length_deg: Option<f64>,
+        /// Raw ND_e.
+        pub raw_nd_e: Option<f64>,
+        /// Smoothed path length, Euclidean, degrees (Table 19's path length).
+        pub path_length_deg: Option<f64>,
+        /// Smoothed joint travel, degrees.
+        pub path_length_cb_deg: Option<f64>,
+        /// Smoothed PIC.
+        pub pic: Option<f64>,
+        /// Smoothed JAIC.
+        pub jaic: Option<f64>,
+        /// Smoothed ND_e (thesis eq. 8).
+        pub nd_e: Option<f64>,
+        /// Smoothed ND_cb (thesis eq. 9).
+        pub nd_cb: Option<f64>,
+        /// Whether the smoothed path is its line of sight (IsLOS_e).
+        pub is_los: Option<bool>,
+        /// Final grasp TCP in the object frame: x.
+        pub tcp_x: Option<f64>,
+        /// y.
+        pub tcp_y: Option<f64>,
+        /// z.
+        pub tcp_z: Option<f64>,
+        /// Roll (extrinsic x), radians.
+        pub tcp_roll: Option<f64>,
+        /// Pitch (extrinsic y), radians.
+        pub tcp_pitch: Option<f64>,
+        /// Yaw (extrinsic z), radians.
+        pub tcp_yaw: Option<f64>,
+        /// Grade of the final grasp from the evaluator (0 for a failed path).
+        pub grade: f64,
+        /// The evaluator's verdict (`graded`, `penetration`, ...; `no_path` without a path).
+        pub grasp_verdict: String,
+        /// Grade ≥ 0.7 on a found path.
+        pub grasp_success: bool,
+    }
+}

@@ -70,8 +70,19 @@ pub struct Target {
     /// Reachability level (`simple`, `moderate`, `difficult`) or free text.
     #[serde(default)]
     pub level: String,
-    /// Its shapes; the first is the body whose centre is the grasp reference.
+    /// Its shapes; the first is the body whose centre is the grasp reference. Optional when
+    /// `object` names a model, whose surface then gives the target's cloud.
+    #[serde(default)]
     pub shapes: Vec<Shape>,
+    /// The grasp model (`experiments/objects/<object>.toml`) the reach-to-grasp planners use.
+    #[serde(default)]
+    pub object: Option<String>,
+    /// Where the object frame's origin sits in the scene; default the first shape's centre.
+    #[serde(default)]
+    pub position: Option<[f64; 3]>,
+    /// The object frame's rotation about the scene's z axis, degrees.
+    #[serde(default)]
+    pub yaw_deg: f64,
     /// Radius of obstacle points cleared around its centre (the pocket an apple hangs in).
     #[serde(default)]
     pub clearance: f64,
@@ -85,8 +96,19 @@ pub struct Target {
 }
 
 impl Target {
-    /// Centre of the target's body.
+    /// The object frame in the scene: `position` (or the body's centre) turned by `yaw_deg`.
+    pub fn object_pose(&self) -> nalgebra::Isometry3<f64> {
+        let p = self.position.map(Vector3::from).unwrap_or_else(|| self.center());
+        nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(p), nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw_deg.to_radians()))
+    }
+
+    /// Centre of the target's body (its `position` when it has no shapes).
     pub fn center(&self) -> Vector3<f64> {
+        if self.shapes.is_empty() {
+            if let Some(p) = self.position {
+                return Vector3::from(p);
+            }
+        }
         match self.shapes.first() {
             Some(Shape::Sphere { center, .. }) | Some(Shape::Box { center, .. }) => Vector3::from(*center),
             Some(Shape::Cylinder { base, height, .. }) => Vector3::from(*base) + Vector3::z() * (height / 2.0),
@@ -134,6 +156,11 @@ impl SceneFile {
     pub fn read(path: &Path) -> Result<Self, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read scene file: {e}")))?;
         let s: SceneFile = parse_toml(path, &text)?;
+        for (i, t) in s.targets.iter().enumerate() {
+            if t.shapes.is_empty() && (t.object.is_none() || t.position.is_none()) {
+                return Err(InputError::new(path, format!("targets[{i}].shapes"), "a target needs shapes, or an object and its position"));
+            }
+        }
         if !(s.resolution > 0.0) {
             return Err(InputError::new(path, "resolution", "must be positive"));
         }
@@ -287,8 +314,9 @@ pub struct SceneClouds {
 
 impl SceneFile {
     /// Samples every obstacle and target at the scene's resolution; obstacle points within a
-    /// target's clearance or corridor are removed.
-    pub fn clouds(&self) -> SceneClouds {
+    /// target's clearance or corridor are removed. A target given only by its object model
+    /// (no shapes) is sampled from the model's surface (objects under `root`).
+    pub fn clouds(&self, root: &Path, path: &Path) -> Result<SceneClouds, InputError> {
         let keep_out: Vec<(Vector3<f64>, f64)> = self.targets.iter().filter(|t| t.clearance > 0.0).map(|t| (t.center(), t.clearance)).collect();
         let mut obstacles: Vec<[f64; 3]> = self.obstacles.iter().flat_map(|o| shape_points(o, self.resolution, &keep_out)).collect();
         for t in &self.targets {
@@ -297,8 +325,18 @@ impl SceneFile {
                 obstacles.retain(|p| crate::collision::cloud::segment_distance(Vector3::from(*p), Vector3::from(*p), a, b) > t.corridor_radius);
             }
         }
-        let targets = self.targets.iter().map(|t| t.shapes.iter().flat_map(|s| shape_points(s, self.resolution, &[])).collect()).collect();
-        SceneClouds { obstacles, targets }
+        let mut targets = Vec::with_capacity(self.targets.len());
+        for (i, t) in self.targets.iter().enumerate() {
+            if !t.shapes.is_empty() {
+                targets.push(t.shapes.iter().flat_map(|s| shape_points(s, self.resolution, &[])).collect());
+                continue;
+            }
+            let name = t.object.as_deref().unwrap_or_default();
+            let obj = crate::grasp::object::GraspObject::load(root, name).map_err(|e| InputError::new(path, format!("targets[{i}].object"), e.to_string()))?;
+            let pose = t.object_pose();
+            targets.push(obj.surface_cloud(self.resolution).into_iter().map(|(p, _)| (pose * nalgebra::Point3::from(p)).coords.into()).collect());
+        }
+        Ok(SceneClouds { obstacles, targets })
     }
 
     /// The scene's arm: the robot file with its base moved to `robot_base`.
@@ -315,7 +353,7 @@ impl SceneFile {
     /// as an obstacle too (the thesis planned against obstacles only).
     pub fn checker(&self, root: &Path, path: &Path, include_target: Option<usize>) -> Result<(crate::collision::cloud::CloudChecker, SceneClouds), InputError> {
         let chain = self.arm(root, path)?;
-        let clouds = self.clouds();
+        let clouds = self.clouds(root, path)?;
         let mut pts = clouds.obstacles.clone();
         if let Some(i) = include_target {
             pts.extend(clouds.targets.get(i).ok_or_else(|| InputError::new(path, "targets", format!("no target {i}")))?);

@@ -1,0 +1,587 @@
+//! Reach-to-grasp studies (thesis ch. 4 and Appendix II): IKBiRRT and GR-RRT planning from the
+//! arm's initial configuration to grasps of a target object in a point-cloud scene.
+//!
+//! The experiment file (`world.kind = "reach-to-grasp"`) names its factors: `algorithm`
+//! (`gr-rrt`, `ikbirrt` = every shape WGR by volume, `ikbirrt-<wgr>` = one named WGR such as
+//! the apple's `bounding` or `bounded`), `scene` (files under `world.scenes_dir`) and
+//! `target` (target names inside the scenes). Grasp models come from
+//! [`crate::grasp::learn::load_or_learn`] (cached). Each trial plans once; each smoother
+//! gives one [`ReachRow`] whose grade is evaluated on the path's final TCP pose.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Translation3};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::experiment::{validate_planner, StudySection};
+use super::progress::Progress;
+use super::{seed, RunOptions};
+use crate::collision::cloud::CloudChecker;
+use crate::collision::{CountingChecker, MotionValidator};
+use crate::error::InputError;
+use crate::grasp::learn::{load_or_learn, Learned};
+use crate::grasp::quality::{evaluate, GraspVerdict};
+use crate::grasp::sampler::{GoalSource, PoseGoalSampler};
+use crate::metrics::PathMetrics;
+use crate::planner::goal_regions::{self, GoalPlanOutcome};
+use crate::planner::{KiddoNn, LinearNn, Path as CPath, PlannerSettings};
+use crate::robot::ik::IkSolver;
+use crate::robot::SerialChain;
+use crate::smoothing::{self, Smoother, SmoothingSettings};
+use crate::store::{PathRow, ReachRow};
+use crate::world::scene::SceneFile;
+use crate::world::JointBounds;
+
+/// `[world]` of a reach-to-grasp study.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachWorld {
+    /// `reach-to-grasp`.
+    pub kind: String,
+    /// Folder of scene files, relative to the experiment file.
+    pub scenes_dir: String,
+}
+
+/// `[grasp]`: how goals relate to grasps.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GraspSection {
+    /// The final approach of thesis ch. 5: plan to the grasp backed off by twice the finger
+    /// length along the approach axis; the grasp is then reached by a straight motion.
+    pub final_approach: bool,
+    /// Plan against the target's own points too (the thesis planned against obstacles only).
+    pub target_as_obstacle: bool,
+}
+
+/// `[smoothing]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachSmoothing {
+    /// Smoothers, one row each.
+    pub methods: Vec<String>,
+    /// Parameters.
+    #[serde(flatten)]
+    pub settings: SmoothingSettings,
+}
+
+/// `[[blocks]]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachBlockSection {
+    /// Name.
+    pub name: String,
+    /// Repetitions per combination.
+    pub repetitions: u32,
+    /// Factor levels.
+    pub factors: ReachFactors,
+}
+
+/// The factors of a block.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachFactors {
+    /// Planners.
+    pub algorithm: Vec<String>,
+    /// Scenes.
+    pub scene: Vec<String>,
+    /// Targets.
+    pub target: Vec<String>,
+}
+
+/// The experiment file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachFile {
+    /// Identity and master seed.
+    pub study: StudySection,
+    /// Scenes.
+    pub world: ReachWorld,
+    /// Planner settings.
+    #[serde(default)]
+    pub planner: PlannerSettings,
+    /// Smoothing.
+    pub smoothing: ReachSmoothing,
+    /// Goals and grasps.
+    #[serde(default)]
+    pub grasp: GraspSection,
+    /// Design blocks.
+    pub blocks: Vec<ReachBlockSection>,
+}
+
+/// A reach-to-grasp planner.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ReachAlgorithm {
+    /// Grasp regions (thesis §3.2).
+    GrRrt,
+    /// IKBiRRT over every shape WGR (`None`) or the named one.
+    IkBiRrt(Option<String>),
+}
+
+impl ReachAlgorithm {
+    /// Parses an experiment-file name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "gr-rrt" => Some(Self::GrRrt),
+            "ikbirrt" => Some(Self::IkBiRrt(None)),
+            _ => s.strip_prefix("ikbirrt-").filter(|w| !w.is_empty()).map(|w| Self::IkBiRrt(Some(w.to_string()))),
+        }
+    }
+}
+
+/// A scene ready for planning: its file, arm and checker.
+pub struct LoadedScene {
+    /// The file.
+    pub file: SceneFile,
+    /// Its path.
+    pub path: PathBuf,
+    /// Collision checker (obstacles; plus a target's points when asked, per target).
+    pub checkers: Vec<Arc<CloudChecker>>,
+}
+
+/// One trial.
+#[derive(Debug, Clone)]
+pub struct ReachTrial {
+    /// Design-order index.
+    pub index: u64,
+    /// Block.
+    pub block: String,
+    /// Planner name.
+    pub algorithm: String,
+    /// Scene name and number in the block (from 1).
+    pub scene: (String, i64),
+    /// Target index in the scene.
+    pub target: usize,
+    /// Repetition.
+    pub repetition: u32,
+    /// Key.
+    pub key: String,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// A resolved study.
+pub struct ReachExperiment {
+    /// File path.
+    pub path: PathBuf,
+    /// File text.
+    pub source: String,
+    /// Parsed file.
+    pub file: ReachFile,
+    /// Smoothers.
+    pub smoothers: Vec<Smoother>,
+    /// Scenes by name.
+    pub scenes: BTreeMap<String, LoadedScene>,
+    /// Grasp models by object name.
+    pub models: BTreeMap<String, Learned>,
+    /// The arm with the gripper's T_e^w as its tool (one robot per study).
+    pub chain: SerialChain,
+    /// Trials in design order.
+    pub trials: Vec<ReachTrial>,
+}
+
+/// Whether a file is a reach-to-grasp experiment (its `world.kind`).
+pub fn is_reach_file(text: &str) -> bool {
+    toml::from_str::<toml::Value>(text).ok().and_then(|v| v.get("world")?.get("kind")?.as_str().map(|k| k == "reach-to-grasp")).unwrap_or(false)
+}
+
+impl ReachExperiment {
+    /// Reads, validates and resolves a study; learns (or loads) every grasp model it needs.
+    pub fn load(path: &Path, repetitions: Option<u32>, quiet: bool) -> Result<Self, anyhow::Error> {
+        let source = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read experiment file: {e}")))?;
+        let file: ReachFile = crate::world::map_file::parse_toml(path, &source)?;
+        let bad = |field: &str, msg: String| -> anyhow::Error { InputError::new(path, field, msg).into() };
+        if file.world.kind != "reach-to-grasp" {
+            return Err(bad("world.kind", format!("expected `reach-to-grasp`, got `{}`", file.world.kind)));
+        }
+        validate_planner(path, &file.planner)?;
+        if file.smoothing.methods.is_empty() {
+            return Err(bad("smoothing.methods", "needs at least one method".into()));
+        }
+        let smoothers = file
+            .smoothing
+            .methods
+            .iter()
+            .map(|m| Smoother::from_name(m).ok_or_else(|| bad("smoothing.methods", format!("unknown smoother `{m}` (known: classical, triple)"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        if file.blocks.is_empty() {
+            return Err(bad("blocks", "needs at least one [[blocks]] table".into()));
+        }
+        // The repository root: experiment files live in <root>/experiments/.
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let root = dir.parent().filter(|_| dir.file_name().is_some_and(|n| n == "experiments")).unwrap_or(Path::new("."));
+        let scenes_dir = dir.join(&file.world.scenes_dir);
+        let mut scenes: BTreeMap<String, LoadedScene> = BTreeMap::new();
+        let mut models: BTreeMap<String, Learned> = BTreeMap::new();
+        let mut chain: Option<SerialChain> = None;
+        let mut trials = Vec::new();
+        for (b, blk) in file.blocks.iter().enumerate() {
+            let f = |k: &str| format!("blocks[{b}].{k}");
+            if blk.repetitions == 0 {
+                return Err(bad(&f("repetitions"), "must be at least 1".into()));
+            }
+            let fac = &blk.factors;
+            if fac.algorithm.is_empty() || fac.scene.is_empty() || fac.target.is_empty() {
+                return Err(bad(&f("factors"), "every factor needs at least one level".into()));
+            }
+            for a in &fac.algorithm {
+                if ReachAlgorithm::from_name(a).is_none() {
+                    return Err(bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: gr-rrt, ikbirrt, ikbirrt-<wgr name>)")));
+                }
+            }
+            for name in &fac.scene {
+                if scenes.contains_key(name) {
+                    continue;
+                }
+                let sp = scenes_dir.join(format!("{name}.toml"));
+                if !sp.exists() {
+                    return Err(bad(&f("factors.scene"), format!("no scene file {}", sp.display())));
+                }
+                let sf = SceneFile::read(&sp)?;
+                for t in &fac.target {
+                    let Some(tg) = sf.targets.iter().find(|x| &x.name == t) else {
+                        return Err(bad(&f("factors.target"), format!("scene `{name}` has no target `{t}`")));
+                    };
+                    let Some(obj) = &tg.object else {
+                        return Err(InputError::new(&sp, format!("targets.{t}.object"), "a reach-to-grasp target needs an object model").into());
+                    };
+                    if !models.contains_key(obj) {
+                        if !quiet {
+                            eprintln!("learning grasp model `{obj}` (cached under results/grasp-models/ when unchanged)");
+                        }
+                        models.insert(obj.clone(), load_or_learn(root, obj, false)?);
+                    }
+                }
+                let mut arm = sf.arm(root, &sp)?;
+                let obj0 = sf.targets.iter().find(|x| fac.target.contains(&x.name)).and_then(|x| x.object.clone()).unwrap_or_default();
+                arm.tool = Translation3::new(0.0, 0.0, models[&obj0].object.gripper.tcp_offset).into();
+                IkSolver::new(&arm).map_err(|e| InputError::new(&sp, "robot", e.to_string()))?;
+                match &chain {
+                    Some(c) if c.file.name != arm.file.name => return Err(bad(&f("factors.scene"), "every scene of a study must use the same robot".into())),
+                    _ => chain = Some(arm),
+                }
+                let (base, clouds) = sf.checker(root, &sp, None)?;
+                let mut checkers = Vec::new();
+                for ti in 0..sf.targets.len() {
+                    if file.grasp.target_as_obstacle {
+                        let mut pts = clouds.obstacles.clone();
+                        pts.extend(clouds.targets[ti].iter().copied());
+                        checkers.push(Arc::new(CloudChecker::new(base.arm.clone(), &pts)));
+                    } else {
+                        checkers.push(Arc::new(CloudChecker::new(base.arm.clone(), &clouds.obstacles)));
+                        break;
+                    }
+                }
+                if !crate::collision::ValidityChecker::is_valid(checkers[0].as_ref(), &sf.q_init_deg) {
+                    return Err(InputError::new(&sp, "q_init_deg", "the initial configuration collides or leaves the limits").into());
+                }
+                scenes.insert(name.clone(), LoadedScene { file: sf, path: sp, checkers });
+            }
+            for (algorithm, scene_id, scene, target) in fac.algorithm.iter().flat_map(|a| fac.scene.iter().enumerate().flat_map(move |(si, s)| fac.target.iter().map(move |t| (a, si as i64 + 1, s, t)))) {
+                let ti = scenes[scene].file.targets.iter().position(|x| &x.name == target).expect("checked above");
+                for rep in 1..=repetitions.unwrap_or(blk.repetitions) {
+                    let key = format!("block={};algorithm={algorithm};scene={scene};target={target};rep={rep}", blk.name);
+                    let s = seed::trial_seed(file.study.master_seed, &key);
+                    trials.push(ReachTrial { index: trials.len() as u64, block: blk.name.clone(), algorithm: algorithm.clone(), scene: (scene.clone(), scene_id), target: ti, repetition: rep, key, seed: s });
+                }
+            }
+        }
+        // Named WGRs must exist in the models they are used with.
+        for t in &trials {
+            if let Some(ReachAlgorithm::IkBiRrt(Some(w))) = ReachAlgorithm::from_name(&t.algorithm) {
+                let obj = scenes[&t.scene.0].file.targets[t.target].object.clone().unwrap_or_default();
+                let names: Vec<&str> = models[&obj].model.wgrs.iter().map(|g| g.name.as_str()).collect();
+                if !names.contains(&w.as_str()) {
+                    return Err(bad("blocks.factors.algorithm", format!("`ikbirrt-{w}`: object `{obj}` has no WGR `{w}` (has: {})", names.join(", "))));
+                }
+            }
+        }
+        let chain = chain.expect("at least one scene");
+        Ok(Self { path: path.to_path_buf(), source, file, smoothers, scenes, models, chain, trials })
+    }
+
+    fn checker(&self, t: &ReachTrial) -> &CloudChecker {
+        let s = &self.scenes[&t.scene.0];
+        &s.checkers[if self.file.grasp.target_as_obstacle { t.target } else { 0 }]
+    }
+}
+
+/// Everything one trial produced.
+pub struct ReachTrialResult {
+    /// One row per smoother.
+    pub rows: Vec<ReachRow>,
+    /// Raw and smoothed paths.
+    pub paths: Vec<PathRow>,
+}
+
+fn plan(exp: &ReachExperiment, t: &ReachTrial, sampler: &mut PoseGoalSampler, rng: &mut Pcg64) -> GoalPlanOutcome {
+    let checker = CountingChecker::new(exp.checker(t));
+    let lims = exp.chain.file.limits_deg.clone();
+    let bounds = JointBounds { lo: lims.iter().map(|l| l[0]).collect(), hi: lims.iter().map(|l| l[1]).collect() };
+    let start = &exp.scenes[&t.scene.0].file.q_init_deg;
+    match start.len() {
+        6 => goal_regions::solve::<KiddoNn<6>, _, _>(start, &bounds, &exp.file.planner, sampler, &checker, rng),
+        _ => goal_regions::solve::<LinearNn, _, _>(start, &bounds, &exp.file.planner, sampler, &checker, rng),
+    }
+}
+
+/// Runs one trial: plan once, smooth with each method, grade the final grasp.
+pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
+    let scene = &exp.scenes[&t.scene.0];
+    let target = &scene.file.targets[t.target];
+    let obj_name = target.object.clone().unwrap_or_default();
+    let learned = &exp.models[&obj_name];
+    let ik = IkSolver::new(&exp.chain).expect("checked when loading");
+    let algorithm = ReachAlgorithm::from_name(&t.algorithm).expect("checked when loading");
+    let named: Vec<crate::grasp::learn::Wgr>;
+    let source = match &algorithm {
+        ReachAlgorithm::GrRrt => GoalSource::GraspRegions(&learned.model),
+        ReachAlgorithm::IkBiRrt(None) => GoalSource::Wgrs(&learned.model.wgrs),
+        ReachAlgorithm::IkBiRrt(Some(w)) => {
+            named = learned.model.wgrs.iter().filter(|g| &g.name == w).cloned().collect();
+            GoalSource::Wgrs(&named)
+        }
+    };
+    let approach = if exp.file.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
+    let object_pose = target.object_pose();
+    let mut sampler = PoseGoalSampler { source, object_pose, ik: &ik, approach_offset: approach };
+    let mut rng = Pcg64::seed_from_u64(t.seed);
+    let out = plan(exp, t, &mut sampler, &mut rng);
+    let p = &out.plan;
+    let mut paths = Vec::new();
+    if let Some(path) = &p.path {
+        push_path(&mut paths, t.index, "raw", path);
+    }
+    // The grasp: the final configuration's TCP in the object frame (moved forward by the
+    // final approach), graded by the evaluator.
+    let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
+        let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
+        object_pose.inverse() * exp.chain.tcp(&q) * Translation3::new(0.0, 0.0, approach)
+    });
+    let quality = grasp.as_ref().map(|g| evaluate(&learned.object, g));
+    let raw = p.path.as_ref().map(PathMetrics::of);
+    let s = &p.stats;
+    let rows = exp
+        .smoothers
+        .iter()
+        .map(|&method| {
+            let smoothed = p.path.as_ref().map(|path| {
+                let sc = CountingChecker::new(exp.checker(t));
+                let mv = MotionValidator::new(&sc, exp.file.planner.resolution());
+                smoothing::smooth(method, path, &exp.file.smoothing.settings, &mv)
+            });
+            if let Some(o) = &smoothed {
+                push_path(&mut paths, t.index, method.name(), &o.path);
+            }
+            let m = smoothed.as_ref().map(|o| PathMetrics::of(&o.path));
+            let rpy = grasp.map(|g| g.rotation.euler_angles());
+            let level = match target.level.as_str() {
+                "simple" => 1,
+                "moderate" => 2,
+                "difficult" => 3,
+                _ => 0,
+            };
+            ReachRow {
+                study: exp.file.study.name.clone(),
+                block: t.block.clone(),
+                trial: t.index,
+                trial_key: t.key.clone(),
+                seed: t.seed,
+                algorithm: t.algorithm.clone(),
+                smoother: method.name().to_string(),
+                scene: t.scene.0.clone(),
+                environment_id: t.scene.1,
+                target: target.name.clone(),
+                location_id: t.target as i64 + 1,
+                object: obj_name.clone(),
+                level_name: target.level.clone(),
+                level,
+                repetition: t.repetition as i64,
+                status: p.status.name().to_string(),
+                success: p.path.is_some(),
+                planning_time_s: s.planning_time_s,
+                smoothing_time_s: smoothed.as_ref().map(|o| o.smoothing_time_s),
+                iterations: s.iterations,
+                nodes: s.nodes_start_tree + s.nodes_goal_tree,
+                goal_samples: out.goals.samples,
+                ik_solutions: out.goals.ik_solutions,
+                goal_roots: out.goals.roots,
+                cd_calls_planning: s.cd_calls,
+                cd_calls_smoothing: smoothed.as_ref().map(|o| o.cd_calls),
+                vertices_raw: raw.map(|r| r.vertices),
+                vertices_smoothed: m.map(|x| x.vertices),
+                raw_path_length_deg: raw.map(|r| r.length_deg),
+                raw_nd_e: raw.map(|r| r.nd_e),
+                path_length_deg: m.map(|x| x.length_deg),
+                path_length_cb_deg: m.map(|x| x.length_cb_deg),
+                pic: m.map(|x| x.pic),
+                jaic: m.map(|x| x.jaic),
+                nd_e: m.map(|x| x.nd_e),
+                nd_cb: m.map(|x| x.nd_cb),
+                is_los: m.map(|x| x.is_los),
+                tcp_x: grasp.map(|g| g.translation.x),
+                tcp_y: grasp.map(|g| g.translation.y),
+                tcp_z: grasp.map(|g| g.translation.z),
+                tcp_roll: rpy.map(|r| r.0),
+                tcp_pitch: rpy.map(|r| r.1),
+                tcp_yaw: rpy.map(|r| r.2),
+                grade: quality.map_or(0.0, |q| q.grade),
+                grasp_verdict: quality.map_or("no_path", |q| match q.verdict {
+                    GraspVerdict::Graded => "graded",
+                    GraspVerdict::Penetration => "penetration",
+                    GraspVerdict::Empty => "empty",
+                    GraspVerdict::NoForceClosure => "no_force_closure",
+                }).to_string(),
+                grasp_success: quality.is_some_and(|q| q.success()),
+            }
+        })
+        .collect();
+    ReachTrialResult { rows, paths }
+}
+
+fn push_path(out: &mut Vec<PathRow>, trial: u64, name: &str, p: &CPath) {
+    for (i, v) in p.vertices().iter().enumerate() {
+        out.push(PathRow { trial, path: name.to_string(), vertex: i as u64, q_deg: v.to_vec() });
+    }
+}
+
+/// Rows and paths of a sweep.
+pub struct ReachSweep {
+    /// Rows in design order.
+    pub rows: Vec<ReachRow>,
+    /// Path vertices.
+    pub paths: Vec<PathRow>,
+    /// Wall time of the planning stage, seconds.
+    pub wall_time_s: f64,
+}
+
+/// Runs every trial in parallel; rows come back in design order.
+pub fn run(exp: &ReachExperiment, opts: &RunOptions) -> anyhow::Result<ReachSweep> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = opts.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build()?;
+    let progress = Progress::new(&exp.file.study.name, exp.trials.len() as u64, opts.quiet);
+    let started = std::time::Instant::now();
+    let results: Vec<ReachTrialResult> = pool.install(|| {
+        exp.trials
+            .par_iter()
+            .map(|t| {
+                let r = run_trial(exp, t);
+                progress.inc();
+                r
+            })
+            .collect()
+    });
+    progress.finish();
+    let (mut rows, mut paths) = (Vec::new(), Vec::new());
+    for r in results {
+        rows.extend(r.rows);
+        paths.extend(r.paths);
+    }
+    Ok(ReachSweep { rows, paths, wall_time_s: started.elapsed().as_secs_f64() })
+}
+
+/// Result metadata: experiment text, version, resolved settings, model keys.
+pub fn metadata(exp: &ReachExperiment, opts: &RunOptions) -> BTreeMap<String, String> {
+    let keys: BTreeMap<&str, &str> = exp.models.iter().map(|(k, v)| (k.as_str(), v.model.input_key.as_str())).collect();
+    BTreeMap::from([
+        ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("reachgrasp.study".to_string(), exp.file.study.name.clone()),
+        ("reachgrasp.experiment_file".to_string(), exp.path.display().to_string()),
+        ("reachgrasp.experiment".to_string(), exp.source.clone()),
+        ("reachgrasp.resolved_settings".to_string(), serde_json::json!({"planner": exp.file.planner, "resolution_deg": exp.file.planner.resolution(), "smoothing": exp.file.smoothing.settings, "grasp": exp.file.grasp, "repetitions_override": opts.repetitions, "grasp_models": keys}).to_string()),
+    ])
+}
+
+/// Writes `runs.<ext>` and `paths.<ext>` into `dir`; returns the runs file's path.
+pub fn write_results(dir: &Path, format: crate::store::Format, sweep: &ReachSweep, meta: &BTreeMap<String, String>, dim: usize) -> anyhow::Result<PathBuf> {
+    use crate::store::{self, Format};
+    let runs = dir.join(format!("runs.{}", format.extension()));
+    let paths = dir.join(format!("paths.{}", format.extension()));
+    match format {
+        Format::Parquet => {
+            store::write_parquet(&runs, &mut ReachRow::to_dataframe(&sweep.rows)?, meta)?;
+            store::write_parquet(&paths, &mut PathRow::to_dataframe(&sweep.paths, dim)?, meta)?;
+        }
+        Format::Csv => {
+            store::write_csv(&runs, &sweep.rows)?;
+            let recs = PathRow::csv_records(&sweep.paths, dim);
+            store::write_atomically(&paths, |w| {
+                let mut c = csv::Writer::from_writer(w);
+                for r in &recs {
+                    c.write_record(r)?;
+                }
+                c.flush()?;
+                Ok(())
+            })?;
+            let json = serde_json::to_string_pretty(meta)?;
+            store::write_atomically(&dir.join("runs.meta.json"), |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
+        }
+    }
+    Ok(runs)
+}
+
+/// What a figure needs of one scene of a reach-to-grasp study: the scene, its clouds, the arm
+/// with the gripper's tool transform, and the target's index.
+pub struct FigureScene {
+    /// Scene file.
+    pub file: SceneFile,
+    /// Obstacle and target clouds.
+    pub clouds: crate::world::scene::SceneClouds,
+    /// Arm with T_e^w.
+    pub chain: SerialChain,
+    /// Target index.
+    pub target: usize,
+}
+
+impl FigureScene {
+    /// Loads scene `scene` of the study in `exp_path` and finds `target` in it.
+    pub fn load(exp_path: &Path, scene: &str, target: &str) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(exp_path).map_err(|e| InputError::new(exp_path, "file", format!("cannot read experiment file: {e}")))?;
+        let file: ReachFile = crate::world::map_file::parse_toml(exp_path, &text)?;
+        let dir = exp_path.parent().unwrap_or(Path::new("."));
+        let root = dir.parent().filter(|_| dir.file_name().is_some_and(|n| n == "experiments")).unwrap_or(Path::new("."));
+        let sp = dir.join(&file.world.scenes_dir).join(format!("{scene}.toml"));
+        let sf = SceneFile::read(&sp)?;
+        let ti = sf.targets.iter().position(|t| t.name == target).ok_or_else(|| InputError::new(&sp, "targets", format!("no target `{target}`")))?;
+        let obj = crate::grasp::object::GraspObject::load(root, sf.targets[ti].object.as_deref().unwrap_or_default())?;
+        let mut chain = sf.arm(root, &sp)?;
+        chain.tool = Translation3::new(0.0, 0.0, obj.gripper.tcp_offset).into();
+        let clouds = sf.clouds(root, &sp)?;
+        Ok(Self { file: sf, clouds, chain, target: ti })
+    }
+
+    /// TCP positions along a joint path (degrees), interpolated at ≤ `step_deg` per segment.
+    pub fn tcp_trace(&self, q: &[Vec<f64>], step_deg: f64) -> Vec<nalgebra::Vector3<f64>> {
+        let mut out = Vec::new();
+        for w in q.windows(2) {
+            let d = crate::collision::euclidean(&w[0], &w[1]);
+            let n = (d / step_deg).ceil().max(1.0) as usize;
+            for k in 0..n {
+                let s = k as f64 / n as f64;
+                let c: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| (a + (b - a) * s).to_radians()).collect();
+                out.push(self.chain.tcp(&c).translation.vector);
+            }
+        }
+        if let Some(l) = q.last() {
+            let c: Vec<f64> = l.iter().map(|v| v.to_radians()).collect();
+            out.push(self.chain.tcp(&c).translation.vector);
+        }
+        out
+    }
+
+    /// The arm's polyline (joints, flange, TCP) at `q` (degrees).
+    pub fn arm_polyline(&self, q: &[f64]) -> Vec<nalgebra::Vector3<f64>> {
+        let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
+        let mut arm: Vec<nalgebra::Vector3<f64>> = self.chain.link_segments(&self.chain.frames(&qr)).iter().map(|s| s.0).collect();
+        arm.push(self.chain.flange(&qr).translation.vector);
+        arm.push(self.chain.tcp(&qr).translation.vector);
+        arm
+    }
+}

@@ -1,0 +1,175 @@
+//! IKBiRRT / GR-RRT: the shared goal-tree engine, and reach-to-grasp studies end to end
+//! (rows, grades evaluated on the final pose, determinism at any thread count, bad input).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use rand::{Rng, RngCore, SeedableRng};
+use rand_pcg::Pcg64;
+use reachgrasp::collision::{CountingChecker, ValidityChecker};
+use reachgrasp::planner::goal_regions::{self, GoalSampler};
+use reachgrasp::planner::{KiddoNn, PlannerSettings, Status};
+use reachgrasp::runner::reach::{self, ReachExperiment};
+use reachgrasp::runner::RunOptions;
+use reachgrasp::world::JointBounds;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A 2D point robot in [0, 100]² with a wall x ∈ [45, 55] for y < 80.
+struct Wall;
+
+impl ValidityChecker for Wall {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        !(q[0] >= 45.0 && q[0] <= 55.0 && q[1] < 80.0)
+    }
+}
+
+/// Goals on the right of the wall: a random point of x ∈ [70, 90], y ∈ [10, 30] and, as a
+/// second "IK solution", a point inside the wall that the engine must reject.
+struct RightSide;
+
+impl GoalSampler for RightSide {
+    fn sample_goals(&mut self, rng: &mut dyn RngCore, out: &mut Vec<Vec<f64>>) {
+        out.push(vec![70.0 + 20.0 * rng.random::<f64>(), 10.0 + 20.0 * rng.random::<f64>()]);
+        out.push(vec![50.0, 50.0]);
+    }
+}
+
+fn bounds() -> JointBounds {
+    JointBounds { lo: vec![0.0, 0.0], hi: vec![100.0, 100.0] }
+}
+
+#[test]
+fn goal_tree_gains_collision_free_roots_and_the_path_ends_at_one() {
+    let settings = PlannerSettings { epsilon_deg: 5.0, resolution_deg: Some(1.0), p_sample: 0.1, max_iterations: 20_000, ..PlannerSettings::default() };
+    let checker = CountingChecker::new(&Wall);
+    let out = goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut RightSide, &checker, &mut Pcg64::seed_from_u64(3));
+    assert_eq!(out.plan.status, Status::Solved);
+    let p = out.plan.path.unwrap();
+    let end = p.vertex(p.len() - 1);
+    assert!((70.0..=90.0).contains(&end[0]) && (10.0..=30.0).contains(&end[1]), "ends at a sampled goal root: {end:?}");
+    assert_eq!(p.vertex(0), &[10.0, 10.0]);
+    // Every draw returns two solutions; only the one outside the wall becomes a root.
+    assert_eq!(out.goals.ik_solutions, 2 * out.goals.samples);
+    assert_eq!(out.goals.roots, out.goals.samples);
+    assert!(out.goals.samples >= 1);
+    // The path goes over the wall (y ≥ 80 somewhere) and every vertex is valid.
+    assert!(p.vertices().iter().any(|v| v[1] >= 80.0));
+    assert!(p.vertices().iter().all(|v| Wall.is_valid(v)));
+    // Same seed, same path.
+    let again = goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut RightSide, &CountingChecker::new(&Wall), &mut Pcg64::seed_from_u64(3));
+    assert_eq!(again.plan.path.unwrap(), p);
+    assert_eq!(again.plan.stats.cd_calls, out.plan.stats.cd_calls);
+}
+
+/// A sampler whose poses are never reachable.
+struct Nowhere;
+
+impl GoalSampler for Nowhere {
+    fn sample_goals(&mut self, _: &mut dyn RngCore, _: &mut Vec<Vec<f64>>) {}
+}
+
+#[test]
+fn no_reachable_goal_is_an_iteration_limit_result() {
+    let settings = PlannerSettings { max_iterations: 500, ..PlannerSettings::default() };
+    let out = goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut Nowhere, &CountingChecker::new(&Wall), &mut Pcg64::seed_from_u64(1));
+    assert_eq!(out.plan.status, Status::IterationLimit);
+    assert!(out.plan.path.is_none());
+    assert_eq!((out.goals.samples, out.goals.roots), (500, 0));
+    assert_eq!(out.plan.stats.nodes_goal_tree, 0);
+}
+
+fn mini_study(dir: &Path, algorithms: &str, targets: &str, reps: u32) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let text = format!(
+        r#"
+[study]
+name = "mini"
+master_seed = 7
+
+[world]
+kind = "reach-to-grasp"
+scenes_dir = "{scenes}"
+
+[planner]
+epsilon_deg = 10.0
+resolution_deg = 5.0
+max_iterations = 20000
+
+[smoothing]
+methods = ["triple", "classical"]
+
+[[blocks]]
+name = "main"
+repetitions = {reps}
+factors = {{ algorithm = [{algorithms}], scene = ["orchard"], target = [{targets}] }}
+"#,
+        scenes = root().join("experiments/scenes").display()
+    );
+    let p = dir.join("mini.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    std::env::set_current_dir(root()).unwrap();
+    let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounded", "ikbirrt-bounding""#, r#""location-1", "location-4""#, 3);
+    let exp = ReachExperiment::load(&p, None, true).unwrap();
+    assert_eq!(exp.trials.len(), 3 * 2 * 3);
+    let one = reach::run(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
+    let two = reach::run(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true }).unwrap();
+    assert_eq!(one.rows.len(), 2 * exp.trials.len(), "a row per trial and smoother");
+    let strip = |r: &reachgrasp::store::ReachRow| {
+        let mut r = r.clone();
+        r.planning_time_s = 0.0;
+        r.smoothing_time_s = None;
+        r
+    };
+    assert!(one.rows.iter().zip(&two.rows).all(|(a, b)| strip(a) == strip(b)), "same rows at 1 and 2 threads");
+    assert_eq!(one.paths, two.paths);
+    let apple = reachgrasp::grasp::object::GraspObject::load(root(), "apple").unwrap();
+    let orchard = reachgrasp::world::scene::SceneFile::read(&root().join("experiments/scenes/orchard.toml")).unwrap();
+    for r in &one.rows {
+        assert!(r.success, "{}: path success", r.trial_key);
+        assert!(r.goal_roots >= 1 && r.goal_roots <= r.ik_solutions && r.ik_solutions <= 8 * r.goal_samples);
+        // The grade is the evaluator's on the last vertex's TCP in the object frame.
+        let last: Vec<f64> = one.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
+        let target = orchard.targets.iter().find(|t| t.name == r.target).unwrap();
+        let tcp = target.object_pose().inverse() * exp.chain.tcp(&last);
+        let q = reachgrasp::grasp::quality::evaluate(&apple, &tcp);
+        assert!((q.grade - r.grade).abs() < 1e-12, "{}: grade {} vs {}", r.trial_key, q.grade, r.grade);
+        assert_eq!(r.grasp_success, q.grade >= 0.7);
+        assert!((tcp.translation.x - r.tcp_x.unwrap()).abs() < 1e-9);
+        // IKBiRRT|Bounded goals lie in the Bounded box (edge 2r/√3).
+        if r.algorithm == "ikbirrt-bounded" {
+            let h = 4.0 / 3f64.sqrt() + 1e-6;
+            assert!([r.tcp_x, r.tcp_y, r.tcp_z].iter().all(|c| c.unwrap().abs() <= h), "{:?}", (r.tcp_x, r.tcp_y, r.tcp_z));
+        }
+        // Both smoothers keep the endpoints: smoothed paths end where the raw one does.
+        let ends: Vec<&Vec<f64>> = ["raw", "triple", "classical"].iter().map(|k| &one.paths.iter().filter(|v| v.trial == r.trial && v.path == *k).last().unwrap().q_deg).collect();
+        assert!(ends.windows(2).all(|w| w[0] == w[1]));
+    }
+}
+
+#[test]
+fn bad_reach_files_name_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_reachgrasp");
+    for (algs, targets, field) in [(r#""gr-rrt", "rrt-star""#, r#""location-1""#, "blocks[0].factors.algorithm"), (r#""gr-rrt""#, r#""location-9""#, "blocks[0].factors.target"), (r#""ikbirrt-cone""#, r#""location-1""#, "factors.algorithm")] {
+        let p = mini_study(dir.path(), algs, targets, 1);
+        let out = dir.path().join("out");
+        let o = Command::new(bin).current_dir(root()).args(["run", p.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains("mini.toml") && err.contains(field), "{err}");
+        assert!(!out.exists());
+    }
+}
