@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test smoothing-study maps render-maps render-scenes bench-cd fixtures clean
+.PHONY: all build test smoothing-study apple-harvest home-env learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
 
 all: smoothing-study
 
@@ -24,6 +24,35 @@ smoothing-study: build
 	$(BIN) run experiments/smoothing-study.toml $(THREAD_FLAG)
 	$(BIN) analyze smoothing-study
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/smoothing-study/maps
+
+## Grasp knowledge of the three objects (cached under results/grasp-models/ until an object,
+## gripper or learning setting changes): map, regions, mixtures, WGRs and their figures.
+learn: build
+	$(BIN) learn apple
+	$(BIN) learn mug
+	$(BIN) learn pan
+
+## Thesis Appendix II: GR-RRT vs IKBiRRT|Bounding vs IKBiRRT|Bounded × 6 apple locations ×
+## 100 reps, then Tables 17–19, Figs 52–54 and the comparison with the thesis.
+apple-harvest: build
+	$(BIN) learn apple
+	$(BIN) run experiments/apple-harvest.toml $(THREAD_FLAG)
+	$(BIN) analyze apple-harvest
+
+## Thesis chapter 4: GR-RRT vs IKBiRRT × 6 compositions × mug and pan × 100 reps, then
+## Tables 1–3 and the ND models, Figs 28–29 and the comparison with the thesis.
+home-env: build
+	$(BIN) learn mug
+	$(BIN) learn pan
+	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
+	$(BIN) analyze home-env
+
+## Planning-stage wall time of both reach-to-grasp studies (models cached first), written to
+## results/bench/; the run lines report total wall time and mean/median time per plan.
+bench-reach: build
+	$(BIN) learn apple >/dev/null && $(BIN) learn mug >/dev/null && $(BIN) learn pan >/dev/null
+	$(BIN) run experiments/home-env.toml --quiet --out results/bench/home-env $(THREAD_FLAG)
+	$(BIN) run experiments/apple-harvest.toml --quiet --out results/bench/apple-harvest $(THREAD_FLAG)
 
 ## Regenerate the R golden values of the statistics tests (needs R with lme4, car, jsonlite).
 fixtures:
@@ -47,4 +76,4 @@ render-maps: build
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/maps
 
 clean:
-	rm -rf results/smoothing-study results/maps
+	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/bench

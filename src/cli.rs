@@ -180,7 +180,7 @@ enum BenchCommand {
 
 fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let crate::grasp::learn::Learned { object: obj, model, map, cached } = crate::grasp::learn::load_or_learn(Path::new("."), name, force)?;
+    let crate::grasp::learn::Learned { object: obj, model, map, cached } = crate::grasp::learn::load_or_learn(Path::new("."), name, force, true)?;
     if cached {
         println!("{name}: inputs unchanged, using results/grasp-models/{name}.json");
     }
@@ -199,6 +199,10 @@ fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
         model.wgrs.len(),
         started.elapsed().as_secs_f64()
     );
+    let total: f64 = model.regions.iter().map(|r| r.weight()).sum();
+    for (i, (r, ok)) in model.regions.iter().zip(crate::grasp::learn::region_success(&obj, &model, 500, 7)).enumerate() {
+        println!("  region {:>2}: {:>6} poses, {:>2} components, drawn {:>5.1} % of the time, {:>5.1} % of its draws succeed", i + 1, r.n_poses, r.gmm.weights.len(), 100.0 * r.weight() / total, 100.0 * ok);
+    }
     let (gr, wgr) = crate::grasp::learn::sampler_success(&obj, &model, 4000, 7);
     println!("{name}: of 4,000 seeded draws, {:.1} % from the grasp regions (GR-RRT) and {:.1} % from the WGRs (IKBiRRT) grade as successful grasps", 100.0 * gr, 100.0 * wgr);
     Ok(())

@@ -66,6 +66,10 @@ fn apple_map_regions_and_wgrs() {
         }
     }
     assert!(model.sample(&mut rng).is_some());
+    // The point of GR-RRT: draws from the grasp region grade as successful far more often
+    // than uniform draws from the shape-based WGRs (thesis Table 17: 89 % against 8 % / 1.5 %).
+    let (gr, wgr) = learn::sampler_success(&a, &model, 1000, 3);
+    assert!(gr > 0.7 && gr > 3.0 * wgr, "grasp-region draws {gr}, WGR draws {wgr}");
     // Bounding and Bounded WGRs: the apple's box and the largest box inside it.
     let names: Vec<&str> = model.wgrs.iter().map(|w| w.name.as_str()).collect();
     assert_eq!(names, ["bounding", "bounded"]);

@@ -266,6 +266,7 @@ pub fn fit(d: &Design, family: Family, link: Link) -> Result<GlmFit, FitError> {
     let mut xtwx_inv = DMatrix::zeros(p, p);
     let mut converged = false;
     let mut iterations = 0;
+    let mut last = (f64::INFINITY, f64::INFINITY);
     for it in 1..=MAX_ITERATIONS {
         iterations = it;
         let g = eta.map(|e| link.mu_eta(e));
@@ -296,7 +297,14 @@ pub fn fit(d: &Design, family: Family, link: Link) -> Result<GlmFit, FitError> {
             converged = true;
             break;
         }
+        last = ((dev - dev_old).abs() / (dev.abs() + 0.1), step);
         dev_old = dev;
+    }
+    // An ill-conditioned XᵀWX (a reference cell with a handful of events) can leave the
+    // coefficients jittering at the rounding floor: the deviance has stopped and the steps
+    // are far below any reported digit.
+    if !converged && last.0 < 1e-12 && last.1 < 1e-8 {
+        converged = true;
     }
     if !converged {
         if family == Family::Binomial && separated(&mu) {

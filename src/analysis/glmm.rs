@@ -237,7 +237,8 @@ fn bfgs(f: &dyn Fn(&DVector<f64>) -> f64, mut p: DVector<f64>) -> Result<DVector
     let mut fx = f(&p);
     let mut g = gradient(f, &p);
     for it in 0..500 {
-        if g.amax() < 1e-7 {
+        // Central differences of −2 log L carry rounding noise ∝ |f|: scale the tolerance.
+        if g.amax() < 1e-7 * (1.0 + fx.abs() / 1e2) {
             return Ok(p);
         }
         let mut dir = -(&hinv * &g);
@@ -252,7 +253,7 @@ fn bfgs(f: &dyn Fn(&DVector<f64>) -> f64, mut p: DVector<f64>) -> Result<DVector
             t *= 0.5;
             if t < 1e-12 {
                 // No further progress: accept the current point when the gradient is small.
-                return if g.amax() < 1e-4 { Ok(p) } else { Err(FitError::NotConverged(it)) };
+                return if g.amax() < 1e-4 * (1.0 + fx.abs() / 1e2) { Ok(p) } else { Err(FitError::NotConverged(it)) };
             }
             next = &p + &dir * t;
             fn_ = f(&next);
@@ -271,6 +272,11 @@ fn bfgs(f: &dyn Fn(&DVector<f64>) -> f64, mut p: DVector<f64>) -> Result<DVector
         fx = fn_;
         g = g_new;
     }
+    // The numerical gradient's noise floor (the inner mode searches) can keep it just above
+    // the tolerance: accept a point whose gradient is small on the looser scale.
+    if g.amax() < 1e-4 * (1.0 + fx.abs() / 1e2) {
+        return Ok(p);
+    }
     Err(FitError::NotConverged(500))
 }
 
@@ -288,20 +294,34 @@ pub fn fit(d: &Design, family: Family, link: Link, n_agq: usize) -> Result<GlmmF
     let prob = Problem { d, family, link, groups, nodes: gauss_hermite_normal(n_agq.max(1)) };
     let p = d.x.ncols();
     let mut init = DVector::zeros(p + 1);
-    init[0] = 0.5;
+    init[0] = 0.5f64.ln();
     for j in 0..p {
         init[j + 1] = start.coefficients[j].estimate;
     }
+    // σ = exp(τ) keeps σ > 0, so a variance estimated at the boundary (σ → 0, what lme4 calls
+    // a singular fit) is approached smoothly instead of oscillating around a kink at 0.
+    let obj_tau = |q: &DVector<f64>| {
+        let (b, t) = unpack(q);
+        prob.objective(&b, t.exp())
+    };
+    let mut opt = bfgs(&obj_tau, init)?;
+    opt[0] = opt[0].exp();
     let obj = |q: &DVector<f64>| {
         let (b, s) = unpack(q);
         prob.objective(&b, s.abs())
     };
-    let opt = bfgs(&obj, init)?;
-    let mut opt = opt;
-    opt[0] = opt[0].abs();
-    let h = hessian(&obj, &opt);
-    let cov_all = glm::spd_inverse(&h).ok_or_else(|| FitError::RankDeficient("the mixed-model Hessian is singular".into()))? * 2.0;
-    let cov = cov_all.view((1, 1), (p, p)).into_owned();
+    let singular = opt[0] < 1e-4;
+    let cov = if singular {
+        // At the boundary: σ = 0 and the fixed effects' curvature with σ held there.
+        opt[0] = 0.0;
+        let fb = |b: &DVector<f64>| prob.objective(b, 0.0);
+        let b0 = opt.rows(1, p).into_owned();
+        glm::spd_inverse(&hessian(&fb, &b0)).ok_or_else(|| FitError::RankDeficient("the mixed-model Hessian is singular".into()))? * 2.0
+    } else {
+        let h = hessian(&obj, &opt);
+        let cov_all = glm::spd_inverse(&h).ok_or_else(|| FitError::RankDeficient("the mixed-model Hessian is singular".into()))? * 2.0;
+        cov_all.view((1, 1), (p, p)).into_owned()
+    };
     let (beta, sigma) = unpack(&opt);
     let dev = prob.objective(&beta, sigma);
     let scale = match family {

@@ -20,7 +20,7 @@ use super::object::GraspObject;
 use super::quality::{evaluate, GraspVerdict};
 
 /// Bumped whenever grading, map or learning code changes, so cached models are rebuilt.
-pub const ALGORITHM_REVISION: u32 = 3;
+pub const ALGORITHM_REVISION: u32 = 7;
 
 crate::row_schema! {
     /// One graded TCP pose of a graspability map (object frame).
@@ -207,7 +207,7 @@ pub struct LearnSettings {
 impl Default for LearnSettings {
     fn default() -> Self {
         Self {
-            regions: DecompositionSettings { theta_max: 0.995, min_points: 20, max_boxes: 60, cell: 0.0 },
+            regions: DecompositionSettings { theta_max: 0.999, min_points: 100, max_boxes: 60, cell: 0.0 },
             wgr: DecompositionSettings { theta_max: 0.97, min_points: 30, max_boxes: 12, cell: 0.0 },
             gmm: GmmSettings { n_init: 2, ..GmmSettings::default() },
             components: vec![1, 2, 3, 4, 6, 8, 12, 16, 24, 32],
@@ -240,6 +240,15 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
                     lo[k] = lo[k].min(m[k]);
                     hi[k] = hi[k].max(m[k]);
                 }
+            }
+            // Each map pose stands for a cell of the grid: half a position step and half an
+            // angular step around it. Without this a region one grid layer thick would have a
+            // zero-width bound that no mixture draw can meet.
+            let angle_step = (4.0 * std::f64::consts::PI / obj.file.map_directions.max(1) as f64).sqrt();
+            for k in 0..6 {
+                let h = if k < 3 { obj.file.map_spacing / 2.0 } else { angle_step / 2.0 };
+                lo[k] -= h;
+                hi[k] += h;
             }
             let fit: Vec<DVector<f64>> = if members.len() > s.max_fit_points {
                 (0..s.max_fit_points).map(|_| members[rng.random_range(0..members.len())].clone()).collect()
@@ -302,16 +311,20 @@ pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> String {
     format!("{:016x}", crate::runner::seed::fnv1a(text.as_bytes()))
 }
 
-/// Loads `results/grasp-models/<name>.json` (and its map) under `root` when its inputs are
-/// unchanged, else builds map and model and saves both (temp file + rename).
-pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool) -> anyhow::Result<Learned> {
+/// Loads `results/grasp-models/<name>.json` (and, with `need_map`, its map) under `root` when
+/// its inputs are unchanged, else builds map and model and saves both (temp file + rename).
+/// Without `need_map` a cached model comes back with an empty map (the planners need none).
+pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool, need_map: bool) -> anyhow::Result<Learned> {
     let object = GraspObject::load(root, name)?;
     let settings = LearnSettings::default();
     let key = input_key(&object, &settings);
     let model_path = root.join("results/grasp-models").join(format!("{name}.json"));
     let map_path = root.join("results/grasp-maps").join(format!("{name}.parquet"));
     let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
-    if let Some(m) = cached.filter(|m| m.input_key == key && !force) {
+    if let Some(m) = cached.filter(|m| m.input_key == key && !force && map_path.exists()) {
+        if !need_map {
+            return Ok(Learned { object, model: m, map: Vec::new(), cached: true });
+        }
         if let Ok(map) = crate::store::read_parquet(&map_path).map_err(anyhow::Error::from).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
             return Ok(Learned { object, model: m, map, cached: true });
         }
@@ -323,6 +336,26 @@ pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool) -> anyhow:
     let json = serde_json::to_string_pretty(&model)?;
     crate::store::write_atomically(&model_path, |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
     Ok(Learned { object, model, map, cached: false })
+}
+
+/// Share of `n` seeded draws from each grasp region's truncated mixture that the evaluator
+/// grades successful.
+pub fn region_success(obj: &GraspObject, model: &GraspModel, n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    model
+        .regions
+        .iter()
+        .map(|r| {
+            let ok = (0..n)
+                .filter(|_| {
+                    let x = r.gmm.sample_truncated(&r.lo, &r.hi, 200, &mut rng);
+                    let p = Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), UnitQuaternion::from_euler_angles(x[3], x[4], x[5]));
+                    evaluate(obj, &p).success()
+                })
+                .count();
+            ok as f64 / n as f64
+        })
+        .collect()
 }
 
 /// Share of `n` seeded draws from the grasp regions (GR-RRT) and from the WGRs (IKBiRRT, all

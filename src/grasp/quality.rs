@@ -5,8 +5,10 @@
 //! finger width).
 //!
 //! The thesis does not publish its grade. Ours (reference/algorithms.md):
-//! G = 0 for an invalid pose or max(α1, α2) ≥ φ; otherwise
-//! G = w·(1 − max(α1, α2)/φ) + (1 − w)·(1 − min(SD / SD_max, 1)), w = 0.5, with SD_max the
+//! G = 0 for an invalid pose or α = max(α1, α2) ≥ φ; otherwise
+//! G = w·(cos α − cos φ)/(1 − cos φ) + (1 − w)·(1 − min(SD / SD_max, 1)), w = 0.5: the first
+//! term is the share of the friction cone's cosine margin left (1 for a force along the
+//! normal, 0 on the cone's edge, flat near α = 0 like the normal-force share), with SD_max the
 //! larger of the finger width and half the object's longest box edge (so a pan, wider than
 //! any opening, can still be held by its rim). The reported stability is SD / finger width.
 //! A grasp succeeds when G ≥ 0.7 (thesis §4.4).
@@ -123,6 +125,7 @@ pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
     let sd = (obj.com - p1).cross(&u).norm();
     let (lo, hi) = obj.aabb();
     let sd_max = w.max((hi - lo).max() / 2.0);
-    let grade = (FC_WEIGHT * (1.0 - fca / phi) + (1.0 - FC_WEIGHT) * (1.0 - (sd / sd_max).min(1.0))).clamp(0.0, 1.0);
+    let fc = (fca.cos() - phi.cos()) / (1.0 - phi.cos());
+    let grade = (FC_WEIGHT * fc + (1.0 - FC_WEIGHT) * (1.0 - (sd / sd_max).min(1.0))).clamp(0.0, 1.0);
     GraspQuality { grade, verdict: GraspVerdict::Graded, max_contact_angle: fca, stability: sd / w }
 }

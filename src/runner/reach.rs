@@ -253,7 +253,7 @@ impl ReachExperiment {
                         if !quiet {
                             eprintln!("learning grasp model `{obj}` (cached under results/grasp-models/ when unchanged)");
                         }
-                        models.insert(obj.clone(), load_or_learn(root, obj, false)?);
+                        models.insert(obj.clone(), load_or_learn(root, obj, false, false)?);
                     }
                 }
                 let mut arm = sf.arm(root, &sp)?;
