@@ -173,3 +173,23 @@ fn bad_reach_files_name_file_and_field() {
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn apple_grasp_success_distribution_guard() {
+    // A regression guard on the study's headline metric: with the committed grasp models and
+    // seeds, GR-RRT's final grasps succeed far more often than IKBiRRT|Bounding's at an easy
+    // and a difficult location, and every plan finds a path (thesis Table 17: 89 % vs 1.5 %).
+    let dir = tempfile::tempdir().unwrap();
+    std::env::set_current_dir(root()).unwrap();
+    let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounding""#, r#""location-1", "location-6""#, 15);
+    let exp = ReachExperiment::load(&p, None, true).unwrap();
+    let s = reach::run(&exp, &RunOptions { threads: None, repetitions: None, quiet: true }).unwrap();
+    let rate = |alg: &str| {
+        let rows: Vec<_> = s.rows.iter().filter(|r| r.algorithm == alg && r.smoother == "triple").collect();
+        assert_eq!(rows.len(), 30);
+        assert!(rows.iter().all(|r| r.success), "{alg}: path success 100 %");
+        rows.iter().filter(|r| r.grasp_success).count() as f64 / rows.len() as f64
+    };
+    let (gr, ik) = (rate("gr-rrt"), rate("ikbirrt-bounding"));
+    assert!(gr >= 0.6 && ik <= 0.35 && gr - ik >= 0.4, "GR-RRT {gr}, IKBiRRT|Bounding {ik}");
+}

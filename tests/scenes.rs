@@ -118,6 +118,8 @@ fn six_home_compositions_with_mug_and_pan_at_one_pose() {
         assert_eq!(s.robot, "up6");
         let names: Vec<&str> = s.targets.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(names, ["mug", "pan"]);
+        let objects: Vec<Option<&str>> = s.targets.iter().map(|t| t.object.as_deref()).collect();
+        assert_eq!(objects, [Some("mug"), Some("pan")], "home-{k}: targets are the object models");
         let (m, pan) = (s.targets[0].center(), s.targets[1].center());
         assert!((m.xy() - pan.xy()).norm() < 1e-9, "home-{k}: mug and pan share the pose");
         if k == 1 {

@@ -1,0 +1,88 @@
+//! The reach-to-grasp analysis pieces: a random intercept estimated at the boundary, the
+//! headline comparison table, box-plot statistics, and a regression guard on the apple
+//! study's grasp-success distribution.
+
+use std::path::Path;
+
+use reachgrasp::analysis::design::{Coding, Contrasts};
+use reachgrasp::analysis::fit::{fit_frame, ModelRequest};
+use reachgrasp::analysis::frame::{Col, Frame};
+use reachgrasp::analysis::glm::Family;
+use reachgrasp::analysis::spec::{headline_table, HeadlineSpec, ThesisHeadline};
+use reachgrasp::plots::charts::BoxStats;
+
+/// Six groups with identical data: the between-group variance is exactly zero.
+fn identical_groups() -> Frame {
+    let mut f = Frame::new(Path::new("synthetic.csv"));
+    let (mut y, mut x, mut g) = (Vec::new(), Vec::new(), Vec::new());
+    for grp in 0..6 {
+        for i in 0..40 {
+            let a = if i % 2 == 0 { "gr-rrt" } else { "ikbirrt" };
+            // gr-rrt succeeds 15 of 20 times, ikbirrt 3 of 20, the same in every group.
+            let ok = if a == "gr-rrt" { i % 8 != 0 } else { i % 13 == 1 || i % 13 == 3 };
+            y.push(Some(ok as u8 as f64));
+            x.push(Some(a.to_string()));
+            g.push(Some(format!("{grp}")));
+        }
+    }
+    f.insert("y", Col::Num(y));
+    f.insert("algorithm", Col::Str(x));
+    f.insert("g", Col::Str(g));
+    f
+}
+
+fn request(formula: &str) -> ModelRequest {
+    ModelRequest { formula: formula.into(), family: Family::Binomial, link: None, filters: vec![], coding: Coding::default(), contrasts: Contrasts::Treatment, n_agq: 1 }
+}
+
+#[test]
+fn a_zero_group_variance_is_a_singular_fit_with_the_glm_coefficients() {
+    let f = identical_groups();
+    let mixed = fit_frame(&f, &request("y ~ algorithm + (1 | g)")).unwrap();
+    let plain = fit_frame(&f, &request("y ~ algorithm")).unwrap();
+    let re = mixed.random_effects.as_ref().unwrap();
+    assert!(re[0].variance < 1e-8, "variance at the boundary: {}", re[0].variance);
+    for (a, b) in mixed.coefficients.iter().zip(&plain.coefficients) {
+        assert!((a.estimate - b.estimate).abs() < 1e-4, "{} {} vs {}", a.term, a.estimate, b.estimate);
+        assert!((a.std_error - b.std_error).abs() < 1e-3, "{} se {} vs {}", a.term, a.std_error, b.std_error);
+    }
+    // The treatment coefficient is the log odds ratio of the two algorithms' counts.
+    let (Col::Num(y), Col::Str(x)) = (f.col("y").unwrap(), f.col("algorithm").unwrap()) else { unreachable!() };
+    let log_odds = |a: &str| {
+        let rows: Vec<f64> = y.iter().zip(x).filter(|(_, l)| l.as_deref() == Some(a)).map(|(v, _)| v.unwrap()).collect();
+        let ok: f64 = rows.iter().sum();
+        (ok / (rows.len() as f64 - ok)).ln()
+    };
+    let ik = plain.coefficients.iter().find(|c| c.term.contains("ikbirrt")).unwrap();
+    assert!((ik.estimate - (log_odds("ikbirrt") - log_odds("gr-rrt"))).abs() < 1e-6, "{}", ik.estimate);
+}
+
+#[test]
+fn headline_table_sets_our_rates_beside_the_thesis() {
+    let mut f = Frame::new(Path::new("runs.parquet"));
+    f.insert("algorithm", Col::Str(["gr-rrt", "gr-rrt", "ikbirrt", "ikbirrt"].map(|s| Some(s.to_string())).to_vec()));
+    f.insert("success", Col::Num(vec![Some(1.0), Some(1.0), Some(1.0), Some(0.0)]));
+    f.insert("grasp_success", Col::Num(vec![Some(1.0), Some(0.0), Some(0.0), Some(0.0)]));
+    f.insert("planning_time_s", Col::Num(vec![Some(0.2), Some(0.4), Some(1.0), Some(2.0)]));
+    let h = HeadlineSpec {
+        title: "t".into(),
+        source: "s".into(),
+        thesis: vec![
+            ThesisHeadline { algorithm: "gr-rrt".into(), label: "GR-RRT".into(), path_success: 1.0, grasp_success: 0.855, planning_time_s: 1.656 },
+            ThesisHeadline { algorithm: "ikbirrt".into(), label: "IKBiRRT".into(), path_success: 1.0, grasp_success: 0.006, planning_time_s: 1.569 },
+        ],
+    };
+    let t = headline_table(&f, &h).unwrap();
+    assert_eq!(t.rows[0][1..].to_vec(), ["2", "100.0 %", "100.0 %", "50.0 %", "85.5 %", "0.300", "1.656"]);
+    assert_eq!(t.rows[1][1..].to_vec(), ["2", "50.0 %", "100.0 %", "0.0 %", "0.6 %", "1.500", "1.569"]);
+}
+
+#[test]
+fn box_statistics_follow_r_quantile_type_7_and_tukey_whiskers() {
+    let v: Vec<f64> = (1..=9).map(f64::from).chain([100.0]).collect();
+    let b = BoxStats::of(&v).unwrap();
+    // R: quantile(c(1:9, 100)) = 1, 3.25, 5.5, 7.75, 100.
+    assert!((b.q1 - 3.25).abs() < 1e-12 && (b.median - 5.5).abs() < 1e-12 && (b.q3 - 7.75).abs() < 1e-12, "{b:?}");
+    assert_eq!((b.whisker_lo, b.whisker_hi), (1.0, 9.0), "100 lies beyond q3 + 1.5 IQR");
+    assert!(BoxStats::of(&[]).is_none());
+}
