@@ -325,7 +325,7 @@ pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool, need_map: 
         if !need_map {
             return Ok(Learned { object, model: m, map: Vec::new(), cached: true });
         }
-        if let Ok(map) = crate::store::read_parquet(&map_path).map_err(anyhow::Error::from).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
+        if let Ok(map) = crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
             return Ok(Learned { object, model: m, map, cached: true });
         }
     }

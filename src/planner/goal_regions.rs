@@ -11,9 +11,9 @@
 
 use rand::{Rng, RngCore};
 
-use super::rrt_connect::{connect, join};
+use super::rrt_connect::{iterate, Scratch};
 use super::tree::Tree;
-use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
+use super::{NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::world::JointBounds;
 
@@ -90,7 +90,8 @@ fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     let motion = MotionValidator::new(checker, settings.resolution());
     let mut trees: [Tree<N>; 2] = [Tree::new(start), Tree::empty(start.len())];
     let mut a = 0usize;
-    let (mut q_rand, mut scratch, mut q_new, mut drawn) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut buf = Scratch::default();
+    let mut drawn = Vec::new();
     let mut done = 0u64;
     let result = loop {
         if let Some(s) = stop.check(done) {
@@ -113,22 +114,10 @@ fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
                 continue;
             }
         }
-        // One RRT-Connect iteration (thesis Fig. 13).
-        sample_uniform(bounds, rng, &mut q_rand);
-        let new_a = match extend(&mut trees[a], &q_rand, eps, &motion, &mut scratch) {
-            Extend::Trapped => {
-                a = 1 - a;
-                continue;
-            }
-            Extend::Reached(i) | Extend::Advanced(i) => i,
-        };
-        q_new.clear();
-        q_new.extend_from_slice(trees[a].config(new_a));
-        if let Extend::Reached(new_b) = connect(&mut trees[1 - a], &q_new, eps, &motion, &mut scratch) {
-            let (start_leaf, goal_leaf) = if a == 0 { (new_a, new_b) } else { (new_b, new_a) };
-            break (Status::Solved, Some(join(&trees[0], start_leaf, &trees[1], goal_leaf)));
+        // One RRT-Connect iteration (thesis Fig. 13), shared with plain RRT-Connect.
+        if let Some(p) = iterate(&mut trees, &mut a, bounds, eps, &motion, rng, &mut buf) {
+            break (Status::Solved, Some(p));
         }
-        a = 1 - a;
     };
     stats.iterations = done;
     stats.nodes_start_tree = trees[0].len() as u64;

@@ -7,6 +7,7 @@ use rand::Rng;
 use super::tree::Tree;
 use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanStats, PlannerSettings, Problem, Status, StopCondition};
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
+use crate::world::JointBounds;
 
 /// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped.
 pub(super) fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
@@ -24,6 +25,44 @@ pub(super) fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
     }
 }
 
+/// Reusable buffers of one planning run.
+#[derive(Default)]
+pub(super) struct Scratch {
+    q_rand: Vec<f64>,
+    q_new: Vec<f64>,
+    step: Vec<f64>,
+}
+
+/// One RRT-Connect iteration: sample uniformly, EXTEND τ_a (2.2), CONNECT τ_b to the new node
+/// (2.2.1; a Reached joins the trees and returns the start-to-goal path), SWAP (2.2.2).
+/// `trees[0]` grows from the start; `a` is the tree extended this iteration.
+pub(super) fn iterate<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+    trees: &mut [Tree<N>; 2],
+    a: &mut usize,
+    bounds: &JointBounds,
+    eps: f64,
+    motion: &MotionValidator<V>,
+    rng: &mut R,
+    buf: &mut Scratch,
+) -> Option<Path> {
+    sample_uniform(bounds, rng, &mut buf.q_rand);
+    let new_a = match extend(&mut trees[*a], &buf.q_rand, eps, motion, &mut buf.step) {
+        Extend::Trapped => {
+            *a = 1 - *a;
+            return None;
+        }
+        Extend::Reached(i) | Extend::Advanced(i) => i,
+    };
+    buf.q_new.clear();
+    buf.q_new.extend_from_slice(trees[*a].config(new_a));
+    if let Extend::Reached(new_b) = connect(&mut trees[1 - *a], &buf.q_new, eps, motion, &mut buf.step) {
+        let (start_leaf, goal_leaf) = if *a == 0 { (new_a, new_b) } else { (new_b, new_a) };
+        return Some(join(&trees[0], start_leaf, &trees[1], goal_leaf));
+    }
+    *a = 1 - *a;
+    None
+}
+
 pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     problem: &Problem,
     settings: &PlannerSettings,
@@ -37,31 +76,16 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     let mut trees: [Tree<N>; 2] = [Tree::new(&problem.start), Tree::new(&problem.goal)];
     // `a` is the tree extended towards the sample this iteration; trees[0] grows from the start.
     let mut a = 0usize;
-    let (mut q_rand, mut scratch, mut q_new) = (Vec::new(), Vec::new(), Vec::new());
+    let mut buf = Scratch::default();
     let mut done = 0u64;
     let result = loop {
         if let Some(s) = stop.check(done) {
             break (s, None);
         }
         done += 1;
-        // 2.1 Sample uniformly; 2.2 EXTEND τ_a.
-        sample_uniform(&problem.bounds, rng, &mut q_rand);
-        let new_a = match extend(&mut trees[a], &q_rand, eps, &motion, &mut scratch) {
-            Extend::Trapped => {
-                a = 1 - a;
-                continue;
-            }
-            Extend::Reached(i) | Extend::Advanced(i) => i,
-        };
-        q_new.clear();
-        q_new.extend_from_slice(trees[a].config(new_a));
-        // 2.2.1 CONNECT τ_b to q_new; a Reached joins the trees.
-        if let Extend::Reached(new_b) = connect(&mut trees[1 - a], &q_new, eps, &motion, &mut scratch) {
-            let (start_leaf, goal_leaf) = if a == 0 { (new_a, new_b) } else { (new_b, new_a) };
-            break (Status::Solved, Some(join(&trees[0], start_leaf, &trees[1], goal_leaf)));
+        if let Some(p) = iterate(&mut trees, &mut a, &problem.bounds, eps, &motion, rng, &mut buf) {
+            break (Status::Solved, Some(p));
         }
-        // 2.2.2 SWAP.
-        a = 1 - a;
     };
     stats.iterations = done;
     stats.nodes_start_tree = trees[0].len() as u64;

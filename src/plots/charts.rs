@@ -54,6 +54,18 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing failed: {e:?}")
 }
 
+/// Labels categories at integer positions of a continuous x axis (blank elsewhere).
+fn category_labels(cats: Vec<String>) -> impl Fn(&f64) -> String {
+    move |x: &f64| {
+        let i = x.round();
+        if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
+            cats[i as usize].clone()
+        } else {
+            String::new()
+        }
+    }
+}
+
 fn draw_categorical<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CategoricalChart) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
@@ -77,19 +89,12 @@ where
         .y_label_area_size(85)
         .build_cartesian_2d(-0.5f64..n as f64 - 0.5, ylo..yhi)
         .map_err(err)?;
-    let cats = c.categories.clone();
+    let cats = category_labels(c.categories.clone());
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(n.max(2))
-        .x_label_formatter(&move |x: &f64| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
-                cats[i as usize].clone()
-            } else {
-                String::new()
-            }
-        })
+        .x_label_formatter(&cats)
         .x_desc(&c.x_label)
         .y_desc(&c.y_label)
         .label_style(("sans-serif", 17))
@@ -265,19 +270,12 @@ where
         .y_label_area_size(85)
         .build_cartesian_2d(-0.5f64..n as f64 - 0.5, lo..yhi)
         .map_err(err)?;
-    let cats = c.categories.clone();
+    let cats = category_labels(c.categories.clone());
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(n.max(2))
-        .x_label_formatter(&move |x: &f64| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
-                cats[i as usize].clone()
-            } else {
-                String::new()
-            }
-        })
+        .x_label_formatter(&cats)
         .x_desc(&c.x_label)
         .y_desc(&c.y_label)
         .label_style(("sans-serif", 17))

@@ -102,22 +102,25 @@ fn mean_ci(v: &[f64]) -> Estimate {
     Estimate { mean: m, lo: m - q * sd / n.sqrt(), hi: m + q * sd / n.sqrt() }
 }
 
-fn means_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<CategoricalChart, InputError> {
-    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
-    let resp = spec.response.as_ref().ok_or_else(|| InputError::new(path, field("response"), "is required for kind = \"means\""))?;
-    let x = spec.x.as_ref().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
-    let y = match f.col(resp)? {
-        Col::Num(v) => v.clone(),
-        Col::Str(_) => return Err(InputError::new(&f.source, resp, "must be numeric")),
-    };
+/// Values of `resp` grouped by (series label, x label); rows with a missing value skipped.
+fn cells(f: &Frame, resp: &str, x: &str, series: &[String]) -> Result<BTreeMap<(String, String), Vec<f64>>, InputError> {
+    let Col::Num(y) = f.col(resp)? else { return Err(InputError::new(&f.source, resp, "must be numeric")) };
     let xc = f.col(x)?;
-    let sc: Vec<&Col> = spec.series.iter().map(|s| f.col(s)).collect::<Result<_, _>>()?;
+    let sc: Vec<&Col> = series.iter().map(|s| f.col(s)).collect::<Result<_, _>>()?;
     let mut cells: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
     for (i, v) in y.iter().enumerate() {
         let (Some(v), Some(xl)) = (v, xc.label(i)) else { continue };
         let Some(sl) = sc.iter().map(|c| c.label(i)).collect::<Option<Vec<_>>>() else { continue };
         cells.entry((sl.join(" + "), xl)).or_default().push(*v);
     }
+    Ok(cells)
+}
+
+fn means_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<CategoricalChart, InputError> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let resp = spec.response.as_ref().ok_or_else(|| InputError::new(path, field("response"), "is required for kind = \"means\""))?;
+    let x = spec.x.as_ref().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
+    let cells = cells(f, resp, x, &spec.series)?;
     let cats = sorted_levels(cells.keys().map(|k| k.1.clone()));
     let names = sorted_levels(cells.keys().map(|k| k.0.clone()));
     let series = names.iter().map(|n| (n.clone(), cats.iter().map(|c| cells.get(&(n.clone(), c.clone())).map(|v| mean_ci(v))).collect())).collect();
@@ -226,15 +229,7 @@ fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxCha
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let resp = spec.response.as_ref().ok_or_else(|| InputError::new(path, field("response"), "is required for kind = \"boxplot\""))?;
     let x = spec.x.as_ref().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
-    let Col::Num(y) = f.col(resp)? else { return Err(InputError::new(&f.source, resp, "must be numeric")) };
-    let xc = f.col(x)?;
-    let sc: Vec<&Col> = spec.series.iter().map(|s| f.col(s)).collect::<Result<_, _>>()?;
-    let mut cells: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
-    for (i, v) in y.iter().enumerate() {
-        let (Some(v), Some(xl)) = (v, xc.label(i)) else { continue };
-        let Some(sl) = sc.iter().map(|c| c.label(i)).collect::<Option<Vec<_>>>() else { continue };
-        cells.entry((sl.join(" + "), xl)).or_default().push(*v);
-    }
+    let cells = cells(f, resp, x, &spec.series)?;
     let cats = sorted_levels(cells.keys().map(|k| k.1.clone()));
     let names = sorted_levels(cells.keys().map(|k| k.0.clone()));
     let series = names.iter().map(|n| (n.clone(), cats.iter().map(|c| cells.get(&(n.clone(), c.clone())).and_then(|v| charts::BoxStats::of(v))).collect())).collect();

@@ -247,16 +247,30 @@ pub fn metadata(exp: &Experiment, opts: &RunOptions) -> BTreeMap<String, String>
 
 /// Writes `runs.<ext>` and `paths.<ext>` into `dir`; returns the runs file's path.
 pub fn write_results(dir: &Path, format: Format, sweep: &SweepResult, meta: &BTreeMap<String, String>, dim: usize) -> anyhow::Result<PathBuf> {
+    write_rows(dir, format, &sweep.rows, || RunRow::to_dataframe(&sweep.rows), &sweep.paths, meta, dim)
+}
+
+/// Writes any row type (Parquet through `to_dataframe`, CSV through serde) and the paths,
+/// with the metadata in the Parquet footer or a `runs.meta.json` beside the CSV.
+pub fn write_rows<T: serde::Serialize>(
+    dir: &Path,
+    format: Format,
+    rows: &[T],
+    to_dataframe: impl FnOnce() -> polars::prelude::PolarsResult<polars::prelude::DataFrame>,
+    path_rows: &[PathRow],
+    meta: &BTreeMap<String, String>,
+    dim: usize,
+) -> anyhow::Result<PathBuf> {
     let runs = dir.join(format!("runs.{}", format.extension()));
     let paths = dir.join(format!("paths.{}", format.extension()));
     match format {
         Format::Parquet => {
-            store::write_parquet(&runs, &mut RunRow::to_dataframe(&sweep.rows)?, meta)?;
-            store::write_parquet(&paths, &mut PathRow::to_dataframe(&sweep.paths, dim)?, meta)?;
+            store::write_parquet(&runs, &mut to_dataframe()?, meta)?;
+            store::write_parquet(&paths, &mut PathRow::to_dataframe(path_rows, dim)?, meta)?;
         }
         Format::Csv => {
-            store::write_csv(&runs, &sweep.rows)?;
-            let recs = PathRow::csv_records(&sweep.paths, dim);
+            store::write_csv(&runs, rows)?;
+            let recs = PathRow::csv_records(path_rows, dim);
             store::write_atomically(&paths, |w| {
                 let mut c = csv::Writer::from_writer(w);
                 for r in &recs {

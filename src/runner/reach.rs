@@ -501,30 +501,7 @@ pub fn metadata(exp: &ReachExperiment, opts: &RunOptions) -> BTreeMap<String, St
 
 /// Writes `runs.<ext>` and `paths.<ext>` into `dir`; returns the runs file's path.
 pub fn write_results(dir: &Path, format: crate::store::Format, sweep: &ReachSweep, meta: &BTreeMap<String, String>, dim: usize) -> anyhow::Result<PathBuf> {
-    use crate::store::{self, Format};
-    let runs = dir.join(format!("runs.{}", format.extension()));
-    let paths = dir.join(format!("paths.{}", format.extension()));
-    match format {
-        Format::Parquet => {
-            store::write_parquet(&runs, &mut ReachRow::to_dataframe(&sweep.rows)?, meta)?;
-            store::write_parquet(&paths, &mut PathRow::to_dataframe(&sweep.paths, dim)?, meta)?;
-        }
-        Format::Csv => {
-            store::write_csv(&runs, &sweep.rows)?;
-            let recs = PathRow::csv_records(&sweep.paths, dim);
-            store::write_atomically(&paths, |w| {
-                let mut c = csv::Writer::from_writer(w);
-                for r in &recs {
-                    c.write_record(r)?;
-                }
-                c.flush()?;
-                Ok(())
-            })?;
-            let json = serde_json::to_string_pretty(meta)?;
-            store::write_atomically(&dir.join("runs.meta.json"), |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
-        }
-    }
-    Ok(runs)
+    super::write_rows(dir, format, &sweep.rows, || ReachRow::to_dataframe(&sweep.rows), &sweep.paths, meta, dim)
 }
 
 /// What a figure needs of one scene of a reach-to-grasp study: the scene, its clouds, the arm
