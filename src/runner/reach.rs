@@ -251,7 +251,7 @@ impl ReachExperiment {
                     };
                     if !models.contains_key(obj) {
                         if !quiet {
-                            eprintln!("learning grasp model `{obj}` (cached under results/grasp-models/ when unchanged)");
+                            eprintln!("grasp model `{obj}`: results/grasp-models/{obj}.json (learned first if missing or stale)");
                         }
                         models.insert(obj.clone(), load_or_learn(root, obj, false, false)?);
                     }
