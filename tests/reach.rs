@@ -130,6 +130,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
         let mut r = r.clone();
         r.planning_time_s = 0.0;
         r.smoothing_time_s = None;
+        r.total_time_s = None;
         r
     };
     assert!(one.rows.iter().zip(&two.rows).all(|(a, b)| strip(a) == strip(b)), "same rows at 1 and 2 threads");

@@ -208,7 +208,7 @@ impl Default for LearnSettings {
     fn default() -> Self {
         Self {
             regions: DecompositionSettings { theta_max: 0.999, min_points: 100, max_boxes: 60, cell: 0.0 },
-            wgr: DecompositionSettings { theta_max: 0.97, min_points: 30, max_boxes: 12, cell: 0.0 },
+            wgr: DecompositionSettings { theta_max: 0.995, min_points: 30, max_boxes: 12, cell: 0.0 },
             gmm: GmmSettings { n_init: 2, ..GmmSettings::default() },
             components: vec![1, 2, 3, 4, 6, 8, 12, 16, 24, 32],
             max_fit_points: 3000,

@@ -165,6 +165,8 @@ crate::row_schema! {
         pub planning_time_s: f64,
         /// Smoothing wall time, seconds.
         pub smoothing_time_s: Option<f64>,
+        /// Planning plus smoothing, seconds.
+        pub total_time_s: Option<f64>,
         /// Iterations of the RRT engine.
         pub iterations: u64,
         /// Nodes in both trees.
@@ -185,8 +187,16 @@ crate::row_schema! {
         pub vertices_smoothed: Option<u64>,
         /// Raw path length, Euclidean, degrees.
         pub raw_path_length_deg: Option<f64>,
+        /// Raw path joint travel, degrees.
+        pub raw_path_length_cb_deg: Option<f64>,
+        /// Raw PIC.
+        pub raw_pic: Option<f64>,
+        /// Raw JAIC.
+        pub raw_jaic: Option<f64>,
         /// Raw ND_e.
         pub raw_nd_e: Option<f64>,
+        /// Raw ND_cb.
+        pub raw_nd_cb: Option<f64>,
         /// Smoothed path length, Euclidean, degrees (Table 19's path length).
         pub path_length_deg: Option<f64>,
         /// Smoothed joint travel, degrees.
