@@ -1,7 +1,8 @@
-//! Grasp knowledge (thesis §2.6–2.8, §3.2, Appendix III). So far: Gaussian mixtures fitted by
-//! EM with the number of components chosen by BIC and sampled within a region's box (the
-//! model GR-RRT samples grasp poses from), and minimum-volume bounding boxes with the
-//! hierarchical fit-and-split decomposition that turns successful grasps into regions.
+//! Grasp knowledge (thesis §2.6–2.8, §3.2, Appendix III): object models and grippers
+//! (`object`), the FCA/SD grasp grade (`quality`), graspability maps, grasp regions and the
+//! shape-based WGRs with their cache (`learn`), minimum-volume boxes and their fit-and-split
+//! decomposition (`mvbb`), EM/BIC Gaussian mixtures with truncated sampling (`gmm`), and the
+//! goal samplers of GR-RRT and IKBiRRT (`sampler`).
 
 pub mod gmm;
 pub mod learn;

@@ -35,7 +35,8 @@ pub struct GoalStats {
     pub roots: u64,
 }
 
-/// A planning run towards goal regions: the outcome, root counters and the root reached.
+/// A planning run towards goal regions: the outcome (its path ends at the root reached) and
+/// the root counters.
 #[derive(Debug, Clone)]
 pub struct GoalPlanOutcome {
     /// Status, raw path (start to the goal root) and counters.
