@@ -466,7 +466,7 @@ fn run_reach(path: &Path, opts: &RunOptions, out: Option<PathBuf>, format: Forma
     let sweep = runner::reach::run(&exp, opts)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&exp.file.study.name));
     let meta = runner::reach::metadata(&exp, opts);
-    let file = runner::reach::write_results(&dir, format, &sweep, &meta, exp.chain.dof())?;
+    let file = runner::reach::write_results(&dir, format, &sweep, &meta, exp.dof())?;
     let n = sweep.rows.len() / exp.smoothers.len().max(1);
     let times: Vec<f64> = sweep.rows.iter().step_by(exp.smoothers.len().max(1)).map(|r| r.planning_time_s).collect();
     println!("wrote {} rows to {} in {:.2} s ({n} plans)", sweep.rows.len(), file.display(), sweep.wall_time_s);

@@ -143,7 +143,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
         // The grade is the evaluator's on the last vertex's TCP in the object frame.
         let last: Vec<f64> = one.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
         let target = orchard.targets.iter().find(|t| t.name == r.target).unwrap();
-        let tcp = target.object_pose().inverse() * exp.chain.tcp(&last);
+        let tcp = target.object_pose().inverse() * exp.arm_for(&exp.trials[r.trial as usize]).tcp(&last);
         let q = reachgrasp::grasp::quality::evaluate(&apple, &tcp);
         assert!((q.grade - r.grade).abs() < 1e-12, "{}: grade {} vs {}", r.trial_key, q.grade, r.grade);
         assert_eq!(r.grasp_success, q.grade >= 0.7);

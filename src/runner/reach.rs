@@ -137,6 +137,9 @@ impl ReachAlgorithm {
 pub struct LoadedScene {
     /// The file.
     pub file: SceneFile,
+    /// The scene's arm (base placed; its tool is set per target object by
+    /// [`ReachExperiment::arm_for`]).
+    pub arm: SerialChain,
     /// Its path.
     pub path: PathBuf,
     /// Collision checker (obstacles; plus a target's points when asked, per target).
@@ -178,8 +181,6 @@ pub struct ReachExperiment {
     pub scenes: BTreeMap<String, LoadedScene>,
     /// Grasp models by object name.
     pub models: BTreeMap<String, Learned>,
-    /// The arm with the gripper's T_e^w as its tool (one robot per study).
-    pub chain: SerialChain,
     /// Trials in design order.
     pub trials: Vec<ReachTrial>,
 }
@@ -217,7 +218,6 @@ impl ReachExperiment {
         let scenes_dir = dir.join(&file.world.scenes_dir);
         let mut scenes: BTreeMap<String, LoadedScene> = BTreeMap::new();
         let mut models: BTreeMap<String, Learned> = BTreeMap::new();
-        let mut chain: Option<SerialChain> = None;
         let mut trials = Vec::new();
         for (b, blk) in file.blocks.iter().enumerate() {
             let f = |k: &str| format!("blocks[{b}].{k}");
@@ -256,14 +256,8 @@ impl ReachExperiment {
                         models.insert(obj.clone(), load_or_learn(root, obj, false, false)?);
                     }
                 }
-                let mut arm = sf.arm(root, &sp)?;
-                let obj0 = sf.targets.iter().find(|x| fac.target.contains(&x.name)).and_then(|x| x.object.clone()).unwrap_or_default();
-                arm.tool = Translation3::new(0.0, 0.0, models[&obj0].object.gripper.tcp_offset).into();
+                let arm = sf.arm(root, &sp)?;
                 IkSolver::new(&arm).map_err(|e| InputError::new(&sp, "robot", e.to_string()))?;
-                match &chain {
-                    Some(c) if c.file.name != arm.file.name => return Err(bad(&f("factors.scene"), "every scene of a study must use the same robot".into())),
-                    _ => chain = Some(arm),
-                }
                 let (base, clouds) = sf.checker(root, &sp, None)?;
                 let mut checkers = Vec::new();
                 for ti in 0..sf.targets.len() {
@@ -279,7 +273,7 @@ impl ReachExperiment {
                 if !crate::collision::ValidityChecker::is_valid(checkers[0].as_ref(), &sf.q_init_deg) {
                     return Err(InputError::new(&sp, "q_init_deg", "the initial configuration collides or leaves the limits").into());
                 }
-                scenes.insert(name.clone(), LoadedScene { file: sf, path: sp, checkers });
+                scenes.insert(name.clone(), LoadedScene { file: sf, arm, path: sp, checkers });
             }
             for (algorithm, scene_id, scene, target) in fac.algorithm.iter().flat_map(|a| fac.scene.iter().enumerate().flat_map(move |(si, s)| fac.target.iter().map(move |t| (a, si as i64 + 1, s, t)))) {
                 let ti = scenes[scene].file.targets.iter().position(|x| &x.name == target).expect("checked above");
@@ -300,8 +294,25 @@ impl ReachExperiment {
                 }
             }
         }
-        let chain = chain.expect("at least one scene");
-        Ok(Self { path: path.to_path_buf(), source, file, smoothers, scenes, models, chain, trials })
+        let dofs: std::collections::BTreeSet<usize> = scenes.values().map(|s| s.arm.dof()).collect();
+        if dofs.len() > 1 {
+            return Err(bad("blocks.factors.scene", format!("the scenes' arms have different numbers of joints ({dofs:?}); one study plans for one joint count")));
+        }
+        Ok(Self { path: path.to_path_buf(), source, file, smoothers, scenes, models, trials })
+    }
+
+    /// The arm of a trial's scene with its object's gripper as the tool (T_e^w).
+    pub fn arm_for(&self, t: &ReachTrial) -> SerialChain {
+        let scene = &self.scenes[&t.scene.0];
+        let obj = scene.file.targets[t.target].object.as_deref().unwrap_or_default();
+        let mut arm = scene.arm.clone();
+        arm.tool = Translation3::new(0.0, 0.0, self.models[obj].object.gripper.tcp_offset).into();
+        arm
+    }
+
+    /// Joints of the study's arms (one count per study, checked when loading).
+    pub fn dof(&self) -> usize {
+        self.scenes.values().map(|s| s.arm.dof()).max().unwrap_or(0)
     }
 
     fn checker(&self, t: &ReachTrial) -> &CloudChecker {
@@ -318,9 +329,9 @@ pub struct ReachTrialResult {
     pub paths: Vec<PathRow>,
 }
 
-fn plan(exp: &ReachExperiment, t: &ReachTrial, sampler: &mut PoseGoalSampler, rng: &mut Pcg64) -> GoalPlanOutcome {
+fn plan(exp: &ReachExperiment, t: &ReachTrial, arm: &SerialChain, sampler: &mut PoseGoalSampler, rng: &mut Pcg64) -> GoalPlanOutcome {
     let checker = CountingChecker::new(exp.checker(t));
-    let lims = exp.chain.file.limits_deg.clone();
+    let lims = &arm.file.limits_deg;
     let bounds = JointBounds { lo: lims.iter().map(|l| l[0]).collect(), hi: lims.iter().map(|l| l[1]).collect() };
     let start = &exp.scenes[&t.scene.0].file.q_init_deg;
     match start.len() {
@@ -335,7 +346,8 @@ pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
     let target = &scene.file.targets[t.target];
     let obj_name = target.object.clone().unwrap_or_default();
     let learned = &exp.models[&obj_name];
-    let ik = IkSolver::new(&exp.chain).expect("checked when loading");
+    let arm = exp.arm_for(t);
+    let ik = IkSolver::new(&arm).expect("checked when loading");
     let algorithm = ReachAlgorithm::from_name(&t.algorithm).expect("checked when loading");
     let named: Vec<crate::grasp::learn::Wgr>;
     let source = match &algorithm {
@@ -350,7 +362,7 @@ pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
     let object_pose = target.object_pose();
     let mut sampler = PoseGoalSampler { source, object_pose, ik: &ik, approach_offset: approach };
     let mut rng = Pcg64::seed_from_u64(t.seed);
-    let out = plan(exp, t, &mut sampler, &mut rng);
+    let out = plan(exp, t, &arm, &mut sampler, &mut rng);
     let p = &out.plan;
     let mut paths = Vec::new();
     if let Some(path) = &p.path {
@@ -360,7 +372,7 @@ pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
     // final approach), graded by the evaluator.
     let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
         let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
-        object_pose.inverse() * exp.chain.tcp(&q) * Translation3::new(0.0, 0.0, approach)
+        object_pose.inverse() * arm.tcp(&q) * Translation3::new(0.0, 0.0, approach)
     });
     let quality = grasp.as_ref().map(|g| evaluate(&learned.object, g));
     let raw = p.path.as_ref().map(PathMetrics::of);
