@@ -115,7 +115,7 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Print the summary of a runs.parquet file.
+    /// Print the summary of a runs.parquet file (smoothing or reach-to-grasp study).
     Summary {
         /// A runs.parquet written by `reachgrasp run`.
         runs: PathBuf,
@@ -426,6 +426,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Scene { command } => cmd_scene(command),
         Command::Bench { command } => cmd_bench(command),
         Command::Summary { runs } => {
+            // A reach-to-grasp study's rows have their own schema (and summary).
+            if runs.extension().is_some_and(|e| e == "parquet") && runs.exists() {
+                if let Ok(rows) = store::read_parquet(&runs).map_err(anyhow::Error::from).and_then(|df| Ok(crate::store::ReachRow::from_dataframe(&df)?)) {
+                    let times: Vec<f64> = rows.iter().filter(|r| Some(r.smoother.as_str()) == rows.first().map(|f| f.smoother.as_str())).map(|r| r.planning_time_s).collect();
+                    print!("{}", runner::summary::render_reach(&rows, &times));
+                    return Ok(());
+                }
+            }
             let rows = read_runs(&runs)?;
             print!("{}", runner::summary::render(&rows));
             Ok(())
