@@ -194,3 +194,32 @@ fn apple_grasp_success_distribution_guard() {
     let (gr, ik) = (rate("gr-rrt"), rate("ikbirrt-bounding"));
     assert!(gr >= 0.6 && ik <= 0.35 && gr - ik >= 0.4, "GR-RRT {gr}, IKBiRRT|Bounding {ik}");
 }
+
+#[test]
+fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
+    // Thesis ch. 5: the goal is the grasp backed off by twice the finger length along the
+    // approach axis; the row's grasp (and grade) is the pose the straight final motion reaches.
+    let dir = tempfile::tempdir().unwrap();
+    std::env::set_current_dir(root()).unwrap();
+    let p = mini_study(dir.path(), r#""gr-rrt""#, r#""location-1""#, 4);
+    let text = std::fs::read_to_string(&p).unwrap().replace("[[blocks]]", "[grasp]\nfinal_approach = true\n\n[[blocks]]");
+    std::fs::write(&p, text).unwrap();
+    let exp = ReachExperiment::load(&p, None, true).unwrap();
+    let s = reach::run(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
+    let apple = reachgrasp::grasp::object::GraspObject::load(root(), "apple").unwrap();
+    let back = 2.0 * apple.gripper.finger_length;
+    let orchard = reachgrasp::world::scene::SceneFile::read(&root().join("experiments/scenes/orchard.toml")).unwrap();
+    let target = orchard.targets.iter().find(|t| t.name == "location-1").unwrap();
+    for r in s.rows.iter().filter(|r| r.success) {
+        let last: Vec<f64> = s.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
+        let tcp = exp.arm_for(&exp.trials[r.trial as usize]).tcp(&last);
+        let grasp = target.object_pose().inverse() * tcp * nalgebra::Translation3::new(0.0, 0.0, back);
+        let recorded = nalgebra::Vector3::new(r.tcp_x.unwrap(), r.tcp_y.unwrap(), r.tcp_z.unwrap());
+        assert!((grasp.translation.vector - recorded).norm() < 1e-9);
+        // The planned end pose itself stands 2 finger lengths off the grasp.
+        let planned = target.object_pose().inverse() * tcp;
+        assert!(((planned.translation.vector - recorded).norm() - back).abs() < 1e-9);
+        assert!((reachgrasp::grasp::quality::evaluate(&apple, &grasp).grade - r.grade).abs() < 1e-12);
+    }
+    assert!(s.rows.iter().any(|r| r.success));
+}
