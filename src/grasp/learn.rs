@@ -306,9 +306,9 @@ pub struct Learned {
 
 /// The cache key of an object's model: object and gripper files, settings, crate version and
 /// [`ALGORITHM_REVISION`].
-pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> String {
-    let text = format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(settings).expect("settings serialise"), env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
-    format!("{:016x}", crate::runner::seed::fnv1a(text.as_bytes()))
+pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> Result<String, serde_json::Error> {
+    let text = format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(settings)?, env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
+    Ok(format!("{:016x}", crate::runner::seed::fnv1a(text.as_bytes())))
 }
 
 /// Loads `results/grasp-models/<name>.json` (and, with `need_map`, its map) under `root` when
@@ -317,7 +317,7 @@ pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> String {
 pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool, need_map: bool) -> anyhow::Result<Learned> {
     let object = GraspObject::load(root, name)?;
     let settings = LearnSettings::default();
-    let key = input_key(&object, &settings);
+    let key = input_key(&object, &settings)?;
     let model_path = root.join("results/grasp-models").join(format!("{name}.json"));
     let map_path = root.join("results/grasp-maps").join(format!("{name}.parquet"));
     let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());

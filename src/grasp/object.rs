@@ -149,6 +149,13 @@ fn shapes(parts: &[Part]) -> Vec<(Isometry3<f64>, SharedShape)> {
     out
 }
 
+impl Gripper {
+    /// T_e^w: the flange → TCP transform an arm carrying this gripper uses as its tool.
+    pub fn tool_transform(&self) -> Isometry3<f64> {
+        Isometry3::translation(0.0, 0.0, self.tcp_offset)
+    }
+}
+
 impl GraspObject {
     /// Loads `experiments/objects/<name>.toml` and its gripper (paths relative to `root`).
     pub fn load(root: &Path, name: &str) -> Result<Self, InputError> {

@@ -53,7 +53,7 @@ pub struct PoseGoalSampler<'a> {
     /// The object frame in the world.
     pub object_pose: Isometry3<f64>,
     /// IK of the scene's arm (its tool transform is T_e^w).
-    pub ik: &'a IkSolver<'a>,
+    pub ik: &'a IkSolver,
     /// Back-off of the IK target along the approach axis (0 = plan to the grasp itself).
     pub approach_offset: f64,
 }

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
 use crate::world::JointBounds;
-pub use nn::{KiddoNn, LinearNn, NearestNeighbors};
+pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
 use tree::Tree;
 
 /// A path in configuration space: vertices of `dim` joints in one buffer, degrees.

@@ -19,6 +19,27 @@ pub trait NearestNeighbors {
     }
 }
 
+/// Work generic over the nearest-neighbour structure (a planning run), so that
+/// [`with_nn_for_dim`] can pick the KD-tree matching a dimension known only at run time.
+pub trait WithNn {
+    /// What the work returns.
+    type Output;
+    /// Runs the work with structure `N`.
+    fn run<N: NearestNeighbors>(self) -> Self::Output;
+}
+
+/// Runs `work` with the kiddo KD-tree of dimension `dim` (kiddo needs it at compile time:
+/// 2, 3, 6 and 7 joints), or the linear scan for any other dimension.
+pub fn with_nn_for_dim<W: WithNn>(dim: usize, work: W) -> W::Output {
+    match dim {
+        2 => work.run::<KiddoNn<2>>(),
+        3 => work.run::<KiddoNn<3>>(),
+        6 => work.run::<KiddoNn<6>>(),
+        7 => work.run::<KiddoNn<7>>(),
+        _ => work.run::<LinearNn>(),
+    }
+}
+
 /// A kiddo KD-tree for `K`-dimensional configurations.
 pub struct KiddoNn<const K: usize> {
     tree: kiddo::KdTree<f64, K>,

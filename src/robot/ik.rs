@@ -17,9 +17,11 @@ use super::SerialChain;
 #[error("closed-form IK needs {0}")]
 pub struct IkUnsupported(pub &'static str);
 
-/// A closed-form solver for one chain.
-pub struct IkSolver<'a> {
-    chain: &'a SerialChain,
+/// A closed-form solver for one chain (it keeps its own copy, so a study can hold one solver
+/// per arm and tool without borrowing).
+#[derive(Debug, Clone)]
+pub struct IkSolver {
+    chain: SerialChain,
 }
 
 fn wrap(a: f64) -> f64 {
@@ -45,9 +47,9 @@ fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> SVector<f64, 6> {
     SVector::<f64, 6>::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
-impl<'a> IkSolver<'a> {
+impl IkSolver {
     /// Checks that `chain` has the structure the closed form needs.
-    pub fn new(chain: &'a SerialChain) -> Result<Self, IkUnsupported> {
+    pub fn new(chain: &SerialChain) -> Result<Self, IkUnsupported> {
         let r = &chain.file.dh;
         let eps = 1e-9;
         if r.len() != 6 {
@@ -68,12 +70,17 @@ impl<'a> IkSolver<'a> {
         if r[3].alpha.cos().abs() > eps || r[4].alpha.cos().abs() > eps || (r[3].alpha + r[4].alpha).abs() > eps {
             return Err(IkUnsupported("α4 = −α5 = ±π/2"));
         }
-        Ok(Self { chain })
+        Ok(Self { chain: chain.clone() })
+    }
+
+    /// The chain solved for (base, DH rows and tool).
+    pub fn chain(&self) -> &SerialChain {
+        &self.chain
     }
 
     /// Every distinct solution (radians) within joint limits for the TCP pose `tcp` (world).
     pub fn solve(&self, tcp: &Isometry3<f64>) -> Vec<Vec<f64>> {
-        let c = self.chain;
+        let c = &self.chain;
         let r = &c.file.dh;
         // Flange pose in the base frame.
         let flange = c.base.inverse() * tcp * c.tool.inverse();

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 
 use crate::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
 use crate::metrics::PathMetrics;
-use crate::planner::{self, Algorithm, KiddoNn, LinearNn, PlanOutcome, PlannerSettings, Problem};
+use crate::planner::{self, with_nn_for_dim, Algorithm, NearestNeighbors, PlanOutcome, PlannerSettings, Problem, WithNn};
 use crate::smoothing::{self, Smoother, SmoothingSettings};
 use crate::store::{self, Format, PathRow, RunRow};
 pub use experiment::Experiment;
@@ -71,13 +71,20 @@ pub fn plan<V: ValidityChecker + ?Sized>(
     checker: &CountingChecker<V>,
     rng: &mut Pcg64,
 ) -> PlanOutcome {
-    match problem.start.len() {
-        2 => planner::solve::<KiddoNn<2>, V, _>(algorithm, problem, settings, checker, rng),
-        3 => planner::solve::<KiddoNn<3>, V, _>(algorithm, problem, settings, checker, rng),
-        6 => planner::solve::<KiddoNn<6>, V, _>(algorithm, problem, settings, checker, rng),
-        7 => planner::solve::<KiddoNn<7>, V, _>(algorithm, problem, settings, checker, rng),
-        _ => planner::solve::<LinearNn, V, _>(algorithm, problem, settings, checker, rng),
+    struct Solve<'a, 'c, V: ValidityChecker + ?Sized> {
+        algorithm: Algorithm,
+        problem: &'a Problem,
+        settings: &'a PlannerSettings,
+        checker: &'a CountingChecker<'c, V>,
+        rng: &'a mut Pcg64,
     }
+    impl<V: ValidityChecker + ?Sized> WithNn for Solve<'_, '_, V> {
+        type Output = PlanOutcome;
+        fn run<N: NearestNeighbors>(self) -> PlanOutcome {
+            planner::solve::<N, V, _>(self.algorithm, self.problem, self.settings, self.checker, self.rng)
+        }
+    }
+    with_nn_for_dim(problem.start.len(), Solve { algorithm, problem, settings, checker, rng })
 }
 
 /// Everything one trial produced: a row per smoother and the paths.

@@ -29,7 +29,7 @@ use crate::grasp::quality::{evaluate, GraspVerdict};
 use crate::grasp::sampler::{GoalSource, PoseGoalSampler};
 use crate::metrics::PathMetrics;
 use crate::planner::goal_regions::{self, GoalPlanOutcome};
-use crate::planner::{KiddoNn, LinearNn, Path as CPath, PlannerSettings};
+use crate::planner::{with_nn_for_dim, NearestNeighbors, Path as CPath, PlannerSettings, WithNn};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
 use crate::smoothing::{self, Smoother, SmoothingSettings};
@@ -123,6 +123,15 @@ pub enum ReachAlgorithm {
 }
 
 impl ReachAlgorithm {
+    /// The experiment-file (and result-row) name.
+    pub fn name(&self) -> String {
+        match self {
+            Self::GrRrt => "gr-rrt".into(),
+            Self::IkBiRrt(None) => "ikbirrt".into(),
+            Self::IkBiRrt(Some(w)) => format!("ikbirrt-{w}"),
+        }
+    }
+
     /// Parses an experiment-file name.
     pub fn from_name(s: &str) -> Option<Self> {
         match s {
@@ -133,12 +142,11 @@ impl ReachAlgorithm {
     }
 }
 
-/// A scene ready for planning: its file, arm and checker.
+/// A scene ready for planning: its file, arm and checkers.
 pub struct LoadedScene {
     /// The file.
     pub file: SceneFile,
-    /// The scene's arm (base placed; its tool is set per target object by
-    /// [`ReachExperiment::arm_for`]).
+    /// The scene's arm (base placed; the tool comes from each target's gripper).
     pub arm: SerialChain,
     /// Its path.
     pub path: PathBuf,
@@ -153,12 +161,14 @@ pub struct ReachTrial {
     pub index: u64,
     /// Block.
     pub block: String,
-    /// Planner name.
-    pub algorithm: String,
+    /// Planner.
+    pub algorithm: ReachAlgorithm,
     /// Scene name and number in the block (from 1).
     pub scene: (String, i64),
     /// Target index in the scene.
     pub target: usize,
+    /// The target's grasp model.
+    pub object: String,
     /// Repetition.
     pub repetition: u32,
     /// Key.
@@ -181,6 +191,8 @@ pub struct ReachExperiment {
     pub scenes: BTreeMap<String, LoadedScene>,
     /// Grasp models by object name.
     pub models: BTreeMap<String, Learned>,
+    /// IK per (scene, object): the scene's arm carrying the object's gripper as its tool.
+    pub solvers: BTreeMap<(String, String), IkSolver>,
     /// Trials in design order.
     pub trials: Vec<ReachTrial>,
 }
@@ -218,6 +230,7 @@ impl ReachExperiment {
         let scenes_dir = dir.join(&file.world.scenes_dir);
         let mut scenes: BTreeMap<String, LoadedScene> = BTreeMap::new();
         let mut models: BTreeMap<String, Learned> = BTreeMap::new();
+        let mut solvers: BTreeMap<(String, String), IkSolver> = BTreeMap::new();
         let mut trials = Vec::new();
         for (b, blk) in file.blocks.iter().enumerate() {
             let f = |k: &str| format!("blocks[{b}].{k}");
@@ -228,11 +241,11 @@ impl ReachExperiment {
             if fac.algorithm.is_empty() || fac.scene.is_empty() || fac.target.is_empty() {
                 return Err(bad(&f("factors"), "every factor needs at least one level".into()));
             }
-            for a in &fac.algorithm {
-                if ReachAlgorithm::from_name(a).is_none() {
-                    return Err(bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: gr-rrt, ikbirrt, ikbirrt-<wgr name>)")));
-                }
-            }
+            let algorithms = fac
+                .algorithm
+                .iter()
+                .map(|a| ReachAlgorithm::from_name(a).ok_or_else(|| bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: gr-rrt, ikbirrt, ikbirrt-<wgr name>)"))))
+                .collect::<Result<Vec<_>, _>>()?;
             for name in &fac.scene {
                 if scenes.contains_key(name) {
                     continue;
@@ -242,55 +255,55 @@ impl ReachExperiment {
                     return Err(bad(&f("factors.scene"), format!("no scene file {}", sp.display())));
                 }
                 let sf = SceneFile::read(&sp)?;
-                for t in &fac.target {
-                    let Some(tg) = sf.targets.iter().find(|x| &x.name == t) else {
-                        return Err(bad(&f("factors.target"), format!("scene `{name}` has no target `{t}`")));
-                    };
-                    let Some(obj) = &tg.object else {
-                        return Err(InputError::new(&sp, format!("targets.{t}.object"), "a reach-to-grasp target needs an object model").into());
-                    };
-                    if !models.contains_key(obj) {
-                        if !quiet {
-                            eprintln!("grasp model `{obj}`: results/grasp-models/{obj}.json (learned first if missing or stale)");
-                        }
-                        models.insert(obj.clone(), load_or_learn(root, obj, false, false)?);
-                    }
-                }
                 let arm = sf.arm(root, &sp)?;
-                IkSolver::new(&arm).map_err(|e| InputError::new(&sp, "robot", e.to_string()))?;
                 let (base, clouds) = sf.checker(root, &sp, None)?;
-                let mut checkers = Vec::new();
-                for ti in 0..sf.targets.len() {
-                    if file.grasp.target_as_obstacle {
-                        let mut pts = clouds.obstacles.clone();
-                        pts.extend(clouds.targets[ti].iter().copied());
-                        checkers.push(Arc::new(CloudChecker::new(base.arm.clone(), &pts)));
-                    } else {
-                        checkers.push(Arc::new(CloudChecker::new(base.arm.clone(), &clouds.obstacles)));
-                        break;
-                    }
-                }
+                // Planning against obstacles only needs one checker; against a target too, one
+                // per target.
+                let checkers: Vec<Arc<CloudChecker>> = if file.grasp.target_as_obstacle {
+                    clouds.targets.iter().map(|t| Arc::new(CloudChecker::new(base.arm.clone(), &[clouds.obstacles.as_slice(), t.as_slice()].concat()))).collect()
+                } else {
+                    vec![Arc::new(base)]
+                };
                 if !crate::collision::ValidityChecker::is_valid(checkers[0].as_ref(), &sf.q_init_deg) {
                     return Err(InputError::new(&sp, "q_init_deg", "the initial configuration collides or leaves the limits").into());
                 }
                 scenes.insert(name.clone(), LoadedScene { file: sf, arm, path: sp, checkers });
             }
-            for (algorithm, scene_id, scene, target) in fac.algorithm.iter().flat_map(|a| fac.scene.iter().enumerate().flat_map(move |(si, s)| fac.target.iter().map(move |t| (a, si as i64 + 1, s, t)))) {
-                let ti = scenes[scene].file.targets.iter().position(|x| &x.name == target).expect("checked above");
-                for rep in 1..=repetitions.unwrap_or(blk.repetitions) {
-                    let key = format!("block={};algorithm={algorithm};scene={scene};target={target};rep={rep}", blk.name);
-                    let s = seed::trial_seed(file.study.master_seed, &key);
-                    trials.push(ReachTrial { index: trials.len() as u64, block: blk.name.clone(), algorithm: algorithm.clone(), scene: (scene.clone(), scene_id), target: ti, repetition: rep, key, seed: s });
+            let mut combos = Vec::new();
+            for algorithm in &algorithms {
+                for (si, scene) in fac.scene.iter().enumerate() {
+                    for target in &fac.target {
+                        combos.push((algorithm, si as i64 + 1, scene, target));
+                    }
                 }
             }
-        }
-        // Named WGRs must exist in the models they are used with.
-        for t in &trials {
-            if let Some(ReachAlgorithm::IkBiRrt(Some(w))) = ReachAlgorithm::from_name(&t.algorithm) {
-                let obj = scenes[&t.scene.0].file.targets[t.target].object.clone().unwrap_or_default();
-                let names: Vec<&str> = models[&obj].model.wgrs.iter().map(|g| g.name.as_str()).collect();
-                if !names.contains(&w.as_str()) {
-                    return Err(bad("blocks.factors.algorithm", format!("`ikbirrt-{w}`: object `{obj}` has no WGR `{w}` (has: {})", names.join(", "))));
+            for (algorithm, scene_id, scene, target) in combos {
+                let ls = &scenes[scene];
+                let ti = ls.file.targets.iter().position(|x| &x.name == target).ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
+                let obj = ls.file.targets[ti].object.clone().ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
+                if !models.contains_key(&obj) {
+                    if !quiet {
+                        eprintln!("grasp model `{obj}`: results/grasp-models/{obj}.json (learned first if missing or stale)");
+                    }
+                    models.insert(obj.clone(), load_or_learn(root, &obj, false, false)?);
+                }
+                let learned = &models[&obj];
+                if let ReachAlgorithm::IkBiRrt(Some(w)) = algorithm {
+                    if !learned.model.wgrs.iter().any(|g| &g.name == w) {
+                        let names: Vec<&str> = learned.model.wgrs.iter().map(|g| g.name.as_str()).collect();
+                        return Err(bad(&f("factors.algorithm"), format!("`ikbirrt-{w}`: object `{obj}` has no WGR `{w}` (has: {})", names.join(", "))));
+                    }
+                }
+                if !solvers.contains_key(&(scene.clone(), obj.clone())) {
+                    let mut arm = ls.arm.clone();
+                    arm.tool = learned.object.gripper.tool_transform();
+                    let ik = IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?;
+                    solvers.insert((scene.clone(), obj.clone()), ik);
+                }
+                for rep in 1..=repetitions.unwrap_or(blk.repetitions) {
+                    let key = format!("block={};algorithm={};scene={scene};target={target};rep={rep}", blk.name, algorithm.name());
+                    let s = seed::trial_seed(file.study.master_seed, &key);
+                    trials.push(ReachTrial { index: trials.len() as u64, block: blk.name.clone(), algorithm: algorithm.clone(), scene: (scene.clone(), scene_id), target: ti, object: obj.clone(), repetition: rep, key, seed: s });
                 }
             }
         }
@@ -298,16 +311,17 @@ impl ReachExperiment {
         if dofs.len() > 1 {
             return Err(bad("blocks.factors.scene", format!("the scenes' arms have different numbers of joints ({dofs:?}); one study plans for one joint count")));
         }
-        Ok(Self { path: path.to_path_buf(), source, file, smoothers, scenes, models, trials })
+        Ok(Self { path: path.to_path_buf(), source, file, smoothers, scenes, models, solvers, trials })
     }
 
-    /// The arm of a trial's scene with its object's gripper as the tool (T_e^w).
-    pub fn arm_for(&self, t: &ReachTrial) -> SerialChain {
-        let scene = &self.scenes[&t.scene.0];
-        let obj = scene.file.targets[t.target].object.as_deref().unwrap_or_default();
-        let mut arm = scene.arm.clone();
-        arm.tool = Translation3::new(0.0, 0.0, self.models[obj].object.gripper.tcp_offset).into();
-        arm
+    /// IK of a trial: its scene's arm carrying its object's gripper (T_e^w as the tool).
+    pub fn solver(&self, t: &ReachTrial) -> &IkSolver {
+        &self.solvers[&(t.scene.0.clone(), t.object.clone())]
+    }
+
+    /// The arm of a trial's scene with its object's gripper as the tool.
+    pub fn arm_for(&self, t: &ReachTrial) -> &SerialChain {
+        self.solver(t).chain()
     }
 
     /// Joints of the study's arms (one count per study, checked when loading).
@@ -329,40 +343,45 @@ pub struct ReachTrialResult {
     pub paths: Vec<PathRow>,
 }
 
-fn plan(exp: &ReachExperiment, t: &ReachTrial, arm: &SerialChain, sampler: &mut PoseGoalSampler, rng: &mut Pcg64) -> GoalPlanOutcome {
+fn plan(exp: &ReachExperiment, t: &ReachTrial, sampler: &mut PoseGoalSampler, rng: &mut Pcg64) -> GoalPlanOutcome {
+    struct Solve<'a, 's> {
+        start: &'a [f64],
+        bounds: JointBounds,
+        settings: &'a PlannerSettings,
+        sampler: &'a mut PoseGoalSampler<'s>,
+        checker: &'a CountingChecker<'a, CloudChecker>,
+        rng: &'a mut Pcg64,
+    }
+    impl WithNn for Solve<'_, '_> {
+        type Output = GoalPlanOutcome;
+        fn run<N: NearestNeighbors>(self) -> GoalPlanOutcome {
+            goal_regions::solve::<N, _, _>(self.start, &self.bounds, self.settings, self.sampler, self.checker, self.rng)
+        }
+    }
     let checker = CountingChecker::new(exp.checker(t));
-    let lims = &arm.file.limits_deg;
+    let lims = &exp.arm_for(t).file.limits_deg;
     let bounds = JointBounds { lo: lims.iter().map(|l| l[0]).collect(), hi: lims.iter().map(|l| l[1]).collect() };
     let start = &exp.scenes[&t.scene.0].file.q_init_deg;
-    match start.len() {
-        6 => goal_regions::solve::<KiddoNn<6>, _, _>(start, &bounds, &exp.file.planner, sampler, &checker, rng),
-        _ => goal_regions::solve::<LinearNn, _, _>(start, &bounds, &exp.file.planner, sampler, &checker, rng),
-    }
+    with_nn_for_dim(start.len(), Solve { start, bounds, settings: &exp.file.planner, sampler, checker: &checker, rng })
 }
 
 /// Runs one trial: plan once, smooth with each method, grade the final grasp.
 pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
     let scene = &exp.scenes[&t.scene.0];
     let target = &scene.file.targets[t.target];
-    let obj_name = target.object.clone().unwrap_or_default();
-    let learned = &exp.models[&obj_name];
-    let arm = exp.arm_for(t);
-    let ik = IkSolver::new(&arm).expect("checked when loading");
-    let algorithm = ReachAlgorithm::from_name(&t.algorithm).expect("checked when loading");
-    let named: Vec<crate::grasp::learn::Wgr>;
-    let source = match &algorithm {
+    let learned = &exp.models[&t.object];
+    let wgrs = &learned.model.wgrs;
+    let source = match &t.algorithm {
         ReachAlgorithm::GrRrt => GoalSource::GraspRegions(&learned.model),
-        ReachAlgorithm::IkBiRrt(None) => GoalSource::Wgrs(&learned.model.wgrs),
-        ReachAlgorithm::IkBiRrt(Some(w)) => {
-            named = learned.model.wgrs.iter().filter(|g| &g.name == w).cloned().collect();
-            GoalSource::Wgrs(&named)
-        }
+        // A named WGR exists (checked when loading); an empty slice would only sample nothing.
+        ReachAlgorithm::IkBiRrt(Some(w)) => GoalSource::Wgrs(wgrs.iter().position(|g| &g.name == w).map_or(&[], |i| &wgrs[i..=i])),
+        ReachAlgorithm::IkBiRrt(None) => GoalSource::Wgrs(wgrs),
     };
     let approach = if exp.file.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
     let object_pose = target.object_pose();
-    let mut sampler = PoseGoalSampler { source, object_pose, ik: &ik, approach_offset: approach };
+    let mut sampler = PoseGoalSampler { source, object_pose, ik: exp.solver(t), approach_offset: approach };
     let mut rng = Pcg64::seed_from_u64(t.seed);
-    let out = plan(exp, t, &arm, &mut sampler, &mut rng);
+    let out = plan(exp, t, &mut sampler, &mut rng);
     let p = &out.plan;
     let mut paths = Vec::new();
     if let Some(path) = &p.path {
@@ -372,7 +391,7 @@ pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
     // final approach), graded by the evaluator.
     let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
         let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
-        object_pose.inverse() * arm.tcp(&q) * Translation3::new(0.0, 0.0, approach)
+        object_pose.inverse() * exp.arm_for(t).tcp(&q) * Translation3::new(0.0, 0.0, approach)
     });
     let quality = grasp.as_ref().map(|g| evaluate(&learned.object, g));
     let raw = p.path.as_ref().map(PathMetrics::of);
@@ -403,13 +422,13 @@ pub fn run_trial(exp: &ReachExperiment, t: &ReachTrial) -> ReachTrialResult {
                 trial: t.index,
                 trial_key: t.key.clone(),
                 seed: t.seed,
-                algorithm: t.algorithm.clone(),
+                algorithm: t.algorithm.name(),
                 smoother: method.name().to_string(),
                 scene: t.scene.0.clone(),
                 environment_id: t.scene.1,
                 target: target.name.clone(),
                 location_id: t.target as i64 + 1,
-                object: obj_name.clone(),
+                object: t.object.clone(),
                 level_name: target.level.clone(),
                 level,
                 repetition: t.repetition as i64,
