@@ -255,10 +255,7 @@ fn cmd_scene(cmd: SceneCommand) -> anyhow::Result<()> {
         return Err(InputError::flag("--config", format!("needs {} joint angles, got {}", chain.dof(), q.len())).into());
     }
     let clouds = s.clouds(Path::new("."), &path)?;
-    let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
-    let mut arm: Vec<nalgebra::Vector3<f64>> = chain.link_segments(&chain.frames(&qr)).iter().map(|s| s.0).collect();
-    arm.push(chain.flange(&qr).translation.vector);
-    arm.push(chain.tcp(&qr).translation.vector);
+    let arm = chain.polyline(&q);
     let chosen: Vec<usize> = match &target {
         None => (0..s.targets.len()).collect(),
         Some(t) => vec![s.targets.iter().position(|x| &x.name == t).ok_or_else(|| InputError::flag("--target", format!("no target `{t}` in {}", path.display())))?],
@@ -426,13 +423,17 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Scene { command } => cmd_scene(command),
         Command::Bench { command } => cmd_bench(command),
         Command::Summary { runs } => {
-            // A reach-to-grasp study's rows have their own schema (and summary).
-            if runs.extension().is_some_and(|e| e == "parquet") && runs.exists() {
-                if let Ok(rows) = store::read_parquet(&runs).map_err(anyhow::Error::from).and_then(|df| Ok(crate::store::ReachRow::from_dataframe(&df)?)) {
-                    let times: Vec<f64> = rows.iter().filter(|r| Some(r.smoother.as_str()) == rows.first().map(|f| f.smoother.as_str())).map(|r| r.planning_time_s).collect();
-                    print!("{}", runner::summary::render_reach(&rows, &times));
-                    return Ok(());
-                }
+            // A reach-to-grasp study's rows have their own schema (and summary): its Parquet
+            // footer names the experiment, whose `world.kind` says which.
+            let reach = runs.extension().is_some_and(|e| e == "parquet")
+                && store::read_parquet_metadata(&runs).ok().and_then(|m| m.get("reachgrasp.experiment").map(|t| runner::reach::is_reach_file(t))).unwrap_or(false);
+            if reach {
+                let df = store::read_parquet(&runs).map_err(|e| InputError::new(&runs, "file", format!("not a readable Parquet file: {e}")))?;
+                let rows = crate::store::ReachRow::from_dataframe(&df).map_err(|e| InputError::new(&runs, "columns", e.to_string()))?;
+                let first = rows.first().map(|f| f.smoother.clone());
+                let times: Vec<f64> = rows.iter().filter(|r| Some(&r.smoother) == first.as_ref()).map(|r| r.planning_time_s).collect();
+                print!("{}", runner::summary::render_reach(&rows, &times));
+                return Ok(());
             }
             let rows = read_runs(&runs)?;
             print!("{}", runner::summary::render(&rows));

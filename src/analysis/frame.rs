@@ -82,6 +82,14 @@ impl Frame {
         })
     }
 
+    /// Numeric (or boolean) column `name`, or an error naming it.
+    pub fn num(&self, name: &str) -> Result<&[Option<f64>], InputError> {
+        match self.col(name)? {
+            Col::Num(v) => Ok(v),
+            Col::Str(_) => Err(InputError::new(&self.source, name, "must be numeric")),
+        }
+    }
+
     /// Reads Parquet or CSV (by extension), keeping only `columns` when given.
     pub fn read(path: &Path, columns: Option<&[String]>) -> Result<Self, InputError> {
         if !path.exists() {

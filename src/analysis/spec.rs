@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::design::{Coding, Contrasts};
 use super::fit::{fit_frame, prepare_frame, FitReport, ModelRequest};
 use super::formula::Formula;
-use super::frame::{Col, Frame};
+use super::frame::Frame;
 use super::glm::{Family, Link};
 use super::lm;
 use super::tables::{self, Table};
@@ -308,13 +308,7 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
 /// Our headline figures by algorithm (each row one plan) beside the thesis's.
 pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> {
     let alg = f.col("algorithm")?;
-    let num = |c: &str| -> Result<Vec<Option<f64>>, InputError> {
-        match f.col(c)? {
-            Col::Num(v) => Ok(v.clone()),
-            Col::Str(_) => Err(InputError::new(&f.source, c, "must be numeric")),
-        }
-    };
-    let (ok, grasp, time) = (num("success")?, num("grasp_success")?, num("planning_time_s")?);
+    let (ok, grasp, time) = (f.num("success")?, f.num("grasp_success")?, f.num("planning_time_s")?);
     let mut rows = Vec::new();
     for t in &h.thesis {
         let idx: Vec<usize> = (0..f.len()).filter(|&i| alg.label(i).as_deref() == Some(t.algorithm.as_str())).collect();
@@ -343,10 +337,7 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
 }
 
 fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {
-    let y = match f.col(&t.response)? {
-        Col::Num(v) => v.clone(),
-        Col::Str(_) => return Err(InputError::new(&f.source, &t.response, "must be numeric")),
-    };
+    let y = f.num(&t.response)?;
     let g = f.col(&t.by)?;
     let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for (i, v) in y.iter().enumerate() {

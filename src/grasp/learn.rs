@@ -121,6 +121,26 @@ impl GraspRegion {
     pub fn weight(&self) -> f64 {
         self.lo.iter().zip(&self.hi).map(|(l, h)| h - l).sum()
     }
+
+    /// A TCP pose (object frame) from the region's mixture truncated to its 6D bounds.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Isometry3<f64> {
+        let x = self.gmm.sample_truncated(&self.lo, &self.hi, 200, rng);
+        Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), UnitQuaternion::from_euler_angles(x[3], x[4], x[5]))
+    }
+}
+
+/// One of `items` drawn with probability ∝ `weight` (one uniform draw); `None` when there is
+/// nothing to draw or no positive total weight.
+pub fn pick_weighted<'a, T, R: Rng + ?Sized>(items: &'a [T], weight: impl Fn(&T) -> f64, rng: &mut R) -> Option<&'a T> {
+    let total: f64 = items.iter().map(&weight).sum();
+    if items.is_empty() || total.is_nan() || total <= 0.0 {
+        return None;
+    }
+    let mut u = rng.random::<f64>() * total;
+    items.iter().find(|x| {
+        u -= weight(x);
+        u <= 0.0
+    }).or(items.last())
 }
 
 /// A workspace goal region (Berenson et al. 2009): reference frame T_w^0 (object frame here)
@@ -173,17 +193,7 @@ pub struct GraspModel {
 impl GraspModel {
     /// Draws a grasp pose (object frame): a region by weight, then its truncated mixture.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<Isometry3<f64>> {
-        let total: f64 = self.regions.iter().map(|r| r.weight()).sum();
-        if self.regions.is_empty() || !(total > 0.0) {
-            return None;
-        }
-        let mut u = rng.random::<f64>() * total;
-        let region = self.regions.iter().find(|r| {
-            u -= r.weight();
-            u <= 0.0
-        }).unwrap_or(&self.regions[self.regions.len() - 1]);
-        let x = region.gmm.sample_truncated(&region.lo, &region.hi, 200, rng);
-        Some(Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), UnitQuaternion::from_euler_angles(x[3], x[4], x[5])))
+        pick_weighted(&self.regions, GraspRegion::weight, rng).map(|r| r.sample(rng))
     }
 }
 
@@ -346,13 +356,7 @@ pub fn region_success(obj: &GraspObject, model: &GraspModel, n: usize, seed: u64
         .regions
         .iter()
         .map(|r| {
-            let ok = (0..n)
-                .filter(|_| {
-                    let x = r.gmm.sample_truncated(&r.lo, &r.hi, 200, &mut rng);
-                    let p = Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), UnitQuaternion::from_euler_angles(x[3], x[4], x[5]));
-                    evaluate(obj, &p).success()
-                })
-                .count();
+            let ok = (0..n).filter(|_| evaluate(obj, &r.sample(&mut rng)).success()).count();
             ok as f64 / n as f64
         })
         .collect()

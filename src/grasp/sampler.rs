@@ -10,9 +10,9 @@
 //! still the drawn pose, reached by a straight final motion.
 
 use nalgebra::{Isometry3, Translation3};
-use rand::{Rng, RngCore};
+use rand::RngCore;
 
-use super::learn::{GraspModel, Wgr};
+use super::learn::{pick_weighted, GraspModel, Wgr};
 use crate::planner::goal_regions::GoalSampler;
 use crate::robot::ik::IkSolver;
 
@@ -30,18 +30,7 @@ impl GoalSource<'_> {
     pub fn draw(&self, rng: &mut dyn RngCore) -> Option<Isometry3<f64>> {
         match self {
             Self::GraspRegions(m) => m.sample(rng),
-            Self::Wgrs(w) => {
-                let total: f64 = w.iter().map(Wgr::volume).sum();
-                if w.is_empty() || !(total > 0.0) {
-                    return None;
-                }
-                let mut u = rng.random::<f64>() * total;
-                let pick = w.iter().find(|g| {
-                    u -= g.volume();
-                    u <= 0.0
-                });
-                Some(pick.unwrap_or(&w[w.len() - 1]).sample(rng))
-            }
+            Self::Wgrs(w) => pick_weighted(w, Wgr::volume, rng).map(|g| g.sample(rng)),
         }
     }
 }

@@ -13,7 +13,7 @@ use rand::{Rng, RngCore};
 
 use super::rrt_connect::{iterate, Scratch};
 use super::tree::Tree;
-use super::{NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
+use super::{verified, NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::world::JointBounds;
 
@@ -64,11 +64,7 @@ pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
         (Status::InvalidStart, None)
     } else {
         let (status, path) = grow::<N, V, R>(start, bounds, settings, sampler, checker, &stop, rng, &mut stats, &mut goals);
-        match path {
-            Some(p) if MotionValidator::new(checker, settings.resolution()).check_path(&p.vertices()) => (status, Some(p)),
-            Some(_) => (Status::PathInvalid, None),
-            None => (status, None),
-        }
+        verified(status, path, checker, settings)
     };
     stats.cd_calls = checker.calls() - calls0;
     stats.planning_time_s = stop.elapsed_s();

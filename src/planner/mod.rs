@@ -286,6 +286,16 @@ pub fn sample_uniform<R: Rng>(bounds: &JointBounds, rng: &mut R, out: &mut Vec<f
     out.extend(bounds.lo.iter().zip(&bounds.hi).map(|(l, h)| l + (h - l) * rng.random::<f64>()));
 }
 
+/// A planner's path becomes a result only after every segment passes a check at the segment
+/// resolution; one that does not is `PathInvalid`.
+pub fn verified<V: ValidityChecker + ?Sized>(status: Status, path: Option<Path>, checker: &CountingChecker<V>, settings: &PlannerSettings) -> (Status, Option<Path>) {
+    match path {
+        Some(p) if MotionValidator::new(checker, settings.resolution()).check_path(&p.vertices()) => (status, Some(p)),
+        Some(_) => (Status::PathInvalid, None),
+        None => (status, None),
+    }
+}
+
 /// Runs `algorithm` on `problem`, timing it and verifying the path before calling it solved.
 pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     algorithm: Algorithm,
@@ -309,17 +319,7 @@ pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
             Algorithm::GoalBiasedRrt => rrt::solve::<N, V, R>(problem, settings, checker, &stop, rng, &mut stats),
             Algorithm::RrtConnect => rrt_connect::solve::<N, V, R>(problem, settings, checker, &stop, rng, &mut stats),
         };
-        match path {
-            Some(p) => {
-                let mv = MotionValidator::new(checker, settings.resolution());
-                if mv.check_path(&p.vertices()) {
-                    (status, Some(p))
-                } else {
-                    (Status::PathInvalid, None)
-                }
-            }
-            None => (status, None),
-        }
+        verified(status, path, checker, settings)
     };
     stats.cd_calls = checker.calls() - calls0;
     stats.planning_time_s = stop.elapsed_s();

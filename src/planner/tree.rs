@@ -17,8 +17,8 @@ pub struct Tree<N: NearestNeighbors> {
 impl<N: NearestNeighbors> Tree<N> {
     /// A tree with the single root `root`.
     pub fn new(root: &[f64]) -> Self {
-        let mut t = Self { dim: root.len(), configs: Vec::with_capacity(root.len() * 1024), parents: Vec::with_capacity(1024), nn: N::with_dim(root.len()) };
-        t.add(root, NO_PARENT);
+        let mut t = Self::empty(root.len());
+        t.add_root(root);
         t
     }
 
@@ -70,15 +70,6 @@ impl<N: NearestNeighbors> Tree<N> {
         self.nn.nearest(q).expect("a tree grown by a planner holds a root")
     }
 
-    /// The root of the branch holding node `i`.
-    pub fn root_of(&self, i: u32) -> u32 {
-        let mut cur = i;
-        while self.parents[cur as usize] != NO_PARENT {
-            cur = self.parents[cur as usize];
-        }
-        cur
-    }
-
     /// Node indices from the root down to `i`.
     pub fn branch_to(&self, i: u32) -> Vec<u32> {
         let mut out = vec![i];
@@ -104,9 +95,6 @@ impl<N: NearestNeighbors> Tree<N> {
 
     /// Structural check used by tests: every parent precedes its child, one root.
     pub fn well_formed(&self) -> bool {
-        self.parents[0] == NO_PARENT
-            && self.parents.iter().enumerate().skip(1).all(|(i, &p)| p != NO_PARENT && (p as usize) < i)
-            && self.configs.len() == self.parents.len() * self.dim
-            && self.nn.len() == self.parents.len()
+        !self.is_empty() && self.well_formed_with_roots(1)
     }
 }

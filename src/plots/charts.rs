@@ -54,16 +54,42 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing failed: {e:?}")
 }
 
-/// Labels categories at integer positions of a continuous x axis (blank elsewhere).
-fn category_labels(cats: Vec<String>) -> impl Fn(&f64) -> String {
-    move |x: &f64| {
+/// The frame both categorical charts share: caption, categories at x = 0, 1, … with their
+/// names as tick labels, axis titles, and the y range.
+fn category_axes<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    categories: &[String],
+    x_label: &str,
+    y_label: &str,
+    y: std::ops::Range<f64>,
+) -> anyhow::Result<ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>>
+where
+    DB::ErrorType: 'static,
+{
+    let n = categories.len();
+    let mut chart = ChartBuilder::on(root).caption(title, ("sans-serif", 26)).margin(18).x_label_area_size(55).y_label_area_size(85).build_cartesian_2d(-0.5f64..n as f64 - 0.5, y).map_err(err)?;
+    let cats = categories.to_vec();
+    let label = move |x: &f64| {
         let i = x.round();
         if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
             cats[i as usize].clone()
         } else {
             String::new()
         }
-    }
+    };
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n.max(2))
+        .x_label_formatter(&label)
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 17))
+        .axis_desc_style(("sans-serif", 19))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
 }
 
 fn draw_categorical<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CategoricalChart) -> anyhow::Result<()>
@@ -81,26 +107,7 @@ where
     }
     let pad = (hi - lo).max(1e-9) * 0.08;
     let (ylo, yhi) = (if c.from_zero { lo } else { lo - pad }, hi + pad);
-    let n = c.categories.len();
-    let mut chart = ChartBuilder::on(root)
-        .caption(&c.title, ("sans-serif", 26))
-        .margin(18)
-        .x_label_area_size(55)
-        .y_label_area_size(85)
-        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, ylo..yhi)
-        .map_err(err)?;
-    let cats = category_labels(c.categories.clone());
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(n.max(2))
-        .x_label_formatter(&cats)
-        .x_desc(&c.x_label)
-        .y_desc(&c.y_label)
-        .label_style(("sans-serif", 17))
-        .axis_desc_style(("sans-serif", 19))
-        .draw()
-        .map_err(err)?;
+    let mut chart = category_axes(root, &c.title, &c.categories, &c.x_label, &c.y_label, ylo..yhi)?;
     let k = c.series.len().max(1);
     let width = 0.8 / k as f64;
     for (s, (name, ests)) in c.series.iter().enumerate() {
@@ -262,26 +269,7 @@ where
     let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
     let (lo, hi) = if lo.is_finite() { (lo.min(0.0), hi.max(lo + 1e-9)) } else { (0.0, 1.0) };
     let yhi = hi + (hi - lo) * 0.08;
-    let n = c.categories.len();
-    let mut chart = ChartBuilder::on(root)
-        .caption(&c.title, ("sans-serif", 26))
-        .margin(18)
-        .x_label_area_size(55)
-        .y_label_area_size(85)
-        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, lo..yhi)
-        .map_err(err)?;
-    let cats = category_labels(c.categories.clone());
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(n.max(2))
-        .x_label_formatter(&cats)
-        .x_desc(&c.x_label)
-        .y_desc(&c.y_label)
-        .label_style(("sans-serif", 17))
-        .axis_desc_style(("sans-serif", 19))
-        .draw()
-        .map_err(err)?;
+    let mut chart = category_axes(root, &c.title, &c.categories, &c.x_label, &c.y_label, lo..yhi)?;
     let k = c.series.len().max(1);
     let width = 0.8 / k as f64;
     for (s, (name, boxes)) in c.series.iter().enumerate() {

@@ -104,7 +104,7 @@ fn mean_ci(v: &[f64]) -> Estimate {
 
 /// Values of `resp` grouped by (series label, x label); rows with a missing value skipped.
 fn cells(f: &Frame, resp: &str, x: &str, series: &[String]) -> Result<BTreeMap<(String, String), Vec<f64>>, InputError> {
-    let Col::Num(y) = f.col(resp)? else { return Err(InputError::new(&f.source, resp, "must be numeric")) };
+    let y = f.num(resp)?;
     let xc = f.col(x)?;
     let sc: Vec<&Col> = series.iter().map(|s| f.col(s)).collect::<Result<_, _>>()?;
     let mut cells: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
@@ -184,21 +184,12 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
             }
         }
     }
-    let paths_file = study_dir.join("paths.parquet");
-    let pf = Frame::read(&paths_file, None)?;
-    let (Col::Num(pt), Col::Num(q1), Col::Num(q2), Col::Num(q3)) = (pf.col("trial")?, pf.col("q1")?, pf.col("q2")?, pf.col("q3")?) else {
-        return Err(InputError::new(&paths_file, "q1", "joint columns must be numeric").into());
-    };
-    let kind = pf.col("path")?;
     let names: Vec<String> = sorted_levels(algo_of.values().cloned());
-    let mut by_trial: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
-    for i in 0..pf.len() {
-        let Some(t) = pt[i].map(|t| t as u64) else { continue };
-        if algo_of.contains_key(&t) && kind.label(i).as_deref() == Some(which.as_str()) {
-            by_trial.entry(t).or_default().push([q1[i].unwrap_or(0.0), q2[i].unwrap_or(0.0), q3[i].unwrap_or(0.0)]);
-        }
-    }
-    let paths: Vec<(usize, Vec<[f64; 3]>)> = by_trial.into_iter().map(|(t, v)| (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v)).collect();
+    let by_trial = read_paths(study_dir, &algo_of.keys().copied().collect(), &which)?;
+    let paths: Vec<(usize, Vec<[f64; 3]>)> = by_trial
+        .into_iter()
+        .map(|(t, v)| (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v.iter().filter_map(|q| Some([*q.first()?, *q.get(1)?, *q.get(2)?])).collect()))
+        .collect();
     let m = &exp.maps[&map].spec;
     let (start, goal) = ([m.q_init_deg[0], m.q_init_deg[1], m.q_init_deg[2]], [m.q_goal_deg[0], m.q_goal_deg[1], m.q_goal_deg[2]]);
     let r = spec.shade_radius_deg.unwrap_or(40.0);
@@ -240,7 +231,7 @@ fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxCha
 fn read_paths(study_dir: &Path, trials: &BTreeSet<u64>, which: &str) -> anyhow::Result<BTreeMap<u64, Vec<Vec<f64>>>> {
     let paths_file = study_dir.join("paths.parquet");
     let pf = Frame::read(&paths_file, None)?;
-    let Col::Num(pt) = pf.col("trial")? else { return Err(InputError::new(&paths_file, "trial", "must be numeric").into()) };
+    let pt = pf.num("trial")?;
     let kind = pf.col("path")?;
     let mut qs: Vec<&Vec<Option<f64>>> = Vec::new();
     for j in 1.. {
@@ -268,11 +259,11 @@ fn scene_of(spec: &FigureSpec, spec_path: &Path) -> anyhow::Result<(crate::runne
 
 /// Rows of `f` in `scene` and `target` that found a path: (trial, algorithm, row index).
 fn reach_trials(f: &Frame, scene: &str, target: &str) -> anyhow::Result<Vec<(u64, String, usize)>> {
-    let Col::Num(trial) = f.col("trial")? else { return Err(InputError::new(&f.source, "trial", "must be numeric").into()) };
-    let (sc, tc, alg, ok) = (f.col("scene")?, f.col("target")?, f.col("algorithm")?, f.col("success")?);
+    let trial = f.num("trial")?;
+    let (sc, tc, alg, ok) = (f.col("scene")?, f.col("target")?, f.col("algorithm")?, f.num("success")?);
     let mut out = Vec::new();
     for i in 0..f.len() {
-        if sc.label(i).as_deref() == Some(scene) && tc.label(i).as_deref() == Some(target) && matches!(ok, Col::Num(v) if v[i] == Some(1.0)) {
+        if sc.label(i).as_deref() == Some(scene) && tc.label(i).as_deref() == Some(target) && ok[i] == Some(1.0) {
             if let (Some(t), Some(a)) = (trial[i], alg.label(i)) {
                 out.push((t as u64, a, i));
             }
@@ -294,12 +285,12 @@ fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path,
         }
     }
     let paths = read_paths(study_dir, &chosen.keys().copied().collect(), &which)?;
-    let traces: Vec<(usize, Vec<nalgebra::Vector3<f64>>)> = paths.iter().map(|(t, q)| (chosen[t], fs.tcp_trace(q, 2.0))).collect();
+    let traces: Vec<(usize, Vec<nalgebra::Vector3<f64>>)> = paths.iter().map(|(t, q)| (chosen[t], fs.chain.tcp_trace(q, 2.0))).collect();
     let view = super::scene_render::SceneView {
         title: format!("Fig. {} - {} ({} paths per algorithm, {which})", spec.figure, spec.title, k),
         obstacles: &fs.clouds.obstacles,
         targets: &fs.clouds.targets[fs.target],
-        arm: fs.arm_polyline(&fs.file.q_init_deg),
+        arm: fs.chain.polyline(&fs.file.q_init_deg),
         lo: fs.file.workspace_min,
         hi: fs.file.workspace_max,
         unit: fs.file.unit.clone(),
@@ -313,7 +304,7 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
     let (fs, scene, target) = scene_of(spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
-    let (Col::Num(nde), Col::Num(ndcb)) = (f.col("nd_e")?, f.col("nd_cb")?) else { return Err(InputError::new(&f.source, "nd_e", "must be numeric").into()) };
+    let (nde, ndcb) = (f.num("nd_e")?, f.num("nd_cb")?);
     // The most and the least convoluted solutions, as the thesis's two examples.
     let scored: Vec<(u64, f64, f64)> = rows.iter().filter_map(|(t, _, i)| Some((*t, nde[*i]?, ndcb[*i]?))).collect();
     let hi = scored.iter().max_by(|a, b| a.1.total_cmp(&b.1));
@@ -324,7 +315,7 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
         .iter()
         .filter_map(|p| {
             let q = paths.get(&p.0)?;
-            Some(super::scene_render::Solution { label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2), tcp: fs.tcp_trace(q, 2.0), arm: fs.arm_polyline(q.last()?), q: q.clone() })
+            Some(super::scene_render::Solution { label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2), tcp: fs.chain.tcp_trace(q, 2.0), arm: fs.chain.polyline(q.last()?), q: q.clone() })
         })
         .collect();
     if sols.is_empty() {

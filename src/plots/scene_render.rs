@@ -34,6 +34,14 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing failed: {e:?}")
 }
 
+/// The oblique view of both renders: yaw 35° about z, then pitch 25° towards the viewer.
+fn oblique(p: &Vector3<f64>) -> (f64, f64) {
+    let (yaw, pitch) = (35f64.to_radians(), 25f64.to_radians());
+    let x = p.x * yaw.cos() - p.y * yaw.sin();
+    let y = p.x * yaw.sin() + p.y * yaw.cos();
+    (x, p.z * pitch.cos() + y * pitch.sin())
+}
+
 /// Writes the four-view PNG.
 pub fn render_scene(v: &SceneView, out: &Path) -> anyhow::Result<()> {
     ensure_font();
@@ -41,13 +49,6 @@ pub fn render_scene(v: &SceneView, out: &Path) -> anyhow::Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(&v.title, ("sans-serif", 30)).map_err(err)?;
     let panels = root.split_evenly((2, 2));
-    // Oblique projection: yaw 35° about z, then pitch 25° towards the viewer.
-    let (yaw, pitch) = (35f64.to_radians(), 25f64.to_radians());
-    let oblique = move |p: &Vector3<f64>| {
-        let x = p.x * yaw.cos() - p.y * yaw.sin();
-        let y = p.x * yaw.sin() + p.y * yaw.cos();
-        (x, p.z * pitch.cos() + y * pitch.sin())
-    };
     let corners: Vec<Vector3<f64>> = (0..8).map(|i| Vector3::new(if i & 1 == 0 { v.lo[0] } else { v.hi[0] }, if i & 2 == 0 { v.lo[1] } else { v.hi[1] }, if i & 4 == 0 { v.lo[2] } else { v.hi[2] })).collect();
     type Proj = Box<dyn Fn(&Vector3<f64>) -> (f64, f64)>;
     let views: [(&str, &str, &str, Proj); 4] = [
@@ -121,12 +122,6 @@ pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], 
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 28)).map_err(err)?;
     let rows = root.split_evenly((sols.len().max(1), 3));
-    let (yaw, pitch) = (35f64.to_radians(), 25f64.to_radians());
-    let oblique = move |p: &Vector3<f64>| {
-        let x = p.x * yaw.cos() - p.y * yaw.sin();
-        let y = p.x * yaw.sin() + p.y * yaw.cos();
-        (x, p.z * pitch.cos() + y * pitch.sin())
-    };
     for (r, sol) in sols.iter().enumerate() {
         for (c, joints) in [[0usize, 1, 2], [3, 4, 5]].iter().enumerate() {
             let panel = &rows[r * 3 + c];

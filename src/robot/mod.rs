@@ -176,6 +176,35 @@ impl SerialChain {
         out
     }
 
+    /// The arm as a polyline for drawing: every joint frame's origin along the DH segments,
+    /// then the flange and the TCP; `q_deg` in degrees.
+    pub fn polyline(&self, q_deg: &[f64]) -> Vec<Vector3<f64>> {
+        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
+        let frames = self.frames(&q);
+        let mut out: Vec<Vector3<f64>> = self.link_segments(&frames).iter().map(|s| s.0).collect();
+        if let Some(flange) = frames.last() {
+            out.push(flange.translation.vector);
+            out.push((flange * self.tool).translation.vector);
+        }
+        out
+    }
+
+    /// TCP positions along a joint path (degrees), each segment interpolated at steps of at
+    /// most `step_deg` (for drawing where the gripper travels).
+    pub fn tcp_trace(&self, path: &[Vec<f64>], step_deg: f64) -> Vec<Vector3<f64>> {
+        let tcp = |q: &[f64]| self.tcp(&q.iter().map(|v| v.to_radians()).collect::<Vec<_>>()).translation.vector;
+        let mut out = Vec::new();
+        for w in path.windows(2) {
+            let n = (crate::collision::euclidean(&w[0], &w[1]) / step_deg).ceil().max(1.0) as usize;
+            for k in 0..n {
+                let s = k as f64 / n as f64;
+                out.push(tcp(&w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * s).collect::<Vec<_>>()));
+            }
+        }
+        out.extend(path.last().map(|l| tcp(l)));
+        out
+    }
+
     /// The rotation part of a pose as a matrix, row by row (for printing).
     pub fn rotation_rows(p: &Isometry3<f64>) -> [[f64; 3]; 3] {
         let m: Rotation3<f64> = p.rotation.to_rotation_matrix();

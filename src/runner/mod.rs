@@ -200,18 +200,29 @@ pub struct SweepResult {
 /// Runs every trial of `exp` in parallel.
 pub fn run(exp: &Experiment, opts: &RunOptions) -> anyhow::Result<SweepResult> {
     let trials = expand(exp, opts.repetitions);
+    let (rows, paths, wall_time_s) = sweep(&exp.file.study.name, &trials, opts, |t| {
+        let r = run_trial(exp, t);
+        (r.rows, r.paths)
+    })?;
+    Ok(SweepResult { rows, paths, wall_time_s })
+}
+
+/// The parallel part every study shares: runs `trial` on each item on a pool of
+/// `opts.threads` with a progress report, and concatenates the rows and paths in item order
+/// (so the output does not depend on the thread count). Returns them with the wall time.
+pub fn sweep<T: Sync, R: Send>(label: &str, items: &[T], opts: &RunOptions, trial: impl Fn(&T) -> (Vec<R>, Vec<PathRow>) + Sync) -> anyhow::Result<(Vec<R>, Vec<PathRow>, f64)> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
         builder = builder.num_threads(n);
     }
     let pool = builder.build()?;
-    let progress = Progress::new(&exp.file.study.name, trials.len() as u64, opts.quiet);
+    let progress = Progress::new(label, items.len() as u64, opts.quiet);
     let started = std::time::Instant::now();
-    let results: Vec<TrialResult> = pool.install(|| {
-        trials
+    let results: Vec<(Vec<R>, Vec<PathRow>)> = pool.install(|| {
+        items
             .par_iter()
             .map(|t| {
-                let r = run_trial(exp, t);
+                let r = trial(t);
                 progress.inc();
                 r
             })
@@ -219,11 +230,11 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> anyhow::Result<SweepResult> {
     });
     progress.finish();
     let (mut rows, mut paths) = (Vec::new(), Vec::new());
-    for r in results {
-        rows.extend(r.rows);
-        paths.extend(r.paths);
+    for (r, p) in results {
+        rows.extend(r);
+        paths.extend(p);
     }
-    Ok(SweepResult { rows, paths, wall_time_s: started.elapsed().as_secs_f64() })
+    Ok((rows, paths, started.elapsed().as_secs_f64()))
 }
 
 /// Metadata stored with the results: experiment text, crate version, resolved settings.
@@ -243,12 +254,17 @@ pub fn metadata(exp: &Experiment, opts: &RunOptions) -> BTreeMap<String, String>
         smoothers: exp.smoothers.iter().map(|s: &Smoother| s.name()).collect(),
         repetitions_override: opts.repetitions,
     };
+    study_metadata(&exp.file.study.name, &exp.path, &exp.source, serde_json::to_string(&resolved).expect("plain settings structs serialise"))
+}
+
+/// The key-value metadata every study's result files carry.
+pub fn study_metadata(study: &str, path: &Path, source: &str, resolved_settings: String) -> BTreeMap<String, String> {
     BTreeMap::from([
         ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-        ("reachgrasp.study".to_string(), exp.file.study.name.clone()),
-        ("reachgrasp.experiment_file".to_string(), exp.path.display().to_string()),
-        ("reachgrasp.experiment".to_string(), exp.source.clone()),
-        ("reachgrasp.resolved_settings".to_string(), serde_json::to_string(&resolved).expect("settings serialise")),
+        ("reachgrasp.study".to_string(), study.to_string()),
+        ("reachgrasp.experiment_file".to_string(), path.display().to_string()),
+        ("reachgrasp.experiment".to_string(), source.to_string()),
+        ("reachgrasp.resolved_settings".to_string(), resolved_settings),
     ])
 }
 

@@ -15,11 +15,9 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Translation3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::experiment::{validate_planner, StudySection};
-use super::progress::Progress;
 use super::{seed, RunOptions};
 use crate::collision::cloud::CloudChecker;
 use crate::collision::{CountingChecker, MotionValidator};
@@ -224,10 +222,8 @@ impl ReachExperiment {
         if file.blocks.is_empty() {
             return Err(bad("blocks", "needs at least one [[blocks]] table".into()));
         }
-        // The repository root: experiment files live in <root>/experiments/.
-        let dir = path.parent().unwrap_or(Path::new("."));
-        let root = dir.parent().filter(|_| dir.file_name().is_some_and(|n| n == "experiments")).unwrap_or(Path::new("."));
-        let scenes_dir = dir.join(&file.world.scenes_dir);
+        let root = repo_root(path);
+        let scenes_dir = path.parent().unwrap_or(Path::new(".")).join(&file.world.scenes_dir);
         let mut scenes: BTreeMap<String, LoadedScene> = BTreeMap::new();
         let mut models: BTreeMap<String, Learned> = BTreeMap::new();
         let mut solvers: BTreeMap<(String, String), IkSolver> = BTreeMap::new();
@@ -497,42 +493,18 @@ pub struct ReachSweep {
 
 /// Runs every trial in parallel; rows come back in design order.
 pub fn run(exp: &ReachExperiment, opts: &RunOptions) -> anyhow::Result<ReachSweep> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = opts.threads {
-        builder = builder.num_threads(n);
-    }
-    let pool = builder.build()?;
-    let progress = Progress::new(&exp.file.study.name, exp.trials.len() as u64, opts.quiet);
-    let started = std::time::Instant::now();
-    let results: Vec<ReachTrialResult> = pool.install(|| {
-        exp.trials
-            .par_iter()
-            .map(|t| {
-                let r = run_trial(exp, t);
-                progress.inc();
-                r
-            })
-            .collect()
-    });
-    progress.finish();
-    let (mut rows, mut paths) = (Vec::new(), Vec::new());
-    for r in results {
-        rows.extend(r.rows);
-        paths.extend(r.paths);
-    }
-    Ok(ReachSweep { rows, paths, wall_time_s: started.elapsed().as_secs_f64() })
+    let (rows, paths, wall_time_s) = super::sweep(&exp.file.study.name, &exp.trials, opts, |t| {
+        let r = run_trial(exp, t);
+        (r.rows, r.paths)
+    })?;
+    Ok(ReachSweep { rows, paths, wall_time_s })
 }
 
 /// Result metadata: experiment text, version, resolved settings, model keys.
 pub fn metadata(exp: &ReachExperiment, opts: &RunOptions) -> BTreeMap<String, String> {
     let keys: BTreeMap<&str, &str> = exp.models.iter().map(|(k, v)| (k.as_str(), v.model.input_key.as_str())).collect();
-    BTreeMap::from([
-        ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-        ("reachgrasp.study".to_string(), exp.file.study.name.clone()),
-        ("reachgrasp.experiment_file".to_string(), exp.path.display().to_string()),
-        ("reachgrasp.experiment".to_string(), exp.source.clone()),
-        ("reachgrasp.resolved_settings".to_string(), serde_json::json!({"planner": exp.file.planner, "resolution_deg": exp.file.planner.resolution(), "smoothing": exp.file.smoothing.settings, "grasp": exp.file.grasp, "repetitions_override": opts.repetitions, "grasp_models": keys}).to_string()),
-    ])
+    let resolved = serde_json::json!({"planner": exp.file.planner, "resolution_deg": exp.file.planner.resolution(), "smoothing": exp.file.smoothing.settings, "grasp": exp.file.grasp, "repetitions_override": opts.repetitions, "grasp_models": keys});
+    super::study_metadata(&exp.file.study.name, &exp.path, &exp.source, resolved.to_string())
 }
 
 /// Writes `runs.<ext>` and `paths.<ext>` into `dir`; returns the runs file's path.
@@ -558,43 +530,21 @@ impl FigureScene {
     pub fn load(exp_path: &Path, scene: &str, target: &str) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(exp_path).map_err(|e| InputError::new(exp_path, "file", format!("cannot read experiment file: {e}")))?;
         let file: ReachFile = crate::world::map_file::parse_toml(exp_path, &text)?;
-        let dir = exp_path.parent().unwrap_or(Path::new("."));
-        let root = dir.parent().filter(|_| dir.file_name().is_some_and(|n| n == "experiments")).unwrap_or(Path::new("."));
-        let sp = dir.join(&file.world.scenes_dir).join(format!("{scene}.toml"));
+        let root = repo_root(exp_path);
+        let sp = exp_path.parent().unwrap_or(Path::new(".")).join(&file.world.scenes_dir).join(format!("{scene}.toml"));
         let sf = SceneFile::read(&sp)?;
         let ti = sf.targets.iter().position(|t| t.name == target).ok_or_else(|| InputError::new(&sp, "targets", format!("no target `{target}`")))?;
         let obj = crate::grasp::object::GraspObject::load(root, sf.targets[ti].object.as_deref().unwrap_or_default())?;
         let mut chain = sf.arm(root, &sp)?;
-        chain.tool = Translation3::new(0.0, 0.0, obj.gripper.tcp_offset).into();
+        chain.tool = obj.gripper.tool_transform();
         let clouds = sf.clouds(root, &sp)?;
         Ok(Self { file: sf, clouds, chain, target: ti })
     }
+}
 
-    /// TCP positions along a joint path (degrees), interpolated at ≤ `step_deg` per segment.
-    pub fn tcp_trace(&self, q: &[Vec<f64>], step_deg: f64) -> Vec<nalgebra::Vector3<f64>> {
-        let mut out = Vec::new();
-        for w in q.windows(2) {
-            let d = crate::collision::euclidean(&w[0], &w[1]);
-            let n = (d / step_deg).ceil().max(1.0) as usize;
-            for k in 0..n {
-                let s = k as f64 / n as f64;
-                let c: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| (a + (b - a) * s).to_radians()).collect();
-                out.push(self.chain.tcp(&c).translation.vector);
-            }
-        }
-        if let Some(l) = q.last() {
-            let c: Vec<f64> = l.iter().map(|v| v.to_radians()).collect();
-            out.push(self.chain.tcp(&c).translation.vector);
-        }
-        out
-    }
-
-    /// The arm's polyline (joints, flange, TCP) at `q` (degrees).
-    pub fn arm_polyline(&self, q: &[f64]) -> Vec<nalgebra::Vector3<f64>> {
-        let qr: Vec<f64> = q.iter().map(|v| v.to_radians()).collect();
-        let mut arm: Vec<nalgebra::Vector3<f64>> = self.chain.link_segments(&self.chain.frames(&qr)).iter().map(|s| s.0).collect();
-        arm.push(self.chain.flange(&qr).translation.vector);
-        arm.push(self.chain.tcp(&qr).translation.vector);
-        arm
-    }
+/// The repository root of an experiment file: the parent of `experiments/` when the file
+/// lives there (objects, robots and results/ are found from it), else the working directory.
+pub fn repo_root(exp_path: &Path) -> &Path {
+    let dir = exp_path.parent().unwrap_or(Path::new("."));
+    dir.parent().filter(|_| dir.file_name().is_some_and(|n| n == "experiments")).unwrap_or(Path::new("."))
 }
