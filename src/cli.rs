@@ -180,14 +180,19 @@ enum BenchCommand {
 
 fn cmd_learn(name: &str, force: bool) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let crate::grasp::learn::Learned { object: obj, model, map, cached } = crate::grasp::learn::load_or_learn(Path::new("."), name, force, true)?;
-    if cached {
-        println!("{name}: inputs unchanged, using results/grasp-models/{name}.json");
-    }
-    let (lo, hi) = obj.aabb();
-    let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / 40.0).into_iter().map(|(p, _)| p).collect();
     let fig_dir = PathBuf::from("results/grasp-models/figures");
-    crate::plots::grasp_figures::write_all(&fig_dir, name, &obj.file.unit, &model, &map, &cloud)?;
+    let model_path = PathBuf::from("results/grasp-models").join(format!("{name}.json"));
+    // A cached model whose figures are already drawn needs neither its (large) map nor a redraw.
+    let drawn = !force && crate::plots::grasp_figures::up_to_date(&fig_dir, name, &model_path);
+    let crate::grasp::learn::Learned { object: obj, model, map, cached } = crate::grasp::learn::load_or_learn(Path::new("."), name, force, !drawn)?;
+    if cached {
+        println!("{name}: inputs unchanged, using {}", model_path.display());
+    }
+    if !(cached && drawn) {
+        let (lo, hi) = obj.aabb();
+        let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / 40.0).into_iter().map(|(p, _)| p).collect();
+        crate::plots::grasp_figures::write_all(&fig_dir, name, &obj.file.unit, &model, &map, &cloud)?;
+    }
     let comps: Vec<usize> = model.regions.iter().map(|r| r.gmm.weights.len()).collect();
     println!(
         "{name}: map {} poses, {} successful ({:.1} %); {} grasp regions; GMM components per region {}; {} WGRs ({:.1} s)",

@@ -158,6 +158,18 @@ where
     Ok(())
 }
 
+/// The stems [`write_all`] writes for `object` (each as `.png` and `.svg`).
+pub fn stems(object: &str) -> [String; 4] {
+    ["map", "regions", "gmm", "wgr"].map(|k| format!("{object}_{k}"))
+}
+
+/// Whether every figure of `object` in `dir` exists and is no older than `source` (the model
+/// file they were drawn from), so a cached model need not be drawn again.
+pub fn up_to_date(dir: &Path, object: &str, source: &Path) -> bool {
+    let Ok(made) = std::fs::metadata(source).and_then(|m| m.modified()) else { return false };
+    stems(object).iter().flat_map(|s| ["png", "svg"].map(|e| dir.join(format!("{s}.{e}")))).all(|f| std::fs::metadata(&f).and_then(|m| m.modified()).is_ok_and(|t| t >= made))
+}
+
 /// Writes `<object>_map`, `<object>_regions`, `<object>_gmm` and `<object>_wgr` (PNG + SVG)
 /// into `dir`.
 pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: &[MapRow], cloud: &[Vector3<f64>]) -> anyhow::Result<()> {
