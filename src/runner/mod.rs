@@ -254,7 +254,7 @@ pub fn metadata(exp: &Experiment, opts: &RunOptions) -> BTreeMap<String, String>
         smoothers: exp.smoothers.iter().map(|s: &Smoother| s.name()).collect(),
         repetitions_override: opts.repetitions,
     };
-    study_metadata(&exp.file.study.name, &exp.path, &exp.source, serde_json::to_string(&resolved).expect("plain settings structs serialise"))
+    study_metadata(&exp.file.study.name, &exp.path, &exp.source, serde_json::to_string(&resolved).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")))
 }
 
 /// The key-value metadata every study's result files carry.
