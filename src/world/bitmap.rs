@@ -114,10 +114,10 @@ mod tests {
     fn png_round_trip_keeps_orientation() {
         let mut m = OccupancyMap::empty(20, 10);
         m.fill_rect(Rect { x0: 2, y0: 1, x1: 5, y1: 3 });
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("m.png");
+        let p = std::env::temp_dir().join(format!("reachgrasp-unit-{}-m.png", std::process::id()));
         m.save_png(&p).unwrap();
         let back = OccupancyMap::load_png(&p).unwrap();
+        std::fs::remove_file(&p).unwrap();
         assert_eq!(back, m);
         assert!(back.is_occupied(2, 1));
         assert!(!back.is_occupied(2, 3));

@@ -144,10 +144,10 @@ mod tests {
 
     #[test]
     fn missing_field_is_named() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("m.toml");
+        let p = std::env::temp_dir().join(format!("reachgrasp-unit-{}-m.toml", std::process::id()));
         std::fs::write(&p, "id = 1\nlevel = \"low\"\nimage = \"m.png\"\nq_init_deg = [0.0, 0.0, 0.0]\n").unwrap();
         let e = MapFile::read(&p).unwrap_err();
+        std::fs::remove_file(&p).unwrap();
         assert_eq!(e.field, "q_goal_deg");
         assert!(e.to_string().contains("m.toml"));
     }

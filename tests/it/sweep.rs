@@ -1,7 +1,6 @@
 //! The runner end to end: design expansion, thread-count independence, Parquet round trip.
 
-mod common;
-
+use crate::common;
 use std::process::Command;
 
 use reachgrasp::runner::{self, Experiment, RunOptions};
@@ -20,7 +19,7 @@ fn without_times(rows: &[RunRow]) -> Vec<RunRow> {
 
 #[test]
 fn same_rows_with_one_and_two_threads() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let exp = Experiment::load(&common::small_study(dir.path(), 3)).unwrap();
     let a = runner::run(&exp, &opts(1)).unwrap();
     let b = runner::run(&exp, &opts(2)).unwrap();
@@ -50,7 +49,7 @@ fn same_rows_with_one_and_two_threads() {
 
 #[test]
 fn parquet_round_trip_with_metadata() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let exp = Experiment::load(&common::small_study(dir.path(), 1)).unwrap();
     let sweep = runner::run(&exp, &opts(2)).unwrap();
     let out = dir.path().join("out");
@@ -75,7 +74,7 @@ fn parquet_round_trip_with_metadata() {
 
 #[test]
 fn binary_runs_a_small_experiment_and_writes_readable_output() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let study = common::small_study(dir.path(), 2);
     let out = dir.path().join("res");
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))

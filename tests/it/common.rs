@@ -86,3 +86,31 @@ pub fn small_study(dir: &Path, repetitions: u32) -> PathBuf {
     std::fs::write(&p, experiment_text("tiny-study", &[1, 2], repetitions)).unwrap();
     p
 }
+
+/// A folder under the system temp dir, unique per call, removed (with its contents) on drop.
+/// Written here rather than taken from `tempfile`: that dev-dependency turned on features of
+/// crates the binary shares with polars, so `cargo test` rebuilt polars (issue 10).
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A fresh, empty temporary folder.
+pub fn tempdir() -> TempDir {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let p = std::env::temp_dir().join(format!("reachgrasp-test-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    std::fs::create_dir_all(&p).unwrap();
+    TempDir(p)
+}

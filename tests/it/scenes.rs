@@ -1,6 +1,7 @@
 //! 3D scenes: point clouds, the KD-tree checker against the naive scan, the orchard's six
 //! apple locations and the home compositions.
 
+use crate::common;
 use std::path::Path;
 use std::process::Command;
 
@@ -165,7 +166,7 @@ fn robot_cli_prints_fk_and_every_ik_solution() {
 
 #[test]
 fn scene_render_writes_a_four_view_png() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let out = dir.path().join("o.png");
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["scene", "render", "orchard", "--out", out.to_str().unwrap()]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -1,7 +1,6 @@
 //! Bad input: one line on stderr naming the file and field, exit code 2, no output left.
 
-mod common;
-
+use crate::common;
 use std::path::Path;
 use std::process::Command;
 
@@ -32,13 +31,13 @@ fn edit(dir: &Path, from: &str, to: &str) -> std::path::PathBuf {
 
 #[test]
 fn missing_experiment_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     assert_bad(&dir.path().join("nope.toml"), "nope.toml", "file");
 }
 
 #[test]
 fn malformed_experiment_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let p = edit(dir.path(), "[planner]", "[planner");
     assert_bad(&p, "study.toml", "syntax");
     let p = edit(dir.path(), "master_seed = 42", "master_seed = \"x\"");
@@ -49,7 +48,7 @@ fn malformed_experiment_file() {
 
 #[test]
 fn unknown_algorithm_and_smoother() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let p = edit(dir.path(), "\"rrt-connect\"]", "\"rrt-star\"]");
     assert_bad(&p, "study.toml", "blocks[0].factors.algorithm");
     let p = edit(dir.path(), "methods = [\"classical\", \"triple\"]", "methods = [\"classical\", \"quadruple\"]");
@@ -58,7 +57,7 @@ fn unknown_algorithm_and_smoother() {
 
 #[test]
 fn non_positive_epsilon_and_resolution() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let p = edit(dir.path(), "epsilon_deg = 10.0", "epsilon_deg = 0.0");
     assert_bad(&p, "study.toml", "planner.epsilon_deg");
     let p = edit(dir.path(), "resolution_deg = 2.0", "resolution_deg = -1.0");
@@ -67,7 +66,7 @@ fn non_positive_epsilon_and_resolution() {
 
 #[test]
 fn start_in_collision_or_outside_ranges() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let study = common::small_study(dir.path(), 1);
     let maps = dir.path().join("maps");
     // Map 2: wall at x = 172..178, gap y = 70..130; a straight arm at 30° meets it at y = 141.
@@ -81,7 +80,7 @@ fn start_in_collision_or_outside_ranges() {
 
 #[test]
 fn missing_or_malformed_map_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let p = edit(dir.path(), "factors.map = [1, 2]", "factors.map = [1, 2, 7]");
     assert_bad(&p, "map_07.toml", "file");
     let m1 = dir.path().join("maps/map_01.toml");
@@ -95,7 +94,7 @@ fn missing_or_malformed_map_file() {
 
 #[test]
 fn bad_flags() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let study = common::small_study(dir.path(), 1);
     let (code, err) = run(&["run", study.to_str().unwrap(), "--threads", "0"]);
     assert_eq!(code, 2);

@@ -1,6 +1,7 @@
 //! IKBiRRT / GR-RRT: the shared goal-tree engine, and reach-to-grasp studies end to end
 //! (rows, grades evaluated on the final pose, determinism at any thread count, bad input).
 
+use crate::common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -118,7 +119,7 @@ factors = {{ algorithm = [{algorithms}], scene = ["orchard"], target = [{targets
 
 #[test]
 fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
     let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounded", "ikbirrt-bounding""#, r#""location-1", "location-4""#, 3);
     let exp = ReachExperiment::load(&p, None, true).unwrap();
@@ -161,7 +162,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
 
 #[test]
 fn bad_reach_files_name_file_and_field() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let bin = env!("CARGO_BIN_EXE_reachgrasp");
     for (algs, targets, field) in [(r#""gr-rrt", "rrt-star""#, r#""location-1""#, "blocks[0].factors.algorithm"), (r#""gr-rrt""#, r#""location-9""#, "blocks[0].factors.target"), (r#""ikbirrt-cone""#, r#""location-1""#, "factors.algorithm")] {
         let p = mini_study(dir.path(), algs, targets, 1);
@@ -180,7 +181,7 @@ fn apple_grasp_success_distribution_guard() {
     // A regression guard on the study's headline metric: with the committed grasp models and
     // seeds, GR-RRT's final grasps succeed far more often than IKBiRRT|Bounding's at an easy
     // and a difficult location, and every plan finds a path (thesis Table 17: 89 % vs 1.5 %).
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
     let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounding""#, r#""location-1", "location-6""#, 15);
     let exp = ReachExperiment::load(&p, None, true).unwrap();
@@ -199,7 +200,7 @@ fn apple_grasp_success_distribution_guard() {
 fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     // Thesis ch. 5: the goal is the grasp backed off by twice the finger length along the
     // approach axis; the row's grasp (and grade) is the pose the straight final motion reaches.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
     let p = mini_study(dir.path(), r#""gr-rrt""#, r#""location-1""#, 4);
     let text = std::fs::read_to_string(&p).unwrap().replace("[[blocks]]", "[grasp]\nfinal_approach = true\n\n[[blocks]]");

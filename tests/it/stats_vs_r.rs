@@ -2,6 +2,7 @@
 //! car::leveneTest, t.test, predict.lm), computed once by tests/fixtures/stats/make_fixtures.R.
 //! R is not needed to run these tests.
 
+use crate::common;
 use std::path::{Path, PathBuf};
 
 use reachgrasp::analysis::fit::{fit_glm, prepare, ModelRequest};
@@ -206,7 +207,7 @@ fn bad_model_input_is_named() {
 
 #[test]
 fn perfect_separation_is_reported_not_estimated() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let p = dir.path().join("sep.csv");
     let mut s = String::from("y,x\n");
     for i in 0..40 {

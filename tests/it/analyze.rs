@@ -1,7 +1,6 @@
 //! `reachgrasp analyze` end to end on a small study: tables, models.json and figures.
 
-mod common;
-
+use crate::common;
 use std::process::Command;
 
 use reachgrasp::runner::{self, Experiment, RunOptions};
@@ -59,7 +58,7 @@ experiment = "EXPERIMENT"
 
 #[test]
 fn analyze_writes_tables_models_and_figures() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let study = common::small_study(dir.path(), 4);
     let exp = Experiment::load(&study).unwrap();
     let opts = RunOptions { threads: Some(2), repetitions: None, quiet: true };
@@ -107,7 +106,7 @@ fn analyze_writes_tables_models_and_figures() {
 
 #[test]
 fn analyze_rejects_bad_specs() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let study = common::small_study(dir.path(), 1);
     let exp = Experiment::load(&study).unwrap();
     let opts = RunOptions { threads: Some(1), repetitions: None, quiet: true };

@@ -1,8 +1,7 @@
 //! Planner behaviour on small worlds: success on an empty map and through a gap in a wall,
 //! verified paths, and bit-for-bit determinism per seed.
 
-mod common;
-
+use crate::common;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};

@@ -1,6 +1,7 @@
 //! The committed maps: regenerated bit for bit from their seed, valid endpoints, the bug
 //! trap's effect, and the renderer.
 
+use crate::common;
 use std::path::Path;
 use std::process::Command;
 
@@ -68,7 +69,7 @@ fn map_six_traps_the_goal_biased_rrt_but_not_rrt_connect() {
 
 #[test]
 fn render_writes_one_png_per_map() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir();
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
         .args(["maps", "render", "experiments/maps/map_06.toml", "--experiment", STUDY, "--out", dir.path().to_str().unwrap()])
         .output()

@@ -1,0 +1,15 @@
+//! The integration tests, one binary so the suite links polars once.
+
+mod common;
+
+mod analyze;
+mod cli_errors;
+mod grasp;
+mod kinematics;
+mod maps;
+mod planners;
+mod reach;
+mod reach_stats;
+mod scenes;
+mod stats_vs_r;
+mod sweep;
