@@ -1,22 +1,28 @@
 //! reachgrasp: an experiment and benchmark harness for RRT reach-to-grasp motion planning.
 //!
-//! The library follows the data's path through the pipeline, one module per stage:
-//! [`world`] (maps, arms) → [`collision`] (validity checking, CD counting) → [`planner`]
-//! (RRT variants) → [`smoothing`] → [`metrics`] → [`runner`] (seeded parallel sweeps) →
-//! [`store`] (Parquet/CSV rows) → [`plots`]. The binary in `main.rs` is a thin CLI over it.
+//! The library follows the data's path through the pipeline, one module per stage, each
+//! importing only the stages before it: [`base`] (errors, joint bounds, paths, TOML, seeds,
+//! atomic files, the folder [`Layout`]) → [`store`] (typed rows to Parquet/CSV) → [`world`]
+//! (maps, planar arms, scenes) → [`robot`] (kinematics) → [`collision`] (validity checking,
+//! CD counting) → [`grasp`] (objects, grades, learned grasp models) → [`planner`] (RRT
+//! variants and goal samplers behind one `plan`) → [`smoothing`] → [`metrics`] → [`runner`]
+//! (the study seam: experiment files, seeded parallel sweeps, rows) → [`analysis`] (GLMs,
+//! GLMMs, ANOVA, tests) → [`plots`] (charts) → [`report`] (analysis specs → tables and
+//! figures, learning and benchmark reports). The binary (`main.rs`, `cli.rs`) is a thin
+//! CLI over it.
 
 pub mod analysis;
-pub mod cli;
+pub mod base;
 pub mod collision;
-pub mod error;
 pub mod grasp;
 pub mod metrics;
 pub mod planner;
 pub mod plots;
+pub mod report;
 pub mod robot;
 pub mod runner;
 pub mod smoothing;
 pub mod store;
 pub mod world;
 
-pub use error::InputError;
+pub use base::{Error, InputError, Layout, Result};

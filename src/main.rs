@@ -1,4 +1,6 @@
-//! The `reachgrasp` binary: a thin shell over [`reachgrasp::cli`].
+//! The `reachgrasp` binary: the command line ([`cli`]) over the library.
+
+mod cli;
 
 fn main() {
     // Like any Unix filter: a closed pipe (`reachgrasp learn mug | head`) ends the process
@@ -8,5 +10,5 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    std::process::exit(reachgrasp::cli::main_exit_code(std::env::args().collect()));
+    std::process::exit(cli::main_exit_code(std::env::args().collect()));
 }

@@ -10,7 +10,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::formula::Formula;
 use super::frame::{Col, Frame};
-use crate::error::InputError;
+use crate::base::InputError;
 
 /// Factor coding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -11,7 +11,7 @@ use super::formula::Formula;
 use super::frame::Frame;
 use super::glm::{self, Coef, Family, Link};
 use super::lm::{self, AnovaRow};
-use crate::error::InputError;
+use crate::base::InputError;
 
 /// What to fit.
 #[derive(Debug, Clone)]
@@ -149,20 +149,20 @@ pub fn prepare_frame(frame: &Frame, req: &ModelRequest, contrasts: Contrasts, fi
 }
 
 /// Fits `req` on `data`.
-pub fn fit_glm(data: &Path, req: &ModelRequest) -> Result<FitReport, anyhow::Error> {
+pub fn fit_glm(data: &Path, req: &ModelRequest) -> crate::base::Result<FitReport> {
     fit_frame(&Frame::read(data, None)?, req)
 }
 
 /// Fits `req` on a frame in memory.
-pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> Result<FitReport, anyhow::Error> {
-    let data = frame.source.as_path();
+pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitReport> {
     let (formula, design) = prepare_frame(frame, req, req.contrasts, "formula")?;
     let link = req.link.unwrap_or(req.family.default_link());
     if let Some(group) = &formula.random_intercept {
         if req.family == Family::Gaussian {
             return Err(InputError::new("<command line>", "family", "mixed models are offered for the binomial and gamma families").into());
         }
-        let m = super::glmm::fit(&design, req.family, link, req.n_agq).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
+        let failed = |source| crate::base::Error::Fit { model: formula.to_r(), source };
+        let m = super::glmm::fit(&design, req.family, link, req.n_agq).map_err(failed)?;
         let tests = term_tests(&design, &m.coefficients, &m.covariance);
         return Ok(FitReport {
             term_tests: tests,
@@ -182,10 +182,11 @@ pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> Result<FitReport, anyhow:
             anova_type3: None,
         });
     }
-    let fit = glm::fit(&design, req.family, link).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
+    let failed = |source| crate::base::Error::Fit { model: formula.to_r(), source };
+    let fit = glm::fit(&design, req.family, link).map_err(failed)?;
     let anova_type3 = if req.family == Family::Gaussian && link == Link::Identity {
         let (_, sum_design) = prepare_frame(frame, req, Contrasts::Sum, "formula")?;
-        let lmfit = lm::ols(&sum_design).map_err(|e| InputError::new(data, &formula.response, e.to_string()))?;
+        let lmfit = lm::ols(&sum_design).map_err(failed)?;
         Some(lm::anova_type3(&sum_design, &lmfit))
     } else {
         None
@@ -250,4 +251,23 @@ pub fn render(r: &FitReport) -> String {
         }
     }
     s
+}
+
+/// One fitted model as recorded in `models.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelRecord {
+    /// Thesis table.
+    pub table: String,
+    /// Title.
+    pub title: String,
+    /// `full` or `final` (after elimination), or `anova`.
+    pub stage: String,
+    /// The fit.
+    pub report: Option<FitReport>,
+    /// Type III rows of an ANOVA.
+    pub anova: Option<Vec<super::lm::AnovaRow>>,
+    /// Marginal means.
+    pub emm: Option<Vec<super::lm::Emm>>,
+    /// Why no estimates exist (separation, non-convergence).
+    pub error: Option<String>,
 }

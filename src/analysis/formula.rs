@@ -4,7 +4,7 @@
 //! by interaction order as R orders them; `(1 | g)` adds a random intercept for `g`;
 //! `- 1` or `+ 0` drops the intercept.
 
-use crate::error::InputError;
+use crate::base::InputError;
 
 /// A parsed formula.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use polars::prelude::DataType;
 
-use crate::error::InputError;
+use crate::base::InputError;
 
 /// One column: numbers (bools become 0/1) or category labels.
 #[derive(Debug, Clone, PartialEq)]

@@ -11,7 +11,7 @@ use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 use super::design::Design;
 
 /// Response distribution.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Family {
     /// Normal errors.
@@ -23,7 +23,7 @@ pub enum Family {
 }
 
 /// Link function.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Link {
     /// η = μ.
@@ -139,30 +139,7 @@ pub struct Coef {
     pub ci_high: f64,
 }
 
-/// Why a fit produced no estimates.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FitError {
-    /// Some fitted probabilities are numerically 0 or 1: the data are (quasi-)separated.
-    #[error("perfect separation: fitted probabilities numerically 0 or 1; the estimates do not exist")]
-    Separation,
-    /// IRLS did not converge.
-    #[error("IRLS did not converge in {0} iterations")]
-    NotConverged(usize),
-    /// XᵀWX is singular.
-    #[error("the design matrix is rank deficient (collinear or empty columns: {0})")]
-    RankDeficient(String),
-    /// A mixed model was asked for without a `(1 | group)` term, or for the gaussian family.
-    #[error("a mixed model needs a `(1 | group)` term and the binomial or gamma family")]
-    NoGroups,
-    /// Too few rows for the parameters.
-    #[error("{n} rows cannot estimate {p} coefficients")]
-    TooFewRows {
-        /// Rows.
-        n: usize,
-        /// Coefficients.
-        p: usize,
-    },
-}
+pub use crate::base::FitError;
 
 /// A fitted GLM.
 #[derive(Debug, Clone, Serialize)]

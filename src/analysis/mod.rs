@@ -9,7 +9,6 @@ pub mod frame;
 pub mod glm;
 pub mod glmm;
 pub mod lm;
-pub mod spec;
 pub mod tables;
 pub mod twosample;
 

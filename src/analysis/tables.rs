@@ -9,7 +9,7 @@ use super::fit::stars;
 use super::frame::{Col, Frame};
 use super::glm::Coef;
 use super::lm::{AnovaRow, Emm};
-use crate::error::InputError;
+use crate::base::InputError;
 
 /// A titled table of strings.
 #[derive(Debug, Clone, Serialize)]

@@ -10,6 +10,8 @@ pub mod planar;
 
 use std::cell::Cell;
 
+pub use crate::base::euclidean;
+
 pub use planar::PlanarArmChecker;
 
 /// Whether a single configuration is collision-free and inside the joint limits.
@@ -95,12 +97,6 @@ impl<'c, 'a, V: ValidityChecker + ?Sized> MotionValidator<'c, 'a, V> {
         vertices.iter().all(|v| self.checker.check(v))
             && vertices.windows(2).all(|w| self.check_motion(w[0], w[1]))
     }
-}
-
-/// Euclidean distance between two configurations.
-#[inline]
-pub fn euclidean(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }
 
 #[cfg(test)]

@@ -7,7 +7,8 @@
 //! between two sample points is still caught.
 
 use super::ValidityChecker;
-use crate::world::{JointBounds, OccupancyMap, PlanarArm};
+use crate::base::JointBounds;
+use crate::world::{OccupancyMap, PlanarArm};
 
 /// Collision checker for a [`PlanarArm`] on an [`OccupancyMap`].
 #[derive(Debug, Clone)]

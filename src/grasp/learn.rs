@@ -1,6 +1,6 @@
 //! From graspability map to grasp regions to mixtures (thesis §3.2, Appendix III), and the
 //! shape-based workspace goal regions of IKBiRRT (Berenson et al. 2009; thesis §2.6.3):
-//! `reachgrasp learn <object>` builds and caches a [`GraspModel`] under results/grasp-models/.
+//! [`super::cache`] keeps the result under results/grasp-models/.
 //!
 //! Map: TCP positions on a grid over the object's box (grown by a margin) × approach
 //! directions on a Fibonacci sphere × rolls in [0, π), each graded in parallel. Regions: the
@@ -14,37 +14,11 @@ use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::gmm::{self, Gmm, GmmSettings};
+use super::gmm::{self, GmmSettings};
+use super::model::{GraspModel, GraspRegion, MapRow, Wgr};
 use super::mvbb::{self, DecompositionSettings, Obb};
 use super::object::GraspObject;
 use super::quality::{evaluate, GraspVerdict};
-
-/// Bumped whenever grading, map or learning code changes, so cached models are rebuilt.
-pub const ALGORITHM_REVISION: u32 = 7;
-
-crate::row_schema! {
-    /// One graded TCP pose of a graspability map (object frame).
-    pub struct MapRow {
-        /// TCP x.
-        pub x: f64,
-        /// TCP y.
-        pub y: f64,
-        /// TCP z.
-        pub z: f64,
-        /// Roll (about fixed x), radians.
-        pub roll: f64,
-        /// Pitch (about fixed y), radians.
-        pub pitch: f64,
-        /// Yaw (about fixed z), radians.
-        pub yaw: f64,
-        /// Grade in [0, 1].
-        pub grade: f64,
-        /// Grade ≥ 0.7.
-        pub success: bool,
-        /// `graded`, `penetration`, `empty`, `no_force_closure`.
-        pub verdict: String,
-    }
-}
 
 /// The grid of poses of an object's map.
 pub fn map_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
@@ -99,103 +73,6 @@ pub fn graspability_map(obj: &GraspObject) -> Vec<MapRow> {
         .collect()
 }
 
-/// A grasp region: its box of TCP positions, 6D bounds and mixture.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct GraspRegion {
-    /// Box around the region's successful TCP positions.
-    pub obb: Obb,
-    /// Lower 6D bounds (x, y, z, roll, pitch, yaw).
-    pub lo: [f64; 6],
-    /// Upper 6D bounds.
-    pub hi: [f64; 6],
-    /// Successful poses in the region.
-    pub n_poses: usize,
-    /// Mixture over the 6D poses (components chosen by BIC).
-    pub gmm: Gmm,
-    /// BIC per number of components tried.
-    pub bic: Vec<(usize, f64)>,
-}
-
-impl GraspRegion {
-    /// Sum of the six bound widths: the region's weight.
-    pub fn weight(&self) -> f64 {
-        self.lo.iter().zip(&self.hi).map(|(l, h)| h - l).sum()
-    }
-
-    /// A TCP pose (object frame) from the region's mixture truncated to its 6D bounds.
-    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Isometry3<f64> {
-        let x = self.gmm.sample_truncated(&self.lo, &self.hi, 200, rng);
-        Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), UnitQuaternion::from_euler_angles(x[3], x[4], x[5]))
-    }
-}
-
-/// One of `items` drawn with probability ∝ `weight` (one uniform draw); `None` when there is
-/// nothing to draw or no positive total weight.
-pub fn pick_weighted<'a, T, R: Rng + ?Sized>(items: &'a [T], weight: impl Fn(&T) -> f64, rng: &mut R) -> Option<&'a T> {
-    let total: f64 = items.iter().map(&weight).sum();
-    if items.is_empty() || total.is_nan() || total <= 0.0 {
-        return None;
-    }
-    let mut u = rng.random::<f64>() * total;
-    items.iter().find(|x| {
-        u -= weight(x);
-        u <= 0.0
-    }).or(items.last())
-}
-
-/// A workspace goal region (Berenson et al. 2009): reference frame T_w^0 (object frame here)
-/// and bounds B^w on (x, y, z, roll, pitch, yaw).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Wgr {
-    /// Name.
-    pub name: String,
-    /// Reference frame: centre and axes (columns).
-    pub frame: Obb,
-    /// Lower bounds in the frame.
-    pub lo: [f64; 6],
-    /// Upper bounds.
-    pub hi: [f64; 6],
-}
-
-impl Wgr {
-    /// Volume of the position bounds (WGRs are chosen with probability ∝ volume).
-    pub fn volume(&self) -> f64 {
-        (0..3).map(|k| self.hi[k] - self.lo[k]).product()
-    }
-
-    /// A uniform sample T_sample^w mapped to the object frame: T_w · T_sample.
-    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Isometry3<f64> {
-        let v: Vec<f64> = (0..6).map(|k| self.lo[k] + (self.hi[k] - self.lo[k]) * rng.random::<f64>()).collect();
-        let ax = self.frame.axes;
-        let rot = nalgebra::Rotation3::from_basis_unchecked(&[Vector3::from(ax[0]), Vector3::from(ax[1]), Vector3::from(ax[2])]);
-        let tw = Isometry3::from_parts(Translation3::from(Vector3::from(self.frame.center)), UnitQuaternion::from_rotation_matrix(&rot));
-        tw * Isometry3::from_parts(Translation3::new(v[0], v[1], v[2]), UnitQuaternion::from_euler_angles(v[3], v[4], v[5]))
-    }
-}
-
-/// Everything learned for one object.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct GraspModel {
-    /// Object name.
-    pub object: String,
-    /// Hash of the inputs (object and gripper files, settings, crate version).
-    pub input_key: String,
-    /// Poses in the map.
-    pub map_size: usize,
-    /// Successful poses.
-    pub map_successes: usize,
-    /// Grasp regions.
-    pub regions: Vec<GraspRegion>,
-    /// Shape-based WGRs for IKBiRRT.
-    pub wgrs: Vec<Wgr>,
-}
-
-impl GraspModel {
-    /// Draws a grasp pose (object frame): a region by weight, then its truncated mixture.
-    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<Isometry3<f64>> {
-        pick_weighted(&self.regions, GraspRegion::weight, rng).map(|r| r.sample(rng))
-    }
-}
 
 /// Learning settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -300,52 +177,6 @@ pub fn shape_wgrs(obj: &GraspObject, s: &LearnSettings) -> Vec<Wgr> {
             Wgr { name: format!("box-{}", i + 1), frame: b, lo: l, hi: h }
         })
         .collect()
-}
-
-/// A grasp model with its map, from the cache or freshly learned.
-pub struct Learned {
-    /// The object.
-    pub object: GraspObject,
-    /// The model.
-    pub model: GraspModel,
-    /// Its graspability map.
-    pub map: Vec<MapRow>,
-    /// Whether the cache was used.
-    pub cached: bool,
-}
-
-/// The cache key of an object's model: object and gripper files, settings, crate version and
-/// [`ALGORITHM_REVISION`].
-pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> Result<String, serde_json::Error> {
-    let text = format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(settings)?, env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
-    Ok(format!("{:016x}", crate::runner::seed::fnv1a(text.as_bytes())))
-}
-
-/// Loads `results/grasp-models/<name>.json` (and, with `need_map`, its map) under `root` when
-/// its inputs are unchanged, else builds map and model and saves both (temp file + rename).
-/// Without `need_map` a cached model comes back with an empty map (the planners need none).
-pub fn load_or_learn(root: &std::path::Path, name: &str, force: bool, need_map: bool) -> anyhow::Result<Learned> {
-    let object = GraspObject::load(root, name)?;
-    let settings = LearnSettings::default();
-    let key = input_key(&object, &settings)?;
-    let model_path = root.join("results/grasp-models").join(format!("{name}.json"));
-    let map_path = root.join("results/grasp-maps").join(format!("{name}.parquet"));
-    let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
-    if let Some(m) = cached.filter(|m| m.input_key == key && !force && map_path.exists()) {
-        if !need_map {
-            return Ok(Learned { object, model: m, map: Vec::new(), cached: true });
-        }
-        if let Ok(map) = crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
-            return Ok(Learned { object, model: m, map, cached: true });
-        }
-    }
-    let map = graspability_map(&object);
-    let meta = std::collections::BTreeMap::from([("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()), ("reachgrasp.object".to_string(), object.source.clone())]);
-    crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
-    let model = learn(&object, &map, &settings, key);
-    let json = serde_json::to_string_pretty(&model)?;
-    crate::store::write_atomically(&model_path, |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
-    Ok(Learned { object, model, map, cached: false })
 }
 
 /// Share of `n` seeded draws from each grasp region's truncated mixture that the evaluator

@@ -2,7 +2,6 @@
 //! two-finger parallel gripper, and surface point clouds with normals (thesis §2.6.2,
 //! Appendix III). Dimensions live in `experiments/objects/` and `experiments/grippers/`.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -10,8 +9,8 @@ use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::{Ball, Compound, Cuboid, Cylinder, Shape, SharedShape};
 use serde::{Deserialize, Serialize};
 
-use crate::error::InputError;
-use crate::world::map_file::parse_toml;
+use crate::base::{InputError, Layout};
+use crate::base::parse_toml;
 
 /// One primitive of an object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -158,8 +157,8 @@ impl Gripper {
 
 impl GraspObject {
     /// Loads `experiments/objects/<name>.toml` and its gripper (paths relative to `root`).
-    pub fn load(root: &Path, name: &str) -> Result<Self, InputError> {
-        let path = root.join("experiments/objects").join(format!("{name}.toml"));
+    pub fn load(layout: &Layout, name: &str) -> Result<Self, InputError> {
+        let path = layout.object(name);
         if !path.exists() {
             return Err(InputError::new(&path, "object", format!("unknown object `{name}` (known: apple, mug, pan)")));
         }
@@ -171,7 +170,7 @@ impl GraspObject {
         if !(file.friction > 0.0) {
             return Err(InputError::new(&path, "friction", "must be positive"));
         }
-        let gpath = root.join("experiments/grippers").join(format!("{}.toml", file.gripper));
+        let gpath = layout.gripper(&file.gripper);
         let gtext = std::fs::read_to_string(&gpath).map_err(|e| InputError::new(&path, "gripper", format!("{}: {e}", gpath.display())))?;
         let gripper: Gripper = parse_toml(&gpath, &gtext)?;
         let shape = Compound::new(shapes(&file.parts));

@@ -15,7 +15,7 @@ use super::rrt_connect::{iterate, Scratch};
 use super::tree::Tree;
 use super::{verified, NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
-use crate::world::JointBounds;
+use crate::base::JointBounds;
 
 /// Draws goal configurations: one goal pose per call, mapped to every IK solution.
 pub trait GoalSampler {

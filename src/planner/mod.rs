@@ -1,11 +1,16 @@
-//! Sampling-based planners in configuration space (thesis §2.4.3, Figs 12–13).
+//! Sampling-based planners in configuration space (thesis §2.4.3, Figs 12–13; IKBiRRT and
+//! GR-RRT, §2.6.3 and §3.2).
 //!
-//! A planner gets a [`Problem`], its settings, a [`CountingChecker`] (every configuration
-//! check is one CD call) and the trial's own RNG, and returns a [`PlanOutcome`]: failures
-//! such as the iteration limit are statuses in the outcome, never errors.
+//! [`plan`] is the one entry: a [`Query`] (a goal configuration for goal-biased RRT and
+//! RRT-Connect, or a [`GoalSampler`] for the goal-region engine), the settings, a
+//! [`CountingChecker`] (every configuration check is one CD call) and the trial's own RNG
+//! give a [`Planned`] run. It picks the nearest-neighbour structure for the dimension, so
+//! callers never see it. Failures such as the iteration limit are statuses in the outcome,
+//! never errors.
 
 pub mod goal_regions;
 pub mod nn;
+pub mod pose_goals;
 pub mod rrt;
 pub mod rrt_connect;
 pub mod tree;
@@ -16,60 +21,12 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
-use crate::world::JointBounds;
+pub use crate::base::path::Path;
+use crate::base::JointBounds;
+pub use goal_regions::{GoalSampler, GoalStats};
 pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
+pub use pose_goals::{PoseGoalSampler, ReachAlgorithm};
 use tree::Tree;
-
-/// A path in configuration space: vertices of `dim` joints in one buffer, degrees.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Path {
-    dim: usize,
-    data: Vec<f64>,
-}
-
-impl Path {
-    /// A path from a flat buffer of `dim`-joint vertices.
-    pub fn from_flat(dim: usize, data: Vec<f64>) -> Self {
-        assert!(dim > 0 && data.len() % dim == 0, "flat buffer must hold whole vertices");
-        Self { dim, data }
-    }
-
-    /// A path from vertex slices.
-    pub fn from_vertices(vertices: &[&[f64]]) -> Self {
-        let dim = vertices.first().map_or(1, |v| v.len());
-        Self::from_flat(dim, vertices.iter().flat_map(|v| v.iter().copied()).collect())
-    }
-
-    /// Joints per vertex.
-    pub fn dim(&self) -> usize {
-        self.dim
-    }
-
-    /// Number of vertices.
-    pub fn len(&self) -> usize {
-        self.data.len() / self.dim
-    }
-
-    /// Whether the path has no vertices.
-    pub fn is_empty(&self) -> bool {
-        self.data.is_empty()
-    }
-
-    /// Vertex `i`.
-    pub fn vertex(&self, i: usize) -> &[f64] {
-        &self.data[i * self.dim..(i + 1) * self.dim]
-    }
-
-    /// All vertices as slices.
-    pub fn vertices(&self) -> Vec<&[f64]> {
-        self.data.chunks_exact(self.dim).collect()
-    }
-
-    /// The flat buffer.
-    pub fn as_flat(&self) -> &[f64] {
-        &self.data
-    }
-}
 
 /// A single-query problem: start, goal and the joint limits to sample within.
 #[derive(Debug, Clone)]
@@ -324,4 +281,68 @@ pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     stats.cd_calls = checker.calls() - calls0;
     stats.planning_time_s = stop.elapsed_s();
     PlanOutcome { status, path, stats }
+}
+
+/// A planning query.
+pub enum Query<'a> {
+    /// From `problem.start` to `problem.goal` with goal-biased RRT or RRT-Connect.
+    Config {
+        /// The planner.
+        algorithm: Algorithm,
+        /// Start, goal and bounds.
+        problem: &'a Problem,
+    },
+    /// From `start` to any configuration `sampler` draws while planning: the goal-region
+    /// engine of IKBiRRT and GR-RRT (they differ only in the sampler).
+    Sampled {
+        /// Start configuration, degrees.
+        start: &'a [f64],
+        /// Sampling bounds, degrees.
+        bounds: &'a JointBounds,
+        /// Goal configurations.
+        sampler: &'a mut dyn GoalSampler,
+    },
+}
+
+/// One planning run: the outcome and the goal-tree root counters (zero for a goal
+/// configuration).
+#[derive(Debug, Clone)]
+pub struct Planned {
+    /// Status, raw path and counters.
+    pub outcome: PlanOutcome,
+    /// Goal poses drawn, their IK solutions and the roots they gave.
+    pub goals: GoalStats,
+}
+
+/// Plans `query`, timing the run and verifying the path before calling it solved, with the
+/// kiddo KD-tree of the query's dimension.
+pub fn plan<V: ValidityChecker + ?Sized, R: Rng>(query: Query<'_>, settings: &PlannerSettings, checker: &CountingChecker<V>, rng: &mut R) -> Planned {
+    struct Run<'a, 'q, 'c, V: ValidityChecker + ?Sized, R: Rng> {
+        query: Query<'q>,
+        settings: &'a PlannerSettings,
+        checker: &'a CountingChecker<'c, V>,
+        rng: &'a mut R,
+    }
+    impl<V: ValidityChecker + ?Sized, R: Rng> WithNn for Run<'_, '_, '_, V, R> {
+        type Output = Planned;
+        fn run<N: NearestNeighbors>(self) -> Planned {
+            match self.query {
+                Query::Config { algorithm, problem } => Planned { outcome: solve::<N, V, R>(algorithm, problem, self.settings, self.checker, self.rng), goals: GoalStats::default() },
+                Query::Sampled { start, bounds, sampler } => {
+                    let o = goal_regions::solve::<N, V, R>(start, bounds, self.settings, sampler, self.checker, self.rng);
+                    Planned { outcome: o.plan, goals: o.goals }
+                }
+            }
+        }
+    }
+    let dim = match &query {
+        Query::Config { problem, .. } => problem.start.len(),
+        Query::Sampled { start, .. } => start.len(),
+    };
+    with_nn_for_dim(dim, Run { query, settings, checker, rng })
+}
+
+/// [`plan`] for a goal configuration, returning just the outcome.
+pub fn plan_to<V: ValidityChecker + ?Sized, R: Rng>(algorithm: Algorithm, problem: &Problem, settings: &PlannerSettings, checker: &CountingChecker<V>, rng: &mut R) -> PlanOutcome {
+    plan(Query::Config { algorithm, problem }, settings, checker, rng).outcome
 }

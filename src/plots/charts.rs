@@ -50,8 +50,8 @@ pub struct CategoricalChart {
     pub from_zero: bool,
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing failed: {e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> crate::base::Error {
+    crate::base::Error::Plot(format!("{e:?}"))
 }
 
 /// The frame both categorical charts share: caption, categories at x = 0, 1, … with their
@@ -63,7 +63,7 @@ fn category_axes<'a, DB: DrawingBackend + 'a>(
     x_label: &str,
     y_label: &str,
     y: std::ops::Range<f64>,
-) -> anyhow::Result<ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>>
+) -> crate::base::Result<ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>>
 where
     DB::ErrorType: 'static,
 {
@@ -92,7 +92,7 @@ where
     Ok(chart)
 }
 
-fn draw_categorical<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CategoricalChart) -> anyhow::Result<()>
+fn draw_categorical<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CategoricalChart) -> crate::base::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -140,7 +140,7 @@ where
 }
 
 /// Writes `<stem>.png` and `<stem>.svg`.
-pub fn write_categorical(stem: &Path, c: &CategoricalChart) -> anyhow::Result<()> {
+pub fn write_categorical(stem: &Path, c: &CategoricalChart) -> crate::base::Result<()> {
     ensure_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -166,7 +166,7 @@ pub struct CSpaceChart {
     pub endpoints: ([f64; 3], [f64; 3]),
 }
 
-fn draw_cspace<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CSpaceChart) -> anyhow::Result<()>
+fn draw_cspace<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &CSpaceChart) -> crate::base::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -202,7 +202,7 @@ where
 }
 
 /// Writes `<stem>.png` and `<stem>.svg`.
-pub fn write_cspace(stem: &Path, c: &CSpaceChart) -> anyhow::Result<()> {
+pub fn write_cspace(stem: &Path, c: &CSpaceChart) -> crate::base::Result<()> {
     ensure_font();
     draw_cspace(&BitMapBackend::new(&stem.with_extension("png"), (1000, 900)).into_drawing_area(), c)?;
     draw_cspace(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), c)?;
@@ -260,7 +260,7 @@ pub struct BoxChart {
     pub series: Vec<(String, Vec<Option<BoxStats>>)>,
 }
 
-fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &BoxChart) -> anyhow::Result<()>
+fn draw_boxes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &BoxChart) -> crate::base::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -300,7 +300,7 @@ where
 }
 
 /// Writes `<stem>.png` and `<stem>.svg`.
-pub fn write_boxes(stem: &Path, c: &BoxChart) -> anyhow::Result<()> {
+pub fn write_boxes(stem: &Path, c: &BoxChart) -> crate::base::Result<()> {
     ensure_font();
     draw_boxes(&BitMapBackend::new(&stem.with_extension("png"), (1300, 720)).into_drawing_area(), c)?;
     draw_boxes(&SVGBackend::new(&stem.with_extension("svg"), (1300, 720)).into_drawing_area(), c)?;

@@ -9,11 +9,11 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::charts::{ensure_font, PALETTE};
-use crate::grasp::learn::{GraspModel, MapRow};
+use crate::grasp::model::{GraspModel, MapRow};
 use crate::grasp::mvbb::Obb;
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing failed: {e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> crate::base::Error {
+    crate::base::Error::Plot(format!("{e:?}"))
 }
 
 /// The 12 edges of a box.
@@ -47,7 +47,7 @@ struct Scene3<'a> {
     boxes: Vec<(Obb, RGBColor)>,
 }
 
-fn draw3<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene3) -> anyhow::Result<()>
+fn draw3<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene3) -> crate::base::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -98,7 +98,7 @@ where
     Ok(())
 }
 
-fn write3(stem: &Path, s: &Scene3) -> anyhow::Result<()> {
+fn write3(stem: &Path, s: &Scene3) -> crate::base::Result<()> {
     draw3(&BitMapBackend::new(&stem.with_extension("png"), (1000, 900)).into_drawing_area(), s)?;
     draw3(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), s)?;
     Ok(())
@@ -122,7 +122,7 @@ fn ellipse(mean: (f64, f64), cov: Matrix2<f64>) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn draw_ellipses<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, model: &GraspModel, ok: &[&MapRow], unit: &str) -> anyhow::Result<()>
+fn draw_ellipses<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, model: &GraspModel, ok: &[&MapRow], unit: &str) -> crate::base::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -172,9 +172,9 @@ pub fn up_to_date(dir: &Path, object: &str, source: &Path) -> bool {
 
 /// Writes `<object>_map`, `<object>_regions`, `<object>_gmm` and `<object>_wgr` (PNG + SVG)
 /// into `dir`.
-pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: &[MapRow], cloud: &[Vector3<f64>]) -> anyhow::Result<()> {
+pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: &[MapRow], cloud: &[Vector3<f64>]) -> crate::base::Result<()> {
     ensure_font();
-    std::fs::create_dir_all(dir)?;
+    std::fs::create_dir_all(dir).map_err(|e| crate::base::Error::io(dir, e))?;
     let grey = RGBColor(170, 170, 170);
     let cloud_pts: Vec<(Vector3<f64>, RGBColor)> = cloud.iter().step_by((cloud.len() / 3000).max(1)).map(|p| (*p, grey)).collect();
     // Map: per TCP position, the best grade over orientations.

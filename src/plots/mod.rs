@@ -2,7 +2,6 @@
 //! confidence intervals, C-space paths).
 
 pub mod charts;
-pub mod figures;
 pub mod grasp_figures;
 pub mod map_render;
 pub mod scene_render;

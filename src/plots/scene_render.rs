@@ -30,8 +30,8 @@ pub struct SceneView<'a> {
     pub series_names: Vec<String>,
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing failed: {e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> crate::base::Error {
+    crate::base::Error::Plot(format!("{e:?}"))
 }
 
 /// The oblique view of both renders: yaw 35° about z, then pitch 25° towards the viewer.
@@ -43,7 +43,7 @@ fn oblique(p: &Vector3<f64>) -> (f64, f64) {
 }
 
 /// Writes the four-view PNG.
-pub fn render_scene(v: &SceneView, out: &Path) -> anyhow::Result<()> {
+pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
     ensure_font();
     let root = BitMapBackend::new(out, (1600, 1400)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
@@ -116,7 +116,7 @@ pub struct Solution {
 
 /// Thesis Fig. 29: per solution, the path in two 3-joint C-space views (q1–q3, q4–q6) and in
 /// the workspace (oblique view of the obstacles with the TCP trace and the final arm).
-pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], target: &[[f64; 3]], out: &Path) -> anyhow::Result<()> {
+pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], target: &[[f64; 3]], out: &Path) -> crate::base::Result<()> {
     ensure_font();
     let root = BitMapBackend::new(out, (1800, 650 * sols.len().max(1) as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;

@@ -11,8 +11,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::error::InputError;
-use crate::world::map_file::parse_toml;
+use crate::base::{InputError, Layout};
+use crate::world::scene::SceneFile;
+use crate::base::parse_toml;
 
 /// One DH row.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -110,13 +111,23 @@ impl SerialChain {
         Ok(Self { base: pose(file.base_xyz, [0.0; 3]), tool: pose(file.tool_xyz, rpy), file })
     }
 
-    /// Loads a robot by name from `experiments/robots/<name>.toml` (relative to `root`).
-    pub fn by_name(root: &Path, name: &str) -> Result<Self, InputError> {
-        let p = root.join("experiments/robots").join(format!("{name}.toml"));
+    /// Loads a robot by name from `experiments/robots/<name>.toml`.
+    pub fn by_name(layout: &Layout, name: &str) -> Result<Self, InputError> {
+        let p = layout.robot(name);
         if !p.exists() {
             return Err(InputError::new(&p, "robot", format!("unknown robot `{name}` (no such file)")));
         }
         Self::load(&p)
+    }
+
+    /// A scene's arm: its robot file with the base moved to the scene's `robot_base`.
+    pub fn for_scene(layout: &Layout, scene: &SceneFile, path: &Path) -> Result<Self, InputError> {
+        let mut chain = Self::by_name(layout, &scene.robot).map_err(|e| InputError::new(path, "robot", e.message))?;
+        chain.base = pose(scene.robot_base, [0.0; 3]);
+        if scene.q_init_deg.len() != chain.dof() {
+            return Err(InputError::new(path, "q_init_deg", format!("has {} values for a {}-joint arm", scene.q_init_deg.len(), chain.dof())));
+        }
+        Ok(chain)
     }
 
     /// Joints.
@@ -195,7 +206,7 @@ impl SerialChain {
         let tcp = |q: &[f64]| self.tcp(&q.iter().map(|v| v.to_radians()).collect::<Vec<_>>()).translation.vector;
         let mut out = Vec::new();
         for w in path.windows(2) {
-            let n = (crate::collision::euclidean(&w[0], &w[1]) / step_deg).ceil().max(1.0) as usize;
+            let n = (crate::base::euclidean(&w[0], &w[1]) / step_deg).ceil().max(1.0) as usize;
             for k in 0..n {
                 let s = k as f64 / n as f64;
                 out.push(tcp(&w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * s).collect::<Vec<_>>()));

@@ -1,19 +1,42 @@
-//! Experiment files: the study's design as data (TOML), parsed in two stages — syntax
-//! (`ExperimentFile`) then resolution and validation against the maps and arm
-//! (`Experiment`), with errors that name the file and field to change.
+//! Experiment files: a study's design as data (TOML). One format for every study kind: the
+//! `[world]` table's `kind` (a [`WorldKind`]) says which [`Study`](super::Study) reads the
+//! rest of it. Parsing is in stages: the kind, then the whole file with the kind's `[world]`
+//! type ([`ExperimentFile`]), then the checks every kind shares ([`Experiment::parse`]), then
+//! the kind's own resolution against its maps or scenes. Every error names the file and the
+//! field to change.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::collision::PlanarArmChecker;
-use crate::error::InputError;
-use crate::planner::{Algorithm, PlannerSettings};
+use crate::base::fs::read_input;
+use crate::base::seed::trial_seed;
+use crate::base::{parse_toml, InputError, Layout};
+use crate::planner::PlannerSettings;
 use crate::smoothing::{Smoother, SmoothingSettings};
-use crate::world::map_file::{parse_toml, LoadedMap};
-use crate::world::{MapFile, PlanarArm};
+
+/// The study kinds an experiment file can name in `world.kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WorldKind {
+    /// The planar arm among bitmap maps (thesis Appendix I, the smoothing study).
+    PlanarArm,
+    /// A 6-DOF arm reaching to grasp an object in a point-cloud scene (thesis ch. 4,
+    /// Appendix II).
+    ReachToGrasp,
+}
+
+impl WorldKind {
+    /// The name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PlanarArm => "planar-arm",
+            Self::ReachToGrasp => "reach-to-grasp",
+        }
+    }
+}
 
 /// `[study]`: name, description and master seed.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -28,18 +51,6 @@ pub struct StudySection {
     pub master_seed: u64,
 }
 
-/// `[world]`: the planar-arm world (the only kind so far).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WorldSection {
-    /// World kind: `planar-arm`.
-    pub kind: String,
-    /// Folder of map files, relative to the experiment file.
-    pub maps_dir: String,
-    /// The arm.
-    pub arm: PlanarArm,
-}
-
 /// `[smoothing]`: methods applied to every raw path (paired design) and their settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -51,6 +62,17 @@ pub struct SmoothingSection {
     pub settings: SmoothingSettings,
 }
 
+/// `[grasp]` (reach-to-grasp studies): how goals relate to grasps.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GraspSection {
+    /// The final approach of thesis ch. 5: plan to the grasp backed off by twice the finger
+    /// length along the approach axis; the grasp is then reached by a straight motion.
+    pub final_approach: bool,
+    /// Plan against the target's own points too (the thesis planned against obstacles only).
+    pub target_as_obstacle: bool,
+}
+
 /// `[[blocks]]`: one full-factorial design block.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,64 +81,97 @@ pub struct BlockSection {
     pub name: String,
     /// Repetitions of every factor combination.
     pub repetitions: u32,
-    /// Factors and their levels: `algorithm` (planner names) and `map` (map numbers).
+    /// Factors and their levels; which factors a kind takes is its [`Factor`] list.
     pub factors: BTreeMap<String, toml::Value>,
 }
 
-/// The parsed experiment file.
+/// A parsed experiment file; `W` is the kind's `[world]` table.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ExperimentFile {
+pub struct ExperimentFile<W> {
     /// Study identity.
     pub study: StudySection,
     /// The world.
-    pub world: WorldSection,
+    pub world: W,
     /// Planner settings (defaults apply to missing keys).
     #[serde(default)]
     pub planner: PlannerSettings,
     /// Smoothing.
     pub smoothing: SmoothingSection,
+    /// Goals and grasps (reach-to-grasp studies only).
+    #[serde(default)]
+    pub grasp: Option<GraspSection>,
     /// Design blocks.
     pub blocks: Vec<BlockSection>,
 }
 
-/// One resolved design block.
-#[derive(Debug, Clone)]
-pub struct Block {
-    /// Block name.
-    pub name: String,
-    /// Repetitions.
-    pub repetitions: u32,
-    /// Planners.
-    pub algorithms: Vec<Algorithm>,
-    /// Map numbers.
-    pub maps: Vec<i64>,
+/// What values a factor takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FactorValues {
+    /// Names (strings): planners, scenes, targets.
+    Names,
+    /// Numbers (integers): map numbers.
+    Numbers,
 }
 
-/// A resolved, validated experiment: settings, loaded maps and checkers.
+/// One factor a study kind crosses, in the order its trials nest.
+#[derive(Debug, Clone, Copy)]
+pub struct Factor {
+    /// The key under `factors`.
+    pub name: &'static str,
+    /// Its values.
+    pub values: FactorValues,
+}
+
+/// One cell of the design: a block's combination of factor levels and a repetition, with
+/// the stable key and the seed derived from it.
 #[derive(Debug, Clone)]
-pub struct Experiment {
+pub struct DesignPoint {
+    /// Position in design order, from 0.
+    pub index: u64,
+    /// Index of the block in the file.
+    pub block: usize,
+    /// Each factor's level, in the kind's factor order: the value as written in the key and
+    /// its position in the block's list.
+    pub levels: Vec<(String, usize)>,
+    /// Repetition, from 1.
+    pub repetition: u32,
+    /// Stable key, e.g. `block=main;algorithm=rrt-connect;map=3;rep=1`.
+    pub key: String,
+    /// Seed derived from the master seed and the key.
+    pub seed: u64,
+}
+
+/// One trial of a study: the design point's identity and the kind's resolved levels.
+#[derive(Debug, Clone)]
+pub struct Trial<L> {
+    /// Position in design order.
+    pub index: u64,
+    /// Block name.
+    pub block: String,
+    /// Repetition, from 1.
+    pub repetition: u32,
+    /// Stable key.
+    pub key: String,
+    /// Seed derived from the master seed and the key.
+    pub seed: u64,
+    /// The kind's factor levels (planner, map or scene and target, …).
+    pub levels: L,
+}
+
+/// An experiment after the checks every kind shares.
+#[derive(Debug, Clone)]
+pub struct Experiment<W> {
     /// The experiment file's path.
     pub path: PathBuf,
     /// The experiment file's text (stored in result metadata).
     pub source: String,
     /// The parsed file.
-    pub file: ExperimentFile,
+    pub file: ExperimentFile<W>,
     /// Smoothers, in file order.
     pub smoothers: Vec<Smoother>,
-    /// Blocks.
-    pub blocks: Vec<Block>,
-    /// Loaded maps by number.
-    pub maps: BTreeMap<i64, Arc<LoadedMap>>,
-    /// A collision checker per map.
-    pub checkers: BTreeMap<i64, Arc<PlanarArmChecker>>,
-}
-
-impl ExperimentFile {
-    /// Parses TOML text (syntax and types only).
-    pub fn parse(path: &Path, text: &str) -> Result<Self, InputError> {
-        parse_toml(path, text)
-    }
+    /// The tree the file belongs to (objects, robots, caches).
+    pub layout: Layout,
 }
 
 fn check(cond: bool, path: &Path, field: &str, msg: impl FnOnce() -> String) -> Result<(), InputError> {
@@ -127,7 +182,22 @@ fn check(cond: bool, path: &Path, field: &str, msg: impl FnOnce() -> String) -> 
     }
 }
 
-/// Validates planner settings: every step, limit and probability in range.
+/// Reads an experiment file and its `world.kind`.
+pub fn read_kind(path: &Path) -> Result<(String, WorldKind), InputError> {
+    #[derive(Deserialize)]
+    struct Head {
+        world: KindOnly,
+    }
+    #[derive(Deserialize)]
+    struct KindOnly {
+        kind: WorldKind,
+    }
+    let source = read_input(path, "experiment file")?;
+    let head: Head = parse_toml(path, &source)?;
+    Ok((source, head.world.kind))
+}
+
+/// Validates planner settings: every step, limit and probability finite and in range.
 pub fn validate_planner(path: &Path, p: &PlannerSettings) -> Result<(), InputError> {
     let pos = |v: f64| v.is_finite() && v > 0.0;
     check(pos(p.epsilon_deg), path, "planner.epsilon_deg", || format!("must be a positive number of degrees, got {}", p.epsilon_deg))?;
@@ -140,65 +210,26 @@ pub fn validate_planner(path: &Path, p: &PlannerSettings) -> Result<(), InputErr
     check(pos(p.time_limit_s), path, "planner.time_limit_s", || format!("must be a positive number of seconds, got {}", p.time_limit_s))
 }
 
-/// Validates an arm: matching lengths, positive links, ordered ranges.
-pub fn validate_arm(path: &Path, arm: &PlanarArm) -> Result<(), InputError> {
-    check(!arm.link_lengths.is_empty(), path, "world.arm.link_lengths", || "needs at least one link".into())?;
-    check(arm.link_lengths.len() == arm.joint_ranges_deg.len(), path, "world.arm.joint_ranges_deg", || {
-        format!("has {} ranges for {} links", arm.joint_ranges_deg.len(), arm.link_lengths.len())
-    })?;
-    for (i, l) in arm.link_lengths.iter().enumerate() {
-        check(l.is_finite() && *l > 0.0, path, &format!("world.arm.link_lengths[{i}]"), || format!("must be positive, got {l}"))?;
-    }
-    for (i, r) in arm.joint_ranges_deg.iter().enumerate() {
-        check(r[0].is_finite() && r[1].is_finite() && r[0] < r[1], path, &format!("world.arm.joint_ranges_deg[{i}]"), || {
-            format!("must be [lo, hi] with lo < hi, got [{}, {}]", r[0], r[1])
-        })?;
-    }
-    Ok(())
-}
-
-/// Checks a map's start and goal against the arm: dimension, joint ranges, collisions.
-pub fn validate_endpoints(map: &LoadedMap, checker: &PlanarArmChecker) -> Result<(), InputError> {
-    let dof = checker.arm().dof();
-    for (field, q) in [("q_init_deg", &map.spec.q_init_deg), ("q_goal_deg", &map.spec.q_goal_deg)] {
-        check(q.len() == dof, &map.path, field, || format!("has {} joint values, the arm has {dof} joints", q.len()))?;
-        if let Some(why) = checker.violation(q) {
-            let what = if field == "q_init_deg" { "start" } else { "goal" };
-            return Err(InputError::new(&map.path, field, format!("{what} configuration {q:?} is invalid: {why}")));
-        }
-    }
-    Ok(())
-}
-
-fn factor_strings(path: &Path, field: &str, v: &toml::Value) -> Result<Vec<String>, InputError> {
+fn factor_levels(path: &Path, field: &str, f: Factor, v: &toml::Value) -> Result<Vec<String>, InputError> {
     let arr = v.as_array().ok_or_else(|| InputError::new(path, field, "must be a list"))?;
-    arr.iter().map(|x| x.as_str().map(str::to_string).ok_or_else(|| InputError::new(path, field, format!("expected names (strings), got {x}")))).collect()
+    arr.iter()
+        .map(|x| match f.values {
+            FactorValues::Names => x.as_str().map(str::to_string).ok_or_else(|| InputError::new(path, field, format!("expected names (strings), got {x}"))),
+            FactorValues::Numbers => x.as_integer().map(|i| i.to_string()).ok_or_else(|| InputError::new(path, field, format!("expected {} numbers (integers), got {x}", f.name))),
+        })
+        .collect()
 }
 
-fn factor_ints(path: &Path, field: &str, v: &toml::Value) -> Result<Vec<i64>, InputError> {
-    let arr = v.as_array().ok_or_else(|| InputError::new(path, field, "must be a list"))?;
-    arr.iter().map(|x| x.as_integer().ok_or_else(|| InputError::new(path, field, format!("expected map numbers (integers), got {x}")))).collect()
-}
-
-impl Experiment {
-    /// Reads, parses and resolves an experiment file, loading every map it names.
-    pub fn load(path: &Path) -> Result<Self, InputError> {
-        let source = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read experiment file: {e}")))?;
-        let file = ExperimentFile::parse(path, &source)?;
-        Self::resolve(path, source, file)
-    }
-
-    /// Stage two: validates values and loads the maps.
-    pub fn resolve(path: &Path, source: String, file: ExperimentFile) -> Result<Self, InputError> {
+impl<W: DeserializeOwned> Experiment<W> {
+    /// Parses `source` (the text of `path`) with the kind's `[world]` type `W` and applies
+    /// the checks every kind shares: study name, planner settings, smoothing, blocks and
+    /// their factors (`factors` lists the kind's, in nesting order).
+    pub fn parse(path: &Path, source: String, factors: &[Factor]) -> Result<Self, InputError> {
+        let file: ExperimentFile<W> = parse_toml(path, &source)?;
         check(!file.study.name.trim().is_empty(), path, "study.name", || "must not be empty".into())?;
-        check(
-            file.study.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'),
-            path,
-            "study.name",
-            || format!("`{}` must use only letters, digits, '-' and '_' (it names the results folder)", file.study.name),
-        )?;
-        check(file.world.kind == "planar-arm", path, "world.kind", || format!("unknown world kind `{}` (known: planar-arm)", file.world.kind))?;
-        validate_arm(path, &file.world.arm)?;
+        check(file.study.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'), path, "study.name", || {
+            format!("`{}` must use only letters, digits, '-' and '_' (it names the results folder)", file.study.name)
+        })?;
         validate_planner(path, &file.planner)?;
         check(file.smoothing.settings.triple_k >= 3, path, "smoothing.triple_k", || "must be at least 3".into())?;
         check(!file.smoothing.methods.is_empty(), path, "smoothing.methods", || "needs at least one method".into())?;
@@ -206,53 +237,78 @@ impl Experiment {
             .smoothing
             .methods
             .iter()
-            .map(|m| {
-                Smoother::from_name(m).ok_or_else(|| InputError::new(path, "smoothing.methods", format!("unknown smoother `{m}` (known: classical, triple)")))
-            })
+            .map(|m| Smoother::from_name(m).ok_or_else(|| InputError::new(path, "smoothing.methods", format!("unknown smoother `{m}` (known: classical, triple)"))))
             .collect::<Result<Vec<_>, _>>()?;
         check(!file.blocks.is_empty(), path, "blocks", || "needs at least one [[blocks]] table".into())?;
-        let mut blocks = Vec::new();
+        let known: Vec<&str> = factors.iter().map(|f| f.name).collect();
         for (b, sec) in file.blocks.iter().enumerate() {
             let f = |k: &str| format!("blocks[{b}].{k}");
             check(sec.repetitions > 0, path, &f("repetitions"), || "must be at least 1".into())?;
             for k in sec.factors.keys() {
-                check(k == "algorithm" || k == "map", path, &f(&format!("factors.{k}")), || format!("unknown factor `{k}` (known: algorithm, map)"))?;
+                check(known.contains(&k.as_str()), path, &f(&format!("factors.{k}")), || format!("unknown factor `{k}` (known: {})", known.join(", ")))?;
             }
-            let alg_v = sec.factors.get("algorithm").ok_or_else(|| InputError::new(path, f("factors.algorithm"), "is required"))?;
-            let algorithms = factor_strings(path, &f("factors.algorithm"), alg_v)?
-                .iter()
-                .map(|a| {
-                    Algorithm::from_name(a).ok_or_else(|| {
-                        InputError::new(path, f("factors.algorithm"), format!("unknown algorithm `{a}` (known: goal-biased-rrt, rrt-connect)"))
-                    })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            let map_v = sec.factors.get("map").ok_or_else(|| InputError::new(path, f("factors.map"), "is required"))?;
-            let maps = factor_ints(path, &f("factors.map"), map_v)?;
-            check(!algorithms.is_empty() && !maps.is_empty(), path, &f("factors"), || "every factor needs at least one level".into())?;
-            blocks.push(Block { name: sec.name.clone(), repetitions: sec.repetitions, algorithms, maps });
+            for fac in factors {
+                let field = f(&format!("factors.{}", fac.name));
+                let v = sec.factors.get(fac.name).ok_or_else(|| InputError::new(path, &field, "is required"))?;
+                let levels = factor_levels(path, &field, *fac, v)?;
+                check(!levels.is_empty(), path, &f("factors"), || "every factor needs at least one level".into())?;
+            }
         }
-        let maps_dir = path.parent().unwrap_or(Path::new(".")).join(&file.world.maps_dir);
-        let (mut maps, mut checkers) = (BTreeMap::new(), BTreeMap::new());
-        for id in blocks.iter().flat_map(|b| b.maps.iter().copied()) {
-            if maps.contains_key(&id) {
+        Ok(Self { path: path.to_path_buf(), source, layout: Layout::of_experiment(path), file, smoothers })
+    }
+
+    /// The full-factorial expansion: for each block in file order, every combination of the
+    /// factors' levels (the first factor outermost) × repetition, with keys
+    /// `block=<name>;<factor>=<level>;…;rep=<n>` and seeds derived from them. `repetitions`
+    /// overrides every block's count.
+    pub fn design(&self, factors: &[Factor], repetitions: Option<u32>) -> Vec<DesignPoint> {
+        let mut out = Vec::new();
+        for (b, sec) in self.file.blocks.iter().enumerate() {
+            // Checked by `parse`: every factor is present and a non-empty list.
+            let lists: Vec<Vec<String>> = factors.iter().map(|f| sec.factors.get(f.name).and_then(|v| factor_levels(&self.path, "", *f, v).ok()).unwrap_or_default()).collect();
+            let mut combo = vec![0usize; lists.len()];
+            if lists.iter().any(Vec::is_empty) {
                 continue;
             }
-            let mp = map_path(&maps_dir, id);
-            if !mp.exists() {
-                return Err(InputError::new(&mp, "file", format!("map {id} named in {} does not exist", path.display())));
+            loop {
+                for rep in 1..=repetitions.unwrap_or(sec.repetitions) {
+                    let mut key = format!("block={};", sec.name);
+                    for (f, (list, &i)) in factors.iter().zip(lists.iter().zip(&combo)) {
+                        key += &format!("{}={};", f.name, list[i]);
+                    }
+                    key += &format!("rep={rep}");
+                    let seed = trial_seed(self.file.study.master_seed, &key);
+                    let levels = lists.iter().zip(&combo).map(|(l, &i)| (l[i].clone(), i)).collect();
+                    out.push(DesignPoint { index: out.len() as u64, block: b, levels, repetition: rep, key, seed });
+                }
+                // Odometer over the factors, the last one fastest.
+                let mut k = combo.len();
+                loop {
+                    if k == 0 {
+                        break;
+                    }
+                    k -= 1;
+                    combo[k] += 1;
+                    if combo[k] < lists[k].len() {
+                        break;
+                    }
+                    combo[k] = 0;
+                }
+                if combo.iter().all(|&i| i == 0) {
+                    break;
+                }
             }
-            let loaded = MapFile::load(&mp)?;
-            let checker = PlanarArmChecker::new(file.world.arm.clone(), loaded.grid.clone());
-            validate_endpoints(&loaded, &checker)?;
-            maps.insert(id, Arc::new(loaded));
-            checkers.insert(id, Arc::new(checker));
         }
-        Ok(Self { path: path.to_path_buf(), source, file, smoothers, blocks, maps, checkers })
+        out
+    }
+
+    /// A design point as a trial carrying the kind's resolved `levels`.
+    pub fn trial<L>(&self, p: &DesignPoint, levels: L) -> Trial<L> {
+        Trial { index: p.index, block: self.file.blocks[p.block].name.clone(), repetition: p.repetition, key: p.key.clone(), seed: p.seed, levels }
     }
 }
 
-/// Path of map `id`'s TOML inside `dir` (`map_06.toml`).
-pub fn map_path(dir: &Path, id: i64) -> PathBuf {
-    dir.join(format!("map_{id:02}.toml"))
+/// A `[grasp]` table in a study whose kind has no grasps is an error, not ignored.
+pub fn check_no_grasp<W>(exp: &Experiment<W>) -> Result<(), InputError> {
+    check(exp.file.grasp.is_none(), &exp.path, "grasp", || "applies to reach-to-grasp studies only".into())
 }

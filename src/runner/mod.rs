@@ -1,116 +1,161 @@
-//! The generic sweep runner: expands an experiment's full-factorial blocks into trials,
-//! derives each trial's seed from (master seed, trial key), runs trials in parallel with
-//! rayon, and returns rows in design order — the same rows at any thread count.
+//! The study seam: one path from an experiment file to result rows for every study kind.
 //!
-//! A trial is one planning run; each smoother in the file is applied to the same raw path
-//! (a paired design), giving one row per (trial, smoother).
+//! A kind implements [`Study`]: it names its `[world]` table and factors, resolves design
+//! points into trials (loading its maps or scenes), and runs one trial. Everything else is
+//! shared: parsing and validation ([`experiment`]), the factorial expansion with per-trial
+//! seeds, the parallel [`sweep`] (rayon, progress, design order at any thread count), the
+//! smoothing of each raw path with every smoother and the row core ([`record_trial`]), the
+//! writer, the metadata and the summary. [`run_experiment`] dispatches on `world.kind`; the
+//! planar smoothing study ([`planar`]) and the reach-to-grasp studies ([`reach`]) are its
+//! two kinds.
 
 pub mod experiment;
+pub mod map_generation;
+pub mod planar;
 pub mod progress;
 pub mod reach;
-pub mod seed;
+pub mod scene;
 pub mod summary;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
 use rayon::prelude::*;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
-use crate::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
+use crate::base::{write_bytes_atomically, Error, InputError, Result};
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::metrics::PathMetrics;
-use crate::planner::{self, with_nn_for_dim, Algorithm, NearestNeighbors, PlanOutcome, PlannerSettings, Problem, WithNn};
-use crate::smoothing::{self, Smoother, SmoothingSettings};
-use crate::store::{self, Format, PathRow, RunRow};
-pub use experiment::Experiment;
+use crate::planner::{Path as CPath, PlanOutcome};
+use crate::smoothing;
+use crate::store::{self, Columns, CoreRow, Format, PathRow, Row};
+pub use experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 use progress::Progress;
 
-/// One planning run of the design.
-#[derive(Debug, Clone)]
-pub struct Trial {
-    /// Position in design order.
-    pub index: u64,
-    /// Block name.
-    pub block: String,
-    /// Planner.
-    pub algorithm: Algorithm,
-    /// Map number.
-    pub map: i64,
-    /// Repetition, from 1.
-    pub repetition: u32,
-    /// Stable key, e.g. `block=main;algorithm=rrt-connect;map=3;rep=1`.
-    pub key: String,
-    /// Seed derived from the master seed and the key.
-    pub seed: u64,
+/// A study kind: how its experiment files resolve into trials and how one trial runs.
+pub trait Study: Sized + Sync {
+    /// The kind's `[world]` table.
+    type World: DeserializeOwned + Serialize + Sync;
+    /// A trial's resolved factor levels.
+    type Levels: Sync;
+    /// The kind's own columns, after the shared core.
+    type Columns: Columns;
+    /// The `world.kind` this study reads.
+    const KIND: WorldKind;
+    /// The factors of its blocks, in nesting order (the first outermost).
+    const FACTORS: &'static [Factor];
+
+    /// Resolves a parsed experiment and its design points: loads maps or scenes (and grasp
+    /// models), checks everything the file names, and builds the trials in design order.
+    fn resolve(exp: Experiment<Self::World>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self>;
+    /// The experiment.
+    fn experiment(&self) -> &Experiment<Self::World>;
+    /// Every trial, in design order.
+    fn trials(&self) -> &[Trial<Self::Levels>];
+    /// Runs one trial: plan once, then [`record_trial`].
+    fn run_trial(&self, trial: &Trial<Self::Levels>) -> TrialOutput<Self::Columns>;
+    /// Joints of the study's arm (the path files' `q1..qn`).
+    fn dof(&self) -> usize;
+    /// Kind-specific settings recorded in the metadata beside the shared ones.
+    fn extra_settings(&self) -> serde_json::Map<String, serde_json::Value> {
+        serde_json::Map::new()
+    }
+    /// The plain-text summary of a sweep's rows.
+    fn summary(rows: &[Row<Self::Columns>]) -> String;
 }
 
-/// Expands every block into trials: block × algorithm × map × repetition, in file order.
-/// `repetitions` overrides every block's repetition count.
-pub fn expand(exp: &Experiment, repetitions: Option<u32>) -> Vec<Trial> {
-    let mut out = Vec::new();
-    for b in &exp.blocks {
-        for &algorithm in &b.algorithms {
-            for &map in &b.maps {
-                for rep in 1..=repetitions.unwrap_or(b.repetitions) {
-                    let key = format!("block={};algorithm={};map={map};rep={rep}", b.name, algorithm.name());
-                    let seed = seed::trial_seed(exp.file.study.master_seed, &key);
-                    out.push(Trial { index: out.len() as u64, block: b.name.clone(), algorithm, map, repetition: rep, key, seed });
-                }
-            }
+/// Options of a sweep.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Worker threads (None = rayon's default, one per core).
+    pub threads: Option<usize>,
+    /// Override of every block's repetitions.
+    pub repetitions: Option<u32>,
+    /// Suppress progress output.
+    pub quiet: bool,
+}
+
+impl RunOptions {
+    /// Checks the values (flags): at least one thread and one repetition.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if self.threads == Some(0) {
+            return Err(InputError::flag("--threads", "must be at least 1"));
         }
-    }
-    out
-}
-
-/// Plans with the KD-tree matching the dimension (kiddo needs it at compile time).
-pub fn plan<V: ValidityChecker + ?Sized>(
-    algorithm: Algorithm,
-    problem: &Problem,
-    settings: &PlannerSettings,
-    checker: &CountingChecker<V>,
-    rng: &mut Pcg64,
-) -> PlanOutcome {
-    struct Solve<'a, 'c, V: ValidityChecker + ?Sized> {
-        algorithm: Algorithm,
-        problem: &'a Problem,
-        settings: &'a PlannerSettings,
-        checker: &'a CountingChecker<'c, V>,
-        rng: &'a mut Pcg64,
-    }
-    impl<V: ValidityChecker + ?Sized> WithNn for Solve<'_, '_, V> {
-        type Output = PlanOutcome;
-        fn run<N: NearestNeighbors>(self) -> PlanOutcome {
-            planner::solve::<N, V, _>(self.algorithm, self.problem, self.settings, self.checker, self.rng)
+        if self.repetitions == Some(0) {
+            return Err(InputError::flag("--repetitions", "must be at least 1"));
         }
+        Ok(())
     }
-    with_nn_for_dim(problem.start.len(), Solve { algorithm, problem, settings, checker, rng })
 }
 
-/// Everything one trial produced: a row per smoother and the paths.
+/// What one trial produced: a row per smoother and the paths.
 #[derive(Debug, Clone)]
-pub struct TrialResult {
+pub struct TrialOutput<K> {
     /// One row per smoother, in file order.
-    pub rows: Vec<RunRow>,
+    pub rows: Vec<Row<K>>,
     /// Raw and smoothed path vertices.
     pub paths: Vec<PathRow>,
 }
 
-/// Runs one trial: plan once, then smooth the raw path with each smoother.
-pub fn run_trial(exp: &Experiment, trial: &Trial) -> TrialResult {
-    let map = &exp.maps[&trial.map];
-    let checker: &PlanarArmChecker = &exp.checkers[&trial.map];
-    let problem = Problem { start: map.spec.q_init_deg.clone(), goal: map.spec.q_goal_deg.clone(), bounds: exp.file.world.arm.bounds() };
-    let mut rng = Pcg64::seed_from_u64(trial.seed);
-    let counting = CountingChecker::new(checker);
-    let outcome = plan(trial.algorithm, &problem, &exp.file.planner, &counting, &mut rng);
-    let level = map.spec.level;
+/// Rows and paths of a whole sweep, in design order.
+#[derive(Debug, Clone)]
+pub struct Sweep<K> {
+    /// Every row.
+    pub rows: Vec<Row<K>>,
+    /// Every path vertex.
+    pub paths: Vec<PathRow>,
+    /// Wall time of the sweep, seconds.
+    pub wall_time_s: f64,
+}
+
+/// Parses and resolves the experiment file at `path` as study kind `S`.
+pub fn load<S: Study>(path: &Path, opts: &RunOptions) -> Result<S> {
+    let (source, kind) = experiment::read_kind(path)?;
+    if kind != S::KIND {
+        return Err(InputError::new(path, "world.kind", format!("expected `{}`, got `{}`", S::KIND.name(), kind.name())).into());
+    }
+    let exp = Experiment::<S::World>::parse(path, source, S::FACTORS)?;
+    let design = exp.design(S::FACTORS, opts.repetitions);
+    S::resolve(exp, design, opts)
+}
+
+/// How the trial's planning went and who it was: what [`record_trial`] needs besides the
+/// smoothers.
+pub struct TrialRecord<'a> {
+    /// The trial's identity columns.
+    pub identity: Identity,
+    /// The plan.
+    pub outcome: &'a PlanOutcome,
+}
+
+/// The identity columns a study kind fills in for a trial.
+#[derive(Debug, Clone)]
+pub struct Identity {
+    /// Planner name.
+    pub algorithm: String,
+    /// Environment name (`map-06`, `home-3`).
+    pub environment: String,
+    /// Environment number.
+    pub environment_id: i64,
+    /// Level number.
+    pub level: i64,
+    /// Level name.
+    pub level_name: String,
+}
+
+/// The shared tail of every trial: stores the raw path, smooths it with each of the
+/// experiment's smoothers (a fresh CD counter each), and returns one row per smoother with
+/// the core columns filled and the kind's columns `kind` beside them.
+pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(exp: &Experiment<W>, trial: &Trial<L>, rec: TrialRecord<'_>, checker: &V, kind: K) -> TrialOutput<K> {
+    let outcome = rec.outcome;
     let raw = outcome.path.as_ref().map(PathMetrics::of);
     let mut paths = Vec::new();
     if let Some(p) = &outcome.path {
         push_path(&mut paths, trial.index, "raw", p);
     }
     let s = &outcome.stats;
+    let id = &rec.identity;
     let rows = exp
         .smoothers
         .iter()
@@ -124,18 +169,18 @@ pub fn run_trial(exp: &Experiment, trial: &Trial) -> TrialResult {
                 push_path(&mut paths, trial.index, method.name(), &o.path);
             }
             let m = smoothed.as_ref().map(|o| PathMetrics::of(&o.path));
-            RunRow {
+            let core = CoreRow {
                 study: exp.file.study.name.clone(),
                 block: trial.block.clone(),
                 trial: trial.index,
                 trial_key: trial.key.clone(),
                 seed: trial.seed,
-                algorithm: trial.algorithm.name().to_string(),
+                algorithm: id.algorithm.clone(),
                 smoother: method.name().to_string(),
-                environment: format!("map-{:02}", trial.map),
-                environment_id: trial.map,
-                level: level.number(),
-                level_name: level.name().to_string(),
+                environment: id.environment.clone(),
+                environment_id: id.environment_id,
+                level: id.level,
+                level_name: id.level_name.clone(),
                 repetition: trial.repetition as i64,
                 status: outcome.status.name().to_string(),
                 success: outcome.path.is_some(),
@@ -155,6 +200,8 @@ pub fn run_trial(exp: &Experiment, trial: &Trial) -> TrialResult {
                 raw_path_length_cb_deg: raw.map(|r| r.length_cb_deg),
                 raw_pic: raw.map(|r| r.pic),
                 raw_jaic: raw.map(|r| r.jaic),
+                raw_nd_e: raw.map(|r| r.nd_e),
+                raw_nd_cb: raw.map(|r| r.nd_cb),
                 path_length_deg: m.map(|x| x.length_deg),
                 path_length_cb_deg: m.map(|x| x.length_cb_deg),
                 los_deg: m.map(|x| x.los_deg),
@@ -163,66 +210,36 @@ pub fn run_trial(exp: &Experiment, trial: &Trial) -> TrialResult {
                 nd_e: m.map(|x| x.nd_e),
                 nd_cb: m.map(|x| x.nd_cb),
                 is_los: m.map(|x| x.is_los),
-            }
+            };
+            Row { core, kind: kind.clone() }
         })
         .collect();
-    TrialResult { rows, paths }
+    TrialOutput { rows, paths }
 }
 
-fn push_path(out: &mut Vec<PathRow>, trial: u64, name: &str, p: &planner::Path) {
+fn push_path(out: &mut Vec<PathRow>, trial: u64, name: &str, p: &CPath) {
     for (i, v) in p.vertices().iter().enumerate() {
         out.push(PathRow { trial, path: name.to_string(), vertex: i as u64, q_deg: v.to_vec() });
     }
 }
 
-/// Options of a sweep.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
-    /// Worker threads (None = rayon's default, one per core).
-    pub threads: Option<usize>,
-    /// Override of every block's repetitions.
-    pub repetitions: Option<u32>,
-    /// Suppress progress output.
-    pub quiet: bool,
-}
-
-/// Rows and paths of a whole sweep, in design order.
-#[derive(Debug, Clone)]
-pub struct SweepResult {
-    /// Every row.
-    pub rows: Vec<RunRow>,
-    /// Every path vertex.
-    pub paths: Vec<PathRow>,
-    /// Wall time of the sweep, seconds.
-    pub wall_time_s: f64,
-}
-
-/// Runs every trial of `exp` in parallel.
-pub fn run(exp: &Experiment, opts: &RunOptions) -> anyhow::Result<SweepResult> {
-    let trials = expand(exp, opts.repetitions);
-    let (rows, paths, wall_time_s) = sweep(&exp.file.study.name, &trials, opts, |t| {
-        let r = run_trial(exp, t);
-        (r.rows, r.paths)
-    })?;
-    Ok(SweepResult { rows, paths, wall_time_s })
-}
-
-/// The parallel part every study shares: runs `trial` on each item on a pool of
-/// `opts.threads` with a progress report, and concatenates the rows and paths in item order
-/// (so the output does not depend on the thread count). Returns them with the wall time.
-pub fn sweep<T: Sync, R: Send>(label: &str, items: &[T], opts: &RunOptions, trial: impl Fn(&T) -> (Vec<R>, Vec<PathRow>) + Sync) -> anyhow::Result<(Vec<R>, Vec<PathRow>, f64)> {
+/// Runs every trial of `study` on a pool of `opts.threads` with a progress report, and
+/// concatenates rows and paths in design order (so the output does not depend on the
+/// thread count).
+pub fn sweep<S: Study>(study: &S, opts: &RunOptions) -> Result<Sweep<S::Columns>> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
         builder = builder.num_threads(n);
     }
-    let pool = builder.build()?;
-    let progress = Progress::new(label, items.len() as u64, opts.quiet);
+    let pool = builder.build().map_err(|e| Error::Failed(format!("cannot start {} worker threads: {e}", opts.threads.unwrap_or(0))))?;
+    let trials = study.trials();
+    let progress = Progress::new(&study.experiment().file.study.name, trials.len() as u64, opts.quiet);
     let started = std::time::Instant::now();
-    let results: Vec<(Vec<R>, Vec<PathRow>)> = pool.install(|| {
-        items
+    let results: Vec<TrialOutput<S::Columns>> = pool.install(|| {
+        trials
             .par_iter()
             .map(|t| {
-                let r = trial(t);
+                let r = study.run_trial(t);
                 progress.inc();
                 r
             })
@@ -230,81 +247,166 @@ pub fn sweep<T: Sync, R: Send>(label: &str, items: &[T], opts: &RunOptions, tria
     });
     progress.finish();
     let (mut rows, mut paths) = (Vec::new(), Vec::new());
-    for (r, p) in results {
-        rows.extend(r);
-        paths.extend(p);
+    for r in results {
+        rows.extend(r.rows);
+        paths.extend(r.paths);
     }
-    Ok((rows, paths, started.elapsed().as_secs_f64()))
+    Ok(Sweep { rows, paths, wall_time_s: started.elapsed().as_secs_f64() })
 }
 
-/// Metadata stored with the results: experiment text, crate version, resolved settings.
-pub fn metadata(exp: &Experiment, opts: &RunOptions) -> BTreeMap<String, String> {
-    #[derive(serde::Serialize)]
-    struct Resolved<'a> {
-        planner: &'a PlannerSettings,
-        resolution_deg: f64,
-        smoothing: &'a SmoothingSettings,
-        smoothers: Vec<&'static str>,
-        repetitions_override: Option<u32>,
-    }
-    let resolved = Resolved {
-        planner: &exp.file.planner,
-        resolution_deg: exp.file.planner.resolution(),
-        smoothing: &exp.file.smoothing.settings,
-        smoothers: exp.smoothers.iter().map(|s: &Smoother| s.name()).collect(),
-        repetitions_override: opts.repetitions,
+/// Metadata stored with the results: version, study, the experiment's path and text, and
+/// the resolved settings (shared ones, then the kind's).
+pub fn metadata<S: Study>(study: &S, opts: &RunOptions) -> BTreeMap<String, String> {
+    let exp = study.experiment();
+    let mut resolved = serde_json::Map::new();
+    let mut put = |k: &str, v: serde_json::Result<serde_json::Value>| {
+        resolved.insert(k.to_string(), v.unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() })));
     };
-    study_metadata(&exp.file.study.name, &exp.path, &exp.source, serde_json::to_string(&resolved).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")))
-}
-
-/// The key-value metadata every study's result files carry.
-pub fn study_metadata(study: &str, path: &Path, source: &str, resolved_settings: String) -> BTreeMap<String, String> {
+    put("planner", serde_json::to_value(&exp.file.planner));
+    put("resolution_deg", serde_json::to_value(exp.file.planner.resolution()));
+    put("smoothing", serde_json::to_value(&exp.file.smoothing.settings));
+    put("smoothers", serde_json::to_value(exp.smoothers.iter().map(|s| s.name()).collect::<Vec<_>>()));
+    put("repetitions_override", serde_json::to_value(opts.repetitions));
+    resolved.extend(study.extra_settings());
     BTreeMap::from([
         ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-        ("reachgrasp.study".to_string(), study.to_string()),
-        ("reachgrasp.experiment_file".to_string(), path.display().to_string()),
-        ("reachgrasp.experiment".to_string(), source.to_string()),
-        ("reachgrasp.resolved_settings".to_string(), resolved_settings),
+        ("reachgrasp.study".to_string(), exp.file.study.name.clone()),
+        ("reachgrasp.kind".to_string(), S::KIND.name().to_string()),
+        ("reachgrasp.experiment_file".to_string(), exp.path.display().to_string()),
+        ("reachgrasp.experiment".to_string(), exp.source.clone()),
+        ("reachgrasp.resolved_settings".to_string(), serde_json::Value::Object(resolved).to_string()),
     ])
 }
 
-/// Writes `runs.<ext>` and `paths.<ext>` into `dir`; returns the runs file's path.
-pub fn write_results(dir: &Path, format: Format, sweep: &SweepResult, meta: &BTreeMap<String, String>, dim: usize) -> anyhow::Result<PathBuf> {
-    write_rows(dir, format, &sweep.rows, || RunRow::to_dataframe(&sweep.rows), &sweep.paths, meta, dim)
-}
-
-/// Writes any row type (Parquet through `to_dataframe`, CSV through serde) and the paths,
-/// with the metadata in the Parquet footer or a `runs.meta.json` beside the CSV.
-pub fn write_rows<T: serde::Serialize>(
-    dir: &Path,
-    format: Format,
-    rows: &[T],
-    to_dataframe: impl FnOnce() -> polars::prelude::PolarsResult<polars::prelude::DataFrame>,
-    path_rows: &[PathRow],
-    meta: &BTreeMap<String, String>,
-    dim: usize,
-) -> anyhow::Result<PathBuf> {
+/// Writes `runs.<ext>` and `paths.<ext>` into `dir` (Parquet with the metadata in the
+/// footer, or CSV with a `runs.meta.json` beside it); returns the runs file's path.
+pub fn write_results<K: Columns>(dir: &Path, format: Format, sweep: &Sweep<K>, meta: &BTreeMap<String, String>, dim: usize) -> Result<PathBuf> {
     let runs = dir.join(format!("runs.{}", format.extension()));
     let paths = dir.join(format!("paths.{}", format.extension()));
     match format {
         Format::Parquet => {
-            store::write_parquet(&runs, &mut to_dataframe()?, meta)?;
-            store::write_parquet(&paths, &mut PathRow::to_dataframe(path_rows, dim)?, meta)?;
+            store::write_parquet(&runs, &mut Row::to_dataframe(&sweep.rows)?, meta)?;
+            store::write_parquet(&paths, &mut PathRow::to_dataframe(&sweep.paths, dim)?, meta)?;
         }
         Format::Csv => {
-            store::write_csv(&runs, rows)?;
-            let recs = PathRow::csv_records(path_rows, dim);
-            store::write_atomically(&paths, |w| {
-                let mut c = csv::Writer::from_writer(w);
-                for r in &recs {
-                    c.write_record(r)?;
-                }
-                c.flush()?;
-                Ok(())
-            })?;
+            let mut recs = vec![Row::<K>::names().into_iter().map(str::to_string).collect::<Vec<_>>()];
+            recs.extend(sweep.rows.iter().map(|r| {
+                let mut f = Vec::new();
+                r.csv_fields(&mut f);
+                f
+            }));
+            store::write_records(&runs, &recs)?;
+            store::write_records(&paths, &PathRow::csv_records(&sweep.paths, dim))?;
             let json = serde_json::to_string_pretty(meta)?;
-            store::write_atomically(&dir.join("runs.meta.json"), |w| Ok(std::io::Write::write_all(w, json.as_bytes())?))?;
+            write_bytes_atomically(&dir.join("runs.meta.json"), json.as_bytes())?;
         }
     }
     Ok(runs)
+}
+
+/// What `reachgrasp run` did.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// Study name.
+    pub study: String,
+    /// Rows written.
+    pub rows: usize,
+    /// Trials planned.
+    pub trials: usize,
+    /// The runs file.
+    pub file: PathBuf,
+    /// Wall time of the sweep, seconds.
+    pub wall_time_s: f64,
+    /// The summary table.
+    pub summary: String,
+}
+
+impl std::fmt::Display for RunReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "wrote {} rows to {} in {:.2} s ({} plans)", self.rows, self.file.display(), self.wall_time_s, self.trials)?;
+        write!(f, "{}", self.summary)
+    }
+}
+
+/// Where results go and in what format.
+#[derive(Debug, Clone)]
+pub struct OutputOptions {
+    /// Output folder (default: `results/<study>/`).
+    pub out: Option<PathBuf>,
+    /// File format.
+    pub format: Format,
+}
+
+/// Runs the experiment file at `path` end to end, whatever its kind: resolve, sweep, write
+/// the rows and paths with metadata, and summarise.
+pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
+    opts.validate()?;
+    if !path.exists() {
+        return Err(InputError::new(path, "file", "cannot read experiment file: no such file").into());
+    }
+    let (_, kind) = experiment::read_kind(path)?;
+    match kind {
+        WorldKind::PlanarArm => run_study(&load::<planar::PlanarStudy>(path, opts)?, opts, output),
+        WorldKind::ReachToGrasp => run_study(&load::<reach::ReachStudy>(path, opts)?, opts, output),
+    }
+}
+
+/// Sweeps a resolved study and writes its results.
+pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
+    let exp = study.experiment();
+    if !opts.quiet {
+        eprintln!("{}: {} trials × {} smoothers", exp.file.study.name, study.trials().len(), exp.smoothers.len());
+    }
+    let sweep = sweep(study, opts)?;
+    let dir = output.out.clone().unwrap_or_else(|| exp.layout.study_results(&exp.file.study.name));
+    let meta = metadata(study, opts);
+    let file = write_results(&dir, output.format, &sweep, &meta, study.dof())?;
+    Ok(RunReport { study: exp.file.study.name.clone(), rows: sweep.rows.len(), trials: study.trials().len(), file, wall_time_s: sweep.wall_time_s, summary: S::summary(&sweep.rows) })
+}
+
+/// Reads a runs file (Parquet or CSV) back into rows of kind `K`.
+pub fn read_rows<K: Columns>(path: &Path) -> Result<Vec<Row<K>>> {
+    if !path.exists() {
+        return Err(InputError::new(path, "file", "does not exist").into());
+    }
+    if path.extension().is_some_and(|e| e == "csv") {
+        let mut r = csv::Reader::from_path(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
+        let headers = r.headers().map_err(|e| InputError::new(path, "file", e.to_string()))?.clone();
+        return r.records().map(|rec| Ok(Row::<K>::from_csv(&headers, &rec?).map_err(|e| InputError::new(path, "columns", e.to_string()))?)).collect();
+    }
+    let df = store::read_parquet(path).map_err(|e| InputError::new(path, "file", format!("not a readable Parquet file: {e}")))?;
+    Row::<K>::from_dataframe(&df).map_err(|e| InputError::new(path, "columns", e.to_string()).into())
+}
+
+/// The summary of a runs file of either kind (its kind from the Parquet footer, or the
+/// `runs.meta.json` beside a CSV file).
+pub fn summarize_file(path: &Path) -> Result<String> {
+    if !path.exists() {
+        return Err(InputError::new(path, "file", "does not exist").into());
+    }
+    let meta: BTreeMap<String, String> = if path.extension().is_some_and(|e| e == "parquet") {
+        store::read_parquet_metadata(path).map_err(|e| InputError::new(path, "file", format!("not a readable Parquet file: {e}")))?
+    } else {
+        let m = path.with_file_name("runs.meta.json");
+        std::fs::read_to_string(&m).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
+    };
+    match kind_of(&meta) {
+        WorldKind::ReachToGrasp => Ok(reach::ReachStudy::summary(&read_rows(path)?)),
+        WorldKind::PlanarArm => Ok(planar::PlanarStudy::summary(&read_rows(path)?)),
+    }
+}
+
+/// The study kind recorded in result metadata (files written before `reachgrasp.kind`
+/// existed carry it only inside the experiment text).
+pub fn kind_of(meta: &BTreeMap<String, String>) -> WorldKind {
+    let named = meta.get("reachgrasp.kind").map(String::as_str);
+    let in_text = || {
+        meta.get("reachgrasp.experiment")
+            .and_then(|t| toml::from_str::<toml::Value>(t).ok())
+            .and_then(|v| v.get("world")?.get("kind")?.as_str().map(str::to_string))
+    };
+    match named.map(str::to_string).or_else(in_text).as_deref() {
+        Some("reach-to-grasp") => WorldKind::ReachToGrasp,
+        _ => WorldKind::PlanarArm,
+    }
 }

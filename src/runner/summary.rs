@@ -73,14 +73,15 @@ fn median(v: &[f64]) -> f64 {
 }
 
 /// Summary of a reach-to-grasp sweep by algorithm × object (each trial once): path success,
-/// grasp success, planning time and line-of-sight rate; `times` are the planning times of
-/// every plan, summarised at the end.
-pub fn render_reach(rows: &[crate::store::ReachRow], times: &[f64]) -> String {
+/// grasp success, planning time and line-of-sight rate, then the planning time per plan.
+pub fn render_reach(rows: &[crate::store::ReachRow]) -> String {
     let mut s = String::new();
     let mut seen = std::collections::HashSet::new();
     let mut by: BTreeMap<(String, String), Vec<&crate::store::ReachRow>> = BTreeMap::new();
+    let mut times = Vec::new();
     for r in rows.iter().filter(|r| seen.insert(r.trial)) {
-        by.entry((r.algorithm.clone(), r.object.clone())).or_default().push(r);
+        by.entry((r.algorithm.clone(), r.kind.object.clone())).or_default().push(r);
+        times.push(r.planning_time_s);
     }
     let _ = writeln!(s, "Reach-to-grasp by algorithm × object (each trial once)");
     let _ = writeln!(s, "{:<18} {:<8} {:>6} {:>9} {:>9} {:>12} {:>12} {:>7} {:>7}", "algorithm", "object", "runs", "path ok", "grasp ok", "mean t [s]", "median [s]", "IsLOS", "ND_e");
@@ -88,7 +89,7 @@ pub fn render_reach(rows: &[crate::store::ReachRow], times: &[f64]) -> String {
         let n = rs.len() as f64;
         let t: Vec<f64> = rs.iter().map(|r| r.planning_time_s).collect();
         let ok = rs.iter().filter(|r| r.success).count() as f64;
-        let gs = rs.iter().filter(|r| r.grasp_success).count() as f64;
+        let gs = rs.iter().filter(|r| r.kind.grasp_success).count() as f64;
         let los: Vec<f64> = rs.iter().filter_map(|r| r.is_los.map(|b| b as u8 as f64)).collect();
         let nde: Vec<f64> = rs.iter().filter_map(|r| r.nd_e).collect();
         let _ = writeln!(
@@ -103,6 +104,6 @@ pub fn render_reach(rows: &[crate::store::ReachRow], times: &[f64]) -> String {
             fmt_opt(mean(&nde), 3)
         );
     }
-    let _ = writeln!(s, "planning time per plan: mean {} s, median {} s over {} plans", fmt_opt(mean(times), 4), fmt_opt(median(times), 4), times.len());
+    let _ = writeln!(s, "planning time per plan: mean {} s, median {} s over {} plans", fmt_opt(mean(&times), 4), fmt_opt(median(&times), 4), times.len());
     s
 }

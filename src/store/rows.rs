@@ -1,9 +1,15 @@
-//! The runner's row types. One [`RunRow`] per (trial, smoother); one [`PathRow`] per vertex
-//! of each stored path. Columns that are undefined for a failed run are null, never NaN.
+//! Result rows. Every study's row is a [`Row`]: the [`CoreRow`] columns all studies share,
+//! then its kind's own columns ([`PlanarColumns`], none; [`ReachColumns`]). One [`PathRow`]
+//! per vertex of each stored path. Columns undefined for a failed run are null, never NaN.
+
+use polars::prelude::{DataFrame, PolarsResult};
+
+use super::schema::Columns;
 
 crate::row_schema! {
-    /// One planning run smoothed by one method (the smoothing study's unit of analysis).
-    pub struct RunRow {
+    /// The columns every study's rows share: identity, seed, status, times, counters, and the
+    /// raw and smoothed path metrics. Columns undefined for a failed run are null.
+    pub struct CoreRow {
         /// Study name from the experiment file.
         pub study: String,
         /// Design block (e.g. `main`, `map6-followup`).
@@ -18,13 +24,14 @@ crate::row_schema! {
         pub algorithm: String,
         /// Smoother name.
         pub smoother: String,
-        /// Environment name (e.g. `map-06`).
+        /// Environment name (`map-06`; the scene, `orchard` or `home-3`).
         pub environment: String,
-        /// Environment number (map 1–12).
+        /// Environment number (map 1–12; the scene's number in the block, from 1).
         pub environment_id: i64,
-        /// Density level, 1 (low) – 3 (high).
+        /// Level: density 1 (low) – 3 (high) of a map; reachability 1–3 of a target (0 when
+        /// the scene has none).
         pub level: i64,
-        /// Density level name.
+        /// Level name (`low` … `high`; `simple` … `difficult`, `object` at home).
         pub level_name: String,
         /// Repetition number, from 1.
         pub repetition: i64,
@@ -32,7 +39,7 @@ crate::row_schema! {
         pub status: String,
         /// Whether a verified path was found.
         pub success: bool,
-        /// Planning wall time, seconds (excludes smoothing).
+        /// Planning wall time, seconds (excludes smoothing; includes goal sampling and IK).
         pub planning_time_s: f64,
         /// Smoothing wall time, seconds.
         pub smoothing_time_s: Option<f64>,
@@ -44,7 +51,7 @@ crate::row_schema! {
         pub nodes: u64,
         /// Nodes in the start tree.
         pub nodes_start_tree: u64,
-        /// Nodes in the goal tree (0 for single-tree planners).
+        /// Nodes in the goal tree (0 for single-tree planners; every goal root's tree for IKBiRRT and GR-RRT).
         pub nodes_goal_tree: u64,
         /// CD calls made while planning (incl. start/goal and final path checks).
         pub cd_calls_planning: u64,
@@ -64,6 +71,10 @@ crate::row_schema! {
         pub raw_pic: Option<f64>,
         /// Raw path JAIC.
         pub raw_jaic: Option<f64>,
+        /// Raw path ND_e.
+        pub raw_nd_e: Option<f64>,
+        /// Raw path ND_cb.
+        pub raw_nd_cb: Option<f64>,
         /// Smoothed path length, Euclidean, degrees.
         pub path_length_deg: Option<f64>,
         /// Smoothed path joint travel (city-block length), degrees.
@@ -83,10 +94,81 @@ crate::row_schema! {
     }
 }
 
+crate::row_schema! {
+    /// The planar smoothing study's own columns: none beyond the core (thesis Appendix I).
+    pub struct PlanarColumns {}
+}
+
+/// One planning run smoothed by one method: the shared core plus the study kind's columns.
+/// Reads of core fields go through `Deref` (`row.success`); the kind's through `row.kind`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row<K> {
+    /// Columns every study shares.
+    pub core: CoreRow,
+    /// The study kind's columns.
+    pub kind: K,
+}
+
+impl<K> std::ops::Deref for Row<K> {
+    type Target = CoreRow;
+    fn deref(&self) -> &CoreRow {
+        &self.core
+    }
+}
+
+/// A row of the planar smoothing study.
+pub type RunRow = Row<PlanarColumns>;
+/// A row of a reach-to-grasp study.
+pub type ReachRow = Row<ReachColumns>;
+
+impl<K: Columns> Columns for Row<K> {
+    fn names() -> Vec<&'static str> {
+        let mut n = CoreRow::names();
+        n.extend(K::names());
+        n
+    }
+
+    fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<polars::prelude::Column>
+    where
+        Self: 'a,
+    {
+        let mut c = CoreRow::columns(rows.clone().map(|r| &r.core));
+        c.extend(K::columns(rows.map(|r| &r.kind)));
+        c
+    }
+
+    fn from_frame(df: &DataFrame) -> PolarsResult<Vec<Self>> {
+        let core = CoreRow::from_frame(df)?;
+        let kind = K::from_frame(df)?;
+        Ok(core.into_iter().zip(kind).map(|(core, kind)| Row { core, kind }).collect())
+    }
+
+    fn csv_fields(&self, out: &mut Vec<String>) {
+        self.core.csv_fields(out);
+        self.kind.csv_fields(out);
+    }
+
+    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self> {
+        Ok(Row { core: CoreRow::from_csv(headers, record)?, kind: K::from_csv(headers, record)? })
+    }
+}
+
+impl<K: Columns> Row<K> {
+    /// Rows → a DataFrame with one typed column per field (core first).
+    pub fn to_dataframe(rows: &[Self]) -> PolarsResult<DataFrame> {
+        DataFrame::new(rows.len(), <Self as Columns>::columns(rows.iter()))
+    }
+
+    /// A DataFrame with these columns → rows (the round trip of `to_dataframe`).
+    pub fn from_dataframe(df: &DataFrame) -> PolarsResult<Vec<Self>> {
+        <Self as Columns>::from_frame(df)
+    }
+}
+
 /// One vertex of a stored path; joint values live in columns `q1..qn`, added by the writer.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PathRow {
-    /// Trial number (joins [`RunRow::trial`]).
+    /// Trial number (joins [`CoreRow::trial`]).
     pub trial: u64,
     /// `raw` or the smoother's name.
     pub path: String,
@@ -124,93 +206,23 @@ impl PathRow {
 }
 
 crate::row_schema! {
-    /// One reach-to-grasp run (IKBiRRT or GR-RRT) smoothed by one method: the unit of analysis
-    /// of the apple-harvest and home-environment studies (thesis ch. 4, Appendix II).
-    pub struct ReachRow {
-        /// Study name.
-        pub study: String,
-        /// Design block.
-        pub block: String,
-        /// Trial number in design order, from 0.
-        pub trial: u64,
-        /// Stable trial key the seed is derived from.
-        pub trial_key: String,
-        /// The trial's RNG seed.
-        pub seed: u64,
-        /// Planner name (`gr-rrt`, `ikbirrt`, `ikbirrt-bounding`, ...).
-        pub algorithm: String,
-        /// Smoother name.
-        pub smoother: String,
+    /// The reach-to-grasp columns of a row (IKBiRRT or GR-RRT runs of the apple-harvest and
+    /// home-environment studies, thesis ch. 4 and Appendix II).
+    pub struct ReachColumns {
         /// Scene name (`orchard`, `home-3`).
         pub scene: String,
-        /// Scene number in the block's list, from 1 (the home environment id).
-        pub environment_id: i64,
         /// Target name in the scene (`location-4`, `mug`).
         pub target: String,
         /// Target number in the scene, from 1 (the apple's location id).
         pub location_id: i64,
         /// Grasp model (`apple`, `mug`, `pan`).
         pub object: String,
-        /// Reachability level name (`simple`, `moderate`, `difficult`; `object` at home).
-        pub level_name: String,
-        /// Reachability level 1–3 (0 when the scene has none).
-        pub level: i64,
-        /// Repetition, from 1.
-        pub repetition: i64,
-        /// How planning ended.
-        pub status: String,
-        /// Whether a verified path was found (path success).
-        pub success: bool,
-        /// Planning wall time, seconds (incl. goal sampling and IK).
-        pub planning_time_s: f64,
-        /// Smoothing wall time, seconds.
-        pub smoothing_time_s: Option<f64>,
-        /// Planning plus smoothing, seconds.
-        pub total_time_s: Option<f64>,
-        /// Iterations of the RRT engine.
-        pub iterations: u64,
-        /// Nodes in both trees.
-        pub nodes: u64,
         /// Goal poses drawn.
         pub goal_samples: u64,
         /// IK solutions of those poses.
         pub ik_solutions: u64,
         /// Collision-free solutions added as goal roots.
         pub goal_roots: u64,
-        /// CD calls while planning.
-        pub cd_calls_planning: u64,
-        /// CD calls while smoothing.
-        pub cd_calls_smoothing: Option<u64>,
-        /// Raw path vertices.
-        pub vertices_raw: Option<u64>,
-        /// Smoothed path vertices.
-        pub vertices_smoothed: Option<u64>,
-        /// Raw path length, Euclidean, degrees.
-        pub raw_path_length_deg: Option<f64>,
-        /// Raw path joint travel, degrees.
-        pub raw_path_length_cb_deg: Option<f64>,
-        /// Raw PIC.
-        pub raw_pic: Option<f64>,
-        /// Raw JAIC.
-        pub raw_jaic: Option<f64>,
-        /// Raw ND_e.
-        pub raw_nd_e: Option<f64>,
-        /// Raw ND_cb.
-        pub raw_nd_cb: Option<f64>,
-        /// Smoothed path length, Euclidean, degrees (Table 19's path length).
-        pub path_length_deg: Option<f64>,
-        /// Smoothed joint travel, degrees.
-        pub path_length_cb_deg: Option<f64>,
-        /// Smoothed PIC.
-        pub pic: Option<f64>,
-        /// Smoothed JAIC.
-        pub jaic: Option<f64>,
-        /// Smoothed ND_e (thesis eq. 8).
-        pub nd_e: Option<f64>,
-        /// Smoothed ND_cb (thesis eq. 9).
-        pub nd_cb: Option<f64>,
-        /// Whether the smoothed path is its line of sight (IsLOS_e).
-        pub is_los: Option<bool>,
         /// Final grasp TCP in the object frame: x.
         pub tcp_x: Option<f64>,
         /// y.

@@ -51,7 +51,49 @@ impl ColumnValue for String {
     }
 }
 
-/// Declares a row struct whose fields are its columns, in order.
+/// A value that can be a CSV field: written as text, read back by serde.
+pub trait CsvValue {
+    /// The field's text (empty for a null).
+    fn csv(&self) -> String;
+}
+
+macro_rules! display_csv {
+    ($($t:ty),*) => {$(
+        impl CsvValue for $t {
+            fn csv(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+display_csv!(u64, i64, f64, bool, String);
+
+impl<T: CsvValue> CsvValue for Option<T> {
+    fn csv(&self) -> String {
+        self.as_ref().map(CsvValue::csv).unwrap_or_default()
+    }
+}
+
+/// A group of columns: a row struct declared with [`row_schema!`](crate::row_schema), or a
+/// composition of such groups (a study's [`Row`](crate::store::Row) is the shared core plus
+/// its kind's columns).
+pub trait Columns: Sized + Clone + Send + Sync {
+    /// Column names, in file order.
+    fn names() -> Vec<&'static str>;
+    /// One typed column per field, over `rows`.
+    fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<Column>
+    where
+        Self: 'a;
+    /// Reads the group's columns of `df` back (other columns are ignored).
+    fn from_frame(df: &DataFrame) -> PolarsResult<Vec<Self>>;
+    /// The row's CSV fields, in column order.
+    fn csv_fields(&self, out: &mut Vec<String>);
+    /// Reads the group's fields from a CSV record by header name.
+    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self>;
+}
+
+/// Declares a row struct whose fields are its columns, in order, and implements
+/// [`Columns`] for it.
 #[macro_export]
 macro_rules! row_schema {
     ($(#[$m:meta])* pub struct $name:ident { $( $(#[doc = $d:literal])* pub $f:ident : $t:ty ),* $(,)? }) => {
@@ -60,20 +102,32 @@ macro_rules! row_schema {
         pub struct $name { $( $(#[doc = $d])* pub $f: $t ),* }
 
         impl $name {
-            /// Column names, in file order.
-            pub const COLUMNS: &'static [&'static str] = &[$(stringify!($f)),*];
-
             /// Rows → a DataFrame with one typed column per field.
             pub fn to_dataframe(rows: &[Self]) -> polars::prelude::PolarsResult<polars::prelude::DataFrame> {
-                use $crate::store::schema::ColumnValue;
-                let cols = vec![$(
-                    <$t as ColumnValue>::column(stringify!($f), rows.iter().map(|r| r.$f.clone()).collect())
-                ),*];
-                polars::prelude::DataFrame::new(rows.len(), cols)
+                polars::prelude::DataFrame::new(rows.len(), <Self as $crate::store::schema::Columns>::columns(rows.iter()))
             }
 
             /// A DataFrame with these columns → rows (the round trip of `to_dataframe`).
             pub fn from_dataframe(df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<Self>> {
+                <Self as $crate::store::schema::Columns>::from_frame(df)
+            }
+        }
+
+        impl $crate::store::schema::Columns for $name {
+            fn names() -> Vec<&'static str> {
+                vec![$(stringify!($f)),*]
+            }
+
+            #[allow(unused_variables, unused_imports)]
+            fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<polars::prelude::Column> {
+                use $crate::store::schema::ColumnValue;
+                vec![$(
+                    <$t as ColumnValue>::column(stringify!($f), rows.clone().map(|r| r.$f.clone()).collect())
+                ),*]
+            }
+
+            #[allow(unused_variables, unused_imports)]
+            fn from_frame(df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<Self>> {
                 use $crate::store::schema::ColumnValue;
                 $( let mut $f = <$t as ColumnValue>::extract(df.column(stringify!($f))?)?.into_iter(); )*
                 let mut out = Vec::with_capacity(df.height());
@@ -81,6 +135,16 @@ macro_rules! row_schema {
                     out.push(Self { $( $f: $f.next().expect("column length equals frame height") ),* });
                 }
                 Ok(out)
+            }
+
+            #[allow(unused_variables, unused_imports)]
+            fn csv_fields(&self, out: &mut Vec<String>) {
+                use $crate::store::schema::CsvValue;
+                $( out.push(self.$f.csv()); )*
+            }
+
+            fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self> {
+                record.deserialize(Some(headers))
             }
         }
     };

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crate::error::InputError;
+use crate::base::InputError;
 
 /// An axis-aligned rectangle of obstacle pixels, `[x0, x1) × [y0, y1)` in world pixels.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -4,11 +4,10 @@
 //! Nothing here counts collision checks or knows about planners; see [`crate::collision`].
 
 pub mod bitmap;
-pub mod generate;
 pub mod map_file;
 pub mod planar_arm;
 pub mod scene;
 
 pub use bitmap::OccupancyMap;
 pub use map_file::{DensityLevel, MapFile};
-pub use planar_arm::{JointBounds, PlanarArm};
+pub use planar_arm::PlanarArm;

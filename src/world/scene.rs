@@ -10,8 +10,8 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::error::InputError;
-use crate::world::map_file::parse_toml;
+use crate::base::{segment_distance, InputError};
+use crate::base::parse_toml;
 
 /// One primitive or generated object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,15 +61,54 @@ fn default_clusters() -> usize {
     14
 }
 
+/// How hard a target is to reach (thesis Appendix II's apple locations); home targets have
+/// no level (`object`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TargetLevel {
+    /// Reachable in the open.
+    Simple,
+    /// Partly hidden.
+    Moderate,
+    /// Deep in the foliage.
+    Difficult,
+    /// No reachability level (the home objects).
+    #[default]
+    Object,
+}
+
+impl TargetLevel {
+    /// The name in files and rows.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Simple => "simple",
+            Self::Moderate => "moderate",
+            Self::Difficult => "difficult",
+            Self::Object => "object",
+        }
+    }
+
+    /// 1–3, or 0 without a level.
+    pub fn number(self) -> i64 {
+        match self {
+            Self::Simple => 1,
+            Self::Moderate => 2,
+            Self::Difficult => 3,
+            Self::Object => 0,
+        }
+    }
+}
+
 /// A named target object (the apple, the mug, the pan) with its reachability level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Target {
     /// Name (e.g. `location-1`, `mug`).
     pub name: String,
-    /// Reachability level (`simple`, `moderate`, `difficult`) or free text.
+    /// Reachability level (`simple`, `moderate`, `difficult`; `object`, the default, for a
+    /// target without one).
     #[serde(default)]
-    pub level: String,
+    pub level: TargetLevel,
     /// Its shapes; the first is the body whose centre is the grasp reference. Optional when
     /// `object` names a model, whose surface then gives the target's cloud.
     #[serde(default)]
@@ -315,14 +354,15 @@ pub struct SceneClouds {
 impl SceneFile {
     /// Samples every obstacle and target at the scene's resolution; obstacle points within a
     /// target's clearance or corridor are removed. A target given only by its object model
-    /// (no shapes) is sampled from the model's surface (objects under `root`).
-    pub fn clouds(&self, root: &Path, path: &Path) -> Result<SceneClouds, InputError> {
+    /// (no shapes) is sampled by `object_cloud(name, resolution)`: points on the model's
+    /// surface in the object frame (the grasp stage knows the models; the world does not).
+    pub fn clouds(&self, path: &Path, object_cloud: impl Fn(&str, f64) -> Result<Vec<Vector3<f64>>, InputError>) -> Result<SceneClouds, InputError> {
         let keep_out: Vec<(Vector3<f64>, f64)> = self.targets.iter().filter(|t| t.clearance > 0.0).map(|t| (t.center(), t.clearance)).collect();
         let mut obstacles: Vec<[f64; 3]> = self.obstacles.iter().flat_map(|o| shape_points(o, self.resolution, &keep_out)).collect();
         for t in &self.targets {
             if let Some(to) = t.corridor_to {
                 let (a, b) = (t.center(), Vector3::from(to));
-                obstacles.retain(|p| crate::collision::cloud::segment_distance(Vector3::from(*p), Vector3::from(*p), a, b) > t.corridor_radius);
+                obstacles.retain(|p| segment_distance(Vector3::from(*p), Vector3::from(*p), a, b) > t.corridor_radius);
             }
         }
         let mut targets = Vec::with_capacity(self.targets.len());
@@ -332,33 +372,10 @@ impl SceneFile {
                 continue;
             }
             let name = t.object.as_deref().unwrap_or_default();
-            let obj = crate::grasp::object::GraspObject::load(root, name).map_err(|e| InputError::new(path, format!("targets[{i}].object"), e.to_string()))?;
+            let cloud = object_cloud(name, self.resolution).map_err(|e| InputError::new(path, format!("targets[{i}].object"), e.to_string()))?;
             let pose = t.object_pose();
-            targets.push(obj.surface_cloud(self.resolution).into_iter().map(|(p, _)| (pose * nalgebra::Point3::from(p)).coords.into()).collect());
+            targets.push(cloud.into_iter().map(|p| (pose * nalgebra::Point3::from(p)).coords.into()).collect());
         }
         Ok(SceneClouds { obstacles, targets })
-    }
-
-    /// The scene's arm: the robot file with its base moved to `robot_base`.
-    pub fn arm(&self, root: &Path, path: &Path) -> Result<crate::robot::SerialChain, InputError> {
-        let mut chain = crate::robot::SerialChain::by_name(root, &self.robot).map_err(|e| InputError::new(path, "robot", e.message))?;
-        chain.base = crate::robot::pose(self.robot_base, [0.0; 3]);
-        if self.q_init_deg.len() != chain.dof() {
-            return Err(InputError::new(path, "q_init_deg", format!("has {} values for a {}-joint arm", self.q_init_deg.len(), chain.dof())));
-        }
-        Ok(chain)
-    }
-
-    /// A KD-tree checker for this scene, optionally planning against target `include_target`
-    /// as an obstacle too (the thesis planned against obstacles only).
-    pub fn checker(&self, root: &Path, path: &Path, include_target: Option<usize>) -> Result<(crate::collision::cloud::CloudChecker, SceneClouds), InputError> {
-        let chain = self.arm(root, path)?;
-        let clouds = self.clouds(root, path)?;
-        let mut pts = clouds.obstacles.clone();
-        if let Some(i) = include_target {
-            pts.extend(clouds.targets.get(i).ok_or_else(|| InputError::new(path, "targets", format!("no target {i}")))?);
-        }
-        let arm = crate::collision::cloud::ArmInScene::new(chain, self.d_min, self.d_min.max(self.resolution * 0.5), self.workspace_min, self.workspace_max);
-        Ok((crate::collision::cloud::CloudChecker::new(arm, &pts), clouds))
     }
 }

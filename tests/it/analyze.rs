@@ -3,7 +3,8 @@
 use crate::common;
 use std::process::Command;
 
-use reachgrasp::runner::{self, Experiment, RunOptions};
+use reachgrasp::runner::planar::PlanarStudy;
+use reachgrasp::runner::{self, RunOptions};
 
 const SPEC: &str = r#"
 study = "tiny-study"
@@ -60,9 +61,9 @@ experiment = "EXPERIMENT"
 fn analyze_writes_tables_models_and_figures() {
     let dir = common::tempdir();
     let study = common::small_study(dir.path(), 4);
-    let exp = Experiment::load(&study).unwrap();
     let opts = RunOptions { threads: Some(2), repetitions: None, quiet: true };
-    let sweep = runner::run(&exp, &opts).unwrap();
+    let exp: PlanarStudy = runner::load(&study, &opts).unwrap();
+    let sweep = runner::sweep(&exp, &opts).unwrap();
     let res = dir.path().join("results");
     runner::write_results(&res, reachgrasp::store::Format::Parquet, &sweep, &runner::metadata(&exp, &opts), 3).unwrap();
     let spec = dir.path().join("tiny-study.toml");
@@ -108,9 +109,9 @@ fn analyze_writes_tables_models_and_figures() {
 fn analyze_rejects_bad_specs() {
     let dir = common::tempdir();
     let study = common::small_study(dir.path(), 1);
-    let exp = Experiment::load(&study).unwrap();
     let opts = RunOptions { threads: Some(1), repetitions: None, quiet: true };
-    let sweep = runner::run(&exp, &opts).unwrap();
+    let exp: PlanarStudy = runner::load(&study, &opts).unwrap();
+    let sweep = runner::sweep(&exp, &opts).unwrap();
     let res = dir.path().join("results");
     runner::write_results(&res, reachgrasp::store::Format::Parquet, &sweep, &runner::metadata(&exp, &opts), 3).unwrap();
     let spec = dir.path().join("bad.toml");

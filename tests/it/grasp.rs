@@ -1,7 +1,5 @@
 //! Grasp quality, maps, regions and WGRs on the committed objects.
 
-use std::path::Path;
-
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -10,7 +8,7 @@ use reachgrasp::grasp::object::GraspObject;
 use reachgrasp::grasp::quality::{evaluate, GraspVerdict};
 
 fn apple() -> GraspObject {
-    GraspObject::load(Path::new(env!("CARGO_MANIFEST_DIR")), "apple").unwrap()
+    GraspObject::load(&reachgrasp::Layout::new(env!("CARGO_MANIFEST_DIR")), "apple").unwrap()
 }
 
 #[test]
@@ -82,7 +80,7 @@ fn apple_map_regions_and_wgrs() {
 #[test]
 fn mug_and_pan_load_with_shape_based_wgrs() {
     for name in ["mug", "pan"] {
-        let o = GraspObject::load(Path::new(env!("CARGO_MANIFEST_DIR")), name).unwrap();
+        let o = GraspObject::load(&reachgrasp::Layout::new(env!("CARGO_MANIFEST_DIR")), name).unwrap();
         let cloud = o.surface_cloud(8.0);
         assert!(cloud.len() > 500, "{name}: {} surface points", cloud.len());
         assert!(cloud.iter().all(|(_, n)| (n.norm() - 1.0).abs() < 1e-6));

@@ -2,7 +2,6 @@
 //! points, FK(IK(T)) = T on random reachable poses, distinct solutions, unreachable poses and
 //! singularities.
 
-use std::path::Path;
 
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -11,7 +10,7 @@ use reachgrasp::robot::ik::IkSolver;
 use reachgrasp::robot::{pose, SerialChain};
 
 fn robot(name: &str) -> SerialChain {
-    SerialChain::by_name(Path::new(env!("CARGO_MANIFEST_DIR")), name).unwrap()
+    SerialChain::by_name(&reachgrasp::Layout::new(env!("CARGO_MANIFEST_DIR")), name).unwrap()
 }
 
 fn close_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, pos_tol: f64) -> bool {

@@ -6,6 +6,7 @@ mod analyze;
 mod cli_errors;
 mod grasp;
 mod kinematics;
+mod layering;
 mod maps;
 mod planners;
 mod reach;

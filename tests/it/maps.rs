@@ -9,15 +9,22 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use reachgrasp::collision::{CountingChecker, PlanarArmChecker};
 use reachgrasp::planner::{Algorithm, Problem, Status};
-use reachgrasp::runner::{self, Experiment};
-use reachgrasp::world::generate::generate_map;
+use reachgrasp::planner::plan_to;
+use reachgrasp::runner::map_generation::generate_map;
+use reachgrasp::runner::planar::PlanarStudy;
+use reachgrasp::runner::{self, RunOptions};
 use reachgrasp::world::{MapFile, OccupancyMap};
 
 const STUDY: &str = "experiments/smoothing-study.toml";
 
+fn study() -> PlanarStudy {
+    runner::load(Path::new(STUDY), &RunOptions { quiet: true, ..Default::default() }).unwrap()
+}
+
 #[test]
 fn committed_maps_regenerate_from_seed_2015() {
-    let exp = Experiment::load(Path::new(STUDY)).unwrap();
+    let study = study();
+    let exp = &study.exp;
     for id in [1, 6, 11] {
         let g = generate_map(2015, id, &exp.file.world.arm, &exp.file.planner).unwrap();
         let committed = MapFile::read(&Path::new("experiments/maps").join(format!("map_{id:02}.toml"))).unwrap();
@@ -29,7 +36,7 @@ fn committed_maps_regenerate_from_seed_2015() {
 
 #[test]
 fn twelve_maps_four_per_level_with_valid_endpoints() {
-    let exp = Experiment::load(Path::new(STUDY)).unwrap();
+    let exp = study();
     assert_eq!(exp.maps.len(), 12);
     for (id, m) in &exp.maps {
         assert_eq!((m.grid.width(), m.grid.height()), (1000, 1000));
@@ -45,15 +52,16 @@ fn twelve_maps_four_per_level_with_valid_endpoints() {
 
 #[test]
 fn map_six_traps_the_goal_biased_rrt_but_not_rrt_connect() {
-    let exp = Experiment::load(Path::new(STUDY)).unwrap();
-    let m = &exp.maps[&6];
-    let checker: &PlanarArmChecker = &exp.checkers[&6];
+    let study = study();
+    let m = &study.maps[&6];
+    let checker: &PlanarArmChecker = &study.checkers[&6];
+    let exp = &study.exp;
     let problem = Problem { start: m.spec.q_init_deg.clone(), goal: m.spec.q_goal_deg.clone(), bounds: exp.file.world.arm.bounds() };
     let median_cd = |alg: Algorithm| {
         let mut cds: Vec<u64> = (0..9)
             .map(|s| {
                 let c = CountingChecker::new(checker);
-                let o = runner::plan(alg, &problem, &exp.file.planner, &c, &mut Pcg64::seed_from_u64(1000 + s));
+                let o = plan_to(alg, &problem, &exp.file.planner, &c, &mut Pcg64::seed_from_u64(1000 + s));
                 if alg == Algorithm::RrtConnect {
                     assert_eq!(o.status, Status::Solved);
                 }

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
 use reachgrasp::planner::{Algorithm, PlannerSettings, Problem, Status};
-use reachgrasp::runner::plan;
+use reachgrasp::planner::plan_to as plan;
 use reachgrasp::world::{OccupancyMap, PlanarArm};
 
 fn arm() -> PlanarArm {

@@ -10,9 +10,10 @@ use rand_pcg::Pcg64;
 use reachgrasp::collision::{CountingChecker, ValidityChecker};
 use reachgrasp::planner::goal_regions::{self, GoalSampler};
 use reachgrasp::planner::{KiddoNn, PlannerSettings, Status};
-use reachgrasp::runner::reach::{self, ReachExperiment};
-use reachgrasp::runner::RunOptions;
-use reachgrasp::world::JointBounds;
+use reachgrasp::runner::reach::ReachStudy;
+use reachgrasp::runner::{self, RunOptions};
+use reachgrasp::Layout;
+use reachgrasp::base::JointBounds;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -122,37 +123,37 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
     let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
     let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounded", "ikbirrt-bounding""#, r#""location-1", "location-4""#, 3);
-    let exp = ReachExperiment::load(&p, None, true).unwrap();
+    let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
     assert_eq!(exp.trials.len(), 3 * 2 * 3);
-    let one = reach::run(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
-    let two = reach::run(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true }).unwrap();
+    let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
+    let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true }).unwrap();
     assert_eq!(one.rows.len(), 2 * exp.trials.len(), "a row per trial and smoother");
     let strip = |r: &reachgrasp::store::ReachRow| {
         let mut r = r.clone();
-        r.planning_time_s = 0.0;
-        r.smoothing_time_s = None;
-        r.total_time_s = None;
+        r.core.planning_time_s = 0.0;
+        r.core.smoothing_time_s = None;
+        r.core.total_time_s = None;
         r
     };
     assert!(one.rows.iter().zip(&two.rows).all(|(a, b)| strip(a) == strip(b)), "same rows at 1 and 2 threads");
     assert_eq!(one.paths, two.paths);
-    let apple = reachgrasp::grasp::object::GraspObject::load(root(), "apple").unwrap();
+    let apple = reachgrasp::grasp::object::GraspObject::load(&Layout::new(root()), "apple").unwrap();
     let orchard = reachgrasp::world::scene::SceneFile::read(&root().join("experiments/scenes/orchard.toml")).unwrap();
     for r in &one.rows {
         assert!(r.success, "{}: path success", r.trial_key);
-        assert!(r.goal_roots >= 1 && r.goal_roots <= r.ik_solutions && r.ik_solutions <= 8 * r.goal_samples);
+        assert!(r.kind.goal_roots >= 1 && r.kind.goal_roots <= r.kind.ik_solutions && r.kind.ik_solutions <= 8 * r.kind.goal_samples);
         // The grade is the evaluator's on the last vertex's TCP in the object frame.
         let last: Vec<f64> = one.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
-        let target = orchard.targets.iter().find(|t| t.name == r.target).unwrap();
-        let tcp = target.object_pose().inverse() * exp.arm_for(&exp.trials[r.trial as usize]).tcp(&last);
+        let target = orchard.targets.iter().find(|t| t.name == r.kind.target).unwrap();
+        let tcp = target.object_pose().inverse() * exp.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
         let q = reachgrasp::grasp::quality::evaluate(&apple, &tcp);
-        assert!((q.grade - r.grade).abs() < 1e-12, "{}: grade {} vs {}", r.trial_key, q.grade, r.grade);
-        assert_eq!(r.grasp_success, q.grade >= 0.7);
-        assert!((tcp.translation.x - r.tcp_x.unwrap()).abs() < 1e-9);
+        assert!((q.grade - r.kind.grade).abs() < 1e-12, "{}: grade {} vs {}", r.trial_key, q.grade, r.kind.grade);
+        assert_eq!(r.kind.grasp_success, q.grade >= 0.7);
+        assert!((tcp.translation.x - r.kind.tcp_x.unwrap()).abs() < 1e-9);
         // IKBiRRT|Bounded goals lie in the Bounded box (edge 2r/√3).
         if r.algorithm == "ikbirrt-bounded" {
             let h = 4.0 / 3f64.sqrt() + 1e-6;
-            assert!([r.tcp_x, r.tcp_y, r.tcp_z].iter().all(|c| c.unwrap().abs() <= h), "{:?}", (r.tcp_x, r.tcp_y, r.tcp_z));
+            assert!([r.kind.tcp_x, r.kind.tcp_y, r.kind.tcp_z].iter().all(|c| c.unwrap().abs() <= h), "{:?}", (r.kind.tcp_x, r.kind.tcp_y, r.kind.tcp_z));
         }
         // Both smoothers keep the endpoints: smoothed paths end where the raw one does.
         let ends: Vec<&Vec<f64>> = ["raw", "triple", "classical"].iter().map(|k| &one.paths.iter().filter(|v| v.trial == r.trial && v.path == *k).last().unwrap().q_deg).collect();
@@ -184,13 +185,13 @@ fn apple_grasp_success_distribution_guard() {
     let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
     let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounding""#, r#""location-1", "location-6""#, 15);
-    let exp = ReachExperiment::load(&p, None, true).unwrap();
-    let s = reach::run(&exp, &RunOptions { threads: None, repetitions: None, quiet: true }).unwrap();
+    let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
+    let s = runner::sweep(&exp, &RunOptions { threads: None, repetitions: None, quiet: true }).unwrap();
     let rate = |alg: &str| {
         let rows: Vec<_> = s.rows.iter().filter(|r| r.algorithm == alg && r.smoother == "triple").collect();
         assert_eq!(rows.len(), 30);
         assert!(rows.iter().all(|r| r.success), "{alg}: path success 100 %");
-        rows.iter().filter(|r| r.grasp_success).count() as f64 / rows.len() as f64
+        rows.iter().filter(|r| r.kind.grasp_success).count() as f64 / rows.len() as f64
     };
     let (gr, ik) = (rate("gr-rrt"), rate("ikbirrt-bounding"));
     assert!(gr >= 0.6 && ik <= 0.35 && gr - ik >= 0.4, "GR-RRT {gr}, IKBiRRT|Bounding {ik}");
@@ -205,22 +206,22 @@ fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     let p = mini_study(dir.path(), r#""gr-rrt""#, r#""location-1""#, 4);
     let text = std::fs::read_to_string(&p).unwrap().replace("[[blocks]]", "[grasp]\nfinal_approach = true\n\n[[blocks]]");
     std::fs::write(&p, text).unwrap();
-    let exp = ReachExperiment::load(&p, None, true).unwrap();
-    let s = reach::run(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
-    let apple = reachgrasp::grasp::object::GraspObject::load(root(), "apple").unwrap();
+    let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
+    let s = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
+    let apple = reachgrasp::grasp::object::GraspObject::load(&Layout::new(root()), "apple").unwrap();
     let back = 2.0 * apple.gripper.finger_length;
     let orchard = reachgrasp::world::scene::SceneFile::read(&root().join("experiments/scenes/orchard.toml")).unwrap();
     let target = orchard.targets.iter().find(|t| t.name == "location-1").unwrap();
     for r in s.rows.iter().filter(|r| r.success) {
         let last: Vec<f64> = s.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
-        let tcp = exp.arm_for(&exp.trials[r.trial as usize]).tcp(&last);
+        let tcp = exp.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
         let grasp = target.object_pose().inverse() * tcp * nalgebra::Translation3::new(0.0, 0.0, back);
-        let recorded = nalgebra::Vector3::new(r.tcp_x.unwrap(), r.tcp_y.unwrap(), r.tcp_z.unwrap());
+        let recorded = nalgebra::Vector3::new(r.kind.tcp_x.unwrap(), r.kind.tcp_y.unwrap(), r.kind.tcp_z.unwrap());
         assert!((grasp.translation.vector - recorded).norm() < 1e-9);
         // The planned end pose itself stands 2 finger lengths off the grasp.
         let planned = target.object_pose().inverse() * tcp;
         assert!(((planned.translation.vector - recorded).norm() - back).abs() < 1e-9);
-        assert!((reachgrasp::grasp::quality::evaluate(&apple, &grasp).grade - r.grade).abs() < 1e-12);
+        assert!((reachgrasp::grasp::quality::evaluate(&apple, &grasp).grade - r.kind.grade).abs() < 1e-12);
     }
     assert!(s.rows.iter().any(|r| r.success));
 }

@@ -8,7 +8,7 @@ use reachgrasp::analysis::design::{Coding, Contrasts};
 use reachgrasp::analysis::fit::{fit_frame, ModelRequest};
 use reachgrasp::analysis::frame::{Col, Frame};
 use reachgrasp::analysis::glm::Family;
-use reachgrasp::analysis::spec::{headline_table, HeadlineSpec, ThesisHeadline};
+use reachgrasp::report::spec::{headline_table, HeadlineSpec, ThesisHeadline};
 use reachgrasp::plots::charts::BoxStats;
 
 /// Six groups with identical data: the between-group variance is exactly zero.

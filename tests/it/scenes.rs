@@ -11,10 +11,16 @@ use rand_pcg::Pcg64;
 use reachgrasp::collision::cloud::{CloudChecker, NaiveCloudChecker};
 use reachgrasp::collision::ValidityChecker;
 use reachgrasp::robot::ik::IkSolver;
+use reachgrasp::runner::scene::PlanningScene;
 use reachgrasp::world::scene::SceneFile;
+use reachgrasp::Layout;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn loaded(p: &Path) -> PlanningScene {
+    PlanningScene::load(&Layout::new(root()), p).unwrap()
 }
 
 fn scene(name: &str) -> (SceneFile, std::path::PathBuf) {
@@ -26,7 +32,9 @@ fn scene(name: &str) -> (SceneFile, std::path::PathBuf) {
 fn kdtree_checker_agrees_with_the_naive_scan() {
     for (name, stride) in [("orchard", 15), ("home-3", 4)] {
         let (s, p) = scene(name);
-        let (full, clouds) = s.checker(root(), &p, None).unwrap();
+        let _ = &s;
+        let ps = loaded(&p);
+        let (full, clouds) = (ps.checker(None).unwrap(), &ps.clouds);
         // A thinned cloud keeps the O(n_p) scan fast enough for thousands of configurations.
         let pts: Vec<[f64; 3]> = clouds.obstacles.iter().step_by(stride).copied().collect();
         let kd = CloudChecker::new(full.arm.clone(), &pts);
@@ -47,7 +55,7 @@ fn kdtree_checker_agrees_with_the_naive_scan() {
 #[test]
 fn clouds_are_deterministic_and_targets_kept_apart() {
     let (s, p) = scene("orchard");
-    let (a, b) = (s.clouds(root(), &p).unwrap(), s.clouds(root(), &p).unwrap());
+    let (a, b) = (loaded(&p).clouds, loaded(&p).clouds);
     assert_eq!(a.obstacles, b.obstacles);
     assert!(a.obstacles.len() > 20_000, "four trees make a dense cloud ({})", a.obstacles.len());
     assert_eq!(a.targets.len(), 6);
@@ -57,8 +65,8 @@ fn clouds_are_deterministic_and_targets_kept_apart() {
         assert!(a.obstacles.iter().all(|q| (Vector3::from(*q) - c).norm() > t.clearance), "no foliage inside the pocket");
     }
     // Planning against the target too: the apple's own points become obstacles.
-    let (with, _) = s.checker(root(), &p, Some(0)).unwrap();
-    let (without, _) = s.checker(root(), &p, None).unwrap();
+    let ps = loaded(&p);
+    let (with, without) = (ps.checker(Some(0)).unwrap(), ps.checker(None).unwrap());
     assert_eq!(with.len(), without.len() + a.targets[0].len());
     // Workspace 300 × 300 × 200 and trees of 88 × 108 × 180.
     assert_eq!((s.workspace_max, s.workspace_min), ([300.0, 300.0, 200.0], [0.0; 3]));
@@ -73,7 +81,7 @@ fn clouds_are_deterministic_and_targets_kept_apart() {
 /// Collision-free IK solutions for TCP poses at the target's centre, approaching along
 /// `dirs` Fibonacci directions with `rolls` rolls each.
 fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usize) -> usize {
-    let (chk, _) = s.checker(root(), p, None).unwrap();
+    let chk = loaded(p).checker(None).unwrap();
     let ik = IkSolver::new(&chk.arm.chain).unwrap();
     let c = s.targets[target].center();
     let mut ok = 0;
@@ -96,9 +104,9 @@ fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usiz
 #[test]
 fn every_apple_location_admits_collision_free_grasps_and_difficult_ones_are_deep() {
     let (s, p) = scene("orchard");
-    let clouds = s.clouds(root(), &p).unwrap();
+    let clouds = loaded(&p).clouds;
     let depth = |i: usize| clouds.obstacles.iter().filter(|q| (Vector3::from(**q) - s.targets[i].center()).norm() < 25.0).count();
-    let levels: Vec<&str> = s.targets.iter().map(|t| t.level.as_str()).collect();
+    let levels: Vec<&str> = s.targets.iter().map(|t| t.level.name()).collect();
     assert_eq!(levels, ["simple", "simple", "moderate", "moderate", "difficult", "difficult"]);
     for i in 0..6 {
         let n = valid_grasps(&s, &p, i, 150, 2);
@@ -108,7 +116,7 @@ fn every_apple_location_admits_collision_free_grasps_and_difficult_ones_are_deep
     for i in [4, 5] {
         assert!(depth(i) > 3 * simple, "location {} is deep in foliage ({} vs {simple} points within 25)", i + 1, depth(i));
     }
-    let (chk, _) = s.checker(root(), &p, None).unwrap();
+    let chk = loaded(&p).checker(None).unwrap();
     assert!(chk.is_valid(&s.q_init_deg), "the initial configuration is collision-free");
 }
 
@@ -128,7 +136,7 @@ fn six_home_compositions_with_mug_and_pan_at_one_pose() {
         } else {
             assert!(s.obstacles.len() > 1, "home-{k} has cubes");
         }
-        let (chk, _) = s.checker(root(), &p, None).unwrap();
+        let chk = loaded(&p).checker(None).unwrap();
         assert!(chk.is_valid(&s.q_init_deg), "home-{k}: q_init valid");
         for t in 0..2 {
             assert!(valid_grasps(&s, &p, t, 60, 2) > 0, "home-{k}: target {t} reachable");
@@ -146,7 +154,7 @@ fn robot_cli_prints_fk_and_every_ik_solution() {
     assert!((first[0] - 1035.0).abs() < 1e-6 && first[1].abs() < 1e-6 && (first[2] - 1150.0).abs() < 1e-6, "flange 885 + 150 mm tool: {out}");
     assert_eq!(out.lines().count(), 4);
     // A reachable pose: FK of a known configuration, given as x y z and roll-pitch-yaw.
-    let chain = reachgrasp::robot::SerialChain::by_name(root(), "orchard-arm").unwrap();
+    let chain = reachgrasp::robot::SerialChain::by_name(&Layout::new(root()), "orchard-arm").unwrap();
     let target = chain.tcp(&[0.3, -0.6, 0.4, 0.2, 0.9, -0.5]);
     let (rx, ry, rz) = target.rotation.euler_angles();
     let p = target.translation.vector;

@@ -9,7 +9,22 @@ use reachgrasp::analysis::fit::{fit_glm, prepare, ModelRequest};
 use reachgrasp::analysis::lm::{anova_type3, marginal_means, ols};
 use reachgrasp::analysis::twosample::{levene, t_test, LeveneCenter};
 use reachgrasp::analysis::{Coding, Contrasts, Family, Frame, Col};
+use reachgrasp::base::FitError;
 use serde_json::Value;
+
+/// The input error inside a library error (panics on any other variant).
+trait InputOf {
+    fn input(self) -> reachgrasp::InputError;
+}
+
+impl InputOf for reachgrasp::Error {
+    fn input(self) -> reachgrasp::InputError {
+        match self {
+            reachgrasp::Error::Input(e) => e,
+            other => panic!("expected an input error, got {other:?}"),
+        }
+    }
+}
 
 fn dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/stats")
@@ -185,22 +200,22 @@ fn t_tests_and_levene_match_r_on_continuous_data() {
 #[test]
 fn bad_model_input_is_named() {
     let data = dir().join("gamma.csv");
-    let e = fit_glm(&data, &req("nope ~ a", Family::Gamma, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    let e = fit_glm(&data, &req("nope ~ a", Family::Gamma, &[])).unwrap_err().input();
     assert_eq!(e.field, "nope");
-    let e = fit_glm(&data, &req("y ~ a + wobble", Family::Gamma, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    let e = fit_glm(&data, &req("y ~ a + wobble", Family::Gamma, &[])).unwrap_err().input();
     assert_eq!(e.field, "wobble");
-    let e = fit_glm(&data, &req("a ~ x", Family::Gaussian, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    let e = fit_glm(&data, &req("a ~ x", Family::Gaussian, &[])).unwrap_err().input();
     assert!(e.message.contains("numeric"), "{e}");
     // x ~ U(0, 2) has no zeros, but b is a factor; use the 0/1 data for the gamma support check.
-    let e = fit_glm(&dir().join("binomial.csv"), &req("s ~ g", Family::Gamma, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    let e = fit_glm(&dir().join("binomial.csv"), &req("s ~ g", Family::Gamma, &[])).unwrap_err().input();
     assert_eq!(e.field, "s");
     assert!(e.message.contains("positive"), "{e}");
-    let e = fit_glm(&data, &req("y ~ a", Family::Binomial, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    let e = fit_glm(&data, &req("y ~ a", Family::Binomial, &[])).unwrap_err().input();
     assert!(e.message.contains("0/1"), "{e}");
     // A factor left with one level by the filters is an input error, not a panic.
     let mut one = req("y ~ b", Family::Gamma, &[]);
     one.filters = vec!["b == \"rrt\"".into()];
-    let e = fit_glm(&data, &one).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
+    let e = fit_glm(&data, &one).unwrap_err().input();
     assert_eq!(e.field, "b");
     assert!(e.message.contains("1 level"), "{e}");
 }
@@ -214,8 +229,10 @@ fn perfect_separation_is_reported_not_estimated() {
         s += &format!("{},{}\n", (i >= 20) as u8, i as f64 / 4.0);
     }
     std::fs::write(&p, s).unwrap();
-    let e = fit_glm(&p, &req("y ~ x", Family::Binomial, &[])).unwrap_err().downcast::<reachgrasp::InputError>().unwrap();
-    assert!(e.message.contains("separation") || e.message.contains("converge"), "{e}");
+    match fit_glm(&p, &req("y ~ x", Family::Binomial, &[])).unwrap_err() {
+        reachgrasp::Error::Fit { source: FitError::Separation | FitError::NotConverged(_), model } => assert_eq!(model, "y ~ x"),
+        other => panic!("expected a separation or non-convergence error, got {other:?}"),
+    }
 }
 
 #[test]

@@ -3,8 +3,9 @@
 use crate::common;
 use std::process::Command;
 
-use reachgrasp::runner::{self, Experiment, RunOptions};
-use reachgrasp::store::{self, RunRow};
+use reachgrasp::runner::planar::PlanarStudy;
+use reachgrasp::runner::{self, RunOptions};
+use reachgrasp::store::{self, Columns, CoreRow, PlanarColumns, RunRow};
 
 fn opts(threads: usize) -> RunOptions {
     RunOptions { threads: Some(threads), repetitions: None, quiet: true }
@@ -13,16 +14,16 @@ fn opts(threads: usize) -> RunOptions {
 /// Rows with the wall-clock columns blanked (the only columns that may differ between runs).
 fn without_times(rows: &[RunRow]) -> Vec<RunRow> {
     rows.iter()
-        .map(|r| RunRow { planning_time_s: 0.0, smoothing_time_s: r.smoothing_time_s.map(|_| 0.0), total_time_s: r.total_time_s.map(|_| 0.0), ..r.clone() })
+        .map(|r| RunRow { core: CoreRow { planning_time_s: 0.0, smoothing_time_s: r.smoothing_time_s.map(|_| 0.0), total_time_s: r.total_time_s.map(|_| 0.0), ..r.core.clone() }, kind: r.kind.clone() })
         .collect()
 }
 
 #[test]
 fn same_rows_with_one_and_two_threads() {
     let dir = common::tempdir();
-    let exp = Experiment::load(&common::small_study(dir.path(), 3)).unwrap();
-    let a = runner::run(&exp, &opts(1)).unwrap();
-    let b = runner::run(&exp, &opts(2)).unwrap();
+    let study: PlanarStudy = runner::load(&common::small_study(dir.path(), 3), &opts(1)).unwrap();
+    let a = runner::sweep(&study, &opts(1)).unwrap();
+    let b = runner::sweep(&study, &opts(2)).unwrap();
     assert_eq!(a.rows.len(), 2 * 2 * 3 * 2, "2 algorithms × 2 maps × 3 reps × 2 smoothers");
     assert_eq!(without_times(&a.rows), without_times(&b.rows));
     let bits = |p: &[reachgrasp::store::PathRow]| p.iter().map(|r| (r.trial, r.path.clone(), r.q_deg.iter().map(|v| v.to_bits()).collect::<Vec<_>>())).collect::<Vec<_>>();
@@ -50,18 +51,20 @@ fn same_rows_with_one_and_two_threads() {
 #[test]
 fn parquet_round_trip_with_metadata() {
     let dir = common::tempdir();
-    let exp = Experiment::load(&common::small_study(dir.path(), 1)).unwrap();
-    let sweep = runner::run(&exp, &opts(2)).unwrap();
+    let study: PlanarStudy = runner::load(&common::small_study(dir.path(), 1), &opts(2)).unwrap();
+    let sweep = runner::sweep(&study, &opts(2)).unwrap();
     let out = dir.path().join("out");
-    let meta = runner::metadata(&exp, &opts(2));
+    let meta = runner::metadata(&study, &opts(2));
     let file = runner::write_results(&out, store::Format::Parquet, &sweep, &meta, 3).unwrap();
     let df = store::read_parquet(&file).unwrap();
     let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
-    assert_eq!(names, RunRow::COLUMNS);
+    assert_eq!(names, RunRow::names());
+    assert_eq!(&names[..3], ["study", "block", "trial"]);
     let back = RunRow::from_dataframe(&df).unwrap();
     assert_eq!(back, sweep.rows);
     let md = store::read_parquet_metadata(&file).unwrap();
     assert_eq!(md["reachgrasp.version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(md["reachgrasp.kind"], "planar-arm");
     assert!(md["reachgrasp.experiment"].contains("tiny-study"));
     assert!(md["reachgrasp.resolved_settings"].contains("\"epsilon_deg\":10.0"));
     let paths = store::read_parquet(&out.join("paths.parquet")).unwrap();
@@ -85,7 +88,7 @@ fn binary_runs_a_small_experiment_and_writes_readable_output() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("wrote 16 rows"), "{stdout}");
     assert!(stdout.contains("rrt-connect") && stdout.contains("PIC"), "{stdout}");
-    let rows = reachgrasp::cli::read_runs(&out.join("runs.parquet")).unwrap();
+    let rows = runner::read_rows::<PlanarColumns>(&out.join("runs.parquet")).unwrap();
     assert_eq!(rows.len(), 16);
     // --repetitions and --format csv.
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
@@ -93,8 +96,14 @@ fn binary_runs_a_small_experiment_and_writes_readable_output() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let csv_rows = reachgrasp::cli::read_runs(&out.join("runs.csv")).unwrap();
+    let csv_rows = runner::read_rows::<PlanarColumns>(&out.join("runs.csv")).unwrap();
     assert_eq!(csv_rows.len(), 8);
+    // The CSV rows read back equal the Parquet rows of the same trials (repetition 1).
+    let parquet_rep1: Vec<&RunRow> = rows.iter().filter(|r| r.repetition == 1).collect();
+    assert_eq!(parquet_rep1.len(), 8);
+    for (c, p) in csv_rows.iter().zip(&parquet_rep1) {
+        assert_eq!((c.trial_key.as_str(), c.cd_calls_planning, c.pic, c.is_los), (p.trial_key.as_str(), p.cd_calls_planning, p.pic, p.is_los));
+    }
     assert!(out.join("runs.meta.json").exists() && out.join("paths.csv").exists());
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["summary", out.join("runs.parquet").to_str().unwrap()]).output().unwrap();
     assert!(o.status.success());

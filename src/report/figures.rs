@@ -9,11 +9,15 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
-use super::charts::{self, CSpaceChart, CategoricalChart, Estimate};
+use crate::analysis::fit::ModelRecord;
 use crate::analysis::frame::{Col, Frame};
-use crate::analysis::spec::ModelRecord;
+use crate::base::{InputError, Layout, Result};
 use crate::collision::ValidityChecker;
-use crate::error::InputError;
+use crate::plots::charts::{self, CSpaceChart, CategoricalChart, Estimate};
+use crate::plots::scene_render;
+use crate::runner::planar::PlanarStudy;
+use crate::runner::scene::PlanningScene;
+use crate::runner::RunOptions;
 
 /// One figure of an analysis spec.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -23,8 +27,8 @@ pub struct FigureSpec {
     pub figure: String,
     /// Caption.
     pub title: String,
-    /// `means`, `emm` or `cspace`.
-    pub kind: String,
+    /// What is drawn.
+    pub kind: FigureKind,
     /// Column summarised (`means`).
     #[serde(default)]
     pub response: Option<String>,
@@ -80,6 +84,38 @@ pub struct FigureSpec {
 
 fn yes() -> bool {
     true
+}
+
+/// The figure kinds of an analysis spec.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FigureKind {
+    /// Means with 95 % CIs by category and series.
+    Means,
+    /// Estimated marginal means of a fitted model.
+    Emm,
+    /// Paths in a 3-joint configuration space.
+    Cspace,
+    /// Box plots by category and series.
+    Boxplot,
+    /// TCP traces of solved paths in a 3D scene.
+    ScenePaths,
+    /// The most and least convoluted solutions in a 3D scene.
+    Solutions,
+}
+
+impl FigureKind {
+    /// The name in spec files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Means => "means",
+            Self::Emm => "emm",
+            Self::Cspace => "cspace",
+            Self::Boxplot => "boxplot",
+            Self::ScenePaths => "scene-paths",
+            Self::Solutions => "solutions",
+        }
+    }
 }
 
 fn sorted_levels(labels: impl Iterator<Item = String>) -> Vec<String> {
@@ -160,12 +196,13 @@ fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<C
     })
 }
 
-fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path) -> anyhow::Result<CSpaceChart> {
+fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path) -> Result<CSpaceChart> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let map = spec.map.ok_or_else(|| InputError::new(spec_path, field("map"), "is required for kind = \"cspace\""))?;
     let exp_path = PathBuf::from(spec.experiment.clone().ok_or_else(|| InputError::new(spec_path, field("experiment"), "is required for kind = \"cspace\""))?);
-    let exp = crate::runner::Experiment::load(&exp_path)?;
-    let checker = exp.checkers.get(&map).ok_or_else(|| InputError::new(spec_path, field("map"), format!("map {map} is not in {}", exp_path.display())))?;
+    let study = crate::runner::load::<PlanarStudy>(&exp_path, &RunOptions { quiet: true, ..Default::default() })?;
+    let exp = &study.exp;
+    let checker = study.checkers.get(&map).ok_or_else(|| InputError::new(spec_path, field("map"), format!("map {map} is not in {}", exp_path.display())))?;
     if checker.dim() != 3 {
         return Err(InputError::new(spec_path, field("map"), "C-space figures need a 3-joint arm").into());
     }
@@ -190,7 +227,7 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
         .into_iter()
         .map(|(t, v)| (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v.iter().filter_map(|q| Some([*q.first()?, *q.get(1)?, *q.get(2)?])).collect()))
         .collect();
-    let m = &exp.maps[&map].spec;
+    let m = &study.maps[&map].spec;
     let (start, goal) = ([m.q_init_deg[0], m.q_init_deg[1], m.q_init_deg[2]], [m.q_goal_deg[0], m.q_goal_deg[1], m.q_goal_deg[2]]);
     let r = spec.shade_radius_deg.unwrap_or(40.0);
     let step = r / 10.0;
@@ -228,7 +265,7 @@ fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxCha
 }
 
 /// Joint paths of `trials` (path kind `which`) from the study's paths.parquet, in vertex order.
-fn read_paths(study_dir: &Path, trials: &BTreeSet<u64>, which: &str) -> anyhow::Result<BTreeMap<u64, Vec<Vec<f64>>>> {
+fn read_paths(study_dir: &Path, trials: &BTreeSet<u64>, which: &str) -> Result<BTreeMap<u64, Vec<Vec<f64>>>> {
     let paths_file = study_dir.join("paths.parquet");
     let pf = Frame::read(&paths_file, None)?;
     let pt = pf.num("trial")?;
@@ -250,15 +287,33 @@ fn read_paths(study_dir: &Path, trials: &BTreeSet<u64>, which: &str) -> anyhow::
     Ok(out)
 }
 
-fn scene_of(spec: &FigureSpec, spec_path: &Path) -> anyhow::Result<(crate::runner::reach::FigureScene, String, String)> {
+/// What a 3D figure needs of one scene: the loaded scene, the arm carrying the target's
+/// gripper as its tool, and the target's index.
+struct FigureScene {
+    scene: PlanningScene,
+    chain: crate::robot::SerialChain,
+    target: usize,
+}
+
+fn scene_of(spec: &FigureSpec, spec_path: &Path) -> Result<(FigureScene, String, String)> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
-    let need = |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind)));
+    let need = |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind.name())));
     let (exp, scene, target) = (need(&spec.experiment, "experiment")?, need(&spec.scene, "scene")?, need(&spec.target, "target")?);
-    Ok((crate::runner::reach::FigureScene::load(Path::new(&exp), &scene, &target)?, scene, target))
+    let exp_path = Path::new(&exp);
+    let (source, _) = crate::runner::experiment::read_kind(exp_path)?;
+    let file: crate::runner::experiment::ExperimentFile<crate::runner::reach::ReachWorld> = crate::base::parse_toml(exp_path, &source)?;
+    let layout = Layout::of_experiment(exp_path);
+    let sp = exp_path.parent().unwrap_or(Path::new(".")).join(&file.world.scenes_dir).join(format!("{scene}.toml"));
+    let ps = PlanningScene::load(&layout, &sp)?;
+    let ti = ps.target(&target)?;
+    let obj = crate::grasp::object::GraspObject::load(&layout, ps.file.targets[ti].object.as_deref().unwrap_or_default())?;
+    let mut chain = ps.arm.clone();
+    chain.tool = obj.gripper.tool_transform();
+    Ok((FigureScene { scene: ps, chain, target: ti }, scene, target))
 }
 
 /// Rows of `f` in `scene` and `target` that found a path: (trial, algorithm, row index).
-fn reach_trials(f: &Frame, scene: &str, target: &str) -> anyhow::Result<Vec<(u64, String, usize)>> {
+fn reach_trials(f: &Frame, scene: &str, target: &str) -> Result<Vec<(u64, String, usize)>> {
     let trial = f.num("trial")?;
     let (sc, tc, alg, ok) = (f.col("scene")?, f.col("target")?, f.col("algorithm")?, f.num("success")?);
     let mut out = Vec::new();
@@ -272,7 +327,7 @@ fn reach_trials(f: &Frame, scene: &str, target: &str) -> anyhow::Result<Vec<(u64
     Ok(out)
 }
 
-fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> anyhow::Result<()> {
+fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> Result<()> {
     let (fs, scene, target) = scene_of(spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
@@ -286,21 +341,22 @@ fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path,
     }
     let paths = read_paths(study_dir, &chosen.keys().copied().collect(), &which)?;
     let traces: Vec<(usize, Vec<nalgebra::Vector3<f64>>)> = paths.iter().map(|(t, q)| (chosen[t], fs.chain.tcp_trace(q, 2.0))).collect();
-    let view = super::scene_render::SceneView {
+    let (file, clouds) = (&fs.scene.file, &fs.scene.clouds);
+    let view = scene_render::SceneView {
         title: format!("Fig. {} - {} ({} paths per algorithm, {which})", spec.figure, spec.title, k),
-        obstacles: &fs.clouds.obstacles,
-        targets: &fs.clouds.targets[fs.target],
-        arm: fs.chain.polyline(&fs.file.q_init_deg),
-        lo: fs.file.workspace_min,
-        hi: fs.file.workspace_max,
-        unit: fs.file.unit.clone(),
+        obstacles: &clouds.obstacles,
+        targets: &clouds.targets[fs.target],
+        arm: fs.chain.polyline(&file.q_init_deg),
+        lo: file.workspace_min,
+        hi: file.workspace_max,
+        unit: file.unit.clone(),
         paths: traces,
         series_names: names,
     };
-    super::scene_render::render_scene(&view, &out.with_extension("png"))
+    scene_render::render_scene(&view, &out.with_extension("png"))
 }
 
-fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> anyhow::Result<()> {
+fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> Result<()> {
     let (fs, scene, target) = scene_of(spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
@@ -311,36 +367,35 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
     let lo = scored.iter().filter(|s| s.1 > 0.0).min_by(|a, b| a.1.total_cmp(&b.1)).or_else(|| scored.iter().min_by(|a, b| a.1.total_cmp(&b.1)));
     let picks: Vec<&(u64, f64, f64)> = [hi, lo].into_iter().flatten().collect();
     let paths = read_paths(study_dir, &picks.iter().map(|p| p.0).collect(), &which)?;
-    let sols: Vec<super::scene_render::Solution> = picks
+    let sols: Vec<scene_render::Solution> = picks
         .iter()
         .filter_map(|p| {
             let q = paths.get(&p.0)?;
-            Some(super::scene_render::Solution { label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2), tcp: fs.chain.tcp_trace(q, 2.0), arm: fs.chain.polyline(q.last()?), q: q.clone() })
+            Some(scene_render::Solution { label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2), tcp: fs.chain.tcp_trace(q, 2.0), arm: fs.chain.polyline(q.last()?), q: q.clone() })
         })
         .collect();
     if sols.is_empty() {
         return Err(InputError::new(spec_path, format!("figures[{}]", spec.figure), format!("no solved path in scene `{scene}` for target `{target}`")).into());
     }
-    super::scene_render::render_solutions(&format!("Fig. {} - {}", spec.figure, spec.title), &sols, &fs.clouds.obstacles, &fs.clouds.targets[fs.target], &out.with_extension("png"))
+    scene_render::render_solutions(&format!("Fig. {} - {}", spec.figure, spec.title), &sols, &fs.scene.clouds.obstacles, &fs.scene.clouds.targets[fs.target], &out.with_extension("png"))
 }
 
 /// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
 /// Returns the stems written.
-pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, models: &[ModelRecord], study_dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out)?;
+pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, models: &[ModelRecord], study_dir: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(out).map_err(|e| InputError::new(out, "output", format!("cannot write here: {e}")))?;
     let mut written = Vec::new();
     for s in specs {
         let stem = out.join(format!("fig_{}", s.figure.replace([' ', '/', ','], "_")));
         let frame = if s.global_filters { base } else { all };
         let f = frame.apply_filters(&s.filters, spec_path, &format!("figures[{}].filters", s.figure))?;
-        match s.kind.as_str() {
-            "means" => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
-            "emm" => charts::write_categorical(&stem, &emm_chart(models, s, spec_path)?)?,
-            "cspace" => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, study_dir)?)?,
-            "boxplot" => charts::write_boxes(&stem, &box_chart(&f, s, spec_path)?)?,
-            "scene-paths" => scene_paths(&f, s, spec_path, study_dir, &stem)?,
-            "solutions" => solutions(&f, s, spec_path, study_dir, &stem)?,
-            k => return Err(InputError::new(spec_path, format!("figures[{}].kind", s.figure), format!("unknown kind `{k}` (known: means, emm, cspace, boxplot, scene-paths, solutions)")).into()),
+        match s.kind {
+            FigureKind::Means => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
+            FigureKind::Emm => charts::write_categorical(&stem, &emm_chart(models, s, spec_path)?)?,
+            FigureKind::Cspace => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, study_dir)?)?,
+            FigureKind::Boxplot => charts::write_boxes(&stem, &box_chart(&f, s, spec_path)?)?,
+            FigureKind::ScenePaths => scene_paths(&f, s, spec_path, study_dir, &stem)?,
+            FigureKind::Solutions => solutions(&f, s, spec_path, study_dir, &stem)?,
         }
         written.push(stem);
     }

@@ -8,16 +8,16 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::design::{Coding, Contrasts};
-use super::fit::{fit_frame, prepare_frame, FitReport, ModelRequest};
-use super::formula::Formula;
-use super::frame::Frame;
-use super::glm::{Family, Link};
-use super::lm;
-use super::tables::{self, Table};
-use super::twosample;
-use crate::error::InputError;
-use crate::world::map_file::parse_toml;
+use crate::analysis::design::{Coding, Contrasts};
+use crate::analysis::fit::{fit_frame, prepare_frame, FitReport, ModelRecord, ModelRequest};
+use crate::analysis::formula::Formula;
+use crate::analysis::frame::Frame;
+use crate::analysis::glm::{Family, Link};
+use crate::analysis::lm;
+use crate::analysis::tables::{self, Table};
+use crate::analysis::twosample;
+use crate::base::fs::read_input;
+use crate::base::{parse_toml, Error, FitError, InputError, Layout, Result};
 
 /// A descriptive table (thesis Tables 4–7).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -62,7 +62,7 @@ pub struct ModelSpec {
     /// Title.
     pub title: String,
     /// `glm` (GLM, or GLMM when the formula has `(1 | g)`) or `anova` (Type III, sum contrasts).
-    pub kind: String,
+    pub kind: ModelKind,
     /// R/lme4 formula.
     pub formula: String,
     /// Family (`gaussian`, `gamma`, `binomial`); default gaussian.
@@ -96,6 +96,16 @@ pub struct ModelSpec {
 
 fn one() -> usize {
     1
+}
+
+/// What a model item fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// A GLM, or a GLMM when the formula has `(1 | g)`.
+    Glm,
+    /// Type III ANOVA/ANCOVA with sum contrasts.
+    Anova,
 }
 
 /// One algorithm's headline figures as the thesis reports them.
@@ -156,29 +166,10 @@ pub struct AnalysisSpec {
     pub models: Vec<ModelSpec>,
     /// Figures.
     #[serde(default)]
-    pub figures: Vec<crate::plots::figures::FigureSpec>,
+    pub figures: Vec<super::figures::FigureSpec>,
     /// Headline comparison with the thesis.
     #[serde(default)]
     pub headlines: Option<HeadlineSpec>,
-}
-
-/// One fitted model as recorded in `models.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct ModelRecord {
-    /// Thesis table.
-    pub table: String,
-    /// Title.
-    pub title: String,
-    /// `full` or `final` (after elimination), or `anova`.
-    pub stage: String,
-    /// The fit.
-    pub report: Option<FitReport>,
-    /// Type III rows of an ANOVA.
-    pub anova: Option<Vec<lm::AnovaRow>>,
-    /// Marginal means.
-    pub emm: Option<Vec<lm::Emm>>,
-    /// Why no estimates exist (separation, non-convergence).
-    pub error: Option<String>,
 }
 
 /// Everything an analysis produced.
@@ -192,13 +183,13 @@ pub struct AnalysisOutput {
 impl AnalysisSpec {
     /// Reads a spec file.
     pub fn read(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read analysis spec: {e}")))?;
+        let text = read_input(path, "analysis spec")?;
         parse_toml(path, &text)
     }
 
     /// The data path (default `results/<study>/runs.parquet`).
-    pub fn data_path(&self) -> PathBuf {
-        self.data.as_ref().map(PathBuf::from).unwrap_or_else(|| PathBuf::from("results").join(&self.study).join("runs.parquet"))
+    pub fn data_path(&self, layout: &Layout) -> PathBuf {
+        self.data.as_ref().map(|d| layout.at(d)).unwrap_or_else(|| layout.study_runs(&self.study))
     }
 
     fn coding(&self) -> Coding {
@@ -221,8 +212,7 @@ fn droppable_pvalues(rep: &FitReport, formula: &Formula) -> Vec<(Vec<String>, f6
 }
 
 /// Runs every item of `spec` on `frame`.
-pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<AnalysisOutput, anyhow::Error> {
-    let base = frame.apply_filters(&spec.filters, spec_path, "filters")?;
+pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<AnalysisOutput> {
     let mut tables = Vec::new();
     let mut models = Vec::new();
     for d in &spec.descriptives {
@@ -241,8 +231,8 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
         coding.reference.extend(m.reference.iter().map(|(k, v)| (k.clone(), v.clone())));
         let mut req = ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding, contrasts: Contrasts::Treatment, n_agq: m.n_agq };
         let title = format!("Table {} - {}", m.table, m.title);
-        match m.kind.as_str() {
-            "anova" => {
+        match m.kind {
+            ModelKind::Anova => {
                 let (_, d) = prepare_frame(&f, &req, Contrasts::Sum, &format!("models[{}].formula", m.table))?;
                 let fit = lm::ols(&d).map_err(|e| InputError::new(spec_path, format!("models[{}]", m.table), e.to_string()))?;
                 let rows = lm::anova_type3(&d, &fit);
@@ -258,23 +248,20 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
                 }
                 models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: "anova".into(), report: None, anova: Some(rows), emm, error: None });
             }
-            "glm" => {
+            ModelKind::Glm => {
                 let mut formula = Formula::parse(&m.formula, spec_path, &format!("models[{}].formula", m.table))?;
                 let mut stage = "full";
                 loop {
                     req.formula = formula.to_r();
                     let rep = match fit_frame(&f, &req) {
                         Ok(r) => r,
-                        Err(e) => match e.downcast::<InputError>() {
-                            // Separation or non-convergence: a result, recorded, not an abort.
-                            Ok(ie) if ie.message.contains("separation") || ie.message.contains("converge") => {
-                                models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: stage.into(), report: None, anova: None, emm: None, error: Some(ie.message.clone()) });
-                                tables.push(Table { name: table_name(&m.table), title: title.clone(), header: vec!["Note".into()], rows: vec![vec![format!("no estimates: {}", ie.message)]], notes: vec![] });
-                                break;
-                            }
-                            Ok(ie) => return Err(ie.into()),
-                            Err(e) => return Err(e),
-                        },
+                        // Separation or non-convergence: a result, recorded, not an abort.
+                        Err(Error::Fit { source: e @ (FitError::Separation | FitError::NotConverged(_)), .. }) => {
+                            models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: stage.into(), report: None, anova: None, emm: None, error: Some(e.to_string()) });
+                            tables.push(Table { name: table_name(&m.table), title: title.clone(), header: vec!["Note".into()], rows: vec![vec![format!("no estimates: {e}")]], notes: vec![] });
+                            break;
+                        }
+                        Err(e) => return Err(e),
                     };
                     let drop = if m.eliminate { droppable_pvalues(&rep, &formula).into_iter().filter(|(_, p)| *p > 0.05).max_by(|a, b| a.1.total_cmp(&b.1)) } else { None };
                     let ratio = rep.link != Link::Identity;
@@ -299,7 +286,6 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, frame: &Frame) -> Result<Analy
                     }
                 }
             }
-            k => return Err(InputError::new(spec_path, format!("models[{}].kind", m.table), format!("unknown kind `{k}` (known: glm, anova)")).into()),
         }
     }
     Ok(AnalysisOutput { tables, models })
@@ -359,11 +345,11 @@ fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {
         };
         vec![
             label.to_string(),
-            lev.map_or(String::new(), |l| format!("{:.3}{}", l.f, super::fit::stars(l.p_value))),
+            lev.map_or(String::new(), |l| format!("{:.3}{}", l.f, crate::analysis::fit::stars(l.p_value))),
             format!("{:.3}", tt.t),
             format!("{:.3}", tt.df),
             format!("{:.3e}", tt.p_value),
-            format!("{:.3} ({:.3}){}", tt.mean_difference, tt.std_error, super::fit::stars(tt.p_value)),
+            format!("{:.3} ({:.3}){}", tt.mean_difference, tt.std_error, crate::analysis::fit::stars(tt.p_value)),
             format!("{:.3}", tt.ci_low),
             format!("{:.3}", tt.ci_high),
         ]

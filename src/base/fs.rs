@@ -1,0 +1,52 @@
+//! Files that are complete or absent: every output is written to a temporary name in its
+//! destination folder, synced, and renamed over the target only when complete.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use super::error::{Error, InputError, IoContext, Result};
+
+/// An output folder that cannot be created or written to is bad input (a flag or a file
+/// names it), not an internal failure: exit code 2 with the folder named.
+fn unusable(dir: &Path, e: std::io::Error) -> Error {
+    InputError::new(dir, "output", format!("cannot write here: {e}")).into()
+}
+
+/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is
+/// renamed over `path` only when `write` succeeds, and removed otherwise.
+pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| unusable(dir, e))?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    // Unique per process and call, so two writers of one file (threads of one process
+    // included) never share a temporary; the last rename wins with a complete file.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+    let result = (|| {
+        let f = File::create(&tmp).map_err(|e| unusable(dir, e))?;
+        let mut w = BufWriter::new(f);
+        write(&mut w)?;
+        w.flush().at(&tmp)?;
+        w.get_ref().sync_all().at(&tmp)?;
+        Ok::<_, Error>(())
+    })();
+    match result {
+        Ok(()) => std::fs::rename(&tmp, path).at(path),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomically(path, |w| w.write_all(bytes).at(path))
+}
+
+/// Reads a text file; a missing or unreadable file is bad input naming it.
+pub fn read_input(path: &Path, what: &str) -> Result<String, InputError> {
+    std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read {what}: {e}")))
+}

@@ -1,0 +1,155 @@
+//! Where things live: one [`Layout`] knows the folders of a reachgrasp tree (experiment and
+//! scene files, objects, grippers, robots, analysis specs, results and caches), so no other
+//! module spells out `"results/..."` or `"experiments/..."`.
+
+use std::path::{Path, PathBuf};
+
+/// The folders of a reachgrasp tree, relative to its root.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    root: PathBuf,
+}
+
+impl Default for Layout {
+    /// The working directory as the root (the CLI's default: commands run from the clone).
+    fn default() -> Self {
+        Self::new(".")
+    }
+}
+
+impl Layout {
+    /// A tree rooted at `root`.
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Self { root: root.into() }
+    }
+
+    /// The tree an experiment file belongs to: the parent of `experiments/` when the file
+    /// lives there, else the working directory.
+    pub fn of_experiment(exp_path: &Path) -> Self {
+        let dir = exp_path.parent().unwrap_or(Path::new("."));
+        match dir.parent() {
+            Some(p) if dir.file_name().is_some_and(|n| n == "experiments") => Self::new(if p.as_os_str().is_empty() { Path::new(".") } else { p }),
+            _ => Self::default(),
+        }
+    }
+
+    /// The root.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// `rel` under the root (as given, without a leading `./`, when the root is `.`).
+    pub fn at(&self, rel: impl AsRef<Path>) -> PathBuf {
+        if self.root == Path::new(".") {
+            rel.as_ref().to_path_buf()
+        } else {
+            self.root.join(rel)
+        }
+    }
+
+    /// `experiments/`: study files and the data they name.
+    pub fn experiments(&self) -> PathBuf {
+        self.at("experiments")
+    }
+
+    /// `results/`: everything the harness writes (git-ignored).
+    pub fn results(&self) -> PathBuf {
+        self.at("results")
+    }
+
+    /// The default experiment of commands that need a planar arm: the smoothing study.
+    pub fn default_experiment(&self) -> PathBuf {
+        self.experiments().join("smoothing-study.toml")
+    }
+
+    /// A robot file: `experiments/robots/<name>.toml`.
+    pub fn robot(&self, name: &str) -> PathBuf {
+        self.experiments().join("robots").join(format!("{name}.toml"))
+    }
+
+    /// An object file: `experiments/objects/<name>.toml`.
+    pub fn object(&self, name: &str) -> PathBuf {
+        self.experiments().join("objects").join(format!("{name}.toml"))
+    }
+
+    /// A gripper file: `experiments/grippers/<name>.toml`.
+    pub fn gripper(&self, name: &str) -> PathBuf {
+        self.experiments().join("grippers").join(format!("{name}.toml"))
+    }
+
+    /// A scene given by file path (ending in `.toml`) or by name (`experiments/scenes/<name>.toml`).
+    pub fn scene(&self, name_or_path: &str) -> PathBuf {
+        if name_or_path.ends_with(".toml") {
+            PathBuf::from(name_or_path)
+        } else {
+            self.experiments().join("scenes").join(format!("{name_or_path}.toml"))
+        }
+    }
+
+    /// An analysis spec given by file path (ending in `.toml`) or by study name
+    /// (`analysis/<study>.toml`).
+    pub fn analysis_spec(&self, study_or_path: &str) -> PathBuf {
+        if study_or_path.ends_with(".toml") {
+            PathBuf::from(study_or_path)
+        } else {
+            self.at("analysis").join(format!("{study_or_path}.toml"))
+        }
+    }
+
+    /// A study's results folder: `results/<study>/`.
+    pub fn study_results(&self, study: &str) -> PathBuf {
+        self.results().join(study)
+    }
+
+    /// A study's rows: `results/<study>/runs.parquet`.
+    pub fn study_runs(&self, study: &str) -> PathBuf {
+        self.study_results(study).join("runs.parquet")
+    }
+
+    /// The grasp-model cache: `results/grasp-models/`.
+    pub fn grasp_models(&self) -> PathBuf {
+        self.results().join("grasp-models")
+    }
+
+    /// A cached grasp model: `results/grasp-models/<object>.json`.
+    pub fn grasp_model(&self, object: &str) -> PathBuf {
+        self.grasp_models().join(format!("{object}.json"))
+    }
+
+    /// Figures of the grasp models: `results/grasp-models/figures/`.
+    pub fn grasp_figures(&self) -> PathBuf {
+        self.grasp_models().join("figures")
+    }
+
+    /// An object's graspability map: `results/grasp-maps/<object>.parquet`.
+    pub fn grasp_map(&self, object: &str) -> PathBuf {
+        self.results().join("grasp-maps").join(format!("{object}.parquet"))
+    }
+
+    /// Scene drawings: `results/scenes/`.
+    pub fn scene_renders(&self) -> PathBuf {
+        self.results().join("scenes")
+    }
+
+    /// Map drawings: `results/maps/`.
+    pub fn map_renders(&self) -> PathBuf {
+        self.results().join("maps")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn experiment_files_find_their_tree() {
+        assert_eq!(Layout::of_experiment(Path::new("/x/y/experiments/a.toml")).root(), Path::new("/x/y"));
+        assert_eq!(Layout::of_experiment(Path::new("experiments/a.toml")).root(), Path::new("."));
+        assert_eq!(Layout::of_experiment(Path::new("/tmp/q/study.toml")).root(), Path::new("."));
+        let l = Layout::new("/r");
+        assert_eq!(l.scene("home-1"), Path::new("/r/experiments/scenes/home-1.toml"));
+        assert_eq!(l.scene("my/own.toml"), Path::new("my/own.toml"));
+        assert_eq!(l.grasp_model("mug"), Path::new("/r/results/grasp-models/mug.json"));
+        assert_eq!(Layout::default().study_runs("s"), Path::new("results/s/runs.parquet"));
+    }
+}

@@ -1,0 +1,55 @@
+//! The grasp-model cache: a model is learned once per input (object and gripper files,
+//! learning settings, crate version, [`ALGORITHM_REVISION`]) and kept under
+//! `results/grasp-models/`, its graspability map under `results/grasp-maps/`.
+
+use crate::base::{write_bytes_atomically, Layout, Result};
+
+use super::learn::{graspability_map, learn, LearnSettings};
+use super::model::{GraspModel, MapRow, ALGORITHM_REVISION};
+use super::object::GraspObject;
+
+/// A grasp model with its map, from the cache or freshly learned.
+pub struct Learned {
+    /// The object.
+    pub object: GraspObject,
+    /// The model.
+    pub model: GraspModel,
+    /// Its graspability map.
+    pub map: Vec<MapRow>,
+    /// Whether the cache was used.
+    pub cached: bool,
+}
+
+/// The cache key of an object's model: object and gripper files, settings, crate version and
+/// [`ALGORITHM_REVISION`].
+pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> Result<String, serde_json::Error> {
+    let text = format!("{}\n{}\n{}\n{}", obj.source, serde_json::to_string(settings)?, env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
+    Ok(format!("{:016x}", crate::base::seed::fnv1a(text.as_bytes())))
+}
+
+/// Loads the cached model of `name` (and, with `need_map`, its map) when its inputs are
+/// unchanged, else builds map and model and saves both (temp file + rename). Without
+/// `need_map` a cached model comes back with an empty map (the planners need none).
+pub fn load_or_learn(layout: &Layout, name: &str, force: bool, need_map: bool) -> Result<Learned> {
+    let object = GraspObject::load(layout, name)?;
+    let settings = LearnSettings::default();
+    let key = input_key(&object, &settings)?;
+    let model_path = layout.grasp_model(name);
+    let map_path = layout.grasp_map(name);
+    let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
+    if let Some(m) = cached.filter(|m| m.input_key == key && !force && map_path.exists()) {
+        if !need_map {
+            return Ok(Learned { object, model: m, map: Vec::new(), cached: true });
+        }
+        if let Ok(map) = crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
+            return Ok(Learned { object, model: m, map, cached: true });
+        }
+    }
+    let map = graspability_map(&object);
+    let meta = std::collections::BTreeMap::from([("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()), ("reachgrasp.object".to_string(), object.source.clone())]);
+    crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
+    let model = learn(&object, &map, &settings, key);
+    let json = serde_json::to_string_pretty(&model)?;
+    write_bytes_atomically(&model_path, json.as_bytes())?;
+    Ok(Learned { object, model, map, cached: false })
+}

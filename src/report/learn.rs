@@ -1,0 +1,68 @@
+//! `reachgrasp learn`: an object's grasp model from the cache (or freshly learned), its
+//! figures, and the diagnostics that say how good each sampler's goals are.
+
+use crate::base::{Layout, Result};
+use crate::grasp::cache::{load_or_learn, Learned};
+use crate::grasp::learn::{region_success, sampler_success};
+use crate::plots::grasp_figures;
+
+/// Seeded draws per grasp region in the per-region success share.
+pub const DRAWS_PER_REGION: usize = 500;
+/// Seeded draws from all regions (GR-RRT) and all WGRs (IKBiRRT) in the sampler shares.
+pub const DRAWS_PER_SAMPLER: usize = 4000;
+/// Seed of those draws (fixed, so the report is the same on every run).
+pub const DIAGNOSTIC_SEED: u64 = 7;
+/// Spacing of the object's surface cloud in the figures, as a fraction of its box diagonal.
+pub const FIGURE_CLOUD_DIVISOR: f64 = 40.0;
+
+/// Learns (or loads) `name`'s model, draws its figures when they are stale, and returns the
+/// report `reachgrasp learn` prints.
+pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> {
+    let started = std::time::Instant::now();
+    let fig_dir = layout.grasp_figures();
+    let model_path = layout.grasp_model(name);
+    // A cached model whose figures are already drawn needs neither its (large) map nor a redraw.
+    let drawn = !force && grasp_figures::up_to_date(&fig_dir, name, &model_path);
+    let Learned { object: obj, model, map, cached } = load_or_learn(layout, name, force, !drawn)?;
+    let mut out = String::new();
+    if cached {
+        out += &format!("{name}: inputs unchanged, using {}\n", model_path.display());
+    }
+    if !(cached && drawn) {
+        let (lo, hi) = obj.aabb();
+        let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / FIGURE_CLOUD_DIVISOR).into_iter().map(|(p, _)| p).collect();
+        grasp_figures::write_all(&fig_dir, name, &obj.file.unit, &model, &map, &cloud)?;
+    }
+    let comps: Vec<usize> = model.regions.iter().map(|r| r.gmm.weights.len()).collect();
+    let range = match (comps.iter().min(), comps.iter().max()) {
+        (Some(a), Some(b)) => format!("{a}–{b}"),
+        _ => "-".to_string(),
+    };
+    out += &format!(
+        "{name}: map {} poses, {} successful ({:.1} %); {} grasp regions; GMM components per region {range}; {} WGRs ({:.1} s)\n",
+        model.map_size,
+        model.map_successes,
+        100.0 * model.map_successes as f64 / model.map_size.max(1) as f64,
+        model.regions.len(),
+        model.wgrs.len(),
+        started.elapsed().as_secs_f64()
+    );
+    let total: f64 = model.regions.iter().map(|r| r.weight()).sum();
+    for (i, (r, ok)) in model.regions.iter().zip(region_success(&obj, &model, DRAWS_PER_REGION, DIAGNOSTIC_SEED)).enumerate() {
+        out += &format!(
+            "  region {:>2}: {:>6} poses, {:>2} components, drawn {:>5.1} % of the time, {:>5.1} % of its draws succeed\n",
+            i + 1,
+            r.n_poses,
+            r.gmm.weights.len(),
+            100.0 * r.weight() / total,
+            100.0 * ok
+        );
+    }
+    let (gr, wgr) = sampler_success(&obj, &model, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED);
+    out += &format!(
+        "{name}: of {DRAWS_PER_SAMPLER} seeded draws, {:.1} % from the grasp regions (GR-RRT) and {:.1} % from the WGRs (IKBiRRT) grade as successful grasps\n",
+        100.0 * gr,
+        100.0 * wgr
+    );
+    Ok(out)
+}
