@@ -62,7 +62,17 @@ pub fn factor_code(k: usize, level: Option<usize>, contrasts: Contrasts) -> Vec<
     let one = |j: usize| -> Vec<f64> {
         match contrasts {
             Contrasts::Treatment => (1..k).map(|c| (c == j) as u8 as f64).collect(),
-            Contrasts::Sum => (0..k - 1).map(|c| if j == c { 1.0 } else if j == k - 1 { -1.0 } else { 0.0 }).collect(),
+            Contrasts::Sum => (0..k - 1)
+                .map(|c| {
+                    if j == c {
+                        1.0
+                    } else if j == k - 1 {
+                        -1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
         }
     };
     match level {
@@ -116,7 +126,11 @@ impl Design {
                         let labels: Vec<String> = (0..n).map(|i| c.label(i).ok_or_else(|| missing(frame, v))).collect::<Result<_, _>>()?;
                         let lv = levels_of(&labels, matches!(c, Col::Num(_)), coding.reference.get(v));
                         if lv.len() < 2 {
-                            return Err(InputError::new(&frame.source, v, format!("factor has {} level(s) after filtering; a factor needs at least 2", lv.len())));
+                            return Err(InputError::new(
+                                &frame.source,
+                                v,
+                                format!("factor has {} level(s) after filtering; a factor needs at least 2", lv.len()),
+                            ));
                         }
                         if let Some(r) = coding.reference.get(v) {
                             if !lv.contains(r) {

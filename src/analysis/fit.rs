@@ -176,7 +176,12 @@ pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitRe
             log_likelihood: m.log_likelihood,
             aic: m.aic,
             bic: Some(m.bic),
-            random_effects: Some(vec![RandomEffect { group: group.clone(), variance: m.variance, variance_linear_predictor: m.variance_linear_predictor, n_groups: m.n_groups }]),
+            random_effects: Some(vec![RandomEffect {
+                group: group.clone(),
+                variance: m.variance,
+                variance_linear_predictor: m.variance_linear_predictor,
+                n_groups: m.n_groups,
+            }]),
             method: Some(if m.n_agq == 1 { "laplace".into() } else { "agq".into() }),
             n_agq: Some(m.n_agq),
             anova_type3: None,
@@ -229,14 +234,42 @@ pub fn render(r: &FitReport) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}   family {:?}, link {:?}, n = {}", r.formula, r.family, r.link, r.n);
     let ratio = r.link != Link::Identity;
-    let _ = writeln!(s, "{:<36} {:>12} {:>11} {:>9} {:>10}  {:>21}", "term", "estimate", "std.error", "stat", "p", if ratio { "95% CI of exp(coef)" } else { "95% CI" });
+    let _ = writeln!(
+        s,
+        "{:<36} {:>12} {:>11} {:>9} {:>10}  {:>21}",
+        "term",
+        "estimate",
+        "std.error",
+        "stat",
+        "p",
+        if ratio { "95% CI of exp(coef)" } else { "95% CI" }
+    );
     for c in &r.coefficients {
         let (lo, hi) = if ratio { (c.ci_low.exp(), c.ci_high.exp()) } else { (c.ci_low, c.ci_high) };
-        let _ = writeln!(s, "{:<36} {:>12.6} {:>11.6} {:>9.3} {:>10.3e}{:<3} [{:>9.4}, {:>9.4}]", c.term, c.estimate, c.std_error, c.statistic, c.p_value, stars(c.p_value), lo, hi);
+        let _ = writeln!(
+            s,
+            "{:<36} {:>12.6} {:>11.6} {:>9.3} {:>10.3e}{:<3} [{:>9.4}, {:>9.4}]",
+            c.term,
+            c.estimate,
+            c.std_error,
+            c.statistic,
+            c.p_value,
+            stars(c.p_value),
+            lo,
+            hi
+        );
     }
     if let Some(re) = &r.random_effects {
         for e in re {
-            let _ = writeln!(s, "random intercept ({}): variance {:.6} ({} groups); {} with {} point(s)", e.group, e.variance, e.n_groups, r.method.as_deref().unwrap_or(""), r.n_agq.unwrap_or(1));
+            let _ = writeln!(
+                s,
+                "random intercept ({}): variance {:.6} ({} groups); {} with {} point(s)",
+                e.group,
+                e.variance,
+                e.n_groups,
+                r.method.as_deref().unwrap_or(""),
+                r.n_agq.unwrap_or(1)
+            );
         }
     }
     let _ = writeln!(s, "dispersion {:.6}, deviance {:.6}, logLik {:.4}, AIC {:.4}", r.dispersion, r.deviance, r.log_likelihood, r.aic);

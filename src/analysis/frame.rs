@@ -113,7 +113,9 @@ impl Frame {
             }
             let col = match c.dtype() {
                 DataType::String => Col::Str(c.str().map_err(|e| InputError::new(path, &name, e.to_string()))?.iter().map(|v| v.map(str::to_string)).collect()),
-                DataType::Boolean => Col::Num(c.bool().map_err(|e| InputError::new(path, &name, e.to_string()))?.iter().map(|v| v.map(|b| b as u8 as f64)).collect()),
+                DataType::Boolean => {
+                    Col::Num(c.bool().map_err(|e| InputError::new(path, &name, e.to_string()))?.iter().map(|v| v.map(|b| b as u8 as f64)).collect())
+                }
                 d if d.is_primitive_numeric() => {
                     let cast = c.cast(&DataType::Float64).map_err(|e| InputError::new(path, &name, e.to_string()))?;
                     Col::Num(cast.f64().map_err(|e| InputError::new(path, &name, e.to_string()))?.iter().collect())
@@ -200,7 +202,11 @@ impl Frame {
         for f in filters {
             let bad = |m: &str| InputError::new(file, field, format!("filter `{f}`: {m}"));
             let ops = ["==", "!=", "<=", ">=", "<", ">"];
-            let (pos, op) = ops.iter().filter_map(|op| f.find(op).map(|p| (p, *op))).min_by_key(|(p, op)| (*p, usize::MAX - op.len())).ok_or_else(|| bad("expected `column op value`"))?;
+            let (pos, op) = ops
+                .iter()
+                .filter_map(|op| f.find(op).map(|p| (p, *op)))
+                .min_by_key(|(p, op)| (*p, usize::MAX - op.len()))
+                .ok_or_else(|| bad("expected `column op value`"))?;
             let name = f[..pos].trim();
             let value = f[pos + op.len()..].trim().trim_matches('"');
             let col = self.col(name).map_err(|_| bad(&format!("no column `{name}`")))?;

@@ -7,7 +7,6 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
-
 use super::design::Design;
 
 /// Response distribution.
@@ -233,10 +232,13 @@ pub fn fit(d: &Design, family: Family, link: Link) -> Result<GlmFit, FitError> {
         return Err(FitError::TooFewRows { n, p });
     }
     let y = &d.y;
-    let mut mu = DVector::from_iterator(n, y.iter().map(|&v| match family {
-        Family::Binomial => (v + 0.5) / 2.0,
-        _ => v,
-    }));
+    let mut mu = DVector::from_iterator(
+        n,
+        y.iter().map(|&v| match family {
+            Family::Binomial => (v + 0.5) / 2.0,
+            _ => v,
+        }),
+    );
     let mut eta = mu.map(|m| link.link(m));
     let mut dev_old = f64::INFINITY;
     let mut beta = DVector::zeros(p);

@@ -161,7 +161,12 @@ impl Problem<'_> {
         let modes: Vec<f64> = self.groups.iter().map(|r| self.mode(r, &xb, sigma)).collect();
         let disp = match self.family {
             Family::Gamma => {
-                let dev: f64 = self.groups.iter().zip(&modes).map(|(r, &u)| r.iter().map(|&i| self.family.unit_deviance(y[i], self.mu(xb[i] + sigma * u))).sum::<f64>()).sum();
+                let dev: f64 = self
+                    .groups
+                    .iter()
+                    .zip(&modes)
+                    .map(|(r, &u)| r.iter().map(|&i| self.family.unit_deviance(y[i], self.mu(xb[i] + sigma * u))).sum::<f64>())
+                    .sum();
                 dev / y.len() as f64
             }
             _ => 1.0,
@@ -222,7 +227,11 @@ fn hessian(f: &dyn Fn(&DVector<f64>) -> f64, p: &DVector<f64>) -> DMatrix<f64> {
                 q[j] += sj * h[j];
                 f(&q)
             };
-            let v = if i == j { (e(1.0, 0.0) - 2.0 * f0 + e(-1.0, 0.0)) / (h[i] * h[i]) } else { (e(1.0, 1.0) - e(1.0, -1.0) - e(-1.0, 1.0) + e(-1.0, -1.0)) / (4.0 * h[i] * h[j]) };
+            let v = if i == j {
+                (e(1.0, 0.0) - 2.0 * f0 + e(-1.0, 0.0)) / (h[i] * h[i])
+            } else {
+                (e(1.0, 1.0) - e(1.0, -1.0) - e(-1.0, 1.0) + e(-1.0, -1.0)) / (4.0 * h[i] * h[j])
+            };
             m[(i, j)] = v;
             m[(j, i)] = v;
         }
@@ -330,10 +339,14 @@ pub fn fit(d: &Design, family: Family, link: Link, n_agq: usize) -> Result<GlmmF
             let (mut pwrss, y) = (0.0, &d.y);
             for rows in &prob.groups {
                 let u = prob.mode(rows, &xb, sigma);
-                pwrss += u * u + rows.iter().map(|&i| {
-                    let mu = prob.mu(xb[i] + sigma * u);
-                    ((y[i] - mu) / mu).powi(2)
-                }).sum::<f64>();
+                pwrss += u * u
+                    + rows
+                        .iter()
+                        .map(|&i| {
+                            let mu = prob.mu(xb[i] + sigma * u);
+                            ((y[i] - mu) / mu).powi(2)
+                        })
+                        .sum::<f64>();
             }
             (pwrss / y.len() as f64).sqrt()
         }

@@ -64,7 +64,13 @@ pub fn anova_type3(d: &Design, fit: &LmFit) -> Vec<AnovaRow> {
     let dfe = fit.df_residual as f64;
     let f_row = |source: &str, ss: f64, df: usize| {
         let f = (ss / df as f64) / mse;
-        let p = if f.is_finite() { FisherSnedecor::new(df as f64, dfe).expect("df > 0").sf(f) } else if f.is_nan() { 1.0 } else { 0.0 };
+        let p = if f.is_finite() {
+            FisherSnedecor::new(df as f64, dfe).expect("df > 0").sf(f)
+        } else if f.is_nan() {
+            1.0
+        } else {
+            0.0
+        };
         AnovaRow { source: source.to_string(), sum_sq: ss, df, mean_sq: ss / df as f64, f: Some(f), p_value: Some(p) }
     };
     let n = d.y.len();
@@ -128,11 +134,7 @@ pub fn marginal_means(d: &Design, fit: &LmFit, factors: &[String], contrasts: Co
                 }
                 let mut acc = vec![1.0];
                 for v in name.split(':') {
-                    let vals = if d.levels.contains_key(v) {
-                        code(v, cell.iter().find(|(f, _)| f == v).map(|(_, j)| *j))
-                    } else {
-                        vec![d.covariate_means[v]]
-                    };
+                    let vals = if d.levels.contains_key(v) { code(v, cell.iter().find(|(f, _)| f == v).map(|(_, j)| *j)) } else { vec![d.covariate_means[v]] };
                     acc = vals.iter().flat_map(|b| acc.iter().map(move |a| a * b)).collect();
                 }
                 for (k, v) in acc.into_iter().enumerate() {

@@ -68,13 +68,22 @@ pub fn levene(groups: &[&[f64]], center: LeveneCenter) -> Option<Levene> {
     let n: usize = z.iter().map(|g| g.len()).sum();
     let grand = z.iter().flatten().sum::<f64>() / n as f64;
     let between: f64 = z.iter().map(|g| g.len() as f64 * (mean(g) - grand).powi(2)).sum();
-    let within: f64 = z.iter().map(|g| {
-        let m = mean(g);
-        g.iter().map(|x| (x - m).powi(2)).sum::<f64>()
-    }).sum();
+    let within: f64 = z
+        .iter()
+        .map(|g| {
+            let m = mean(g);
+            g.iter().map(|x| (x - m).powi(2)).sum::<f64>()
+        })
+        .sum();
     let (df1, df2) = (k - 1, n - k);
     // No spread within groups: F is 0 when the groups agree too, else unbounded.
-    let f = if within > 0.0 { (between / df1 as f64) / (within / df2 as f64) } else if between > 0.0 { f64::INFINITY } else { 0.0 };
+    let f = if within > 0.0 {
+        (between / df1 as f64) / (within / df2 as f64)
+    } else if between > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    };
     let p = if f.is_finite() { FisherSnedecor::new(df1 as f64, df2 as f64).expect("df > 0").sf(f) } else { 0.0 };
     Some(Levene { f, df1, df2, p_value: p })
 }

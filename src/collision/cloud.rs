@@ -43,7 +43,8 @@ impl ArmInScene {
         if !self.limits.iter().zip(&q).all(|((lo, hi), v)| *v >= lo - 1e-9 && *v <= hi + 1e-9) {
             return None;
         }
-        let segs: Vec<(Vector3<f64>, Vector3<f64>, f64)> = self.chain.link_segments(&self.chain.frames(&q)).into_iter().filter(|(a, b, _)| (b - a).norm() > 1e-9).collect();
+        let segs: Vec<(Vector3<f64>, Vector3<f64>, f64)> =
+            self.chain.link_segments(&self.chain.frames(&q)).into_iter().filter(|(a, b, _)| (b - a).norm() > 1e-9).collect();
         // Consecutive segments share a joint and the next pair shares a short offset link;
         // pairs three or more apart must keep their radii apart.
         for i in 0..segs.len() {

@@ -94,8 +94,7 @@ impl<'c, 'a, V: ValidityChecker + ?Sized> MotionValidator<'c, 'a, V> {
 
     /// Checks a whole path: every vertex, then every segment's interior.
     pub fn check_path(&self, vertices: &[&[f64]]) -> bool {
-        vertices.iter().all(|v| self.checker.check(v))
-            && vertices.windows(2).all(|w| self.check_motion(w[0], w[1]))
+        vertices.iter().all(|v| self.checker.check(v)) && vertices.windows(2).all(|w| self.check_motion(w[0], w[1]))
     }
 }
 

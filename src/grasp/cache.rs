@@ -46,7 +46,10 @@ pub fn load_or_learn(layout: &Layout, name: &str, force: bool, need_map: bool) -
         }
     }
     let map = graspability_map(&object);
-    let meta = std::collections::BTreeMap::from([("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()), ("reachgrasp.object".to_string(), object.source.clone())]);
+    let meta = std::collections::BTreeMap::from([
+        ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("reachgrasp.object".to_string(), object.source.clone()),
+    ]);
     crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
     let model = learn(&object, &map, &settings, key);
     let json = serde_json::to_string_pretty(&model)?;

@@ -266,7 +266,13 @@ pub fn fit<R: Rng>(data: &[DVector<f64>], k: usize, settings: &GmmSettings, rng:
 }
 
 /// Fits K = k_min..=k_max and keeps the K with the lowest BIC; returns it with every (K, BIC).
-pub fn select_by_bic<R: Rng>(data: &[DVector<f64>], k_min: usize, k_max: usize, settings: &GmmSettings, rng: &mut R) -> Result<(Gmm, Vec<(usize, f64)>), GmmError> {
+pub fn select_by_bic<R: Rng>(
+    data: &[DVector<f64>],
+    k_min: usize,
+    k_max: usize,
+    settings: &GmmSettings,
+    rng: &mut R,
+) -> Result<(Gmm, Vec<(usize, f64)>), GmmError> {
     let ks: Vec<usize> = (k_min.max(1)..=k_max).collect();
     select_by_bic_over(data, &ks, settings, rng)
 }
@@ -296,7 +302,12 @@ mod tests {
 
     /// 1,200 points from 0.3·N((0, 0), diag(1, 0.25)) + 0.7·N((6, 3), [[1, 0.6], [0.6, 1]]).
     fn two_blobs(seed: u64) -> Vec<DVector<f64>> {
-        let truth = Gmm { weights: vec![0.3, 0.7], means: vec![vec![0.0, 0.0], vec![6.0, 3.0]], covariances: vec![vec![1.0, 0.0, 0.0, 0.25], vec![1.0, 0.6, 0.6, 1.0]], dim: 2 };
+        let truth = Gmm {
+            weights: vec![0.3, 0.7],
+            means: vec![vec![0.0, 0.0], vec![6.0, 3.0]],
+            covariances: vec![vec![1.0, 0.0, 0.0, 0.25], vec![1.0, 0.6, 0.6, 1.0]],
+            dim: 2,
+        };
         let mut rng = Pcg64::seed_from_u64(seed);
         (0..1200).map(|_| truth.sample(&mut rng)).collect()
     }

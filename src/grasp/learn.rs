@@ -40,9 +40,14 @@ pub fn map_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
             for k in 0..n[2] {
                 // Centre the grid in the grown box.
                 let off = |a: usize, m: usize| (hi[a] - lo[a] - (m - 1) as f64 * f.map_spacing) / 2.0;
-                let p = Vector3::new(lo.x + off(0, n[0]) + i as f64 * f.map_spacing, lo.y + off(1, n[1]) + j as f64 * f.map_spacing, lo.z + off(2, n[2]) + k as f64 * f.map_spacing);
+                let p = Vector3::new(
+                    lo.x + off(0, n[0]) + i as f64 * f.map_spacing,
+                    lo.y + off(1, n[1]) + j as f64 * f.map_spacing,
+                    lo.z + off(2, n[2]) + k as f64 * f.map_spacing,
+                );
                 for d in &dirs {
-                    let align = UnitQuaternion::rotation_between(&Vector3::z(), d).unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+                    let align = UnitQuaternion::rotation_between(&Vector3::z(), d)
+                        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
                     for r in 0..f.map_rolls {
                         let roll = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI * r as f64 / f.map_rolls as f64);
                         out.push(Isometry3::from_parts(Translation3::from(p), align * roll));
@@ -72,7 +77,6 @@ pub fn graspability_map(obj: &GraspObject) -> Vec<MapRow> {
         })
         .collect()
 }
-
 
 /// Learning settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]

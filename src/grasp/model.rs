@@ -74,10 +74,13 @@ pub fn pick_weighted<'a, T, R: Rng + ?Sized>(items: &'a [T], weight: impl Fn(&T)
         return None;
     }
     let mut u = rng.random::<f64>() * total;
-    items.iter().find(|x| {
-        u -= weight(x);
-        u <= 0.0
-    }).or(items.last())
+    items
+        .iter()
+        .find(|x| {
+            u -= weight(x);
+            u <= 0.0
+        })
+        .or(items.last())
 }
 
 /// A workspace goal region (Berenson et al. 2009): reference frame T_w^0 (object frame here)

@@ -74,7 +74,8 @@ fn min_rect(pts: &[Vector2<f64>]) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) 
     let h = hull2(pts.to_vec());
     let mut best = (f64::INFINITY, Vector2::x(), Vector2::zeros(), Vector2::zeros());
     let n = h.len();
-    let edges: Vec<Vector2<f64>> = if n < 2 { vec![Vector2::x()] } else { (0..n).map(|i| h[(i + 1) % n] - h[i]).filter(|e| e.norm() > 1e-15).map(|e| e.normalize()).collect() };
+    let edges: Vec<Vector2<f64>> =
+        if n < 2 { vec![Vector2::x()] } else { (0..n).map(|i| h[(i + 1) % n] - h[i]).filter(|e| e.norm() > 1e-15).map(|e| e.normalize()).collect() };
     for e in edges {
         let f = Vector2::new(-e.y, e.x);
         let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
@@ -132,7 +133,8 @@ pub fn fit_box(pts: &[Vector3<f64>]) -> Obb {
         let t = golden * i as f64;
         cands.push(Vector3::new(r * t.cos(), r * t.sin(), z));
     }
-    let mut best = cands.iter().filter(|c| c.norm() > 1e-12).map(|c| box_for_axis(pts, *c)).min_by(|a, b| a.volume().total_cmp(&b.volume())).expect("candidates");
+    let mut best =
+        cands.iter().filter(|c| c.norm() > 1e-12).map(|c| box_for_axis(pts, *c)).min_by(|a, b| a.volume().total_cmp(&b.volume())).expect("candidates");
     // Pattern search around the best first axis.
     let mut step = 0.1;
     while step > 1e-5 {

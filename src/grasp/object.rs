@@ -9,8 +9,8 @@ use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::{Ball, Compound, Cuboid, Cylinder, Shape, SharedShape};
 use serde::{Deserialize, Serialize};
 
-use crate::base::{InputError, Layout};
 use crate::base::parse_toml;
+use crate::base::{InputError, Layout};
 
 /// One primitive of an object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -128,10 +128,15 @@ fn shapes(parts: &[Part]) -> Vec<(Isometry3<f64>, SharedShape)> {
         match p {
             Part::Sphere { center, radius } => out.push((at(*center), SharedShape::new(Ball::new(*radius)))),
             Part::Cuboid { center, half_extents } => out.push((at(*center), SharedShape::new(Cuboid::new(Vector3::from(*half_extents))))),
-            Part::Cylinder { center, radius, half_height } => out.push((Isometry3::from_parts(Translation3::from(Vector3::from(*center)), to_z), SharedShape::new(Cylinder::new(*half_height, *radius)))),
+            Part::Cylinder { center, radius, half_height } => {
+                out.push((Isometry3::from_parts(Translation3::from(Vector3::from(*center)), to_z), SharedShape::new(Cylinder::new(*half_height, *radius))))
+            }
             Part::Tube { base, outer_radius, inner_radius, height, floor } => {
                 let b = Vector3::from(*base);
-                out.push((Isometry3::from_parts(Translation3::from(b + Vector3::z() * (floor / 2.0)), to_z), SharedShape::new(Cylinder::new(floor / 2.0, *outer_radius))));
+                out.push((
+                    Isometry3::from_parts(Translation3::from(b + Vector3::z() * (floor / 2.0)), to_z),
+                    SharedShape::new(Cylinder::new(floor / 2.0, *outer_radius)),
+                ));
                 let n = 36;
                 let r = (outer_radius + inner_radius) / 2.0;
                 let t = (outer_radius - inner_radius) / 2.0;

@@ -14,8 +14,8 @@ use rand::{Rng, RngCore};
 use super::rrt_connect::{iterate, Scratch};
 use super::tree::Tree;
 use super::{verified, NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
-use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::base::JointBounds;
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
 /// Draws goal configurations: one goal pose per call, mapped to every IK solution.
 pub trait GoalSampler {

@@ -20,9 +20,9 @@ use std::time::Instant;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
 pub use crate::base::path::Path;
 use crate::base::JointBounds;
+use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
 pub use goal_regions::{GoalSampler, GoalStats};
 pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
 pub use pose_goals::{PoseGoalSampler, ReachAlgorithm};
@@ -245,7 +245,12 @@ pub fn sample_uniform<R: Rng>(bounds: &JointBounds, rng: &mut R, out: &mut Vec<f
 
 /// A planner's path becomes a result only after every segment passes a check at the segment
 /// resolution; one that does not is `PathInvalid`.
-pub fn verified<V: ValidityChecker + ?Sized>(status: Status, path: Option<Path>, checker: &CountingChecker<V>, settings: &PlannerSettings) -> (Status, Option<Path>) {
+pub fn verified<V: ValidityChecker + ?Sized>(
+    status: Status,
+    path: Option<Path>,
+    checker: &CountingChecker<V>,
+    settings: &PlannerSettings,
+) -> (Status, Option<Path>) {
     match path {
         Some(p) if MotionValidator::new(checker, settings.resolution()).check_path(&p.vertices()) => (status, Some(p)),
         Some(_) => (Status::PathInvalid, None),
@@ -327,7 +332,9 @@ pub fn plan<V: ValidityChecker + ?Sized, R: Rng>(query: Query<'_>, settings: &Pl
         type Output = Planned;
         fn run<N: NearestNeighbors>(self) -> Planned {
             match self.query {
-                Query::Config { algorithm, problem } => Planned { outcome: solve::<N, V, R>(algorithm, problem, self.settings, self.checker, self.rng), goals: GoalStats::default() },
+                Query::Config { algorithm, problem } => {
+                    Planned { outcome: solve::<N, V, R>(algorithm, problem, self.settings, self.checker, self.rng), goals: GoalStats::default() }
+                }
                 Query::Sampled { start, bounds, sampler } => {
                     let o = goal_regions::solve::<N, V, R>(start, bounds, self.settings, sampler, self.checker, self.rng);
                     Planned { outcome: o.plan, goals: o.goals }
@@ -343,6 +350,12 @@ pub fn plan<V: ValidityChecker + ?Sized, R: Rng>(query: Query<'_>, settings: &Pl
 }
 
 /// [`plan`] for a goal configuration, returning just the outcome.
-pub fn plan_to<V: ValidityChecker + ?Sized, R: Rng>(algorithm: Algorithm, problem: &Problem, settings: &PlannerSettings, checker: &CountingChecker<V>, rng: &mut R) -> PlanOutcome {
+pub fn plan_to<V: ValidityChecker + ?Sized, R: Rng>(
+    algorithm: Algorithm,
+    problem: &Problem,
+    settings: &PlannerSettings,
+    checker: &CountingChecker<V>,
+    rng: &mut R,
+) -> PlanOutcome {
     plan(Query::Config { algorithm, problem }, settings, checker, rng).outcome
 }

@@ -6,8 +6,8 @@ use rand::Rng;
 
 use super::tree::Tree;
 use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanStats, PlannerSettings, Problem, Status, StopCondition};
-use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::base::JointBounds;
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
 /// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped.
 pub(super) fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(

@@ -18,7 +18,8 @@ pub fn ensure_font() {
 }
 
 /// Series colours (colour-blind-safe Okabe–Ito palette).
-pub const PALETTE: [RGBColor; 6] = [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233)];
+pub const PALETTE: [RGBColor; 6] =
+    [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233)];
 
 /// One value with its 95 % interval.
 #[derive(Debug, Clone, Copy)]
@@ -68,7 +69,13 @@ where
     DB::ErrorType: 'static,
 {
     let n = categories.len();
-    let mut chart = ChartBuilder::on(root).caption(title, ("sans-serif", 26)).margin(18).x_label_area_size(55).y_label_area_size(85).build_cartesian_2d(-0.5f64..n as f64 - 0.5, y).map_err(err)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 26))
+        .margin(18)
+        .x_label_area_size(55)
+        .y_label_area_size(85)
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, y)
+        .map_err(err)?;
     let cats = categories.to_vec();
     let label = move |x: &f64| {
         let i = x.round();
@@ -116,7 +123,10 @@ where
         let pts: Vec<(f64, Estimate)> = ests.iter().enumerate().filter_map(|(i, e)| e.map(|e| (off(i), e))).collect();
         if c.bars {
             chart
-                .draw_series(pts.iter().map(|(x, e)| Rectangle::new([(x - width * 0.45, ylo.max(0.0).min(e.mean)), (x + width * 0.45, e.mean)], color.mix(0.85).filled())))
+                .draw_series(
+                    pts.iter()
+                        .map(|(x, e)| Rectangle::new([(x - width * 0.45, ylo.max(0.0).min(e.mean)), (x + width * 0.45, e.mean)], color.mix(0.85).filled())),
+                )
                 .map_err(err)?
                 .label(name.clone())
                 .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], color.filled()));
@@ -133,7 +143,14 @@ where
             .map_err(err)?;
     }
     if c.series.len() > 1 || !c.series.first().is_some_and(|s| s.0.is_empty()) {
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 17)).position(SeriesLabelPosition::UpperRight).draw().map_err(err)?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 17))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -183,7 +200,13 @@ where
     // Axis titles at the axis ends (plotters' 3D axes carry no descriptions): q1 along x,
     // q3 vertical, q2 along depth.
     let font = ("sans-serif", 18).into_font().color(&BLACK);
-    chart.draw_series([Text::new("q1 [deg]", (x1, z0, y0), font.clone()), Text::new("q3 [deg]", (x0, z1, y0), font.clone()), Text::new("q2 [deg]", (x0, z0, y1), font.clone())]).map_err(err)?;
+    chart
+        .draw_series([
+            Text::new("q1 [deg]", (x1, z0, y0), font.clone()),
+            Text::new("q3 [deg]", (x0, z1, y0), font.clone()),
+            Text::new("q2 [deg]", (x0, z0, y1), font.clone()),
+        ])
+        .map_err(err)?;
     chart.draw_series(c.shaded.iter().map(|q| Circle::new((q[0], q[2], q[1]), 1, RGBColor(120, 120, 120).mix(0.25).filled()))).map_err(err)?;
     let mut labelled = vec![false; c.series_names.len()];
     for (s, verts) in &c.paths {
@@ -294,7 +317,14 @@ where
                 .map_err(err)?;
         }
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 17)).position(SeriesLabelPosition::UpperRight).draw().map_err(err)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 17))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }

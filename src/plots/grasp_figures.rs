@@ -72,7 +72,11 @@ where
     }
     let c = (lo + hi) / 2.0;
     let h = (hi - lo).max() / 2.0 * 1.05 + 1e-9;
-    let mut chart = ChartBuilder::on(root).caption(&s.title, ("sans-serif", 24)).margin(20).build_cartesian_3d(c.x - h..c.x + h, c.z - h..c.z + h, c.y - h..c.y + h).map_err(err)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(&s.title, ("sans-serif", 24))
+        .margin(20)
+        .build_cartesian_3d(c.x - h..c.x + h, c.z - h..c.z + h, c.y - h..c.y + h)
+        .map_err(err)?;
     chart.with_projection(|mut p| {
         p.yaw = 0.6;
         p.pitch = 0.4;
@@ -116,7 +120,8 @@ fn ellipse(mean: (f64, f64), cov: Matrix2<f64>) -> Vec<(f64, f64)> {
     (0..=72)
         .map(|i| {
             let t = std::f64::consts::TAU * i as f64 / 72.0;
-            let v = e.eigenvectors.column(0) * (e.eigenvalues[0].max(0.0).sqrt() * k * t.cos()) + e.eigenvectors.column(1) * (e.eigenvalues[1].max(0.0).sqrt() * k * t.sin());
+            let v = e.eigenvectors.column(0) * (e.eigenvalues[0].max(0.0).sqrt() * k * t.cos())
+                + e.eigenvectors.column(1) * (e.eigenvalues[1].max(0.0).sqrt() * k * t.sin());
             (mean.0 + v[0], mean.1 + v[1])
         })
         .collect()
@@ -139,16 +144,31 @@ where
                 curves.push((ri, ellipse((m[*a], m[*b]), cov)));
             }
         }
-        let pts: Vec<(f64, f64)> = ok.iter().map(|r| {
-            let v = [r.x, r.y, r.z, r.roll, r.pitch, r.yaw];
-            (v[*a], v[*b])
-        }).collect();
+        let pts: Vec<(f64, f64)> = ok
+            .iter()
+            .map(|r| {
+                let v = [r.x, r.y, r.z, r.roll, r.pitch, r.yaw];
+                (v[*a], v[*b])
+            })
+            .collect();
         let all: Vec<(f64, f64)> = pts.iter().copied().chain(curves.iter().flat_map(|c| c.1.iter().copied())).collect();
         let (x0, x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.0), s.1.max(p.0)));
         let (y0, y1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.1), s.1.max(p.1)));
         let (px, py) = (((x1 - x0) * 0.05).max(1e-6), ((y1 - y0) * 0.05).max(1e-6));
-        let mut chart = ChartBuilder::on(panel).margin(15).x_label_area_size(45).y_label_area_size(60).build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py).map_err(err)?;
-        chart.configure_mesh().x_desc(xl.as_str()).y_desc(yl.as_str()).label_style(("sans-serif", 14)).axis_desc_style(("sans-serif", 16)).draw().map_err(err)?;
+        let mut chart = ChartBuilder::on(panel)
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(xl.as_str())
+            .y_desc(yl.as_str())
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .draw()
+            .map_err(err)?;
         chart.draw_series(pts.iter().map(|p| Circle::new(*p, 1, RGBColor(150, 150, 150).filled()))).map_err(err)?;
         for (ri, c) in curves {
             chart.draw_series(LineSeries::new(c, PALETTE[ri % PALETTE.len()].stroke_width(2))).map_err(err)?;
@@ -167,7 +187,10 @@ pub fn stems(object: &str) -> [String; 4] {
 /// file they were drawn from), so a cached model need not be drawn again.
 pub fn up_to_date(dir: &Path, object: &str, source: &Path) -> bool {
     let Ok(made) = std::fs::metadata(source).and_then(|m| m.modified()) else { return false };
-    stems(object).iter().flat_map(|s| ["png", "svg"].map(|e| dir.join(format!("{s}.{e}")))).all(|f| std::fs::metadata(&f).and_then(|m| m.modified()).is_ok_and(|t| t >= made))
+    stems(object)
+        .iter()
+        .flat_map(|s| ["png", "svg"].map(|e| dir.join(format!("{s}.{e}"))))
+        .all(|f| std::fs::metadata(&f).and_then(|m| m.modified()).is_ok_and(|t| t >= made))
 }
 
 /// Writes `<object>_map`, `<object>_regions`, `<object>_gmm` and `<object>_wgr` (PNG + SVG)
@@ -186,12 +209,18 @@ pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: 
     }
     let mut pts = cloud_pts.clone();
     pts.extend(best.values().filter(|(_, g)| *g > 0.0).map(|(p, g)| (*p, grade_colour(*g))));
-    write3(&dir.join(format!("{object}_map")), &Scene3 { title: format!("{object}: graspability map (best grade per TCP position; red = 1)"), unit, points: pts, boxes: vec![] })?;
+    write3(
+        &dir.join(format!("{object}_map")),
+        &Scene3 { title: format!("{object}: graspability map (best grade per TCP position; red = 1)"), unit, points: pts, boxes: vec![] },
+    )?;
     let ok: Vec<&MapRow> = map.iter().filter(|r| r.success).collect();
     let mut pts = cloud_pts.clone();
     pts.extend(ok.iter().step_by((ok.len() / 6000).max(1)).map(|r| (Vector3::new(r.x, r.y, r.z), RGBColor(30, 30, 30))));
     let boxes = model.regions.iter().enumerate().map(|(i, r)| (r.obb.clone(), PALETTE[i % PALETTE.len()])).collect();
-    write3(&dir.join(format!("{object}_regions")), &Scene3 { title: format!("{object}: successful TCP positions and {} grasp regions", model.regions.len()), unit, points: pts, boxes })?;
+    write3(
+        &dir.join(format!("{object}_regions")),
+        &Scene3 { title: format!("{object}: successful TCP positions and {} grasp regions", model.regions.len()), unit, points: pts, boxes },
+    )?;
     let t = format!("{object}: GMM components, 95 % ellipses (position x-y, orientation roll-pitch)");
     draw_ellipses(&BitMapBackend::new(&dir.join(format!("{object}_gmm.png")), (1600, 800)).into_drawing_area(), &t, model, &ok, unit)?;
     draw_ellipses(&SVGBackend::new(&dir.join(format!("{object}_gmm.svg")), (1600, 800)).into_drawing_area(), &t, model, &ok, unit)?;

@@ -24,7 +24,8 @@ pub fn render_map(map: &OccupancyMap, arm: &PlanarArm, q_init: &[f64], q_goal: &
                         x += 1;
                     }
                     let row = (h as i64 - 1 - y) as i32;
-                    root.draw(&Rectangle::new([(x0 as i32, row), (x as i32, row + 1)], BLACK.mix(0.75).filled())).map_err(|e| crate::base::Error::Plot(format!("{e:?}")))?;
+                    root.draw(&Rectangle::new([(x0 as i32, row), (x as i32, row + 1)], BLACK.mix(0.75).filled()))
+                        .map_err(|e| crate::base::Error::Plot(format!("{e:?}")))?;
                 } else {
                     x += 1;
                 }
@@ -43,7 +44,8 @@ pub fn render_map(map: &OccupancyMap, arm: &PlanarArm, q_init: &[f64], q_goal: &
         }
         // Start: solid black.
         let start = arm.forward(q_init);
-        root.draw(&PathElement::new(start.iter().map(|p| flip(*p)).collect::<Vec<_>>(), BLACK.stroke_width(stroke))).map_err(|e| crate::base::Error::Plot(format!("{e:?}")))?;
+        root.draw(&PathElement::new(start.iter().map(|p| flip(*p)).collect::<Vec<_>>(), BLACK.stroke_width(stroke)))
+            .map_err(|e| crate::base::Error::Plot(format!("{e:?}")))?;
         for p in &start {
             root.draw(&Circle::new(flip(*p), 6, BLACK.filled())).map_err(|e| crate::base::Error::Plot(format!("{e:?}")))?;
         }

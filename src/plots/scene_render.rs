@@ -49,7 +49,11 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(&v.title, ("sans-serif", 30)).map_err(err)?;
     let panels = root.split_evenly((2, 2));
-    let corners: Vec<Vector3<f64>> = (0..8).map(|i| Vector3::new(if i & 1 == 0 { v.lo[0] } else { v.hi[0] }, if i & 2 == 0 { v.lo[1] } else { v.hi[1] }, if i & 4 == 0 { v.lo[2] } else { v.hi[2] })).collect();
+    let corners: Vec<Vector3<f64>> = (0..8)
+        .map(|i| {
+            Vector3::new(if i & 1 == 0 { v.lo[0] } else { v.hi[0] }, if i & 2 == 0 { v.lo[1] } else { v.hi[1] }, if i & 4 == 0 { v.lo[2] } else { v.hi[2] })
+        })
+        .collect();
     type Proj = Box<dyn Fn(&Vector3<f64>) -> (f64, f64)>;
     let views: [(&str, &str, &str, Proj); 4] = [
         ("top view (x-y)", "x", "y", Box::new(|p: &Vector3<f64>| (p.x, p.y))),
@@ -60,7 +64,9 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
     let step = (v.obstacles.len() / 40_000).max(1);
     for (panel, (name, xl, yl, proj)) in panels.iter().zip(views.iter()) {
         let pts: Vec<(f64, f64)> = corners.iter().map(|c| proj(c)).collect();
-        let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
+        let (mut x0, mut x1, mut y0, mut y1) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
         // Equal aspect: widen the narrower range.
         let (w, h) = (x1 - x0, y1 - y0);
         if w > h {
@@ -72,7 +78,13 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
             x0 -= d;
             x1 += d;
         }
-        let mut chart = ChartBuilder::on(panel).caption(*name, ("sans-serif", 22)).margin(12).x_label_area_size(40).y_label_area_size(55).build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(*name, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
         let mut mesh = chart.configure_mesh();
         mesh.label_style(("sans-serif", 14)).light_line_style(WHITE);
         if !xl.is_empty() {
@@ -86,7 +98,8 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
         let mut labelled = vec![false; v.series_names.len()];
         for (k, pts) in &v.paths {
             let color = PALETTE[*k % PALETTE.len()];
-            let ann = chart.draw_series(std::iter::once(PathElement::new(pts.iter().map(|p| proj(p)).collect::<Vec<_>>(), color.stroke_width(2)))).map_err(err)?;
+            let ann =
+                chart.draw_series(std::iter::once(PathElement::new(pts.iter().map(|p| proj(p)).collect::<Vec<_>>(), color.stroke_width(2)))).map_err(err)?;
             if !labelled.get(*k).copied().unwrap_or(true) {
                 labelled[*k] = true;
                 ann.label(v.series_names[*k].clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(3)));
@@ -131,7 +144,11 @@ pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], 
                 (a - pad)..(b + pad)
             };
             let (x, y, z) = (range(joints[0]), range(joints[2]), range(joints[1]));
-            let mut chart = ChartBuilder::on(panel).caption(format!("{} — q{}, q{}, q{} [deg]", sol.label, joints[0] + 1, joints[1] + 1, joints[2] + 1), ("sans-serif", 18)).margin(15).build_cartesian_3d(x, y, z).map_err(err)?;
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("{} — q{}, q{}, q{} [deg]", sol.label, joints[0] + 1, joints[1] + 1, joints[2] + 1), ("sans-serif", 18))
+                .margin(15)
+                .build_cartesian_3d(x, y, z)
+                .map_err(err)?;
             chart.with_projection(|mut p| {
                 p.yaw = 0.7;
                 p.pitch = 0.35;
@@ -146,9 +163,16 @@ pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], 
             }
         }
         let panel = &rows[r * 3 + 2];
-        let all: Vec<(f64, f64)> = obstacles.iter().map(|p| oblique(&Vector3::from(*p))).chain(sol.tcp.iter().map(oblique)).chain(sol.arm.iter().map(oblique)).collect();
-        let (x0, x1, y0, y1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
-        let mut chart = ChartBuilder::on(panel).caption("workspace (oblique view)", ("sans-serif", 18)).margin(15).build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1.max(y0 + 1.0)).map_err(err)?;
+        let all: Vec<(f64, f64)> =
+            obstacles.iter().map(|p| oblique(&Vector3::from(*p))).chain(sol.tcp.iter().map(oblique)).chain(sol.arm.iter().map(oblique)).collect();
+        let (x0, x1, y0, y1) = all
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
+        let mut chart = ChartBuilder::on(panel)
+            .caption("workspace (oblique view)", ("sans-serif", 18))
+            .margin(15)
+            .build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1.max(y0 + 1.0))
+            .map_err(err)?;
         chart.configure_mesh().disable_x_axis().disable_y_axis().light_line_style(WHITE).draw().map_err(err)?;
         let step = (obstacles.len() / 30_000).max(1);
         chart.draw_series(obstacles.iter().step_by(step).map(|p| Pixel::new(oblique(&Vector3::from(*p)), RGBColor(40, 110, 40).mix(0.5)))).map_err(err)?;

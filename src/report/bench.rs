@@ -53,7 +53,17 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
         let valid_naive = qs[..n].iter().filter(|q| naive.is_valid(q)).count();
         let naive_rate = n as f64 / t1.elapsed().as_secs_f64();
         let agree = qs[..n].iter().filter(|q| kd.is_valid(q) == naive.is_valid(q)).count();
-        out.push(CdBench { scene: ps.file.name.clone(), points: ps.clouds.obstacles.len(), kd_rate, naive_rate, valid_kd, configs, valid_naive, naive_configs: n, agree });
+        out.push(CdBench {
+            scene: ps.file.name.clone(),
+            points: ps.clouds.obstacles.len(),
+            kd_rate,
+            naive_rate,
+            valid_kd,
+            configs,
+            valid_naive,
+            naive_configs: n,
+            agree,
+        });
     }
     Ok(out)
 }
@@ -63,7 +73,10 @@ pub fn render_cd(rows: &[CdBench]) -> String {
     let mut s = format!("{:<12} {:>9} {:>16} {:>16} {:>9}\n", "scene", "points", "KD-tree CD/s", "naive CD/s", "speed-up");
     for r in rows {
         s += &format!("{:<12} {:>9} {:>16.0} {:>16.0} {:>8.0}x\n", r.scene, r.points, r.kd_rate, r.naive_rate, r.kd_rate / r.naive_rate);
-        s += &format!("{:<12} valid {}/{} (KD), {}/{} (naive); verdicts agree on {}/{}\n", "", r.valid_kd, r.configs, r.valid_naive, r.naive_configs, r.agree, r.naive_configs);
+        s += &format!(
+            "{:<12} valid {}/{} (KD), {}/{} (naive); verdicts agree on {}/{}\n",
+            "", r.valid_kd, r.configs, r.valid_naive, r.naive_configs, r.agree, r.naive_configs
+        );
     }
     s
 }

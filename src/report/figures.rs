@@ -174,7 +174,10 @@ fn means_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<CategoricalC
 fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<CategoricalChart, InputError> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let t = spec.model.as_ref().ok_or_else(|| InputError::new(path, field("model"), "is required for kind = \"emm\""))?;
-    let rec = models.iter().find(|m| &m.table == t && m.emm.is_some()).ok_or_else(|| InputError::new(path, field("model"), format!("no model for table {t} with marginal means")))?;
+    let rec = models
+        .iter()
+        .find(|m| &m.table == t && m.emm.is_some())
+        .ok_or_else(|| InputError::new(path, field("model"), format!("no model for table {t} with marginal means")))?;
     let emm = rec.emm.as_ref().expect("checked");
     let x = spec.x.clone().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
     let level = |e: &crate::analysis::lm::Emm, f: &str| e.cell.iter().find(|(k, _)| k == f).map(|(_, l)| l.clone()).unwrap_or_default();
@@ -183,7 +186,14 @@ fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<C
     let names = sorted_levels(emm.iter().map(key));
     let series = names
         .iter()
-        .map(|n| (n.clone(), cats.iter().map(|c| emm.iter().find(|e| &key(e) == n && &level(e, &x) == c).map(|e| Estimate { mean: e.mean, lo: e.ci_low, hi: e.ci_high })).collect()))
+        .map(|n| {
+            (
+                n.clone(),
+                cats.iter()
+                    .map(|c| emm.iter().find(|e| &key(e) == n && &level(e, &x) == c).map(|e| Estimate { mean: e.mean, lo: e.ci_low, hi: e.ci_high }))
+                    .collect(),
+            )
+        })
         .collect();
     Ok(CategoricalChart {
         title: format!("Fig. {} - {}", spec.figure, spec.title),
@@ -225,7 +235,9 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
     let by_trial = read_paths(study_dir, &algo_of.keys().copied().collect(), &which)?;
     let paths: Vec<(usize, Vec<[f64; 3]>)> = by_trial
         .into_iter()
-        .map(|(t, v)| (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v.iter().filter_map(|q| Some([*q.first()?, *q.get(1)?, *q.get(2)?])).collect()))
+        .map(|(t, v)| {
+            (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v.iter().filter_map(|q| Some([*q.first()?, *q.get(1)?, *q.get(2)?])).collect())
+        })
         .collect();
     let m = &study.maps[&map].spec;
     let (start, goal) = ([m.q_init_deg[0], m.q_init_deg[1], m.q_init_deg[2]], [m.q_goal_deg[0], m.q_goal_deg[1], m.q_goal_deg[2]]);
@@ -260,8 +272,15 @@ fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxCha
     let cells = cells(f, resp, x, &spec.series)?;
     let cats = sorted_levels(cells.keys().map(|k| k.1.clone()));
     let names = sorted_levels(cells.keys().map(|k| k.0.clone()));
-    let series = names.iter().map(|n| (n.clone(), cats.iter().map(|c| cells.get(&(n.clone(), c.clone())).and_then(|v| charts::BoxStats::of(v))).collect())).collect();
-    Ok(charts::BoxChart { title: format!("Fig. {} - {}", spec.figure, spec.title), x_label: spec.x_label.clone().unwrap_or_else(|| x.clone()), y_label: spec.y_label.clone().unwrap_or_else(|| resp.clone()), categories: cats, series })
+    let series =
+        names.iter().map(|n| (n.clone(), cats.iter().map(|c| cells.get(&(n.clone(), c.clone())).and_then(|v| charts::BoxStats::of(v))).collect())).collect();
+    Ok(charts::BoxChart {
+        title: format!("Fig. {} - {}", spec.figure, spec.title),
+        x_label: spec.x_label.clone().unwrap_or_else(|| x.clone()),
+        y_label: spec.y_label.clone().unwrap_or_else(|| resp.clone()),
+        categories: cats,
+        series,
+    })
 }
 
 /// Joint paths of `trials` (path kind `which`) from the study's paths.parquet, in vertex order.
@@ -297,7 +316,8 @@ struct FigureScene {
 
 fn scene_of(spec: &FigureSpec, spec_path: &Path) -> Result<(FigureScene, String, String)> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
-    let need = |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind.name())));
+    let need =
+        |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind.name())));
     let (exp, scene, target) = (need(&spec.experiment, "experiment")?, need(&spec.scene, "scene")?, need(&spec.target, "target")?);
     let exp_path = Path::new(&exp);
     let (source, _) = crate::runner::experiment::read_kind(exp_path)?;
@@ -371,18 +391,37 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
         .iter()
         .filter_map(|p| {
             let q = paths.get(&p.0)?;
-            Some(scene_render::Solution { label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2), tcp: fs.chain.tcp_trace(q, 2.0), arm: fs.chain.polyline(q.last()?), q: q.clone() })
+            Some(scene_render::Solution {
+                label: format!("trial {}: ND_e = {:.2}, ND_cb = {:.2}", p.0, p.1, p.2),
+                tcp: fs.chain.tcp_trace(q, 2.0),
+                arm: fs.chain.polyline(q.last()?),
+                q: q.clone(),
+            })
         })
         .collect();
     if sols.is_empty() {
         return Err(InputError::new(spec_path, format!("figures[{}]", spec.figure), format!("no solved path in scene `{scene}` for target `{target}`")).into());
     }
-    scene_render::render_solutions(&format!("Fig. {} - {}", spec.figure, spec.title), &sols, &fs.scene.clouds.obstacles, &fs.scene.clouds.targets[fs.target], &out.with_extension("png"))
+    scene_render::render_solutions(
+        &format!("Fig. {} - {}", spec.figure, spec.title),
+        &sols,
+        &fs.scene.clouds.obstacles,
+        &fs.scene.clouds.targets[fs.target],
+        &out.with_extension("png"),
+    )
 }
 
 /// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
 /// Returns the stems written.
-pub fn draw_all(specs: &[FigureSpec], spec_path: &Path, base: &Frame, all: &Frame, models: &[ModelRecord], study_dir: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+pub fn draw_all(
+    specs: &[FigureSpec],
+    spec_path: &Path,
+    base: &Frame,
+    all: &Frame,
+    models: &[ModelRecord],
+    study_dir: &Path,
+    out: &Path,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out).map_err(|e| InputError::new(out, "output", format!("cannot write here: {e}")))?;
     let mut written = Vec::new();
     for s in specs {

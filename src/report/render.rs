@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use crate::base::{Error, InputError, Layout, Result};
 use crate::collision::PlanarArmChecker;
 use crate::plots::{map_render, scene_render};
-use crate::runner::planar::{map_path, maps_dir, read_planar, validate_endpoints};
 use crate::robot::ik::IkSolver;
 use crate::robot::{pose, SerialChain};
+use crate::runner::planar::{map_path, maps_dir, read_planar, validate_endpoints};
 use crate::runner::scene::PlanningScene;
 use crate::world::MapFile;
 
@@ -45,7 +45,9 @@ pub fn render_scene_file(layout: &Layout, scene: &str, config: &[f64], target: O
     }
     let chosen: Vec<usize> = match target {
         None => (0..s.targets.len()).collect(),
-        Some(t) => vec![s.targets.iter().position(|x| x.name == t).ok_or_else(|| InputError::flag("--target", format!("no target `{t}` in {}", path.display())))?],
+        Some(t) => {
+            vec![s.targets.iter().position(|x| x.name == t).ok_or_else(|| InputError::flag("--target", format!("no target `{t}` in {}", path.display())))?]
+        }
     };
     let targets: Vec<[f64; 3]> = chosen.iter().flat_map(|&i| ps.clouds.targets[i].iter().copied()).collect();
     let stem = match target {

@@ -229,7 +229,8 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
         let family = m.family.unwrap_or(Family::Gaussian);
         let mut coding = spec.coding();
         coding.reference.extend(m.reference.iter().map(|(k, v)| (k.clone(), v.clone())));
-        let mut req = ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding, contrasts: Contrasts::Treatment, n_agq: m.n_agq };
+        let mut req =
+            ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding, contrasts: Contrasts::Treatment, n_agq: m.n_agq };
         let title = format!("Table {} - {}", m.table, m.title);
         match m.kind {
             ModelKind::Anova => {
@@ -240,13 +241,24 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                 let emm = if m.emm.is_empty() {
                     None
                 } else {
-                    Some(lm::marginal_means(&d, &fit, &m.emm, Contrasts::Sum).map_err(|f| InputError::new(spec_path, format!("models[{}].emm", m.table), format!("`{f}` is not a factor of the model")))?)
+                    Some(
+                        lm::marginal_means(&d, &fit, &m.emm, Contrasts::Sum)
+                            .map_err(|f| InputError::new(spec_path, format!("models[{}].emm", m.table), format!("`{f}` is not a factor of the model")))?,
+                    )
                 };
                 if let (Some(e), Some(t)) = (&emm, &m.emm_table) {
                     let et = m.emm_title.clone().unwrap_or_else(|| format!("Estimated marginal means of {}", m.title));
                     tables.push(tables::emm_table(&table_name(t), &format!("Table {t} - {et}"), e));
                 }
-                models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: "anova".into(), report: None, anova: Some(rows), emm, error: None });
+                models.push(ModelRecord {
+                    table: m.table.clone(),
+                    title: m.title.clone(),
+                    stage: "anova".into(),
+                    report: None,
+                    anova: Some(rows),
+                    emm,
+                    error: None,
+                });
             }
             ModelKind::Glm => {
                 let mut formula = Formula::parse(&m.formula, spec_path, &format!("models[{}].formula", m.table))?;
@@ -257,26 +269,63 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                         Ok(r) => r,
                         // Separation or non-convergence: a result, recorded, not an abort.
                         Err(Error::Fit { source: e @ (FitError::Separation | FitError::NotConverged(_)), .. }) => {
-                            models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: stage.into(), report: None, anova: None, emm: None, error: Some(e.to_string()) });
-                            tables.push(Table { name: table_name(&m.table), title: title.clone(), header: vec!["Note".into()], rows: vec![vec![format!("no estimates: {e}")]], notes: vec![] });
+                            models.push(ModelRecord {
+                                table: m.table.clone(),
+                                title: m.title.clone(),
+                                stage: stage.into(),
+                                report: None,
+                                anova: None,
+                                emm: None,
+                                error: Some(e.to_string()),
+                            });
+                            tables.push(Table {
+                                name: table_name(&m.table),
+                                title: title.clone(),
+                                header: vec!["Note".into()],
+                                rows: vec![vec![format!("no estimates: {e}")]],
+                                notes: vec![],
+                            });
                             break;
                         }
                         Err(e) => return Err(e),
                     };
-                    let drop = if m.eliminate { droppable_pvalues(&rep, &formula).into_iter().filter(|(_, p)| *p > 0.05).max_by(|a, b| a.1.total_cmp(&b.1)) } else { None };
+                    let drop = if m.eliminate {
+                        droppable_pvalues(&rep, &formula).into_iter().filter(|(_, p)| *p > 0.05).max_by(|a, b| a.1.total_cmp(&b.1))
+                    } else {
+                        None
+                    };
                     let ratio = rep.link != Link::Identity;
                     let mut notes = vec![format!("Model: {}; n = {}; AIC {:.3}", rep.formula, rep.n, rep.aic)];
                     if let Some(re) = &rep.random_effects {
                         for r in re {
-                            notes.push(format!("Random intercept ({}): variance {:.4}, {} groups; {} (nAGQ = {})", r.group, r.variance, r.n_groups, rep.method.clone().unwrap_or_default(), rep.n_agq.unwrap_or(1)));
+                            notes.push(format!(
+                                "Random intercept ({}): variance {:.4}, {} groups; {} (nAGQ = {})",
+                                r.group,
+                                r.variance,
+                                r.n_groups,
+                                rep.method.clone().unwrap_or_default(),
+                                rep.n_agq.unwrap_or(1)
+                            ));
                         }
                     }
                     let is_final = drop.is_none();
-                    let (name, t) = if is_final { (table_name(&m.table), title.clone()) } else { (format!("{}_full", table_name(&m.table)), format!("{title} (full model)")) };
+                    let (name, t) = if is_final {
+                        (table_name(&m.table), title.clone())
+                    } else {
+                        (format!("{}_full", table_name(&m.table)), format!("{title} (full model)"))
+                    };
                     if is_final || stage == "full" {
                         tables.push(tables::coefficient_table(&name, &t, &rep.coefficients, ratio, notes));
                     }
-                    models.push(ModelRecord { table: m.table.clone(), title: m.title.clone(), stage: if is_final && stage != "full" { "final".into() } else { stage.into() }, report: Some(rep), anova: None, emm: None, error: None });
+                    models.push(ModelRecord {
+                        table: m.table.clone(),
+                        title: m.title.clone(),
+                        stage: if is_final && stage != "full" { "final".into() } else { stage.into() },
+                        report: Some(rep),
+                        anova: None,
+                        emm: None,
+                        error: None,
+                    });
                     match drop {
                         Some((term, _)) => {
                             formula = formula.without(&term);
@@ -300,7 +349,11 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
         let idx: Vec<usize> = (0..f.len()).filter(|&i| alg.label(i).as_deref() == Some(t.algorithm.as_str())).collect();
         let mean = |v: &[Option<f64>]| {
             let xs: Vec<f64> = idx.iter().filter_map(|&i| v[i]).collect();
-            if xs.is_empty() { f64::NAN } else { xs.iter().sum::<f64>() / xs.len() as f64 }
+            if xs.is_empty() {
+                f64::NAN
+            } else {
+                xs.iter().sum::<f64>() / xs.len() as f64
+            }
         };
         rows.push(vec![
             format!("{} ({})", t.label, t.algorithm),
@@ -318,7 +371,10 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
         title: h.title.clone(),
         header: ["Algorithm", "Plans", "Path success", "Thesis", "Grasp success", "Thesis", "Mean planning time [s]", "Thesis [s]"].map(String::from).to_vec(),
         rows,
-        notes: vec![format!("Thesis values: {}", h.source), "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); compare ratios between algorithms.".into()],
+        notes: vec![
+            format!("Thesis values: {}", h.source),
+            "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); compare ratios between algorithms.".into(),
+        ],
     })
 }
 
@@ -341,7 +397,16 @@ fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {
     let welch = twosample::t_test(a, b, false);
     let row = |label: &str, lev: Option<&twosample::Levene>, tt: &Option<twosample::TTest>| {
         let Some(tt) = tt else {
-            return vec![label.to_string(), lev.map_or(String::new(), |l| format!("{:.3}", l.f)), "undefined: no variance in either group".into(), String::new(), String::new(), String::new(), String::new(), String::new()];
+            return vec![
+                label.to_string(),
+                lev.map_or(String::new(), |l| format!("{:.3}", l.f)),
+                "undefined: no variance in either group".into(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ];
         };
         vec![
             label.to_string(),

@@ -110,7 +110,10 @@ impl IkSolver {
                 let k = phi + psi;
                 let th2 = w1.y.atan2(w1.x) - (l * k.sin()).atan2(a2 + l * k.cos());
                 // Orientation of frame 3, then the wrist angles.
-                let r03 = *(super::dh_transform(&r[0], th1) * super::dh_transform(&r[1], th2) * super::dh_transform(&r[2], th3)).rotation.to_rotation_matrix().matrix();
+                let r03 = *(super::dh_transform(&r[0], th1) * super::dh_transform(&r[1], th2) * super::dh_transform(&r[2], th3))
+                    .rotation
+                    .to_rotation_matrix()
+                    .matrix();
                 let m = r03.transpose() * r06 * rx(r[5].alpha).transpose();
                 let (sa4, sa5) = (r[3].alpha.sin(), r[4].alpha.sin());
                 let c5 = (-m[(2, 2)] / (sa4 * sa5)).clamp(-1.0, 1.0);
@@ -165,7 +168,8 @@ impl IkSolver {
             }
         }
         let e = pose_error(&self.chain.tcp(&q), target);
-        (q.iter().all(|v| v.is_finite()) && e.fixed_rows::<3>(0).norm() < 1e-9 * scale && e.fixed_rows::<3>(3).norm() < 1e-9).then(|| q.into_iter().map(wrap).collect())
+        (q.iter().all(|v| v.is_finite()) && e.fixed_rows::<3>(0).norm() < 1e-9 * scale && e.fixed_rows::<3>(3).norm() < 1e-9)
+            .then(|| q.into_iter().map(wrap).collect())
     }
 
     /// The solution and its ±2π copies that lie within the joint limits.
@@ -173,7 +177,8 @@ impl IkSolver {
         let lims = self.chain.limits();
         let mut sets: Vec<Vec<f64>> = vec![vec![]];
         for (v, (lo, hi)) in q.iter().zip(lims) {
-            let opts: Vec<f64> = [v - std::f64::consts::TAU, *v, v + std::f64::consts::TAU].into_iter().filter(|x| *x >= lo - 1e-9 && *x <= hi + 1e-9).collect();
+            let opts: Vec<f64> =
+                [v - std::f64::consts::TAU, *v, v + std::f64::consts::TAU].into_iter().filter(|x| *x >= lo - 1e-9 && *x <= hi + 1e-9).collect();
             sets = sets.into_iter().flat_map(|s| opts.iter().map(move |o| s.iter().copied().chain(std::iter::once(*o)).collect::<Vec<f64>>())).collect();
         }
         sets

@@ -11,9 +11,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::base::parse_toml;
 use crate::base::{InputError, Layout};
 use crate::world::scene::SceneFile;
-use crate::base::parse_toml;
 
 /// One DH row.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

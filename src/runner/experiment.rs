@@ -215,7 +215,9 @@ fn factor_levels(path: &Path, field: &str, f: Factor, v: &toml::Value) -> Result
     arr.iter()
         .map(|x| match f.values {
             FactorValues::Names => x.as_str().map(str::to_string).ok_or_else(|| InputError::new(path, field, format!("expected names (strings), got {x}"))),
-            FactorValues::Numbers => x.as_integer().map(|i| i.to_string()).ok_or_else(|| InputError::new(path, field, format!("expected {} numbers (integers), got {x}", f.name))),
+            FactorValues::Numbers => {
+                x.as_integer().map(|i| i.to_string()).ok_or_else(|| InputError::new(path, field, format!("expected {} numbers (integers), got {x}", f.name)))
+            }
         })
         .collect()
 }
@@ -237,7 +239,9 @@ impl<W: DeserializeOwned> Experiment<W> {
             .smoothing
             .methods
             .iter()
-            .map(|m| Smoother::from_name(m).ok_or_else(|| InputError::new(path, "smoothing.methods", format!("unknown smoother `{m}` (known: classical, triple)"))))
+            .map(|m| {
+                Smoother::from_name(m).ok_or_else(|| InputError::new(path, "smoothing.methods", format!("unknown smoother `{m}` (known: classical, triple)")))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         check(!file.blocks.is_empty(), path, "blocks", || "needs at least one [[blocks]] table".into())?;
         let known: Vec<&str> = factors.iter().map(|f| f.name).collect();
@@ -265,7 +269,8 @@ impl<W: DeserializeOwned> Experiment<W> {
         let mut out = Vec::new();
         for (b, sec) in self.file.blocks.iter().enumerate() {
             // Checked by `parse`: every factor is present and a non-empty list.
-            let lists: Vec<Vec<String>> = factors.iter().map(|f| sec.factors.get(f.name).and_then(|v| factor_levels(&self.path, "", *f, v).ok()).unwrap_or_default()).collect();
+            let lists: Vec<Vec<String>> =
+                factors.iter().map(|f| sec.factors.get(f.name).and_then(|v| factor_levels(&self.path, "", *f, v).ok()).unwrap_or_default()).collect();
             let mut combo = vec![0usize; lists.len()];
             if lists.iter().any(Vec::is_empty) {
                 continue;

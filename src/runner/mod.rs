@@ -147,7 +147,13 @@ pub struct Identity {
 /// The shared tail of every trial: stores the raw path, smooths it with each of the
 /// experiment's smoothers (a fresh CD counter each), and returns one row per smoother with
 /// the core columns filled and the kind's columns `kind` beside them.
-pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(exp: &Experiment<W>, trial: &Trial<L>, rec: TrialRecord<'_>, checker: &V, kind: K) -> TrialOutput<K> {
+pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
+    exp: &Experiment<W>,
+    trial: &Trial<L>,
+    rec: TrialRecord<'_>,
+    checker: &V,
+    kind: K,
+) -> TrialOutput<K> {
     let outcome = rec.outcome;
     let raw = outcome.path.as_ref().map(PathMetrics::of);
     let mut paths = Vec::new();
@@ -361,7 +367,14 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
     let dir = output.out.clone().unwrap_or_else(|| exp.layout.study_results(&exp.file.study.name));
     let meta = metadata(study, opts);
     let file = write_results(&dir, output.format, &sweep, &meta, study.dof())?;
-    Ok(RunReport { study: exp.file.study.name.clone(), rows: sweep.rows.len(), trials: study.trials().len(), file, wall_time_s: sweep.wall_time_s, summary: S::summary(&sweep.rows) })
+    Ok(RunReport {
+        study: exp.file.study.name.clone(),
+        rows: sweep.rows.len(),
+        trials: study.trials().len(),
+        file,
+        wall_time_s: sweep.wall_time_s,
+        summary: S::summary(&sweep.rows),
+    })
 }
 
 /// Reads a runs file (Parquet or CSV) back into rows of kind `K`.

@@ -133,7 +133,8 @@ impl Study for PlanarStudy {
         for p in &design {
             let field = format!("blocks[{}].factors.algorithm", p.block);
             let a = &p.levels[0].0;
-            let algorithm = Algorithm::from_name(a).ok_or_else(|| InputError::new(&path, &field, format!("unknown algorithm `{a}` (known: goal-biased-rrt, rrt-connect)")))?;
+            let algorithm = Algorithm::from_name(a)
+                .ok_or_else(|| InputError::new(&path, &field, format!("unknown algorithm `{a}` (known: goal-biased-rrt, rrt-connect)")))?;
             let map: i64 = p.levels[1].0.parse().map_err(|_| InputError::new(&path, format!("blocks[{}].factors.map", p.block), "expected map numbers"))?;
             if !maps.contains_key(&map) {
                 let mp = map_path(&dir, map);
@@ -168,7 +169,13 @@ impl Study for PlanarStudy {
         let counting = CountingChecker::new(checker);
         let outcome = planner::plan_to(algorithm, &problem, &self.exp.file.planner, &counting, &mut rng);
         let level = map.spec.level;
-        let identity = Identity { algorithm: algorithm.name().to_string(), environment: format!("map-{id:02}"), environment_id: id, level: level.number(), level_name: level.name().to_string() };
+        let identity = Identity {
+            algorithm: algorithm.name().to_string(),
+            environment: format!("map-{id:02}"),
+            environment_id: id,
+            level: level.number(),
+            level_name: level.name().to_string(),
+        };
         record_trial(&self.exp, trial, TrialRecord { identity, outcome: &outcome }, checker, PlanarColumns {})
     }
 

@@ -23,8 +23,8 @@ impl Progress {
     pub fn new(label: &str, total: u64, quiet: bool) -> Self {
         let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::new(total);
-            let style = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})")
-                .expect("static template is valid");
+            let style =
+                ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})").expect("static template is valid");
             b.set_style(style);
             b.set_message(label.to_string());
             b

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, Trial, WorldKind};
 use super::scene::PlanningScene;
 use super::{record_trial, Identity, RunOptions, Study, TrialOutput, TrialRecord};
+use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
 use crate::collision::{CountingChecker, ValidityChecker};
@@ -29,7 +30,6 @@ use crate::planner::{self, PoseGoalSampler, Query, ReachAlgorithm};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
 use crate::store::{ReachColumns, ReachRow};
-use crate::base::JointBounds;
 
 /// `[world]` of a reach-to-grasp study.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -137,14 +137,23 @@ impl Study for ReachStudy {
         for p in &design {
             let f = |k: &str| format!("blocks[{}].{k}", p.block);
             let (a, (scene, scene_pos), target) = (&p.levels[0].0, &p.levels[1], &p.levels[2].0);
-            let algorithm = ReachAlgorithm::from_name(a).ok_or_else(|| bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: {})", ReachAlgorithm::KNOWN)))?;
+            let algorithm = ReachAlgorithm::from_name(a)
+                .ok_or_else(|| bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: {})", ReachAlgorithm::KNOWN)))?;
             if !scenes.contains_key(scene) {
                 let ls = Self::load_scene(&exp, &grasp, scene, &f("factors.scene"))?;
                 scenes.insert(scene.clone(), ls);
             }
             let ls = &scenes[scene].scene;
-            let ti = ls.file.targets.iter().position(|x| &x.name == target).ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
-            let obj = ls.file.targets[ti].object.clone().ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
+            let ti = ls
+                .file
+                .targets
+                .iter()
+                .position(|x| &x.name == target)
+                .ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
+            let obj = ls.file.targets[ti]
+                .object
+                .clone()
+                .ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
             if !models.contains_key(&obj) {
                 if !opts.quiet {
                     eprintln!("grasp model `{obj}`: {} (learned first if missing or stale)", exp.layout.grasp_model(&obj).display());
@@ -169,7 +178,10 @@ impl Study for ReachStudy {
         }
         let dofs: std::collections::BTreeSet<usize> = scenes.values().map(|s| s.scene.arm.dof()).collect();
         if dofs.len() > 1 {
-            return Err(bad("blocks.factors.scene", format!("the scenes' arms have different numbers of joints ({dofs:?}); one study plans for one joint count")));
+            return Err(bad(
+                "blocks.factors.scene",
+                format!("the scenes' arms have different numbers of joints ({dofs:?}); one study plans for one joint count"),
+            ));
         }
         Ok(Self { exp, grasp, scenes, models, solvers, trials })
     }
@@ -195,7 +207,8 @@ impl Study for ReachStudy {
         let lims = &self.arm_for(t).file.limits_deg;
         let bounds = JointBounds { lo: lims.iter().map(|l| l[0]).collect(), hi: lims.iter().map(|l| l[1]).collect() };
         let start = &scene.file.q_init_deg;
-        let planned = planner::plan(Query::Sampled { start, bounds: &bounds, sampler: &mut sampler }, &self.exp.file.planner, &CountingChecker::new(checker), &mut rng);
+        let planned =
+            planner::plan(Query::Sampled { start, bounds: &bounds, sampler: &mut sampler }, &self.exp.file.planner, &CountingChecker::new(checker), &mut rng);
         let p = &planned.outcome;
         // The grasp: the final configuration's TCP in the object frame (moved forward by the
         // final approach), graded by the evaluator.
@@ -230,7 +243,13 @@ impl Study for ReachStudy {
                 .to_string(),
             grasp_success: quality.is_some_and(|q| q.success()),
         };
-        let identity = Identity { algorithm: t.algorithm.name(), environment: t.scene.0.clone(), environment_id: t.scene.1, level: target.level.number(), level_name: target.level.name().to_string() };
+        let identity = Identity {
+            algorithm: t.algorithm.name(),
+            environment: t.scene.0.clone(),
+            environment_id: t.scene.1,
+            level: target.level.number(),
+            level_name: target.level.name().to_string(),
+        };
         record_trial(&self.exp, trial, TrialRecord { identity, outcome: p }, checker, kind)
     }
 

@@ -41,12 +41,7 @@ pub fn render(rows: &[RunRow]) -> String {
     let _ = writeln!(s, "Planning by block × algorithm × level (each trial once; times over successful runs)");
     let _ = writeln!(s, "{:<16} {:<16} {:>5} {:>6} {:>9} {:>16}", "block", "algorithm", "level", "runs", "success", "mean time [ms]");
     for ((block, alg, level), (n, ok, times)) in &by {
-        let _ = writeln!(
-            s,
-            "{block:<16} {alg:<16} {level:>5} {n:>6} {:>8.1}% {:>16}",
-            100.0 * *ok as f64 / *n as f64,
-            fmt_opt(1e3 * mean(times), 3)
-        );
+        let _ = writeln!(s, "{block:<16} {alg:<16} {level:>5} {n:>6} {:>8.1}% {:>16}", 100.0 * *ok as f64 / *n as f64, fmt_opt(1e3 * mean(times), 3));
     }
     let mut q: BTreeMap<(String, String), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.success) {
@@ -69,7 +64,11 @@ fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
-    if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) / 2.0 }
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        (s[n / 2 - 1] + s[n / 2]) / 2.0
+    }
 }
 
 /// Summary of a reach-to-grasp sweep by algorithm × object (each trial once): path success,
@@ -84,7 +83,11 @@ pub fn render_reach(rows: &[crate::store::ReachRow]) -> String {
         times.push(r.planning_time_s);
     }
     let _ = writeln!(s, "Reach-to-grasp by algorithm × object (each trial once)");
-    let _ = writeln!(s, "{:<18} {:<8} {:>6} {:>9} {:>9} {:>12} {:>12} {:>7} {:>7}", "algorithm", "object", "runs", "path ok", "grasp ok", "mean t [s]", "median [s]", "IsLOS", "ND_e");
+    let _ = writeln!(
+        s,
+        "{:<18} {:<8} {:>6} {:>9} {:>9} {:>12} {:>12} {:>7} {:>7}",
+        "algorithm", "object", "runs", "path ok", "grasp ok", "mean t [s]", "median [s]", "IsLOS", "ND_e"
+    );
     for ((alg, obj), rs) in &by {
         let n = rs.len() as f64;
         let t: Vec<f64> = rs.iter().map(|r| r.planning_time_s).collect();

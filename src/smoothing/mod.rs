@@ -77,12 +77,7 @@ pub struct SmoothingOutcome {
 }
 
 /// Smooths `path` with `method`; the validator's checker counts the CD calls.
-pub fn smooth<V: ValidityChecker + ?Sized>(
-    method: Smoother,
-    path: &Path,
-    settings: &SmoothingSettings,
-    motion: &MotionValidator<V>,
-) -> SmoothingOutcome {
+pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settings: &SmoothingSettings, motion: &MotionValidator<V>) -> SmoothingOutcome {
     let started = Instant::now();
     let calls0 = motion.checker().calls();
     let verts = path.vertices();

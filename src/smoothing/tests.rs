@@ -56,7 +56,8 @@ fn zigzag_in_empty_space_becomes_the_straight_line() {
 fn keeps_a_needed_detour_around_an_obstacle() {
     // Obstacle across the straight line from (0,0) to (100,0); the path goes over it.
     let obstacle = [40.0, 60.0, -50.0, 30.0];
-    let detour: Vec<[f64; 2]> = vec![[0.0, 0.0], [10.0, 10.0], [20.0, 20.0], [30.0, 40.0], [50.0, 45.0], [70.0, 40.0], [80.0, 20.0], [90.0, 10.0], [100.0, 0.0]];
+    let detour: Vec<[f64; 2]> =
+        vec![[0.0, 0.0], [10.0, 10.0], [20.0, 20.0], [30.0, 40.0], [50.0, 45.0], [70.0, 40.0], [80.0, 20.0], [90.0, 10.0], [100.0, 0.0]];
     for m in Smoother::ALL {
         let w = BoxWorld(Some(obstacle));
         let c = CountingChecker::new(&w);

@@ -38,7 +38,15 @@ impl Comparison {
 impl std::fmt::Display for Comparison {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "rows: {} vs {}", self.rows.0, self.rows.1)?;
-        writeln!(f, "{} columns equal, {} different, {} missing, {} added, {} skipped (wall clock)", self.equal.len(), self.different.len(), self.missing.len(), self.added.len(), self.skipped.len())?;
+        writeln!(
+            f,
+            "{} columns equal, {} different, {} missing, {} added, {} skipped (wall clock)",
+            self.equal.len(),
+            self.different.len(),
+            self.missing.len(),
+            self.added.len(),
+            self.skipped.len()
+        )?;
         for (c, r) in &self.different {
             writeln!(f, "  different: {c} (first at row {r})")?;
         }

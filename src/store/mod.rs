@@ -86,10 +86,5 @@ pub fn read_parquet_metadata(path: &Path) -> Result<BTreeMap<String, String>> {
     let f = File::open(path).at(path)?;
     let mut r = ParquetReader::new(f);
     let md = r.get_metadata()?;
-    Ok(md
-        .key_value_metadata()
-        .iter()
-        .flatten()
-        .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
-        .collect())
+    Ok(md.key_value_metadata().iter().flatten().map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default())).collect())
 }

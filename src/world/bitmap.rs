@@ -72,9 +72,7 @@ impl OccupancyMap {
 
     /// Reads a PNG (or any grayscale-convertible image): dark pixels (< 128) are obstacles.
     pub fn load_png(path: &Path) -> Result<Self, InputError> {
-        let img = image::open(path)
-            .map_err(|e| InputError::new(path, "image", format!("cannot read map image: {e}")))?
-            .to_luma8();
+        let img = image::open(path).map_err(|e| InputError::new(path, "image", format!("cannot read map image: {e}")))?.to_luma8();
         let (w, h) = img.dimensions();
         let mut map = Self::empty(w, h);
         for (x, row_top, px) in img.enumerate_pixels() {

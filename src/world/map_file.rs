@@ -84,8 +84,7 @@ pub struct LoadedMap {
 impl MapFile {
     /// Reads and parses a map TOML (syntax and types only).
     pub fn read(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(path, "file", format!("cannot read map file: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read map file: {e}")))?;
         parse_toml(path, &text)
     }
 

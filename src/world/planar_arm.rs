@@ -27,10 +27,7 @@ impl PlanarArm {
 
     /// The joint limits as a [`JointBounds`].
     pub fn bounds(&self) -> JointBounds {
-        JointBounds {
-            lo: self.joint_ranges_deg.iter().map(|r| r[0]).collect(),
-            hi: self.joint_ranges_deg.iter().map(|r| r[1]).collect(),
-        }
+        JointBounds { lo: self.joint_ranges_deg.iter().map(|r| r[0]).collect(), hi: self.joint_ranges_deg.iter().map(|r| r[1]).collect() }
     }
 
     /// Positions of the base, each joint and the tip (dof + 1 points), pixels.

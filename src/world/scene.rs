@@ -10,8 +10,8 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::base::{segment_distance, InputError};
 use crate::base::parse_toml;
+use crate::base::{segment_distance, InputError};
 
 /// One primitive or generated object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -138,7 +138,10 @@ impl Target {
     /// The object frame in the scene: `position` (or the body's centre) turned by `yaw_deg`.
     pub fn object_pose(&self) -> nalgebra::Isometry3<f64> {
         let p = self.position.map(Vector3::from).unwrap_or_else(|| self.center());
-        nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(p), nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw_deg.to_radians()))
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::from(p),
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw_deg.to_radians()),
+        )
     }
 
     /// Centre of the target's body (its `position` when it has no shapes).

@@ -126,10 +126,12 @@ fn analyze_rejects_bad_specs() {
     let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"pic ~ nosuch\"\nfamily = \"gamma\"\n");
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("nosuch") && err.trim_end().lines().count() == 1, "{err}");
-    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"planning_time_s ~ algorithm\"\nfamily = \"binomial\"\n");
+    let (code, err) =
+        run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"planning_time_s ~ algorithm\"\nfamily = \"binomial\"\n");
     assert_eq!(code, Some(2));
     assert!(err.contains("planning_time_s") && err.contains("0/1"), "{err}");
-    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"algorithm ~ smoother\"\nfamily = \"gaussian\"\n");
+    let (code, err) =
+        run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"algorithm ~ smoother\"\nfamily = \"gaussian\"\n");
     assert_eq!(code, Some(2));
     assert!(err.contains("numeric"), "{err}");
     let (code, err) = run("study = \"x\"\nwobble = 1\n");

@@ -2,7 +2,6 @@
 //! points, FK(IK(T)) = T on random reachable poses, distinct solutions, unreachable poses and
 //! singularities.
 
-
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -60,7 +59,12 @@ fn round_trip(name: &str, samples: usize, seed: u64) {
                 assert!(a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-6), "{name}: duplicate solutions");
             }
         }
-        let found = sols.iter().any(|s| s.iter().zip(&q).all(|(a, b)| { let d = (a - b).rem_euclid(std::f64::consts::TAU); d < 1e-6 || d > std::f64::consts::TAU - 1e-6 }));
+        let found = sols.iter().any(|s| {
+            s.iter().zip(&q).all(|(a, b)| {
+                let d = (a - b).rem_euclid(std::f64::consts::TAU);
+                d < 1e-6 || d > std::f64::consts::TAU - 1e-6
+            })
+        });
         assert!(found, "{name}: the generating configuration {q:?} is among the solutions {sols:?}");
     }
     eprintln!("{name}: solutions per pose histogram {counts:?}");

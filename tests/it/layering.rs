@@ -62,7 +62,9 @@ fn paths_after(code: &str, prefix: &str) -> Vec<Vec<String>> {
             let end = group.find('}').unwrap_or(group.len());
             for item in group[..end].split(',') {
                 let mut p = head.clone();
-                p.extend(item.trim().split("::").map(|x| x.trim().split(' ').next().unwrap_or("").to_string()).filter(|x| !x.is_empty() && x != "self" && x != "*"));
+                p.extend(
+                    item.trim().split("::").map(|x| x.trim().split(' ').next().unwrap_or("").to_string()).filter(|x| !x.is_empty() && x != "self" && x != "*"),
+                );
                 out.push(p);
             }
         } else if !head.is_empty() {

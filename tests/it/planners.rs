@@ -5,8 +5,8 @@ use crate::common;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
-use reachgrasp::planner::{Algorithm, PlannerSettings, Problem, Status};
 use reachgrasp::planner::plan_to as plan;
+use reachgrasp::planner::{Algorithm, PlannerSettings, Problem, Status};
 use reachgrasp::world::{OccupancyMap, PlanarArm};
 
 fn arm() -> PlanarArm {

@@ -7,13 +7,13 @@ use std::process::Command;
 
 use rand::{Rng, RngCore, SeedableRng};
 use rand_pcg::Pcg64;
+use reachgrasp::base::JointBounds;
 use reachgrasp::collision::{CountingChecker, ValidityChecker};
 use reachgrasp::planner::goal_regions::{self, GoalSampler};
 use reachgrasp::planner::{KiddoNn, PlannerSettings, Status};
 use reachgrasp::runner::reach::ReachStudy;
 use reachgrasp::runner::{self, RunOptions};
 use reachgrasp::Layout;
-use reachgrasp::base::JointBounds;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -64,7 +64,14 @@ fn goal_tree_gains_collision_free_roots_and_the_path_ends_at_one() {
     assert!(p.vertices().iter().any(|v| v[1] >= 80.0));
     assert!(p.vertices().iter().all(|v| Wall.is_valid(v)));
     // Same seed, same path.
-    let again = goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut RightSide, &CountingChecker::new(&Wall), &mut Pcg64::seed_from_u64(3));
+    let again = goal_regions::solve::<KiddoNn<2>, _, _>(
+        &[10.0, 10.0],
+        &bounds(),
+        &settings,
+        &mut RightSide,
+        &CountingChecker::new(&Wall),
+        &mut Pcg64::seed_from_u64(3),
+    );
     assert_eq!(again.plan.path.unwrap(), p);
     assert_eq!(again.plan.stats.cd_calls, out.plan.stats.cd_calls);
 }
@@ -79,7 +86,8 @@ impl GoalSampler for Nowhere {
 #[test]
 fn no_reachable_goal_is_an_iteration_limit_result() {
     let settings = PlannerSettings { max_iterations: 500, ..PlannerSettings::default() };
-    let out = goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut Nowhere, &CountingChecker::new(&Wall), &mut Pcg64::seed_from_u64(1));
+    let out =
+        goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut Nowhere, &CountingChecker::new(&Wall), &mut Pcg64::seed_from_u64(1));
     assert_eq!(out.plan.status, Status::IterationLimit);
     assert!(out.plan.path.is_none());
     assert_eq!((out.goals.samples, out.goals.roots), (500, 0));
@@ -156,7 +164,8 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
             assert!([r.kind.tcp_x, r.kind.tcp_y, r.kind.tcp_z].iter().all(|c| c.unwrap().abs() <= h), "{:?}", (r.kind.tcp_x, r.kind.tcp_y, r.kind.tcp_z));
         }
         // Both smoothers keep the endpoints: smoothed paths end where the raw one does.
-        let ends: Vec<&Vec<f64>> = ["raw", "triple", "classical"].iter().map(|k| &one.paths.iter().filter(|v| v.trial == r.trial && v.path == *k).last().unwrap().q_deg).collect();
+        let ends: Vec<&Vec<f64>> =
+            ["raw", "triple", "classical"].iter().map(|k| &one.paths.iter().filter(|v| v.trial == r.trial && v.path == *k).last().unwrap().q_deg).collect();
         assert!(ends.windows(2).all(|w| w[0] == w[1]));
     }
 }
@@ -165,7 +174,11 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
 fn bad_reach_files_name_file_and_field() {
     let dir = common::tempdir();
     let bin = env!("CARGO_BIN_EXE_reachgrasp");
-    for (algs, targets, field) in [(r#""gr-rrt", "rrt-star""#, r#""location-1""#, "blocks[0].factors.algorithm"), (r#""gr-rrt""#, r#""location-9""#, "blocks[0].factors.target"), (r#""ikbirrt-cone""#, r#""location-1""#, "factors.algorithm")] {
+    for (algs, targets, field) in [
+        (r#""gr-rrt", "rrt-star""#, r#""location-1""#, "blocks[0].factors.algorithm"),
+        (r#""gr-rrt""#, r#""location-9""#, "blocks[0].factors.target"),
+        (r#""ikbirrt-cone""#, r#""location-1""#, "factors.algorithm"),
+    ] {
         let p = mini_study(dir.path(), algs, targets, 1);
         let out = dir.path().join("out");
         let o = Command::new(bin).current_dir(root()).args(["run", p.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]).output().unwrap();

@@ -8,8 +8,8 @@ use reachgrasp::analysis::design::{Coding, Contrasts};
 use reachgrasp::analysis::fit::{fit_frame, ModelRequest};
 use reachgrasp::analysis::frame::{Col, Frame};
 use reachgrasp::analysis::glm::Family;
-use reachgrasp::report::spec::{headline_table, HeadlineSpec, ThesisHeadline};
 use reachgrasp::plots::charts::BoxStats;
+use reachgrasp::report::spec::{headline_table, HeadlineSpec, ThesisHeadline};
 
 /// Six groups with identical data: the between-group variance is exactly zero.
 fn identical_groups() -> Frame {
@@ -32,7 +32,15 @@ fn identical_groups() -> Frame {
 }
 
 fn request(formula: &str) -> ModelRequest {
-    ModelRequest { formula: formula.into(), family: Family::Binomial, link: None, filters: vec![], coding: Coding::default(), contrasts: Contrasts::Treatment, n_agq: 1 }
+    ModelRequest {
+        formula: formula.into(),
+        family: Family::Binomial,
+        link: None,
+        filters: vec![],
+        coding: Coding::default(),
+        contrasts: Contrasts::Treatment,
+        n_agq: 1,
+    }
 }
 
 #[test]

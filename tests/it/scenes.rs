@@ -91,7 +91,8 @@ fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usiz
         let th = 2.399_963_229_728_653 * i as f64;
         let dir = Vector3::new(r * th.cos(), r * th.sin(), z);
         for k in 0..rolls {
-            let rot = UnitQuaternion::rotation_between(&Vector3::z(), &dir).unwrap_or_else(UnitQuaternion::identity) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::PI / rolls as f64);
+            let rot = UnitQuaternion::rotation_between(&Vector3::z(), &dir).unwrap_or_else(UnitQuaternion::identity)
+                * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::PI / rolls as f64);
             for sol in ik.solve(&Isometry3::from_parts(Translation3::from(c), rot)) {
                 let deg: Vec<f64> = sol.iter().map(|v| v.to_degrees()).collect();
                 ok += chk.is_valid(&deg) as usize;
@@ -176,7 +177,11 @@ fn robot_cli_prints_fk_and_every_ik_solution() {
 fn scene_render_writes_a_four_view_png() {
     let dir = common::tempdir();
     let out = dir.path().join("o.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["scene", "render", "orchard", "--out", out.to_str().unwrap()]).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .current_dir(root())
+        .args(["scene", "render", "orchard", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&out).unwrap().to_rgb8();
     let green = img.pixels().filter(|p| p.0[1] > p.0[0] + 30 && p.0[1] > p.0[2] + 30).count();

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use reachgrasp::analysis::fit::{fit_glm, prepare, ModelRequest};
 use reachgrasp::analysis::lm::{anova_type3, marginal_means, ols};
 use reachgrasp::analysis::twosample::{levene, t_test, LeveneCenter};
-use reachgrasp::analysis::{Coding, Contrasts, Family, Frame, Col};
+use reachgrasp::analysis::{Coding, Col, Contrasts, Family, Frame};
 use reachgrasp::base::FitError;
 use serde_json::Value;
 
@@ -302,7 +302,20 @@ fn gamma_glmm_laplace_matches_glmer() {
 #[test]
 fn fit_cli_fits_mixed_models_with_quadrature() {
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
-        .args(["fit", "--data", dir().join("mixed.csv").to_str().unwrap(), "--formula", "grasp ~ algorithm + object + (1 | environment)", "--family", "binomial", "--reference", "algorithm=ikbirrt", "--agq", "10", "--json"])
+        .args([
+            "fit",
+            "--data",
+            dir().join("mixed.csv").to_str().unwrap(),
+            "--formula",
+            "grasp ~ algorithm + object + (1 | environment)",
+            "--family",
+            "binomial",
+            "--reference",
+            "algorithm=ikbirrt",
+            "--agq",
+            "10",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

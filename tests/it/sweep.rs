@@ -14,7 +14,15 @@ fn opts(threads: usize) -> RunOptions {
 /// Rows with the wall-clock columns blanked (the only columns that may differ between runs).
 fn without_times(rows: &[RunRow]) -> Vec<RunRow> {
     rows.iter()
-        .map(|r| RunRow { core: CoreRow { planning_time_s: 0.0, smoothing_time_s: r.smoothing_time_s.map(|_| 0.0), total_time_s: r.total_time_s.map(|_| 0.0), ..r.core.clone() }, kind: r.kind.clone() })
+        .map(|r| RunRow {
+            core: CoreRow {
+                planning_time_s: 0.0,
+                smoothing_time_s: r.smoothing_time_s.map(|_| 0.0),
+                total_time_s: r.total_time_s.map(|_| 0.0),
+                ..r.core.clone()
+            },
+            kind: r.kind.clone(),
+        })
         .collect()
 }
 
@@ -26,7 +34,9 @@ fn same_rows_with_one_and_two_threads() {
     let b = runner::sweep(&study, &opts(2)).unwrap();
     assert_eq!(a.rows.len(), 2 * 2 * 3 * 2, "2 algorithms × 2 maps × 3 reps × 2 smoothers");
     assert_eq!(without_times(&a.rows), without_times(&b.rows));
-    let bits = |p: &[reachgrasp::store::PathRow]| p.iter().map(|r| (r.trial, r.path.clone(), r.q_deg.iter().map(|v| v.to_bits()).collect::<Vec<_>>())).collect::<Vec<_>>();
+    let bits = |p: &[reachgrasp::store::PathRow]| {
+        p.iter().map(|r| (r.trial, r.path.clone(), r.q_deg.iter().map(|v| v.to_bits()).collect::<Vec<_>>())).collect::<Vec<_>>()
+    };
     assert_eq!(bits(&a.paths), bits(&b.paths), "paths identical bit for bit");
     // Design order and keys.
     assert_eq!(a.rows[0].trial_key, "block=main;algorithm=goal-biased-rrt;map=1;rep=1");
