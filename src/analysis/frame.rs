@@ -231,10 +231,5 @@ impl Frame {
 
 fn cmp(o: Option<std::cmp::Ordering>, op: &str) -> bool {
     use std::cmp::Ordering::*;
-    match (o, op) {
-        (Some(Equal), "==" | "<=" | ">=") => true,
-        (Some(Less), "<" | "<=" | "!=") => true,
-        (Some(Greater), ">" | ">=" | "!=") => true,
-        _ => false,
-    }
+    matches!((o, op), (Some(Equal), "==" | "<=" | ">=") | (Some(Less), "<" | "<=" | "!=") | (Some(Greater), ">" | ">=" | "!="))
 }

@@ -258,7 +258,8 @@ fn bfgs(f: &dyn Fn(&DVector<f64>) -> f64, mut p: DVector<f64>) -> Result<DVector
         let mut t = 1.0;
         let mut next = &p + &dir * t;
         let mut fn_ = f(&next);
-        while !(fn_ <= fx + 1e-4 * t * dir.dot(&g)) {
+        // Armijo backtracking until f(next) <= the bound; a NaN (incomparable) also halves.
+        while !matches!(fn_.partial_cmp(&(fx + 1e-4 * t * dir.dot(&g))), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)) {
             t *= 0.5;
             if t < 1e-12 {
                 // No further progress: accept the current point when the gradient is small.

@@ -135,17 +135,20 @@ pub fn emm_table(name: &str, title: &str, emms: &[Emm]) -> Table {
     Table { name: name.into(), title: title.into(), header, rows, notes: vec![] }
 }
 
+/// One row of a descriptive table: the group's levels, mean, N and SD.
+pub type DescriptiveRow = (Vec<String>, f64, usize, f64);
+
 /// Mean, N and SD of `response` by the groups of `by` (in level order), plus a Total row per
 /// combination of all but the last grouping column when there are two or more.
-pub fn descriptives(frame: &Frame, response: &str, by: &[String]) -> Result<Vec<(Vec<String>, f64, usize, f64)>, InputError> {
+pub fn descriptives(frame: &Frame, response: &str, by: &[String]) -> Result<Vec<DescriptiveRow>, InputError> {
     let y = match frame.col(response)? {
         Col::Num(v) => v.clone(),
         Col::Str(_) => return Err(InputError::new(&frame.source, response, "descriptives need a numeric column")),
     };
     let cols: Vec<&Col> = by.iter().map(|b| frame.col(b)).collect::<Result<_, _>>()?;
     let mut groups: BTreeMap<Vec<String>, Vec<f64>> = BTreeMap::new();
-    for i in 0..frame.len() {
-        let (Some(v), Some(key)) = (y[i], cols.iter().map(|c| c.label(i)).collect::<Option<Vec<_>>>()) else { continue };
+    for (i, yi) in y.iter().enumerate() {
+        let (Some(v), Some(key)) = (*yi, cols.iter().map(|c| c.label(i)).collect::<Option<Vec<_>>>()) else { continue };
         groups.entry(key).or_default().push(v);
     }
     let stat = |v: &[f64]| {

@@ -10,7 +10,7 @@ pub struct Path {
 impl Path {
     /// A path from a flat buffer of `dim`-joint vertices.
     pub fn from_flat(dim: usize, data: Vec<f64>) -> Self {
-        assert!(dim > 0 && data.len() % dim == 0, "flat buffer must hold whole vertices");
+        assert!(dim > 0 && data.len().is_multiple_of(dim), "flat buffer must hold whole vertices");
         Self { dim, data }
     }
 

@@ -172,8 +172,8 @@ impl GraspObject {
         if file.parts.is_empty() {
             return Err(InputError::new(&path, "parts", "needs at least one part"));
         }
-        if !(file.friction > 0.0) {
-            return Err(InputError::new(&path, "friction", "must be positive"));
+        if !(file.friction.is_finite() && file.friction > 0.0) {
+            return Err(InputError::new(&path, "friction", format!("must be a positive number, got {}", file.friction)));
         }
         let gpath = layout.gripper(&file.gripper);
         let gtext = std::fs::read_to_string(&gpath).map_err(|e| InputError::new(&path, "gripper", format!("{}: {e}", gpath.display())))?;

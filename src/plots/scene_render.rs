@@ -63,7 +63,7 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
     ];
     let step = (v.obstacles.len() / 40_000).max(1);
     for (panel, (name, xl, yl, proj)) in panels.iter().zip(views.iter()) {
-        let pts: Vec<(f64, f64)> = corners.iter().map(|c| proj(c)).collect();
+        let pts: Vec<(f64, f64)> = corners.iter().map(proj).collect();
         let (mut x0, mut x1, mut y0, mut y1) = pts
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)));
@@ -98,8 +98,7 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
         let mut labelled = vec![false; v.series_names.len()];
         for (k, pts) in &v.paths {
             let color = PALETTE[*k % PALETTE.len()];
-            let ann =
-                chart.draw_series(std::iter::once(PathElement::new(pts.iter().map(|p| proj(p)).collect::<Vec<_>>(), color.stroke_width(2)))).map_err(err)?;
+            let ann = chart.draw_series(std::iter::once(PathElement::new(pts.iter().map(proj).collect::<Vec<_>>(), color.stroke_width(2)))).map_err(err)?;
             if !labelled.get(*k).copied().unwrap_or(true) {
                 labelled[*k] = true;
                 ann.label(v.series_names[*k].clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(3)));
@@ -108,7 +107,7 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
         if !v.series_names.is_empty() {
             chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 15)).draw().map_err(err)?;
         }
-        chart.draw_series(std::iter::once(PathElement::new(v.arm.iter().map(|p| proj(p)).collect::<Vec<_>>(), BLUE.stroke_width(5)))).map_err(err)?;
+        chart.draw_series(std::iter::once(PathElement::new(v.arm.iter().map(proj).collect::<Vec<_>>(), BLUE.stroke_width(5)))).map_err(err)?;
         chart.draw_series(v.arm.iter().map(|p| Circle::new(proj(p), 5, BLACK.filled()))).map_err(err)?;
     }
     root.present().map_err(err)?;

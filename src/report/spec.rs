@@ -358,11 +358,11 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
         rows.push(vec![
             format!("{} ({})", t.label, t.algorithm),
             idx.len().to_string(),
-            format!("{:.1} %", 100.0 * mean(&ok)),
+            format!("{:.1} %", 100.0 * mean(ok)),
             format!("{:.1} %", 100.0 * t.path_success),
-            format!("{:.1} %", 100.0 * mean(&grasp)),
+            format!("{:.1} %", 100.0 * mean(grasp)),
             format!("{:.1} %", 100.0 * t.grasp_success),
-            format!("{:.3}", mean(&time)),
+            format!("{:.3}", mean(time)),
             format!("{:.3}", t.planning_time_s),
         ]);
     }

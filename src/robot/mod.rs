@@ -104,7 +104,7 @@ impl SerialChain {
                 return Err(InputError::new(path, field, format!("has {len} entries for {n} joints")));
             }
         }
-        if let Some(i) = file.limits_deg.iter().position(|l| !(l[0] < l[1])) {
+        if let Some(i) = file.limits_deg.iter().position(|l| !(l[0].is_finite() && l[1].is_finite() && l[0] < l[1])) {
             return Err(InputError::new(path, format!("limits_deg[{i}]"), "must be [lo, hi] with lo < hi"));
         }
         let rpy = file.tool_rpy_deg.map(f64::to_radians);

@@ -106,7 +106,7 @@ fn overlaps(a: &Rect, b: &Rect) -> bool {
 fn random_valid(checker: &PlanarArmChecker, rng: &mut Pcg64) -> Option<Vec<f64>> {
     let b = checker.arm().bounds();
     (0..5000).find_map(|_| {
-        let q: Vec<f64> = b.lo.iter().zip(&b.hi).map(|(l, h)| (rng.random_range(*l..*h) as f64).round()).collect();
+        let q: Vec<f64> = b.lo.iter().zip(&b.hi).map(|(l, h)| rng.random_range(*l..*h).round()).collect();
         checker.is_valid(&q).then_some(q)
     })
 }

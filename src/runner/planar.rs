@@ -136,7 +136,7 @@ impl Study for PlanarStudy {
             let algorithm = Algorithm::from_name(a)
                 .ok_or_else(|| InputError::new(&path, &field, format!("unknown algorithm `{a}` (known: goal-biased-rrt, rrt-connect)")))?;
             let map: i64 = p.levels[1].0.parse().map_err(|_| InputError::new(&path, format!("blocks[{}].factors.map", p.block), "expected map numbers"))?;
-            if !maps.contains_key(&map) {
+            if let std::collections::btree_map::Entry::Vacant(slot) = maps.entry(map) {
                 let mp = map_path(&dir, map);
                 if !mp.exists() {
                     return Err(InputError::new(&mp, "file", format!("map {map} named in {} does not exist", path.display())).into());
@@ -144,7 +144,7 @@ impl Study for PlanarStudy {
                 let loaded = MapFile::load(&mp)?;
                 let checker = PlanarArmChecker::new(exp.file.world.arm.clone(), loaded.grid.clone());
                 validate_endpoints(&loaded, &checker)?;
-                maps.insert(map, Arc::new(loaded));
+                slot.insert(Arc::new(loaded));
                 checkers.insert(map, Arc::new(checker));
             }
             trials.push(exp.trial(p, PlanarLevels { algorithm, map }));

@@ -168,11 +168,10 @@ impl Study for ReachStudy {
                 }
             }
             let key = (scene.clone(), obj.clone());
-            if !solvers.contains_key(&key) {
+            if let std::collections::btree_map::Entry::Vacant(slot) = solvers.entry(key) {
                 let mut arm = ls.arm.clone();
                 arm.tool = learned.object.gripper.tool_transform();
-                let ik = IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?;
-                solvers.insert(key, ik);
+                slot.insert(IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?);
             }
             trials.push(exp.trial(p, ReachLevels { algorithm, scene: (scene.clone(), *scene_pos as i64 + 1), target: ti, object: obj }));
         }

@@ -29,7 +29,9 @@ pub fn render(rows: &[RunRow]) -> String {
     // Each trial once: the rows of the first smoother seen for it.
     let mut seen = std::collections::HashSet::new();
     let trials: Vec<&RunRow> = rows.iter().filter(|r| seen.insert(r.trial)).collect();
-    let mut by: BTreeMap<(String, String, i64), (usize, usize, Vec<f64>)> = BTreeMap::new();
+    // (block, algorithm, level) → (runs, successes, planning times of the successes).
+    type Cell = (usize, usize, Vec<f64>);
+    let mut by: BTreeMap<(String, String, i64), Cell> = BTreeMap::new();
     for r in &trials {
         let e = by.entry((r.block.clone(), r.algorithm.clone(), r.level)).or_default();
         e.0 += 1;

@@ -203,11 +203,11 @@ impl SceneFile {
                 return Err(InputError::new(path, format!("targets[{i}].shapes"), "a target needs shapes, or an object and its position"));
             }
         }
-        if !(s.resolution > 0.0) {
-            return Err(InputError::new(path, "resolution", "must be positive"));
+        if !(s.resolution.is_finite() && s.resolution > 0.0) {
+            return Err(InputError::new(path, "resolution", format!("must be a positive number, got {}", s.resolution)));
         }
-        if !(s.d_min >= 0.0) {
-            return Err(InputError::new(path, "d_min", "must be non-negative"));
+        if !(s.d_min.is_finite() && s.d_min >= 0.0) {
+            return Err(InputError::new(path, "d_min", format!("must be a non-negative number, got {}", s.d_min)));
         }
         Ok(s)
     }

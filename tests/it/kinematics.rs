@@ -62,7 +62,7 @@ fn round_trip(name: &str, samples: usize, seed: u64) {
         let found = sols.iter().any(|s| {
             s.iter().zip(&q).all(|(a, b)| {
                 let d = (a - b).rem_euclid(std::f64::consts::TAU);
-                d < 1e-6 || d > std::f64::consts::TAU - 1e-6
+                !(1e-6..=std::f64::consts::TAU - 1e-6).contains(&d)
             })
         });
         assert!(found, "{name}: the generating configuration {q:?} is among the solutions {sols:?}");

@@ -151,7 +151,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
         assert!(r.success, "{}: path success", r.trial_key);
         assert!(r.kind.goal_roots >= 1 && r.kind.goal_roots <= r.kind.ik_solutions && r.kind.ik_solutions <= 8 * r.kind.goal_samples);
         // The grade is the evaluator's on the last vertex's TCP in the object frame.
-        let last: Vec<f64> = one.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
+        let last: Vec<f64> = one.paths.iter().rfind(|v| v.trial == r.trial && v.path == "raw").unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
         let target = orchard.targets.iter().find(|t| t.name == r.kind.target).unwrap();
         let tcp = target.object_pose().inverse() * exp.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
         let q = reachgrasp::grasp::quality::evaluate(&apple, &tcp);
@@ -165,7 +165,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
         }
         // Both smoothers keep the endpoints: smoothed paths end where the raw one does.
         let ends: Vec<&Vec<f64>> =
-            ["raw", "triple", "classical"].iter().map(|k| &one.paths.iter().filter(|v| v.trial == r.trial && v.path == *k).last().unwrap().q_deg).collect();
+            ["raw", "triple", "classical"].iter().map(|k| &one.paths.iter().rfind(|v| v.trial == r.trial && v.path == *k).unwrap().q_deg).collect();
         assert!(ends.windows(2).all(|w| w[0] == w[1]));
     }
 }
@@ -226,7 +226,7 @@ fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     let orchard = reachgrasp::world::scene::SceneFile::read(&root().join("experiments/scenes/orchard.toml")).unwrap();
     let target = orchard.targets.iter().find(|t| t.name == "location-1").unwrap();
     for r in s.rows.iter().filter(|r| r.success) {
-        let last: Vec<f64> = s.paths.iter().filter(|v| v.trial == r.trial && v.path == "raw").last().unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
+        let last: Vec<f64> = s.paths.iter().rfind(|v| v.trial == r.trial && v.path == "raw").unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
         let tcp = exp.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
         let grasp = target.object_pose().inverse() * tcp * nalgebra::Translation3::new(0.0, 0.0, back);
         let recorded = nalgebra::Vector3::new(r.kind.tcp_x.unwrap(), r.kind.tcp_y.unwrap(), r.kind.tcp_z.unwrap());
