@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test smoothing-study apple-harvest home-env learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
 
 all: smoothing-study
 
@@ -17,6 +17,11 @@ build:
 ## The tests (the same command CI runs through .ci/run).
 test:
 	$(CARGO) test --release --locked
+
+## Criterion benches of the hot paths (checkers, nearest neighbours, RRT-Connect on map 6,
+## triple smoothing); reports under $(CARGO_TARGET_DIR)/criterion/.
+bench:
+	$(CARGO) bench --locked --bench pipeline
 
 ## Thesis Appendix I: 2 planners × 2 smoothers × 12 maps × 10 reps + the map-6 follow-up,
 ## then Tables 4–15 and Figs 38–46 (analysis/smoothing-study.toml) and the map renders.

@@ -1,0 +1,108 @@
+//! Criterion benches of the hot paths, one group per stage: the planar checker (map 6), the
+//! point-cloud checker (orchard), nearest-neighbour search (KD-tree against the linear
+//! scan), RRT-Connect on map 6, and triple smoothing of one seeded raw path.
+//!
+//! `make bench` runs them; results land in `$CARGO_TARGET_DIR/criterion/`. Absolute numbers
+//! depend on the machine: compare runs on one machine (criterion reports the change).
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
+use reachgrasp::planner::{plan_to, Algorithm, KiddoNn, LinearNn, NearestNeighbors, Problem, Status};
+use reachgrasp::runner::planar::PlanarStudy;
+use reachgrasp::runner::scene::PlanningScene;
+use reachgrasp::runner::{self, RunOptions};
+use reachgrasp::smoothing::{smooth, Smoother};
+use reachgrasp::Layout;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn smoothing_study() -> PlanarStudy {
+    runner::load(&root().join("experiments/smoothing-study.toml"), &RunOptions { quiet: true, ..Default::default() }).expect("the smoothing study loads")
+}
+
+fn map6_problem(study: &PlanarStudy) -> Problem {
+    let m = &study.maps[&6].spec;
+    Problem { start: m.q_init_deg.clone(), goal: m.q_goal_deg.clone(), bounds: study.exp.file.world.arm.bounds() }
+}
+
+/// Uniform configurations (degrees) inside `lims` (radians), seeded.
+fn configs(lims: &[(f64, f64)], n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n).map(|_| lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect()).collect()
+}
+
+fn checkers(c: &mut Criterion) {
+    let study = smoothing_study();
+    let planar: &PlanarArmChecker = &study.checkers[&6];
+    let b = study.exp.file.world.arm.bounds();
+    let lims: Vec<(f64, f64)> = b.lo.iter().zip(&b.hi).map(|(l, h)| (l.to_radians(), h.to_radians())).collect();
+    let qs = configs(&lims, 1000, 1);
+    let mut g = c.benchmark_group("cd");
+    g.bench_function("planar map 6 (1000 configs)", |bch| bch.iter(|| qs.iter().filter(|q| planar.is_valid(black_box(q))).count()));
+    let orchard = PlanningScene::load(&Layout::new(root()), &root().join("experiments/scenes/orchard.toml")).expect("orchard loads");
+    let cloud = orchard.checker(None).expect("checker");
+    let qs = configs(&cloud.arm.chain.limits(), 1000, 2);
+    g.bench_function("kd-tree cloud orchard (1000 configs)", |bch| bch.iter(|| qs.iter().filter(|q| cloud.is_valid(black_box(q))).count()));
+    g.finish();
+}
+
+fn nearest<N: NearestNeighbors>(pts: &[Vec<f64>], queries: &[Vec<f64>]) -> u64 {
+    let mut nn = N::with_dim(pts[0].len());
+    for (i, p) in pts.iter().enumerate() {
+        nn.add(p, i as u32);
+    }
+    queries.iter().map(|q| nn.nearest(q).unwrap_or(0) as u64).sum()
+}
+
+fn nearest_neighbours(c: &mut Criterion) {
+    let mut g = c.benchmark_group("nearest neighbour (build + 1000 queries, 6 joints)");
+    let lims = vec![(-3.0, 3.0); 6];
+    let queries = configs(&lims, 1000, 3);
+    for n in [500usize, 5000] {
+        let pts = configs(&lims, n, 4);
+        g.bench_with_input(BenchmarkId::new("kiddo", n), &pts, |bch, pts| bch.iter(|| nearest::<KiddoNn<6>>(pts, &queries)));
+        g.bench_with_input(BenchmarkId::new("linear", n), &pts, |bch, pts| bch.iter(|| nearest::<LinearNn>(pts, &queries)));
+    }
+    g.finish();
+}
+
+fn planning_and_smoothing(c: &mut Criterion) {
+    let study = smoothing_study();
+    let checker: &PlanarArmChecker = &study.checkers[&6];
+    let problem = map6_problem(&study);
+    let settings = &study.exp.file.planner;
+    let mut g = c.benchmark_group("map 6");
+    g.bench_function("rrt-connect plan (seed 1)", |bch| {
+        bch.iter(|| {
+            let counting = CountingChecker::new(checker);
+            plan_to(Algorithm::RrtConnect, black_box(&problem), settings, &counting, &mut Pcg64::seed_from_u64(1)).stats.cd_calls
+        })
+    });
+    let counting = CountingChecker::new(checker);
+    let raw = plan_to(Algorithm::RrtConnect, &problem, settings, &counting, &mut Pcg64::seed_from_u64(1));
+    assert_eq!(raw.status, Status::Solved, "RRT-Connect solves map 6 from seed 1");
+    let path = raw.path.expect("a solved plan has a path");
+    g.bench_function("triple smoothing of that path", |bch| {
+        bch.iter(|| {
+            let counting = CountingChecker::new(checker);
+            let mv = MotionValidator::new(&counting, settings.resolution());
+            smooth(Smoother::Triple, black_box(&path), &study.exp.file.smoothing.settings, &mv).cd_calls
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
+    targets = checkers, nearest_neighbours, planning_and_smoothing
+}
+criterion_main!(benches);
