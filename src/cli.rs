@@ -4,11 +4,11 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use reachgrasp::analysis::{fit, Coding, Contrasts, Family, Link};
 use reachgrasp::runner::{self, OutputOptions, RunOptions};
 use reachgrasp::store::Format;
-use reachgrasp::{report, InputError, Layout};
+use reachgrasp::{report, Layout};
 
 /// reachgrasp: reproducible RRT reach-to-grasp planning experiments.
 #[derive(Debug, Parser)]
@@ -34,8 +34,8 @@ enum Command {
         #[arg(long)]
         repetitions: Option<u32>,
         /// Output format.
-        #[arg(long, value_enum, default_value_t = FormatArg::Parquet)]
-        format: FormatArg,
+        #[arg(long, default_value = "parquet")]
+        format: Format,
         /// No progress output.
         #[arg(long)]
         quiet: bool,
@@ -54,11 +54,11 @@ enum Command {
         #[arg(long)]
         formula: String,
         /// Response family.
-        #[arg(long, value_enum)]
-        family: FamilyArg,
+        #[arg(long)]
+        family: Family,
         /// Link (default: identity for gaussian, log for gamma, logit for binomial).
-        #[arg(long, value_enum)]
-        link: Option<LinkArg>,
+        #[arg(long)]
+        link: Option<Link>,
         /// Treat these numeric columns as factors (repeatable or comma-separated).
         #[arg(long, value_delimiter = ',')]
         factor: Vec<String>,
@@ -68,9 +68,9 @@ enum Command {
         /// Row filter `column op value` (==, !=, <, <=, >, >=; repeatable).
         #[arg(long)]
         filter: Vec<String>,
-        /// Coefficient contrasts.
-        #[arg(long, value_enum, default_value_t = ContrastArg::Treatment)]
-        contrasts: ContrastArg,
+        /// Coefficient contrasts: treatment or sum.
+        #[arg(long, default_value = "treatment")]
+        contrasts: Contrasts,
         /// Gauss–Hermite points for a mixed model (1 = Laplace, as lme4's nAGQ).
         #[arg(long, default_value_t = 1)]
         agq: usize,
@@ -213,34 +213,6 @@ enum MapsCommand {
     },
 }
 
-/// Flag values mapped onto the library's enums (the library does not depend on clap).
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum FormatArg {
-    /// Apache Parquet.
-    Parquet,
-    /// Comma-separated values.
-    Csv,
-}
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum FamilyArg {
-    Gaussian,
-    Gamma,
-    Binomial,
-}
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum LinkArg {
-    Identity,
-    Log,
-    Logit,
-}
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum ContrastArg {
-    /// Treatment (reference-level) coding.
-    Treatment,
-    /// Sum-to-zero coding.
-    Sum,
-}
-
 /// Parses `args`, runs the command and returns the process exit code.
 pub fn main_exit_code(args: Vec<String>) -> i32 {
     let cli = match Cli::try_parse_from(args) {
@@ -274,10 +246,6 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
     let layout = Layout::default();
     match cli.command {
         Command::Run { experiment, threads, out, repetitions, format, quiet } => {
-            let format = match format {
-                FormatArg::Parquet => Format::Parquet,
-                FormatArg::Csv => Format::Csv,
-            };
             print!("{}", runner::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &OutputOptions { out, format })?);
         }
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => {
@@ -290,29 +258,8 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             report::render::render_maps(&exp, &maps, &out)?.iter().for_each(|p| println!("wrote {}", p.display()));
         }
         Command::Fit { data, formula, family, link, factor, reference, filter, contrasts, agq, json } => {
-            if agq == 0 || agq > 50 {
-                return Err(InputError::flag("--agq", "must be between 1 and 50").into());
-            }
-            let mut coding = Coding { factors: factor.into_iter().collect(), ..Default::default() };
-            for r in reference {
-                let (k, v) = r.split_once('=').ok_or_else(|| InputError::flag("--reference", format!("`{r}` must be column=level")))?;
-                coding.reference.insert(k.trim().to_string(), v.trim().to_string());
-            }
-            let family = match family {
-                FamilyArg::Gaussian => Family::Gaussian,
-                FamilyArg::Gamma => Family::Gamma,
-                FamilyArg::Binomial => Family::Binomial,
-            };
-            let link = link.map(|l| match l {
-                LinkArg::Identity => Link::Identity,
-                LinkArg::Log => Link::Log,
-                LinkArg::Logit => Link::Logit,
-            });
-            let contrasts = match contrasts {
-                ContrastArg::Treatment => Contrasts::Treatment,
-                ContrastArg::Sum => Contrasts::Sum,
-            };
-            let req = fit::ModelRequest { formula, family, link, filters: filter, coding, contrasts, n_agq: agq };
+            let coding = Coding { factors: factor.into_iter().collect(), ..Default::default() };
+            let req = fit::ModelRequest { formula, family, link, filters: filter, coding, contrasts, n_agq: agq }.with_references(&reference)?;
             let report = fit::fit_glm(&data, &req)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

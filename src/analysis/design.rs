@@ -21,6 +21,8 @@ pub enum Contrasts {
     Sum,
 }
 
+crate::named_enum!(Contrasts, "contrasts", ["treatment" => Contrasts::Treatment, "sum" => Contrasts::Sum]);
+
 /// How to read the variables: which numeric columns are factors and their reference levels.
 #[derive(Debug, Clone, Default)]
 pub struct Coding {

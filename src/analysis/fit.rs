@@ -32,6 +32,21 @@ pub struct ModelRequest {
     pub n_agq: usize,
 }
 
+impl ModelRequest {
+    /// Checks the values a command line gives: quadrature points in 1–50 and reference
+    /// levels written `column=level`.
+    pub fn with_references(mut self, references: &[String]) -> Result<Self, InputError> {
+        if !(1..=50).contains(&self.n_agq) {
+            return Err(InputError::flag("--agq", "must be between 1 and 50"));
+        }
+        for r in references {
+            let (k, v) = r.split_once('=').ok_or_else(|| InputError::flag("--reference", format!("`{r}` must be column=level")))?;
+            self.coding.reference.insert(k.trim().to_string(), v.trim().to_string());
+        }
+        Ok(self)
+    }
+}
+
 /// The random effect of a mixed model.
 #[derive(Debug, Clone, Serialize)]
 pub struct RandomEffect {

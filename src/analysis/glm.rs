@@ -33,6 +33,9 @@ pub enum Link {
     Logit,
 }
 
+crate::named_enum!(Family, "family", ["gaussian" => Family::Gaussian, "gamma" => Family::Gamma, "binomial" => Family::Binomial]);
+crate::named_enum!(Link, "link", ["identity" => Link::Identity, "log" => Link::Log, "logit" => Link::Logit]);
+
 impl Family {
     /// The link the thesis uses for this family (gaussian: identity, gamma: log, binomial: logit).
     pub fn default_link(self) -> Link {

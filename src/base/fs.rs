@@ -50,3 +50,13 @@ pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn read_input(path: &Path, what: &str) -> Result<String, InputError> {
     std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read {what}: {e}")))
 }
+
+/// Checks that `dir` exists or can be created and that a file can be written in it (a probe
+/// written and removed); an unusable folder is bad input naming it.
+pub fn check_writable(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| unusable(dir, e))?;
+    let probe = dir.join(format!(".reachgrasp-probe-{}", std::process::id()));
+    File::create(&probe).map_err(|e| unusable(dir, e))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}

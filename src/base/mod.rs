@@ -18,3 +18,20 @@ pub use geometry::{euclidean, segment_distance};
 pub use layout::Layout;
 
 pub use toml::parse_toml;
+
+/// Implements `FromStr` for a fieldless enum from its names, with an error that lists them:
+/// `named_enum!(Format, "format", ["parquet" => Format::Parquet, "csv" => Format::Csv]);`.
+#[macro_export]
+macro_rules! named_enum {
+    ($t:ty, $what:literal, [$($name:literal => $v:expr),+ $(,)?]) => {
+        impl std::str::FromStr for $t {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                match s {
+                    $($name => Ok($v),)+
+                    _ => Err(format!("unknown {} `{}` (known: {})", $what, s, [$($name),+].join(", "))),
+                }
+            }
+        }
+    };
+}

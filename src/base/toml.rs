@@ -6,7 +6,15 @@ use super::error::InputError;
 
 /// Parses TOML text into `T`, turning any error into an [`InputError`] that names the key
 /// (a dotted path such as `planner.epsilon_deg`, or `syntax` with a line number).
+///
+/// Every number in the file must be finite: TOML's `nan` and `inf` are rejected with the key
+/// that holds them, wherever they appear.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, InputError> {
+    if let Ok(v) = text.parse::<toml::Table>() {
+        if let Some((at, x)) = non_finite(&toml::Value::Table(v), String::new()) {
+            return Err(InputError::new(path, at, format!("must be a finite number, got {x}")));
+        }
+    }
     let de = toml::Deserializer::new(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let at = e.path().to_string();
@@ -30,6 +38,16 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Re
     })
 }
 
+/// The dotted key of the first non-finite float under `v`, with its value.
+fn non_finite(v: &toml::Value, at: String) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Some((at, *x)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| non_finite(v, if at.is_empty() { k.clone() } else { format!("{at}.{k}") })),
+        toml::Value::Array(a) => a.iter().enumerate().find_map(|(i, v)| non_finite(v, format!("{at}[{i}]"))),
+        _ => None,
+    }
+}
+
 /// The key named in a serde message such as "missing field `q_goal_deg`", if any.
 fn field_from_toml_message(msg: &str) -> Option<String> {
     let named = ["missing field", "unknown field", "duplicate field"];
@@ -39,4 +57,26 @@ fn field_from_toml_message(msg: &str) -> Option<String> {
     let start = msg.find('`')? + 1;
     let end = start + msg[start..].find('`')?;
     Some(msg[start..end].to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(serde::Deserialize, Debug)]
+    #[allow(dead_code)]
+    struct T {
+        a: f64,
+        b: Vec<f64>,
+    }
+
+    #[test]
+    fn non_finite_numbers_are_named() {
+        let p = Path::new("x.toml");
+        let e = parse_toml::<T>(p, "a = 1.0\nb = [1.0, nan]\n").unwrap_err();
+        assert_eq!((e.field.as_str(), e.message.as_str()), ("b[1]", "must be a finite number, got NaN"));
+        let e = parse_toml::<T>(p, "a = -inf\nb = []\n").unwrap_err();
+        assert_eq!(e.field, "a");
+        assert_eq!(parse_toml::<T>(p, "a = 2.5\nb = [1e300]\n").unwrap().a, 2.5);
+    }
 }

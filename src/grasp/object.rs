@@ -175,12 +175,50 @@ impl GraspObject {
         if !(file.friction.is_finite() && file.friction > 0.0) {
             return Err(InputError::new(&path, "friction", format!("must be a positive number, got {}", file.friction)));
         }
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        for (i, p) in file.parts.iter().enumerate() {
+            let ok = match p {
+                Part::Sphere { radius, .. } => positive(*radius),
+                Part::Cuboid { half_extents, .. } => half_extents.iter().all(|v| positive(*v)),
+                Part::Cylinder { radius, half_height, .. } => positive(*radius) && positive(*half_height),
+                Part::Tube { outer_radius, inner_radius, height, floor, .. } => {
+                    positive(*inner_radius) && inner_radius < outer_radius && positive(*height) && positive(*floor) && floor < height
+                }
+            };
+            if !ok {
+                return Err(InputError::new(
+                    &path,
+                    format!("parts[{i}]"),
+                    "sizes must be positive (a tube's inner radius below its outer, its floor below its height)",
+                ));
+            }
+        }
+        if !positive(file.map_spacing) || file.map_directions == 0 || file.map_rolls == 0 {
+            return Err(InputError::new(&path, "map_spacing", "the map needs a positive spacing and at least one direction and roll"));
+        }
         let gpath = layout.gripper(&file.gripper);
         let gtext = std::fs::read_to_string(&gpath).map_err(|e| InputError::new(&path, "gripper", format!("{}: {e}", gpath.display())))?;
         let gripper: Gripper = parse_toml(&gpath, &gtext)?;
+        let g = &gripper;
+        for (field, v) in
+            [("finger_width", g.finger_width), ("finger_length", g.finger_length), ("finger_thickness", g.finger_thickness), ("max_opening", g.max_opening)]
+        {
+            if !positive(v) {
+                return Err(InputError::new(&gpath, field, format!("must be a positive length, got {v}")));
+            }
+        }
+        if g.palm_depth < 0.0 || g.tcp_offset < 0.0 {
+            return Err(InputError::new(&gpath, if g.palm_depth < 0.0 { "palm_depth" } else { "tcp_offset" }, "must not be negative"));
+        }
         let shape = Compound::new(shapes(&file.parts));
         let com = shape.mass_properties(1.0).local_com.coords;
-        Ok(Self { file, gripper, shape: Arc::new(shape), com, source: format!("{text}\n{gtext}") })
+        let obj = Self { file, gripper, shape: Arc::new(shape), com, source: format!("{text}\n{gtext}") };
+        // A negative margin shrinks the map's box; it must not shrink it away.
+        let (lo, hi) = obj.aabb();
+        if (0..3).any(|k| hi[k] - lo[k] + 2.0 * obj.file.map_margin <= 0.0) {
+            return Err(InputError::new(&path, "map_margin", format!("{} shrinks the object's box to nothing", obj.file.map_margin)));
+        }
+        Ok(obj)
     }
 
     /// Local bounding box of the object: (min, max).

@@ -184,7 +184,31 @@ impl AnalysisSpec {
     /// Reads a spec file.
     pub fn read(path: &Path) -> Result<Self, InputError> {
         let text = read_input(path, "analysis spec")?;
-        parse_toml(path, &text)
+        let spec: Self = parse_toml(path, &text)?;
+        spec.validate(path)?;
+        Ok(spec)
+    }
+
+    /// The numbers a spec gives must be in range: quadrature points 1–50, positive shading
+    /// radii and path counts, thesis rates in [0, 1] and times positive.
+    fn validate(&self, path: &Path) -> Result<(), InputError> {
+        for m in &self.models {
+            if !(1..=50).contains(&m.n_agq) {
+                return Err(InputError::new(path, format!("models[{}].n_agq", m.table), format!("must be between 1 and 50, got {}", m.n_agq)));
+            }
+        }
+        for f in &self.figures {
+            if f.shade_radius_deg.is_some_and(|r| r <= 0.0) || f.max_paths == Some(0) {
+                return Err(InputError::new(path, format!("figures[{}]", f.figure), "shade_radius_deg and max_paths must be positive"));
+            }
+        }
+        for (i, t) in self.headlines.iter().flat_map(|h| &h.thesis).enumerate() {
+            let rate = |v: f64| (0.0..=1.0).contains(&v);
+            if !(rate(t.path_success) && rate(t.grasp_success) && t.planning_time_s > 0.0) {
+                return Err(InputError::new(path, format!("headlines.thesis[{i}]"), "rates lie in [0, 1] and the planning time is positive"));
+            }
+        }
+        Ok(())
     }
 
     /// The data path (default `results/<study>/runs.parquet`).

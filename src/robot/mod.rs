@@ -107,6 +107,12 @@ impl SerialChain {
         if let Some(i) = file.limits_deg.iter().position(|l| !(l[0].is_finite() && l[1].is_finite() && l[0] < l[1])) {
             return Err(InputError::new(path, format!("limits_deg[{i}]"), "must be [lo, hi] with lo < hi"));
         }
+        if let Some(i) = file.max_speed_deg_s.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(InputError::new(path, format!("max_speed_deg_s[{i}]"), "must be a positive number of degrees per second"));
+        }
+        if let Some(i) = file.link_radius.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(InputError::new(path, format!("link_radius[{i}]"), "must not be negative"));
+        }
         let rpy = file.tool_rpy_deg.map(f64::to_radians);
         Ok(Self { base: pose(file.base_xyz, [0.0; 3]), tool: pose(file.tool_xyz, rpy), file })
     }

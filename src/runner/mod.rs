@@ -363,8 +363,10 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
     if !opts.quiet {
         eprintln!("{}: {} trials × {} smoothers", exp.file.study.name, study.trials().len(), exp.smoothers.len());
     }
-    let sweep = sweep(study, opts)?;
     let dir = output.out.clone().unwrap_or_else(|| exp.layout.study_results(&exp.file.study.name));
+    // An unusable output folder is bad input: say so before the sweep, not after it.
+    crate::base::fs::check_writable(&dir)?;
+    let sweep = sweep(study, opts)?;
     let meta = metadata(study, opts);
     let file = write_results(&dir, output.format, &sweep, &meta, study.dof())?;
     Ok(RunReport {

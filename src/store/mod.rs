@@ -29,6 +29,8 @@ pub enum Format {
     Csv,
 }
 
+crate::named_enum!(Format, "format", ["parquet" => Format::Parquet, "csv" => Format::Csv]);
+
 impl Format {
     /// Every format, for flag parsers.
     pub const ALL: [Format; 2] = [Format::Parquet, Format::Csv];

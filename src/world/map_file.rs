@@ -96,7 +96,31 @@ impl MapFile {
             return Err(InputError::new(path, "image", format!("{} does not exist", img.display())));
         }
         let grid = OccupancyMap::load_png(&img)?;
+        spec.check_against(path, &grid)?;
         Ok(LoadedMap { path: path.to_path_buf(), spec, grid })
+    }
+
+    /// The file must not contradict its image: the rectangles it lists (when it lists any)
+    /// draw exactly the image's obstacles, and a density it states is the image's (to the
+    /// four decimals the generator writes).
+    pub fn check_against(&self, path: &Path, grid: &OccupancyMap) -> Result<(), InputError> {
+        if !self.obstacles.is_empty() {
+            let mut drawn = OccupancyMap::empty(grid.width(), grid.height());
+            for r in &self.obstacles {
+                drawn.fill_rect(*r);
+            }
+            if &drawn != grid {
+                return Err(InputError::new(
+                    path,
+                    "obstacles",
+                    format!("the rectangles do not draw {} (the image is authoritative; fix or drop the list)", self.image),
+                ));
+            }
+        }
+        if self.density != 0.0 && (self.density - grid.density()).abs() > 1e-4 {
+            return Err(InputError::new(path, "density", format!("says {} but {} has {:.4}", self.density, self.image, grid.density())));
+        }
+        Ok(())
     }
 }
 

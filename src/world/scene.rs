@@ -209,6 +209,33 @@ impl SceneFile {
         if !(s.d_min.is_finite() && s.d_min >= 0.0) {
             return Err(InputError::new(path, "d_min", format!("must be a non-negative number, got {}", s.d_min)));
         }
+        if let Some(k) = (0..3).find(|&k| s.workspace_min[k] >= s.workspace_max[k]) {
+            return Err(InputError::new(
+                path,
+                "workspace_max",
+                format!("must exceed workspace_min on every axis (axis {k}: {} ≤ {})", s.workspace_max[k], s.workspace_min[k]),
+            ));
+        }
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        for (list, shapes) in std::iter::once(("obstacles".to_string(), &s.obstacles))
+            .chain(s.targets.iter().enumerate().map(|(i, t)| (format!("targets[{i}].shapes"), &t.shapes)))
+        {
+            for (j, sh) in shapes.iter().enumerate() {
+                let ok = match sh {
+                    Shape::Box { size, .. } | Shape::Tree { size, .. } => size.iter().all(|v| positive(*v)),
+                    Shape::Cylinder { radius, height, .. } => positive(*radius) && positive(*height),
+                    Shape::Sphere { radius, .. } => positive(*radius),
+                };
+                if !ok {
+                    return Err(InputError::new(path, format!("{list}[{j}]"), "sizes, radii and heights must be positive"));
+                }
+            }
+        }
+        for (i, t) in s.targets.iter().enumerate() {
+            if t.clearance < 0.0 || t.corridor_radius < 0.0 {
+                return Err(InputError::new(path, format!("targets[{i}]"), "clearance and corridor_radius must not be negative"));
+            }
+        }
         Ok(s)
     }
 }

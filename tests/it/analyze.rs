@@ -137,4 +137,15 @@ fn analyze_rejects_bad_specs() {
     let (code, err) = run("study = \"x\"\nwobble = 1\n");
     assert_eq!(code, Some(2));
     assert!(err.contains("wobble"), "{err}");
+    // Typed kinds: an unknown model or figure kind names its field.
+    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"lasso\"\nformula = \"pic ~ algorithm\"\n");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("models[0].kind") && err.contains("lasso"), "{err}");
+    let (code, err) = run("study = \"x\"\n[[figures]]\nfigure = \"9\"\ntitle = \"t\"\nkind = \"pie\"\n");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("figures[0].kind") && err.contains("pie"), "{err}");
+    // Numbers out of range.
+    let (code, err) = run("study = \"x\"\n[[models]]\ntable = \"1\"\ntitle = \"t\"\nkind = \"glm\"\nformula = \"pic ~ algorithm\"\nn_agq = 0\n");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("models[1].n_agq"), "{err}");
 }

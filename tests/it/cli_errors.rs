@@ -56,6 +56,43 @@ fn unknown_algorithm_and_smoother() {
 }
 
 #[test]
+fn non_finite_numbers_unknown_kinds_and_tables_of_another_kind() {
+    let dir = common::tempdir();
+    let p = edit(dir.path(), "goal_bias = 0.1", "goal_bias = nan");
+    assert_bad(&p, "study.toml", "planner.goal_bias");
+    let p = edit(dir.path(), "link_lengths = [40.0, 30.0, 20.0]", "link_lengths = [40.0, inf, 20.0]");
+    assert_bad(&p, "study.toml", "world.arm.link_lengths[1]");
+    let p = edit(dir.path(), "kind = \"planar-arm\"", "kind = \"underwater\"");
+    assert_bad(&p, "study.toml", "world.kind");
+    let p = edit(dir.path(), "[[blocks]]", "[grasp]\nfinal_approach = true\n\n[[blocks]]");
+    assert_bad(&p, "study.toml", "grasp");
+    let p = edit(dir.path(), "factors.map = [1, 2]", "factors.map = [1, 2]\nfactors.scene = [\"x\"]");
+    assert_bad(&p, "study.toml", "blocks[0].factors.scene");
+}
+
+#[test]
+fn a_map_whose_rectangles_contradict_its_image() {
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 1);
+    let m2 = dir.path().join("maps/map_02.toml");
+    let t = std::fs::read_to_string(&m2).unwrap();
+    // The wall of map 2 is x 172..178 with a gap at y 70..130; list only its lower half.
+    let listed = t.replace("obstacles = []", "[[obstacles]]\nx0 = 172\ny0 = 0\nx1 = 178\ny1 = 70");
+    assert_ne!(listed, t, "the fixture lists no obstacles");
+    std::fs::write(&m2, &listed).unwrap();
+    assert_bad(&study, "map_02.toml", "obstacles");
+    // Both halves: the list draws the image, so the study runs.
+    std::fs::write(&m2, format!("{listed}\n[[obstacles]]\nx0 = 172\ny0 = 130\nx1 = 178\ny1 = 200\n")).unwrap();
+    let (code, err) = run(&["run", study.to_str().unwrap(), "--quiet", "--out", dir.path().join("ok").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    // A stated density the image does not have.
+    let wrong: String = t.lines().map(|l| if l.starts_with("density = ") { "density = 0.5".to_string() } else { l.to_string() } + "\n").collect();
+    assert_ne!(wrong, t);
+    std::fs::write(&m2, wrong).unwrap();
+    assert_bad(&study, "map_02.toml", "density");
+}
+
+#[test]
 fn non_positive_epsilon_and_resolution() {
     let dir = common::tempdir();
     let p = edit(dir.path(), "epsilon_deg = 10.0", "epsilon_deg = 0.0");
@@ -104,4 +141,20 @@ fn bad_flags() {
     assert!(err.contains("xlsx") && err.trim_end().lines().count() == 1, "{err}");
     let (code, _) = run(&["frobnicate"]);
     assert_eq!(code, 2);
+}
+
+#[test]
+fn an_unusable_output_folder_is_bad_input_named_before_the_sweep() {
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 1);
+    // A regular file where the output folder should be.
+    let blocker = dir.path().join("taken");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("res");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["run", study.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("taken") && err.contains("output"), "{err}");
+    assert!(String::from_utf8_lossy(&o.stdout).is_empty(), "nothing ran");
 }

@@ -188,3 +188,23 @@ fn scene_render_writes_a_four_view_png() {
     let blue = img.pixels().filter(|p| p.0[2] > 200 && p.0[0] < 60 && p.0[1] < 60).count();
     assert!(green > 5000 && blue > 200, "foliage {green}, arm {blue}");
 }
+
+#[test]
+fn scene_values_are_checked_when_read() {
+    let dir = common::tempdir();
+    let (_, p) = scene("orchard");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let bad = |from: &str, to: &str| {
+        assert!(text.contains(from), "orchard.toml contains {from}");
+        let q = dir.path().join("orchard.toml");
+        std::fs::write(&q, text.replacen(from, to, 1)).unwrap();
+        SceneFile::read(&q).unwrap_err()
+    };
+    // An unknown reachability level is an error, not level 0.
+    let e = bad("level = \"simple\"", "level = \"trivial\"");
+    assert!(e.field.contains("level") && e.message.contains("trivial"), "{e}");
+    let e = bad("resolution = ", "resolution = -");
+    assert_eq!(e.field, "resolution", "{e}");
+    let e = bad("d_min = ", "d_min = nan #");
+    assert_eq!(e.field, "d_min", "{e}");
+}
