@@ -23,6 +23,12 @@ test:
 bench:
 	$(CARGO) bench --locked --bench pipeline
 
+## Rows of the three studies from commit REF against this tree, column by column (timing
+## columns aside): `make compare-rows REF=3c75524`.
+REF ?= HEAD~1
+compare-rows:
+	.ci/compare-rows $(REF)
+
 ## Thesis Appendix I: 2 planners × 2 smoothers × 12 maps × 10 reps + the map-6 follow-up,
 ## then Tables 4–15 and Figs 38–46 (analysis/smoothing-study.toml) and the map renders.
 smoothing-study: build
