@@ -11,6 +11,11 @@ pub trait ColumnValue: Sized + Clone {
     fn column(name: &str, values: Vec<Self>) -> Column;
     /// Reads every value of column `c`; errors if the type does not match.
     fn extract(c: &Column) -> PolarsResult<Vec<Self>>;
+    /// The values of a column the file does not have: all null for an optional column (one
+    /// added after the file was written), else none (reading fails naming the column).
+    fn absent(_rows: usize) -> Option<Vec<Self>> {
+        None
+    }
 }
 
 fn missing(name: &str) -> PolarsError {
@@ -33,6 +38,9 @@ macro_rules! plain_column {
             }
             fn extract(c: &Column) -> PolarsResult<Vec<Self>> {
                 Ok(c.$acc()?.iter().collect())
+            }
+            fn absent(rows: usize) -> Option<Vec<Self>> {
+                Some(vec![None; rows])
             }
         }
     };
@@ -129,7 +137,10 @@ macro_rules! row_schema {
             #[allow(unused_variables, unused_imports)]
             fn from_frame(df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<Self>> {
                 use $crate::store::schema::ColumnValue;
-                $( let mut $f = <$t as ColumnValue>::extract(df.column(stringify!($f))?)?.into_iter(); )*
+                $( let mut $f = match df.column(stringify!($f)) {
+                    Ok(c) => <$t as ColumnValue>::extract(c)?,
+                    Err(e) => <$t as ColumnValue>::absent(df.height()).ok_or(e)?,
+                }.into_iter(); )*
                 let mut out = Vec::with_capacity(df.height());
                 for _ in 0..df.height() {
                     out.push(Self { $( $f: $f.next().expect("column length equals frame height") ),* });

@@ -72,6 +72,12 @@ fn parquet_round_trip_with_metadata() {
     assert_eq!(&names[..3], ["study", "block", "trial"]);
     let back = RunRow::from_dataframe(&df).unwrap();
     assert_eq!(back, sweep.rows);
+    // A file from before an optional column existed reads back with nulls there; a missing
+    // required column is an error naming it.
+    let older = RunRow::from_dataframe(&df.drop("raw_nd_e").unwrap()).unwrap();
+    assert!(older.iter().all(|r| r.raw_nd_e.is_none()) && older.iter().zip(&back).all(|(o, b)| o.pic == b.pic));
+    let e = RunRow::from_dataframe(&df.drop("environment").unwrap()).unwrap_err();
+    assert!(e.to_string().contains("environment"), "{e}");
     let md = store::read_parquet_metadata(&file).unwrap();
     assert_eq!(md["reachgrasp.version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(md["reachgrasp.kind"], "planar-arm");
