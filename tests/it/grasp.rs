@@ -55,6 +55,11 @@ fn apple_map_regions_and_wgrs() {
     let model = learn::learn(&a, &map, &LearnSettings::default(), "test".into());
     assert!(!model.regions.is_empty());
     assert_eq!(model.map_successes, ok);
+    // The cache keeps every bit: a model read back from its JSON writes the same JSON (a
+    // float parsed one ulp off would print differently), so cached runs equal fresh ones.
+    let json = serde_json::to_string(&model).unwrap();
+    let back: reachgrasp::grasp::model::GraspModel = serde_json::from_str(&json).unwrap();
+    assert_eq!(serde_json::to_string(&back).unwrap(), json);
     // Region sampling never leaves the region's 6D bounds.
     let mut rng = Pcg64::seed_from_u64(1);
     for r in &model.regions {
