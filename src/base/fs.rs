@@ -13,32 +13,38 @@ fn unusable(dir: &Path, e: std::io::Error) -> Error {
     InputError::new(dir, "output", format!("cannot write here: {e}")).into()
 }
 
-/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is
-/// renamed over `path` only when `write` succeeds, and removed otherwise.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
+/// Makes `path` atomically: `make` fills a temporary path in the same folder (with the same
+/// extension, for writers that pick a format by it), which is renamed over `path` only when
+/// `make` succeeds, and removed otherwise.
+pub fn produce_atomically(path: &Path, make: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| unusable(dir, e))?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
     // Unique per process and call, so two writers of one file (threads of one process
     // included) never share a temporary; the last rename wins with a complete file.
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
-    let result = (|| {
-        let f = File::create(&tmp).map_err(|e| unusable(dir, e))?;
-        let mut w = BufWriter::new(f);
-        write(&mut w)?;
-        w.flush().at(&tmp)?;
-        w.get_ref().sync_all().at(&tmp)?;
-        Ok::<_, Error>(())
-    })();
-    match result {
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}-{n}{ext}", std::process::id()));
+    match make(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).at(path),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
             Err(e)
         }
     }
+}
+
+/// Writes `path` atomically through a buffered writer, flushed and synced before the rename.
+pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
+    produce_atomically(path, |tmp| {
+        let dir = tmp.parent().unwrap_or(Path::new("."));
+        let f = File::create(tmp).map_err(|e| unusable(dir, e))?;
+        let mut w = BufWriter::new(f);
+        write(&mut w)?;
+        w.flush().at(tmp)?;
+        w.get_ref().sync_all().at(tmp)
+    })
 }
 
 /// Writes `bytes` to `path` atomically.

@@ -4,7 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::base::{Error, InputError, Layout, Result};
+use crate::base::fs::produce_atomically;
+use crate::base::{InputError, Layout, Result};
 use crate::collision::PlanarArmChecker;
 use crate::plots::{map_render, scene_render};
 use crate::robot::ik::IkSolver;
@@ -12,22 +13,6 @@ use crate::robot::{pose, SerialChain};
 use crate::runner::planar::{map_path, maps_dir, read_planar, validate_endpoints};
 use crate::runner::scene::PlanningScene;
 use crate::world::MapFile;
-
-/// Draws into a temporary file beside `out`, renamed over it when `draw` succeeds.
-fn atomically(out: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| InputError::new(dir, "output", format!("cannot write here: {e}")))?;
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = out.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_else(|| "png".into());
-    let tmp = dir.join(format!(".{name}.tmp-{}.{ext}", std::process::id()));
-    match draw(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e)),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
-}
 
 /// Draws scene `scene` (a name or a file) with the arm at `config` (degrees; default the
 /// scene's q_init) and `target` (default every target) into `out` (default
@@ -72,7 +57,7 @@ pub fn render_scene_file(layout: &Layout, scene: &str, config: &[f64], target: O
         paths: Vec::new(),
         series_names: Vec::new(),
     };
-    atomically(&out, |tmp| scene_render::render_scene(&view, tmp))?;
+    produce_atomically(&out, |tmp| scene_render::render_scene(&view, tmp))?;
     Ok(out)
 }
 
@@ -94,7 +79,7 @@ pub fn render_maps(exp_path: &Path, maps: &[PathBuf], out: &Path) -> Result<Vec<
         validate_endpoints(&m, &checker)?;
         let name = mp.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "map".into());
         let target = out.join(format!("{name}.png"));
-        atomically(&target, |tmp| map_render::render_map(&m.grid, arm, &m.spec.q_init_deg, &m.spec.q_goal_deg, tmp))?;
+        produce_atomically(&target, |tmp| map_render::render_map(&m.grid, arm, &m.spec.q_init_deg, &m.spec.q_goal_deg, tmp))?;
         written.push(target);
     }
     Ok(written)
