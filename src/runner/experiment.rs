@@ -317,3 +317,57 @@ impl<W: DeserializeOwned> Experiment<W> {
 pub fn check_no_grasp<W>(exp: &Experiment<W>) -> Result<(), InputError> {
     check(exp.file.grasp.is_none(), &exp.path, "grasp", || "applies to reach-to-grasp studies only".into())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, serde::Deserialize)]
+    struct AnyWorld {
+        #[allow(dead_code)]
+        kind: WorldKind,
+    }
+
+    const FACTORS: &[Factor] = &[Factor { name: "algorithm", values: FactorValues::Names }, Factor { name: "map", values: FactorValues::Numbers }];
+
+    fn exp(blocks: &str) -> Result<Experiment<AnyWorld>, InputError> {
+        let text = format!("[study]\nname = \"t\"\nmaster_seed = 5\n[world]\nkind = \"planar-arm\"\n[smoothing]\nmethods = [\"triple\"]\n{blocks}");
+        Experiment::parse(Path::new("t.toml"), text, FACTORS)
+    }
+
+    #[test]
+    fn design_nests_factors_in_order_with_repetitions_innermost() {
+        let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = 2\nfactors = { algorithm = [\"x\", \"y\"], map = [3, 1] }\n[[blocks]]\nname = \"b\"\nrepetitions = 1\nfactors = { algorithm = [\"y\"], map = [6] }\n").unwrap();
+        let d = e.design(FACTORS, None);
+        let keys: Vec<&str> = d.iter().map(|p| p.key.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "block=a;algorithm=x;map=3;rep=1",
+                "block=a;algorithm=x;map=3;rep=2",
+                "block=a;algorithm=x;map=1;rep=1",
+                "block=a;algorithm=x;map=1;rep=2",
+                "block=a;algorithm=y;map=3;rep=1",
+                "block=a;algorithm=y;map=3;rep=2",
+                "block=a;algorithm=y;map=1;rep=1",
+                "block=a;algorithm=y;map=1;rep=2",
+                "block=b;algorithm=y;map=6;rep=1",
+            ]
+        );
+        assert!(d.iter().enumerate().all(|(i, p)| p.index == i as u64 && p.seed == trial_seed(5, &p.key)));
+        assert_eq!(d[2].levels, [("x".to_string(), 0), ("1".to_string(), 1)]);
+        assert_eq!(e.design(FACTORS, Some(1)).len(), 5, "the override applies to every block");
+    }
+
+    #[test]
+    fn shared_checks_name_the_field() {
+        let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = 1\nfactors = { algorithm = [\"x\"], map = [\"three\"] }\n").unwrap_err();
+        assert_eq!(e.field, "blocks[0].factors.map");
+        let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = 1\nfactors = { algorithm = [\"x\"] }\n").unwrap_err();
+        assert_eq!((e.field.as_str(), e.message.as_str()), ("blocks[0].factors.map", "is required"));
+        let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = 0\nfactors = { algorithm = [\"x\"], map = [1] }\n").unwrap_err();
+        assert_eq!(e.field, "blocks[0].repetitions");
+        let e = exp("").unwrap_err();
+        assert_eq!(e.field, "blocks");
+    }
+}
