@@ -51,12 +51,28 @@ pub struct StudySection {
     pub master_seed: u64,
 }
 
-/// `[smoothing]`: methods applied to every raw path (paired design) and their settings.
+/// How the smoothers of a study meet the raw paths.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pairing {
+    /// Each (planner, environment, smoother, repetition) plans its own raw path: every row is
+    /// an independent observation, as the thesis ran its 480 (Appendix I).
+    #[default]
+    Independent,
+    /// One raw path per (planner, environment, repetition), smoothed by every method: a
+    /// paired design, which removes the planner's variance from smoother comparisons.
+    Paired,
+}
+
+/// `[smoothing]`: the methods, how they meet the raw paths, and their settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SmoothingSection {
-    /// Smoothers applied to each raw path, one row each.
+    /// Smoothers, one row each.
     pub methods: Vec<String>,
+    /// `independent` (default) or `paired`. With one method the two are the same design.
+    #[serde(default)]
+    pub pairing: Pairing,
     /// Parameters.
     #[serde(flatten)]
     pub settings: SmoothingSettings,
@@ -136,6 +152,8 @@ pub struct DesignPoint {
     pub levels: Vec<(String, usize)>,
     /// Repetition, from 1.
     pub repetition: u32,
+    /// The one smoother of an independent design's trial (`None`: every method, paired).
+    pub smoother: Option<Smoother>,
     /// Stable key, e.g. `block=main;algorithm=rrt-connect;map=3;rep=1`.
     pub key: String,
     /// Seed derived from the master seed and the key.
@@ -151,6 +169,8 @@ pub struct Trial<L> {
     pub block: String,
     /// Repetition, from 1.
     pub repetition: u32,
+    /// The trial's one smoother in an independent design; `None`: every method (paired).
+    pub smoother: Option<Smoother>,
     /// Stable key.
     pub key: String,
     /// Seed derived from the master seed and the key.
@@ -261,16 +281,28 @@ impl<W: DeserializeOwned> Experiment<W> {
         Ok(Self { path: path.to_path_buf(), source, layout: Layout::of_experiment(path), file, smoothers })
     }
 
+    /// Whether the smoother is a factor of the design: an independent design with more than
+    /// one method (with one, independent and paired are the same design and keep one key).
+    pub fn smoother_is_factor(&self) -> bool {
+        self.file.smoothing.pairing == Pairing::Independent && self.smoothers.len() > 1
+    }
+
     /// The full-factorial expansion: for each block in file order, every combination of the
-    /// factors' levels (the first factor outermost) × repetition, with keys
-    /// `block=<name>;<factor>=<level>;…;rep=<n>` and seeds derived from them. `repetitions`
-    /// overrides every block's count.
+    /// factors' levels (the first factor outermost; the smoother innermost when it is a
+    /// factor) × repetition, with keys `block=<name>;<factor>=<level>;…;rep=<n>` and seeds
+    /// derived from them. `repetitions` overrides every block's count.
     pub fn design(&self, factors: &[Factor], repetitions: Option<u32>) -> Vec<DesignPoint> {
         let mut out = Vec::new();
+        let smoother = Factor { name: "smoother", values: FactorValues::Names };
         for (b, sec) in self.file.blocks.iter().enumerate() {
             // Checked by `parse`: every factor is present and a non-empty list.
-            let lists: Vec<Vec<String>> =
+            let mut lists: Vec<Vec<String>> =
                 factors.iter().map(|f| sec.factors.get(f.name).and_then(|v| factor_levels(&self.path, "", *f, v).ok()).unwrap_or_default()).collect();
+            let mut names: Vec<Factor> = factors.to_vec();
+            if self.smoother_is_factor() {
+                lists.push(self.smoothers.iter().map(|s| s.name().to_string()).collect());
+                names.push(smoother);
+            }
             let mut combo = vec![0usize; lists.len()];
             if lists.iter().any(Vec::is_empty) {
                 continue;
@@ -278,13 +310,14 @@ impl<W: DeserializeOwned> Experiment<W> {
             loop {
                 for rep in 1..=repetitions.unwrap_or(sec.repetitions) {
                     let mut key = format!("block={};", sec.name);
-                    for (f, (list, &i)) in factors.iter().zip(lists.iter().zip(&combo)) {
+                    for (f, (list, &i)) in names.iter().zip(lists.iter().zip(&combo)) {
                         key += &format!("{}={};", f.name, list[i]);
                     }
                     key += &format!("rep={rep}");
                     let seed = trial_seed(self.file.study.master_seed, &key);
-                    let levels = lists.iter().zip(&combo).map(|(l, &i)| (l[i].clone(), i)).collect();
-                    out.push(DesignPoint { index: out.len() as u64, block: b, levels, repetition: rep, key, seed });
+                    let mut levels: Vec<(String, usize)> = lists.iter().zip(&combo).map(|(l, &i)| (l[i].clone(), i)).collect();
+                    let smoother = self.smoother_is_factor().then(|| levels.pop().map(|(_, i)| self.smoothers[i])).flatten();
+                    out.push(DesignPoint { index: out.len() as u64, block: b, levels, repetition: rep, smoother, key, seed });
                 }
                 // Odometer over the factors, the last one fastest.
                 let mut k = combo.len();
@@ -309,7 +342,7 @@ impl<W: DeserializeOwned> Experiment<W> {
 
     /// A design point as a trial carrying the kind's resolved `levels`.
     pub fn trial<L>(&self, p: &DesignPoint, levels: L) -> Trial<L> {
-        Trial { index: p.index, block: self.file.blocks[p.block].name.clone(), repetition: p.repetition, key: p.key.clone(), seed: p.seed, levels }
+        Trial { index: p.index, block: self.file.blocks[p.block].name.clone(), repetition: p.repetition, smoother: p.smoother, key: p.key.clone(), seed: p.seed, levels }
     }
 }
 

@@ -28,7 +28,7 @@ use crate::base::{write_bytes_atomically, Error, InputError, Result};
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::metrics::PathMetrics;
 use crate::planner::{Path as CPath, PlanOutcome};
-use crate::smoothing;
+use crate::smoothing::{self, Smoother};
 use crate::store::{self, Columns, CoreRow, Format, PathRow, Row};
 pub use experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 use progress::Progress;
@@ -162,8 +162,10 @@ pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
     }
     let s = &outcome.stats;
     let id = &rec.identity;
-    let rows = exp
-        .smoothers
+    // A trial of an independent design has its own smoother; a paired one smooths its raw
+    // path with every method.
+    let methods: Vec<Smoother> = trial.smoother.map_or_else(|| exp.smoothers.clone(), |s| vec![s]);
+    let rows = methods
         .iter()
         .map(|&method| {
             let smoothed = outcome.path.as_ref().map(|p| {
@@ -272,6 +274,7 @@ pub fn metadata<S: Study>(study: &S, opts: &RunOptions) -> BTreeMap<String, Stri
     put("resolution_deg", serde_json::to_value(exp.file.planner.resolution()));
     put("smoothing", serde_json::to_value(&exp.file.smoothing.settings));
     put("smoothers", serde_json::to_value(exp.smoothers.iter().map(|s| s.name()).collect::<Vec<_>>()));
+    put("pairing", serde_json::to_value(exp.file.smoothing.pairing));
     put("repetitions_override", serde_json::to_value(opts.repetitions));
     resolved.extend(study.extra_settings());
     BTreeMap::from([
@@ -361,7 +364,8 @@ pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) ->
 pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
     let exp = study.experiment();
     if !opts.quiet {
-        eprintln!("{}: {} trials × {} smoothers", exp.file.study.name, study.trials().len(), exp.smoothers.len());
+        let per = if exp.smoother_is_factor() { "one smoother each".to_string() } else { format!("{} smoothers each", exp.smoothers.len()) };
+        eprintln!("{}: {} trials, {per}", exp.file.study.name, study.trials().len());
     }
     let dir = output.out.clone().unwrap_or_else(|| exp.layout.study_results(&exp.file.study.name));
     // An unusable output folder is bad input: say so before the sweep, not after it.

@@ -1,8 +1,10 @@
 //! Path smoothing by vertex elimination: the classical divide-and-conquer method of Carpin &
 //! Pillonetto (2005; thesis Fig. 14) and the thesis's triple smoothing (Appendix I, Fig. 34).
 //!
-//! Both run repeated passes until a pass removes no vertex, and share one [`MemoryMatrix`]
-//! per smoothing run (thesis §3.3.2), so no vertex pair's segment is validated twice.
+//! Both run repeated passes until a pass removes no vertex. Triple smoothing keeps one
+//! [`MemoryMatrix`] per run (thesis §3.3.2, "implemented … as part of the triple smoothing
+//! method"), so no vertex pair's segment is validated twice; classical smoothing re-validates
+//! pairs as Carpin & Pillonetto's method does, unless `memory_matrix = true` (an ablation).
 //! Segments are checked through a [`MotionValidator`], so every sample is a counted CD call.
 
 pub mod memory;
@@ -53,11 +55,14 @@ pub struct SmoothingSettings {
     /// Safety cap on passes; each pass that changes the path removes at least one vertex, so
     /// a path of n vertices converges in < n passes anyway (default 10,000).
     pub max_passes: usize,
+    /// Classical smoothing uses the memory matrix too (default false: the thesis introduces
+    /// it as part of triple smoothing; true is an ablation that isolates the split rule).
+    pub memory_matrix: bool,
 }
 
 impl Default for SmoothingSettings {
     fn default() -> Self {
-        Self { triple_k: 16, max_passes: 10_000 }
+        Self { triple_k: 16, max_passes: 10_000, memory_matrix: false }
     }
 }
 
@@ -81,8 +86,9 @@ pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settin
     let started = Instant::now();
     let calls0 = motion.checker().calls();
     let verts = path.vertices();
-    let mut memo = MemoryMatrix::new(verts.len());
-    let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion, k: settings.triple_k };
+    let memoise = method == Smoother::Triple || settings.memory_matrix;
+    let mut memo = MemoryMatrix::new(if memoise { verts.len() } else { 0 });
+    let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion, k: settings.triple_k, memoise, unmemoised: 0 };
     let mut current: Vec<u32> = (0..verts.len() as u32).collect();
     let mut passes = 0;
     while passes < settings.max_passes {
@@ -100,12 +106,13 @@ pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settin
             break;
         }
     }
+    let unmemoised = ctx.unmemoised;
     let out: Vec<&[f64]> = current.iter().map(|&i| verts[i as usize]).collect();
     SmoothingOutcome {
         path: if out.is_empty() { path.clone() } else { Path::from_vertices(&out) },
         cd_calls: motion.checker().calls() - calls0,
         smoothing_time_s: started.elapsed().as_secs_f64(),
-        pair_checks: memo.misses(),
+        pair_checks: memo.misses() + unmemoised,
         passes,
     }
 }
@@ -115,6 +122,10 @@ struct Ctx<'a, 'm, 'v, 'c, 'b, V: ValidityChecker + ?Sized> {
     memo: &'m mut MemoryMatrix,
     motion: &'v MotionValidator<'c, 'b, V>,
     k: usize,
+    /// Whether pair verdicts are kept in `memo`.
+    memoise: bool,
+    /// Pair validations made without the memory matrix.
+    unmemoised: u64,
 }
 
 /// Appends `v` unless it repeats the last vertex (adjacent halves share their split vertex).
@@ -125,10 +136,17 @@ fn push(out: &mut Vec<u32>, v: u32) {
 }
 
 impl<V: ValidityChecker + ?Sized> Ctx<'_, '_, '_, '_, '_, V> {
-    /// Whether the straight segment between original vertices i and j is free (memoised).
+    /// Whether the straight segment between original vertices i and j is free (memoised
+    /// when the method keeps a memory matrix).
     fn free(&mut self, i: u32, j: u32) -> bool {
         let (verts, motion) = (self.verts, self.motion);
-        self.memo.get_or_check(i, j, || motion.check_motion(verts[i as usize], verts[j as usize]))
+        let check = || motion.check_motion(verts[i as usize], verts[j as usize]);
+        if self.memoise {
+            self.memo.get_or_check(i, j, check)
+        } else {
+            self.unmemoised += 1;
+            check()
+        }
     }
 
     /// SMOOTH(V, first, last, S) of thesis Fig. 14.

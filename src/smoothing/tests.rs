@@ -83,7 +83,7 @@ fn memory_matrix_prevents_repeated_pair_checks() {
         let p = path(&vs);
         let verts = p.vertices();
         let mut memo = MemoryMatrix::new(verts.len());
-        let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion: &mv, k: 16 };
+        let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion: &mv, k: 16, memoise: true, unmemoised: 0 };
         let idx: Vec<u32> = (0..12).collect();
         let s = match m {
             Smoother::Classical => {
@@ -141,4 +141,21 @@ fn memory_matrix_indexing_is_a_bijection() {
     assert_eq!(seen.len(), n * (n - 1) / 2);
     assert!(m.get_or_check(2, 5, || true));
     assert!(m.get_or_check(5, 2, || panic!("must not re-check")));
+}
+
+#[test]
+fn classical_revalidates_pairs_unless_the_memory_matrix_is_asked_for() {
+    // An arc over an obstacle: the first pass drops vertices, the second re-examines pairs
+    // the first already judged (the end-to-end segment first of all).
+    let vs: Vec<[f64; 2]> = (0..=10).map(|i| [10.0 * i as f64, 25.0 - 0.25 * (10.0 * i as f64 - 50.0).powi(2) / 25.0]).collect();
+    let run = |memory_matrix: bool| {
+        let w = BoxWorld(Some([45.0, 55.0, -100.0, 18.0]));
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 0.5);
+        let out = smooth(Smoother::Classical, &path(&vs), &SmoothingSettings { memory_matrix, ..Default::default() }, &mv);
+        (out.path.len(), out.pair_checks, out.cd_calls)
+    };
+    let (plain, memo) = (run(false), run(true));
+    assert_eq!(plain.0, memo.0, "the same path either way");
+    assert!(plain.1 > memo.1 && plain.2 > memo.2, "without the matrix pairs are checked again: {plain:?} vs {memo:?}");
 }

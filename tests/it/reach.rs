@@ -113,6 +113,7 @@ max_iterations = 20000
 
 [smoothing]
 methods = ["triple", "classical"]
+pairing = "paired"
 
 [[blocks]]
 name = "main"

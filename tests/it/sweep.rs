@@ -38,11 +38,23 @@ fn same_rows_with_one_and_two_threads() {
         p.iter().map(|r| (r.trial, r.path.clone(), r.q_deg.iter().map(|v| v.to_bits()).collect::<Vec<_>>())).collect::<Vec<_>>()
     };
     assert_eq!(bits(&a.paths), bits(&b.paths), "paths identical bit for bit");
-    // Design order and keys.
-    assert_eq!(a.rows[0].trial_key, "block=main;algorithm=goal-biased-rrt;map=1;rep=1");
+    // Design order and keys: the independent design (the default) makes the smoother a
+    // factor, innermost before the repetition; every row is its own plan.
+    assert_eq!(a.rows[0].trial_key, "block=main;algorithm=goal-biased-rrt;map=1;smoother=classical;rep=1");
+    assert_eq!(a.rows[3].trial_key, "block=main;algorithm=goal-biased-rrt;map=1;smoother=triple;rep=1");
+    assert!(a.rows.iter().enumerate().all(|(i, r)| r.trial == i as u64), "one row per trial");
     assert!(a.rows.iter().all(|r| r.success), "both planners solve the tiny maps");
-    // Paired design: the two smoother rows of a trial share the raw path and planning counters.
-    for pair in a.rows.chunks(2) {
+    let seeds: std::collections::BTreeSet<u64> = a.rows.iter().map(|r| r.seed).collect();
+    assert_eq!(seeds.len(), a.rows.len(), "each row planned from its own seed");
+    // The paired design: one raw path per trial, smoothed by both methods.
+    let paired_file = common::small_study(dir.path(), 3);
+    let text = std::fs::read_to_string(&paired_file).unwrap().replace("triple_k = 16", "triple_k = 16\npairing = \"paired\"");
+    std::fs::write(&paired_file, text).unwrap();
+    let paired = runner::sweep(&runner::load::<PlanarStudy>(&paired_file, &opts(1)).unwrap(), &opts(2)).unwrap();
+    assert_eq!(paired.rows.len(), a.rows.len());
+    assert_eq!(paired.rows[0].trial_key, "block=main;algorithm=goal-biased-rrt;map=1;rep=1");
+    // The two smoother rows of a paired trial share the raw path and planning counters.
+    for pair in paired.rows.chunks(2) {
         assert_eq!(pair[0].trial, pair[1].trial);
         assert_eq!((pair[0].smoother.as_str(), pair[1].smoother.as_str()), ("classical", "triple"));
         assert_eq!(pair[0].cd_calls_planning, pair[1].cd_calls_planning);
