@@ -318,4 +318,40 @@ pub struct ModelRecord {
     pub emm: Option<Vec<super::lm::Emm>>,
     /// Why no estimates exist (separation, non-convergence).
     pub error: Option<String>,
+    /// The likelihood-ratio test of the random intercept, when the spec asked for one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub random_test: Option<RandomInterceptTest>,
+}
+
+/// A likelihood-ratio test of a random intercept against the same model without it.
+#[derive(Debug, Clone, Serialize)]
+pub struct RandomInterceptTest {
+    /// Grouping variable.
+    pub group: String,
+    /// Log-likelihood with the intercept (Laplace / quadrature).
+    pub log_likelihood_mixed: f64,
+    /// Log-likelihood of the GLM without it.
+    pub log_likelihood_glm: f64,
+    /// LR = 2 (ℓ_mixed − ℓ_glm); gains below 1e-6 (optimiser noise at variance 0) count as 0.
+    pub lr: f64,
+    /// Boundary-corrected p-value: ½ P(χ²₁ > LR) (the variance is tested at 0, the edge of
+    /// its range; Self & Liang 1987), 1 when LR = 0.
+    pub p_value: f64,
+}
+
+/// Tests `req`'s random intercept: fits the mixed model and the GLM without the `(1 | g)`
+/// term on the same rows and compares their likelihoods.
+pub fn random_intercept_test(frame: &Frame, req: &ModelRequest) -> crate::base::Result<RandomInterceptTest> {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let formula = Formula::parse(&req.formula, &frame.source, "formula")?;
+    let Some(group) = formula.random_intercept.clone() else {
+        return Err(InputError::new(&frame.source, "formula", format!("`{}` has no (1 | group) term to test", req.formula)).into());
+    };
+    let mixed = fit_frame(frame, req)?;
+    let glm = fit_frame(frame, &ModelRequest { formula: Formula { random_intercept: None, ..formula }.to_r(), ..req.clone() })?;
+    // A gain below 1e-6 is the optimiser's noise at the boundary (variance 0): no gain.
+    let gain = 2.0 * (mixed.log_likelihood - glm.log_likelihood);
+    let lr = if gain > 1e-6 { gain } else { 0.0 };
+    let p_value = if lr > 0.0 { 0.5 * ChiSquared::new(1.0).expect("df > 0").sf(lr) } else { 1.0 };
+    Ok(RandomInterceptTest { group, log_likelihood_mixed: mixed.log_likelihood, log_likelihood_glm: glm.log_likelihood, lr, p_value })
 }

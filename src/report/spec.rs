@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::design::{Coding, Contrasts};
-use crate::analysis::fit::{fit_frame, prepare_frame, FitReport, ModelRecord, ModelRequest};
+use crate::analysis::fit::{fit_frame, prepare_frame, random_intercept_test, FitReport, ModelRecord, ModelRequest};
 use crate::analysis::formula::Formula;
 use crate::analysis::frame::Frame;
 use crate::analysis::glm::{Family, Link};
@@ -77,6 +77,10 @@ pub struct ModelSpec {
     /// Drop non-significant highest-order terms (Wald p > 0.05), keeping marginality.
     #[serde(default)]
     pub eliminate: bool,
+    /// Test the `(1 | g)` random intercept first (likelihood ratio against the GLM,
+    /// boundary-corrected) and drop it when not significant (p > 0.05).
+    #[serde(default)]
+    pub test_random: bool,
     /// Reference levels for this model only, over the spec's `[reference]`.
     #[serde(default)]
     pub reference: BTreeMap<String, String>,
@@ -282,11 +286,33 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                     anova: Some(rows),
                     emm,
                     error: None,
+                    random_test: None,
                 });
             }
             ModelKind::Glm => {
                 let mut formula = Formula::parse(&m.formula, spec_path, &format!("models[{}].formula", m.table))?;
                 let mut stage = "full";
+                // The thesis dropped a random intercept whose variance was not significant.
+                let random_test = match (m.test_random, &formula.random_intercept) {
+                    (true, Some(_)) => {
+                        req.formula = formula.to_r();
+                        let t = random_intercept_test(&f, &req)?;
+                        if t.p_value > 0.05 {
+                            formula.random_intercept = None;
+                        }
+                        Some(t)
+                    }
+                    _ => None,
+                };
+                let test_note = random_test.as_ref().map(|t| {
+                    format!(
+                        "Random intercept ({}) {}: LR = {:.3}, p = {:.3} (boundary-corrected, ½ χ²₁)",
+                        t.group,
+                        if t.p_value > 0.05 { "dropped, not significant" } else { "kept" },
+                        t.lr,
+                        t.p_value
+                    )
+                });
                 loop {
                     req.formula = formula.to_r();
                     let rep = match fit_frame(&f, &req) {
@@ -301,6 +327,7 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                                 anova: None,
                                 emm: None,
                                 error: Some(e.to_string()),
+                                random_test: random_test.clone(),
                             });
                             tables.push(Table {
                                 name: table_name(&m.table),
@@ -320,6 +347,7 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                     };
                     let ratio = rep.link != Link::Identity;
                     let mut notes = vec![format!("Model: {}; n = {}; AIC {:.3}", rep.formula, rep.n, rep.aic)];
+                    notes.extend(test_note.clone());
                     if let Some(re) = &rep.random_effects {
                         for r in re {
                             notes.push(format!(
@@ -349,6 +377,7 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                         anova: None,
                         emm: None,
                         error: None,
+                        random_test: random_test.clone(),
                     });
                     match drop {
                         Some((term, _)) => {

@@ -342,7 +342,15 @@ impl<W: DeserializeOwned> Experiment<W> {
 
     /// A design point as a trial carrying the kind's resolved `levels`.
     pub fn trial<L>(&self, p: &DesignPoint, levels: L) -> Trial<L> {
-        Trial { index: p.index, block: self.file.blocks[p.block].name.clone(), repetition: p.repetition, smoother: p.smoother, key: p.key.clone(), seed: p.seed, levels }
+        Trial {
+            index: p.index,
+            block: self.file.blocks[p.block].name.clone(),
+            repetition: p.repetition,
+            smoother: p.smoother,
+            key: p.key.clone(),
+            seed: p.seed,
+            levels,
+        }
     }
 }
 

@@ -66,6 +66,36 @@ fn a_zero_group_variance_is_a_singular_fit_with_the_glm_coefficients() {
 }
 
 #[test]
+fn the_random_intercept_test_drops_a_null_variance_and_keeps_a_real_one() {
+    use reachgrasp::analysis::fit::random_intercept_test;
+    // No group effect: the variance sits at 0, LR = 0, p = 1.
+    let t = random_intercept_test(&identical_groups(), &request("y ~ algorithm + (1 | g)")).unwrap();
+    assert_eq!((t.group.as_str(), t.lr, t.p_value), ("g", 0.0, 1.0));
+    // Groups 0–2 succeed almost always, 3–5 almost never: a large, significant variance.
+    let mut f = Frame::new(Path::new("synthetic.csv"));
+    let (mut y, mut x, mut g) = (Vec::new(), Vec::new(), Vec::new());
+    for grp in 0..6 {
+        for i in 0..40 {
+            let p_ok = if grp < 3 { i % 10 != 0 } else { i % 10 == 0 };
+            y.push(Some(p_ok as u8 as f64));
+            x.push(Some(if i % 2 == 0 { "gr-rrt" } else { "ikbirrt" }.to_string()));
+            g.push(Some(format!("{grp}")));
+        }
+    }
+    f.insert("y", Col::Num(y));
+    f.insert("algorithm", Col::Str(x));
+    f.insert("g", Col::Str(g));
+    let t = random_intercept_test(&f, &request("y ~ algorithm + (1 | g)")).unwrap();
+    assert!(t.lr > 50.0 && t.p_value < 1e-10, "{t:?}");
+    // LR is twice the log-likelihood gain, p half the χ²₁ tail (the boundary correction).
+    assert!((t.lr - 2.0 * (t.log_likelihood_mixed - t.log_likelihood_glm)).abs() < 1e-9, "{t:?}");
+    let tail = statrs::distribution::ContinuousCDF::sf(&statrs::distribution::ChiSquared::new(1.0).unwrap(), t.lr);
+    assert!((t.p_value - 0.5 * tail).abs() < 1e-15);
+    // A formula without a random term is bad input.
+    assert!(random_intercept_test(&f, &request("y ~ algorithm")).is_err());
+}
+
+#[test]
 fn headline_table_sets_our_rates_beside_the_thesis() {
     let mut f = Frame::new(Path::new("runs.parquet"));
     f.insert("algorithm", Col::Str(["gr-rrt", "gr-rrt", "ikbirrt", "ikbirrt"].map(|s| Some(s.to_string())).to_vec()));
