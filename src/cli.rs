@@ -33,7 +33,7 @@ enum Command {
         /// Override every block's repetition count.
         #[arg(long)]
         repetitions: Option<u32>,
-        /// Output format.
+        /// Output format: parquet or csv.
         #[arg(long, default_value = "parquet")]
         format: Format,
         /// No progress output.
@@ -53,10 +53,11 @@ enum Command {
         /// Formula in R notation, e.g. "planning_time_s ~ algorithm * level".
         #[arg(long)]
         formula: String,
-        /// Response family.
+        /// Response family: gaussian, gamma or binomial.
         #[arg(long)]
         family: Family,
-        /// Link (default: identity for gaussian, log for gamma, logit for binomial).
+        /// Link: identity, log or logit (default: identity for gaussian, log for gamma, logit
+        /// for binomial).
         #[arg(long)]
         link: Option<Link>,
         /// Treat these numeric columns as factors (repeatable or comma-separated).
