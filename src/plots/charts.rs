@@ -6,6 +6,8 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::coord::Shift;
+
+use crate::base::fs::produce_atomically;
 use plotters::prelude::*;
 
 static FONT: Once = Once::new();
@@ -166,8 +168,8 @@ pub fn write_categorical(stem: &Path, c: &CategoricalChart) -> crate::base::Resu
     ensure_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    draw_categorical(&BitMapBackend::new(&png, (1100, 700)).into_drawing_area(), c)?;
-    draw_categorical(&SVGBackend::new(&svg, (1100, 700)).into_drawing_area(), c)?;
+    produce_atomically(&png, |p| draw_categorical(&BitMapBackend::new(p, (1100, 700)).into_drawing_area(), c))?;
+    produce_atomically(&svg, |p| draw_categorical(&SVGBackend::new(p, (1100, 700)).into_drawing_area(), c))?;
     Ok(())
 }
 
@@ -232,8 +234,8 @@ where
 /// Writes `<stem>.png` and `<stem>.svg`.
 pub fn write_cspace(stem: &Path, c: &CSpaceChart) -> crate::base::Result<()> {
     ensure_font();
-    draw_cspace(&BitMapBackend::new(&stem.with_extension("png"), (1000, 900)).into_drawing_area(), c)?;
-    draw_cspace(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), c)?;
+    produce_atomically(&stem.with_extension("png"), |p| draw_cspace(&BitMapBackend::new(p, (1000, 900)).into_drawing_area(), c))?;
+    produce_atomically(&stem.with_extension("svg"), |p| draw_cspace(&SVGBackend::new(p, (1000, 900)).into_drawing_area(), c))?;
     Ok(())
 }
 
@@ -330,7 +332,7 @@ where
 /// Writes `<stem>.png` and `<stem>.svg`.
 pub fn write_boxes(stem: &Path, c: &BoxChart) -> crate::base::Result<()> {
     ensure_font();
-    draw_boxes(&BitMapBackend::new(&stem.with_extension("png"), (1300, 720)).into_drawing_area(), c)?;
-    draw_boxes(&SVGBackend::new(&stem.with_extension("svg"), (1300, 720)).into_drawing_area(), c)?;
+    produce_atomically(&stem.with_extension("png"), |p| draw_boxes(&BitMapBackend::new(p, (1300, 720)).into_drawing_area(), c))?;
+    produce_atomically(&stem.with_extension("svg"), |p| draw_boxes(&SVGBackend::new(p, (1300, 720)).into_drawing_area(), c))?;
     Ok(())
 }

@@ -9,6 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::charts::{ensure_font, PALETTE};
+use crate::base::fs::produce_atomically;
 use crate::grasp::model::{GraspModel, MapRow};
 use crate::grasp::mvbb::Obb;
 
@@ -103,8 +104,8 @@ where
 }
 
 fn write3(stem: &Path, s: &Scene3) -> crate::base::Result<()> {
-    draw3(&BitMapBackend::new(&stem.with_extension("png"), (1000, 900)).into_drawing_area(), s)?;
-    draw3(&SVGBackend::new(&stem.with_extension("svg"), (1000, 900)).into_drawing_area(), s)?;
+    produce_atomically(&stem.with_extension("png"), |p| draw3(&BitMapBackend::new(p, (1000, 900)).into_drawing_area(), s))?;
+    produce_atomically(&stem.with_extension("svg"), |p| draw3(&SVGBackend::new(p, (1000, 900)).into_drawing_area(), s))?;
     Ok(())
 }
 
@@ -222,8 +223,10 @@ pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: 
         &Scene3 { title: format!("{object}: successful TCP positions and {} grasp regions", model.regions.len()), unit, points: pts, boxes },
     )?;
     let t = format!("{object}: GMM components, 95 % ellipses (position x-y, orientation roll-pitch)");
-    draw_ellipses(&BitMapBackend::new(&dir.join(format!("{object}_gmm.png")), (1600, 800)).into_drawing_area(), &t, model, &ok, unit)?;
-    draw_ellipses(&SVGBackend::new(&dir.join(format!("{object}_gmm.svg")), (1600, 800)).into_drawing_area(), &t, model, &ok, unit)?;
+    produce_atomically(&dir.join(format!("{object}_gmm.png")), |p| {
+        draw_ellipses(&BitMapBackend::new(p, (1600, 800)).into_drawing_area(), &t, model, &ok, unit)
+    })?;
+    produce_atomically(&dir.join(format!("{object}_gmm.svg")), |p| draw_ellipses(&SVGBackend::new(p, (1600, 800)).into_drawing_area(), &t, model, &ok, unit))?;
     let boxes = model.wgrs.iter().enumerate().map(|(i, w)| (w.frame.clone(), PALETTE[i % PALETTE.len()])).collect();
     write3(&dir.join(format!("{object}_wgr")), &Scene3 { title: format!("{object}: {} shape-based WGRs", model.wgrs.len()), unit, points: cloud_pts, boxes })?;
     Ok(())

@@ -373,7 +373,7 @@ fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path,
         paths: traces,
         series_names: names,
     };
-    scene_render::render_scene(&view, &out.with_extension("png"))
+    crate::base::fs::produce_atomically(&out.with_extension("png"), |p| scene_render::render_scene(&view, p))
 }
 
 fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> Result<()> {
@@ -402,13 +402,10 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
     if sols.is_empty() {
         return Err(InputError::new(spec_path, format!("figures[{}]", spec.figure), format!("no solved path in scene `{scene}` for target `{target}`")).into());
     }
-    scene_render::render_solutions(
-        &format!("Fig. {} - {}", spec.figure, spec.title),
-        &sols,
-        &fs.scene.clouds.obstacles,
-        &fs.scene.clouds.targets[fs.target],
-        &out.with_extension("png"),
-    )
+    let title = format!("Fig. {} - {}", spec.figure, spec.title);
+    crate::base::fs::produce_atomically(&out.with_extension("png"), |p| {
+        scene_render::render_solutions(&title, &sols, &fs.scene.clouds.obstacles, &fs.scene.clouds.targets[fs.target], p)
+    })
 }
 
 /// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
