@@ -269,8 +269,8 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             }
         }
         Command::Analyze { study, data, out } => print!("{}", report::analyze(&layout, &study, data, out)?),
-        Command::Robot { command: RobotCommand::Fk { robot, q } } => report::render::forward_kinematics(&layout, &robot, &q)?.print(),
-        Command::Robot { command: RobotCommand::Ik { robot, pose } } => report::render::inverse_kinematics(&layout, &robot, &pose)?.print(),
+        Command::Robot { command: RobotCommand::Fk { robot, q } } => report::kinematics::forward_kinematics(&layout, &robot, &q)?.print(),
+        Command::Robot { command: RobotCommand::Ik { robot, pose } } => report::kinematics::inverse_kinematics(&layout, &robot, &pose)?.print(),
         Command::Learn { object, force } => print!("{}", report::learn::learn_object(&layout, &object, force)?),
         Command::Scene { command: SceneCommand::Render { scene, config, target, out } } => {
             println!("wrote {}", report::render::render_scene_file(&layout, &scene, &config, target.as_deref(), out)?.display());

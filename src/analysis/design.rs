@@ -13,7 +13,8 @@ use super::frame::{Col, Frame};
 use crate::base::InputError;
 
 /// Factor coding.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Contrasts {
     /// Indicator columns for every level but the reference (R's `contr.treatment`).
     Treatment,
@@ -21,7 +22,7 @@ pub enum Contrasts {
     Sum,
 }
 
-crate::named_enum!(Contrasts, "contrasts", ["treatment" => Contrasts::Treatment, "sum" => Contrasts::Sum]);
+crate::from_str_by_serde!(Contrasts);
 
 /// How to read the variables: which numeric columns are factors and their reference levels.
 #[derive(Debug, Clone, Default)]

@@ -352,6 +352,6 @@ pub fn random_intercept_test(frame: &Frame, req: &ModelRequest) -> crate::base::
     // A gain below 1e-6 is the optimiser's noise at the boundary (variance 0): no gain.
     let gain = 2.0 * (mixed.log_likelihood - glm.log_likelihood);
     let lr = if gain > 1e-6 { gain } else { 0.0 };
-    let p_value = if lr > 0.0 { 0.5 * ChiSquared::new(1.0).expect("df > 0").sf(lr) } else { 1.0 };
+    let p_value = if lr > 0.0 { ChiSquared::new(1.0).map_or(f64::NAN, |c| 0.5 * c.sf(lr)) } else { 1.0 };
     Ok(RandomInterceptTest { group, log_likelihood_mixed: mixed.log_likelihood, log_likelihood_glm: glm.log_likelihood, lr, p_value })
 }

@@ -33,8 +33,7 @@ pub enum Link {
     Logit,
 }
 
-crate::named_enum!(Family, "family", ["gaussian" => Family::Gaussian, "gamma" => Family::Gamma, "binomial" => Family::Binomial]);
-crate::named_enum!(Link, "link", ["identity" => Link::Identity, "log" => Link::Log, "logit" => Link::Logit]);
+crate::from_str_by_serde!(Family, Link);
 
 impl Family {
     /// The link the thesis uses for this family (gaussian: identity, gamma: log, binomial: logit).

@@ -19,19 +19,18 @@ pub use layout::Layout;
 
 pub use toml::parse_toml;
 
-/// Implements `FromStr` for a fieldless enum from its names, with an error that lists them:
-/// `named_enum!(Format, "format", ["parquet" => Format::Parquet, "csv" => Format::Csv]);`.
+/// Implements `FromStr` for enums through their serde names, so the command line accepts
+/// exactly what the files do and the names live in one place (the `#[serde(rename…)]`):
+/// `from_str_by_serde!(Format, Family);`. The error lists the known names.
 #[macro_export]
-macro_rules! named_enum {
-    ($t:ty, $what:literal, [$($name:literal => $v:expr),+ $(,)?]) => {
+macro_rules! from_str_by_serde {
+    ($($t:ty),+ $(,)?) => {$(
         impl std::str::FromStr for $t {
             type Err = String;
             fn from_str(s: &str) -> Result<Self, String> {
-                match s {
-                    $($name => Ok($v),)+
-                    _ => Err(format!("unknown {} `{}` (known: {})", $what, s, [$($name),+].join(", "))),
-                }
+                use serde::de::IntoDeserializer;
+                <$t as serde::Deserialize>::deserialize(s.into_deserializer()).map_err(|e: serde::de::value::Error| e.to_string())
             }
         }
-    };
+    )+};
 }

@@ -11,13 +11,15 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use crate::analysis::fit::ModelRecord;
 use crate::analysis::frame::{Col, Frame};
-use crate::base::{InputError, Layout, Result};
+use crate::base::{InputError, Result};
 use crate::collision::ValidityChecker;
 use crate::plots::charts::{self, CSpaceChart, CategoricalChart, Estimate};
 use crate::plots::scene_render;
-use crate::runner::planar::PlanarStudy;
+use crate::runner::experiment::{read_as, WorldKind};
+use crate::runner::planar::{load_map, map_path, maps_dir, read_planar};
+use crate::runner::reach::{ReachStudy, ReachWorld};
 use crate::runner::scene::PlanningScene;
-use crate::runner::RunOptions;
+use crate::runner::Study;
 
 /// One figure of an analysis spec.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -134,7 +136,8 @@ fn mean_ci(v: &[f64]) -> Estimate {
         return Estimate { mean: m, lo: m, hi: m };
     }
     let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    let q = StudentsT::new(0.0, 1.0, n - 1.0).expect("df > 0").inverse_cdf(0.975);
+    // n ≥ 2 here, so the t distribution exists; NaN bounds if statrs ever refused it.
+    let q = StudentsT::new(0.0, 1.0, n - 1.0).map_or(f64::NAN, |t| t.inverse_cdf(0.975));
     Estimate { mean: m, lo: m - q * sd / n.sqrt(), hi: m + q * sd / n.sqrt() }
 }
 
@@ -174,11 +177,11 @@ fn means_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<CategoricalC
 fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<CategoricalChart, InputError> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let t = spec.model.as_ref().ok_or_else(|| InputError::new(path, field("model"), "is required for kind = \"emm\""))?;
-    let rec = models
+    let emm = models
         .iter()
-        .find(|m| &m.table == t && m.emm.is_some())
+        .filter(|m| &m.table == t)
+        .find_map(|m| m.emm.as_ref())
         .ok_or_else(|| InputError::new(path, field("model"), format!("no model for table {t} with marginal means")))?;
-    let emm = rec.emm.as_ref().expect("checked");
     let x = spec.x.clone().ok_or_else(|| InputError::new(path, field("x"), "is required"))?;
     let level = |e: &crate::analysis::lm::Emm, f: &str| e.cell.iter().find(|(k, _)| k == f).map(|(_, l)| l.clone()).unwrap_or_default();
     let cats = sorted_levels(emm.iter().map(|e| level(e, &x)));
@@ -210,9 +213,13 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let map = spec.map.ok_or_else(|| InputError::new(spec_path, field("map"), "is required for kind = \"cspace\""))?;
     let exp_path = PathBuf::from(spec.experiment.clone().ok_or_else(|| InputError::new(spec_path, field("experiment"), "is required for kind = \"cspace\""))?);
-    let study = crate::runner::load::<PlanarStudy>(&exp_path, &RunOptions { quiet: true, ..Default::default() })?;
-    let exp = &study.exp;
-    let checker = study.checkers.get(&map).ok_or_else(|| InputError::new(spec_path, field("map"), format!("map {map} is not in {}", exp_path.display())))?;
+    // Only this map is needed, not the whole study.
+    let exp = read_planar(&exp_path)?;
+    let mp = map_path(&maps_dir(&exp_path, &exp.file.world), map);
+    if !mp.exists() {
+        return Err(InputError::new(spec_path, field("map"), format!("map {map} is not in {}", exp_path.display())).into());
+    }
+    let (loaded, checker) = load_map(&mp, &exp.file.world.arm)?;
     if checker.dim() != 3 {
         return Err(InputError::new(spec_path, field("map"), "C-space figures need a 3-joint arm").into());
     }
@@ -239,7 +246,7 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
             (names.iter().position(|n| *n == algo_of[&t]).unwrap_or(0), v.iter().filter_map(|q| Some([*q.first()?, *q.get(1)?, *q.get(2)?])).collect())
         })
         .collect();
-    let m = &study.maps[&map].spec;
+    let m = &loaded.spec;
     let (start, goal) = ([m.q_init_deg[0], m.q_init_deg[1], m.q_init_deg[2]], [m.q_goal_deg[0], m.q_goal_deg[1], m.q_goal_deg[2]]);
     let r = spec.shade_radius_deg.unwrap_or(40.0);
     let step = r / 10.0;
@@ -319,14 +326,11 @@ fn scene_of(spec: &FigureSpec, spec_path: &Path) -> Result<(FigureScene, String,
     let need =
         |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind.name())));
     let (exp, scene, target) = (need(&spec.experiment, "experiment")?, need(&spec.scene, "scene")?, need(&spec.target, "target")?);
-    let exp_path = Path::new(&exp);
-    let (source, _) = crate::runner::experiment::read_kind(exp_path)?;
-    let file: crate::runner::experiment::ExperimentFile<crate::runner::reach::ReachWorld> = crate::base::parse_toml(exp_path, &source)?;
-    let layout = Layout::of_experiment(exp_path);
-    let sp = exp_path.parent().unwrap_or(Path::new(".")).join(&file.world.scenes_dir).join(format!("{scene}.toml"));
-    let ps = PlanningScene::load(&layout, &sp)?;
+    let exp = read_as::<ReachWorld>(Path::new(&exp), WorldKind::ReachToGrasp, ReachStudy::FACTORS)?;
+    let layout = &exp.layout;
+    let ps = PlanningScene::load(layout, &exp.scene_path(&scene))?;
     let ti = ps.target(&target)?;
-    let obj = crate::grasp::object::GraspObject::load(&layout, ps.file.targets[ti].object.as_deref().unwrap_or_default())?;
+    let obj = crate::grasp::object::GraspObject::load(layout, ps.file.targets[ti].object.as_deref().unwrap_or_default())?;
     let mut chain = ps.arm.clone();
     chain.tool = obj.gripper.tool_transform();
     Ok((FigureScene { scene: ps, chain, target: ti }, scene, target))

@@ -1,10 +1,12 @@
 //! The report stage, at the top of the pipeline: what the commands show a person. An
 //! analysis spec turns a study's rows into the thesis's tables, models and figures
-//! ([`analyze`]); the grasp-learning report ([`learn`]), the CD benchmark ([`bench`]) and
-//! the scene and map drawings ([`render`]) live here too, so the CLI only parses flags.
+//! ([`analyze`]); the grasp-learning report ([`learn`]), the CD benchmark ([`bench`]), the
+//! scene and map drawings ([`render`]) and the kinematics output ([`kinematics`]) live here
+//! too, so the CLI only parses flags.
 
 pub mod bench;
 pub mod figures;
+pub mod kinematics;
 pub mod learn;
 pub mod render;
 pub mod spec;

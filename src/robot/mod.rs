@@ -136,6 +136,12 @@ impl SerialChain {
         Ok(chain)
     }
 
+    /// The joint limits in degrees, the box planners sample in.
+    pub fn joint_bounds(&self) -> crate::base::JointBounds {
+        let l = &self.file.limits_deg;
+        crate::base::JointBounds { lo: l.iter().map(|r| r[0]).collect(), hi: l.iter().map(|r| r[1]).collect() }
+    }
+
     /// Joints.
     pub fn dof(&self) -> usize {
         self.file.dh.len()

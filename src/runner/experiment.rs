@@ -190,6 +190,10 @@ pub struct Experiment<W> {
     pub file: ExperimentFile<W>,
     /// Smoothers, in file order.
     pub smoothers: Vec<Smoother>,
+    /// The kind's factors, in nesting order.
+    pub factors: &'static [Factor],
+    /// Each block's levels, factor by factor (as written in the keys), checked non-empty.
+    pub levels: Vec<Vec<Vec<String>>>,
     /// The tree the file belongs to (objects, robots, caches).
     pub layout: Layout,
 }
@@ -215,6 +219,16 @@ pub fn read_kind(path: &Path) -> Result<(String, WorldKind), InputError> {
     let source = read_input(path, "experiment file")?;
     let head: Head = parse_toml(path, &source)?;
     Ok((source, head.world.kind))
+}
+
+/// Reads the experiment file at `path` as study kind `kind` with `[world]` type `W`: the
+/// kind must match, then the checks every kind shares ([`Experiment::parse`]).
+pub fn read_as<W: DeserializeOwned>(path: &Path, kind: WorldKind, factors: &'static [Factor]) -> Result<Experiment<W>, InputError> {
+    let (source, found) = read_kind(path)?;
+    if found != kind {
+        return Err(InputError::new(path, "world.kind", format!("expected `{}`, got `{}`", kind.name(), found.name())));
+    }
+    Experiment::parse(path, source, factors)
 }
 
 /// Validates planner settings: every step, limit and probability finite and in range.
@@ -246,7 +260,7 @@ impl<W: DeserializeOwned> Experiment<W> {
     /// Parses `source` (the text of `path`) with the kind's `[world]` type `W` and applies
     /// the checks every kind shares: study name, planner settings, smoothing, blocks and
     /// their factors (`factors` lists the kind's, in nesting order).
-    pub fn parse(path: &Path, source: String, factors: &[Factor]) -> Result<Self, InputError> {
+    pub fn parse(path: &Path, source: String, factors: &'static [Factor]) -> Result<Self, InputError> {
         let file: ExperimentFile<W> = parse_toml(path, &source)?;
         check(!file.study.name.trim().is_empty(), path, "study.name", || "must not be empty".into())?;
         check(file.study.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'), path, "study.name", || {
@@ -265,20 +279,24 @@ impl<W: DeserializeOwned> Experiment<W> {
             .collect::<Result<Vec<_>, _>>()?;
         check(!file.blocks.is_empty(), path, "blocks", || "needs at least one [[blocks]] table".into())?;
         let known: Vec<&str> = factors.iter().map(|f| f.name).collect();
+        let mut levels = Vec::with_capacity(file.blocks.len());
         for (b, sec) in file.blocks.iter().enumerate() {
             let f = |k: &str| format!("blocks[{b}].{k}");
             check(sec.repetitions > 0, path, &f("repetitions"), || "must be at least 1".into())?;
             for k in sec.factors.keys() {
                 check(known.contains(&k.as_str()), path, &f(&format!("factors.{k}")), || format!("unknown factor `{k}` (known: {})", known.join(", ")))?;
             }
+            let mut block = Vec::with_capacity(factors.len());
             for fac in factors {
                 let field = f(&format!("factors.{}", fac.name));
                 let v = sec.factors.get(fac.name).ok_or_else(|| InputError::new(path, &field, "is required"))?;
-                let levels = factor_levels(path, &field, *fac, v)?;
-                check(!levels.is_empty(), path, &f("factors"), || "every factor needs at least one level".into())?;
+                let list = factor_levels(path, &field, *fac, v)?;
+                check(!list.is_empty(), path, &f("factors"), || "every factor needs at least one level".into())?;
+                block.push(list);
             }
+            levels.push(block);
         }
-        Ok(Self { path: path.to_path_buf(), source, layout: Layout::of_experiment(path), file, smoothers })
+        Ok(Self { path: path.to_path_buf(), source, layout: Layout::of_experiment(path), file, smoothers, factors, levels })
     }
 
     /// Whether the smoother is a factor of the design: an independent design with more than
@@ -291,27 +309,24 @@ impl<W: DeserializeOwned> Experiment<W> {
     /// factors' levels (the first factor outermost; the smoother innermost when it is a
     /// factor) × repetition, with keys `block=<name>;<factor>=<level>;…;rep=<n>` and seeds
     /// derived from them. `repetitions` overrides every block's count.
-    pub fn design(&self, factors: &[Factor], repetitions: Option<u32>) -> Vec<DesignPoint> {
+    pub fn design(&self, repetitions: Option<u32>) -> Vec<DesignPoint> {
         let mut out = Vec::new();
-        let smoother = Factor { name: "smoother", values: FactorValues::Names };
-        for (b, sec) in self.file.blocks.iter().enumerate() {
-            // Checked by `parse`: every factor is present and a non-empty list.
-            let mut lists: Vec<Vec<String>> =
-                factors.iter().map(|f| sec.factors.get(f.name).and_then(|v| factor_levels(&self.path, "", *f, v).ok()).unwrap_or_default()).collect();
-            let mut names: Vec<Factor> = factors.to_vec();
+        let mut names: Vec<&str> = self.factors.iter().map(|f| f.name).collect();
+        if self.smoother_is_factor() {
+            names.push("smoother");
+        }
+        for (b, (sec, block)) in self.file.blocks.iter().zip(&self.levels).enumerate() {
+            let mut lists = block.clone();
             if self.smoother_is_factor() {
                 lists.push(self.smoothers.iter().map(|s| s.name().to_string()).collect());
-                names.push(smoother);
             }
+            // Every list is non-empty (checked by `parse`), so the odometer below terminates.
             let mut combo = vec![0usize; lists.len()];
-            if lists.iter().any(Vec::is_empty) {
-                continue;
-            }
             loop {
                 for rep in 1..=repetitions.unwrap_or(sec.repetitions) {
                     let mut key = format!("block={};", sec.name);
-                    for (f, (list, &i)) in names.iter().zip(lists.iter().zip(&combo)) {
-                        key += &format!("{}={};", f.name, list[i]);
+                    for (name, (list, &i)) in names.iter().zip(lists.iter().zip(&combo)) {
+                        key += &format!("{name}={};", list[i]);
                     }
                     key += &format!("rep={rep}");
                     let seed = trial_seed(self.file.study.master_seed, &key);
@@ -379,7 +394,7 @@ mod tests {
     #[test]
     fn design_nests_factors_in_order_with_repetitions_innermost() {
         let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = 2\nfactors = { algorithm = [\"x\", \"y\"], map = [3, 1] }\n[[blocks]]\nname = \"b\"\nrepetitions = 1\nfactors = { algorithm = [\"y\"], map = [6] }\n").unwrap();
-        let d = e.design(FACTORS, None);
+        let d = e.design(None);
         let keys: Vec<&str> = d.iter().map(|p| p.key.as_str()).collect();
         assert_eq!(
             keys,
@@ -397,7 +412,7 @@ mod tests {
         );
         assert!(d.iter().enumerate().all(|(i, p)| p.index == i as u64 && p.seed == trial_seed(5, &p.key)));
         assert_eq!(d[2].levels, [("x".to_string(), 0), ("1".to_string(), 1)]);
-        assert_eq!(e.design(FACTORS, Some(1)).len(), 5, "the override applies to every block");
+        assert_eq!(e.design(Some(1)).len(), 5, "the override applies to every block");
     }
 
     #[test]

@@ -111,22 +111,13 @@ pub struct Sweep<K> {
 
 /// Parses and resolves the experiment file at `path` as study kind `S`.
 pub fn load<S: Study>(path: &Path, opts: &RunOptions) -> Result<S> {
-    let (source, kind) = experiment::read_kind(path)?;
-    if kind != S::KIND {
-        return Err(InputError::new(path, "world.kind", format!("expected `{}`, got `{}`", S::KIND.name(), kind.name())).into());
-    }
-    let exp = Experiment::<S::World>::parse(path, source, S::FACTORS)?;
-    let design = exp.design(S::FACTORS, opts.repetitions);
-    S::resolve(exp, design, opts)
+    resolve(experiment::read_as(path, S::KIND, S::FACTORS)?, opts)
 }
 
-/// How the trial's planning went and who it was: what [`record_trial`] needs besides the
-/// smoothers.
-pub struct TrialRecord<'a> {
-    /// The trial's identity columns.
-    pub identity: Identity,
-    /// The plan.
-    pub outcome: &'a PlanOutcome,
+/// Expands a parsed experiment's design and resolves it as study kind `S`.
+fn resolve<S: Study>(exp: Experiment<S::World>, opts: &RunOptions) -> Result<S> {
+    let design = exp.design(opts.repetitions);
+    S::resolve(exp, design, opts)
 }
 
 /// The identity columns a study kind fills in for a trial.
@@ -150,21 +141,23 @@ pub struct Identity {
 pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
     exp: &Experiment<W>,
     trial: &Trial<L>,
-    rec: TrialRecord<'_>,
+    id: &Identity,
+    outcome: &PlanOutcome,
     checker: &V,
     kind: K,
 ) -> TrialOutput<K> {
-    let outcome = rec.outcome;
     let raw = outcome.path.as_ref().map(PathMetrics::of);
     let mut paths = Vec::new();
     if let Some(p) = &outcome.path {
         push_path(&mut paths, trial.index, "raw", p);
     }
     let s = &outcome.stats;
-    let id = &rec.identity;
     // A trial of an independent design has its own smoother; a paired one smooths its raw
     // path with every method.
-    let methods: Vec<Smoother> = trial.smoother.map_or_else(|| exp.smoothers.clone(), |s| vec![s]);
+    let methods: &[Smoother] = match &trial.smoother {
+        Some(s) => std::slice::from_ref(s),
+        None => &exp.smoothers,
+    };
     let rows = methods
         .iter()
         .map(|&method| {
@@ -350,13 +343,17 @@ pub struct OutputOptions {
 /// the rows and paths with metadata, and summarise.
 pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
     opts.validate()?;
-    if !path.exists() {
-        return Err(InputError::new(path, "file", "cannot read experiment file: no such file").into());
-    }
-    let (_, kind) = experiment::read_kind(path)?;
+    // The file is read once: its kind picks the study, its text is parsed as that kind.
+    let (source, kind) = experiment::read_kind(path)?;
     match kind {
-        WorldKind::PlanarArm => run_study(&load::<planar::PlanarStudy>(path, opts)?, opts, output),
-        WorldKind::ReachToGrasp => run_study(&load::<reach::ReachStudy>(path, opts)?, opts, output),
+        WorldKind::PlanarArm => {
+            let study: planar::PlanarStudy = resolve(Experiment::parse(path, source, planar::PlanarStudy::FACTORS)?, opts)?;
+            run_study(&study, opts, output)
+        }
+        WorldKind::ReachToGrasp => {
+            let study: reach::ReachStudy = resolve(Experiment::parse(path, source, reach::ReachStudy::FACTORS)?, opts)?;
+            run_study(&study, opts, output)
+        }
     }
 }
 

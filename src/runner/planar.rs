@@ -13,7 +13,7 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::experiment::{check_no_grasp, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
-use super::{record_trial, Identity, RunOptions, Study, TrialOutput, TrialRecord};
+use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::{InputError, Result};
 use crate::collision::{CountingChecker, PlanarArmChecker};
 use crate::planner::{self, Algorithm, Problem};
@@ -94,6 +94,15 @@ pub fn validate_endpoints(map: &LoadedMap, checker: &PlanarArmChecker) -> Result
     Ok(())
 }
 
+/// Loads the map file at `path` with its bitmap and a checker for `arm`, and checks the
+/// map's start and goal against the arm.
+pub fn load_map(path: &Path, arm: &PlanarArm) -> Result<(LoadedMap, PlanarArmChecker), InputError> {
+    let map = MapFile::load(path)?;
+    let checker = PlanarArmChecker::new(arm.clone(), map.grid.clone());
+    validate_endpoints(&map, &checker)?;
+    Ok((map, checker))
+}
+
 /// Path of map `id`'s TOML inside `dir` (`map_06.toml`).
 pub fn map_path(dir: &Path, id: i64) -> PathBuf {
     dir.join(format!("map_{id:02}.toml"))
@@ -107,11 +116,7 @@ pub fn maps_dir(exp_path: &Path, world: &PlanarWorld) -> PathBuf {
 /// Parses a planar experiment file for the commands that need only its arm and settings
 /// (map generation and drawing): the shared checks and the arm's.
 pub fn read_planar(path: &Path) -> Result<Experiment<PlanarWorld>, InputError> {
-    let (source, kind) = super::experiment::read_kind(path)?;
-    if kind != WorldKind::PlanarArm {
-        return Err(InputError::new(path, "world.kind", format!("expected `planar-arm`, got `{}`", kind.name())));
-    }
-    let exp = Experiment::<PlanarWorld>::parse(path, source, PlanarStudy::FACTORS)?;
+    let exp = super::experiment::read_as::<PlanarWorld>(path, WorldKind::PlanarArm, PlanarStudy::FACTORS)?;
     validate_arm(path, &exp.file.world.arm)?;
     Ok(exp)
 }
@@ -141,9 +146,7 @@ impl Study for PlanarStudy {
                 if !mp.exists() {
                     return Err(InputError::new(&mp, "file", format!("map {map} named in {} does not exist", path.display())).into());
                 }
-                let loaded = MapFile::load(&mp)?;
-                let checker = PlanarArmChecker::new(exp.file.world.arm.clone(), loaded.grid.clone());
-                validate_endpoints(&loaded, &checker)?;
+                let (loaded, checker) = load_map(&mp, &exp.file.world.arm)?;
                 slot.insert(Arc::new(loaded));
                 checkers.insert(map, Arc::new(checker));
             }
@@ -176,7 +179,7 @@ impl Study for PlanarStudy {
             level: level.number(),
             level_name: level.name().to_string(),
         };
-        record_trial(&self.exp, trial, TrialRecord { identity, outcome: &outcome }, checker, PlanarColumns {})
+        record_trial(&self.exp, trial, &identity, &outcome, checker, PlanarColumns {})
     }
 
     fn dof(&self) -> usize {

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, Trial, WorldKind};
 use super::scene::PlanningScene;
-use super::{record_trial, Identity, RunOptions, Study, TrialOutput, TrialRecord};
+use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
@@ -41,6 +41,13 @@ pub struct ReachWorld {
     pub scenes_dir: String,
 }
 
+impl Experiment<ReachWorld> {
+    /// The file of scene `name`: `<scenes_dir>/<name>.toml` beside the experiment file.
+    pub fn scene_path(&self, name: &str) -> std::path::PathBuf {
+        self.path.parent().unwrap_or(Path::new(".")).join(&self.file.world.scenes_dir).join(format!("{name}.toml"))
+    }
+}
+
 /// A scene ready for the study: the loaded scene and its checkers (obstacles; or, planning
 /// against the target too, one per target).
 pub struct LoadedScene {
@@ -48,6 +55,8 @@ pub struct LoadedScene {
     pub scene: PlanningScene,
     /// Collision checkers.
     pub checkers: Vec<Arc<CloudChecker>>,
+    /// The arm's joint limits, degrees (the tool does not change them).
+    pub bounds: JointBounds,
 }
 
 /// A reach trial's levels.
@@ -96,7 +105,7 @@ impl ReachStudy {
     }
 
     fn load_scene(exp: &Experiment<ReachWorld>, grasp: &GraspSection, name: &str, field: &str) -> Result<LoadedScene> {
-        let sp = exp.path.parent().unwrap_or(Path::new(".")).join(&exp.file.world.scenes_dir).join(format!("{name}.toml"));
+        let sp = exp.scene_path(name);
         if !sp.exists() {
             return Err(InputError::new(&exp.path, field, format!("no scene file {}", sp.display())).into());
         }
@@ -111,7 +120,8 @@ impl ReachStudy {
         if !checkers[0].is_valid(&scene.file.q_init_deg) {
             return Err(InputError::new(&sp, "q_init_deg", "the initial configuration collides or leaves the limits").into());
         }
-        Ok(LoadedScene { scene, checkers })
+        let bounds = scene.arm.joint_bounds();
+        Ok(LoadedScene { scene, checkers, bounds })
     }
 }
 
@@ -195,7 +205,8 @@ impl Study for ReachStudy {
 
     fn run_trial(&self, trial: &Trial<ReachLevels>) -> TrialOutput<ReachColumns> {
         let t = &trial.levels;
-        let scene = &self.scenes[&t.scene.0].scene;
+        let loaded = &self.scenes[&t.scene.0];
+        let scene = &loaded.scene;
         let target = &scene.file.targets[t.target];
         let learned = &self.models[&t.object];
         let approach = if self.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
@@ -203,11 +214,13 @@ impl Study for ReachStudy {
         let mut sampler = PoseGoalSampler { source: t.algorithm.goal_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach };
         let mut rng = Pcg64::seed_from_u64(trial.seed);
         let checker = self.checker(t);
-        let lims = &self.arm_for(t).file.limits_deg;
-        let bounds = JointBounds { lo: lims.iter().map(|l| l[0]).collect(), hi: lims.iter().map(|l| l[1]).collect() };
         let start = &scene.file.q_init_deg;
-        let planned =
-            planner::plan(Query::Sampled { start, bounds: &bounds, sampler: &mut sampler }, &self.exp.file.planner, &CountingChecker::new(checker), &mut rng);
+        let planned = planner::plan(
+            Query::Sampled { start, bounds: &loaded.bounds, sampler: &mut sampler },
+            &self.exp.file.planner,
+            &CountingChecker::new(checker),
+            &mut rng,
+        );
         let p = &planned.outcome;
         // The grasp: the final configuration's TCP in the object frame (moved forward by the
         // final approach), graded by the evaluator.
@@ -249,7 +262,7 @@ impl Study for ReachStudy {
             level: target.level.number(),
             level_name: target.level.name().to_string(),
         };
-        record_trial(&self.exp, trial, TrialRecord { identity, outcome: p }, checker, kind)
+        record_trial(&self.exp, trial, &identity, p, checker, kind)
     }
 
     fn dof(&self) -> usize {

@@ -31,12 +31,6 @@ impl PlanningScene {
         Ok(Self { file, path: path.to_path_buf(), arm, clouds })
     }
 
-    /// The arm with the scene's clearance and workspace, for a checker.
-    pub fn arm_in_scene(&self, chain: SerialChain) -> ArmInScene {
-        let f = &self.file;
-        ArmInScene::new(chain, f.d_min, f.d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max)
-    }
-
     /// A KD-tree checker against the obstacles and, with `include_target`, that target's
     /// points too (the thesis planned against obstacles only).
     pub fn checker(&self, include_target: Option<usize>) -> Result<CloudChecker, InputError> {
@@ -44,7 +38,9 @@ impl PlanningScene {
         if let Some(i) = include_target {
             pts.extend(self.clouds.targets.get(i).ok_or_else(|| InputError::new(&self.path, "targets", format!("no target {i}")))?);
         }
-        Ok(CloudChecker::new(self.arm_in_scene(self.arm.clone()), &pts))
+        let f = &self.file;
+        let arm = ArmInScene::new(self.arm.clone(), f.d_min, f.d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max);
+        Ok(CloudChecker::new(arm, &pts))
     }
 
     /// The index of target `name`.

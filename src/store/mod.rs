@@ -29,7 +29,7 @@ pub enum Format {
     Csv,
 }
 
-crate::named_enum!(Format, "format", ["parquet" => Format::Parquet, "csv" => Format::Csv]);
+crate::from_str_by_serde!(Format);
 
 impl Format {
     /// Every format, for flag parsers.

@@ -142,8 +142,9 @@ macro_rules! row_schema {
                     Err(e) => <$t as ColumnValue>::absent(df.height()).ok_or(e)?,
                 }.into_iter(); )*
                 let mut out = Vec::with_capacity(df.height());
+                let short = || polars::prelude::PolarsError::ShapeMismatch("a column is shorter than the frame".into());
                 for _ in 0..df.height() {
-                    out.push(Self { $( $f: $f.next().expect("column length equals frame height") ),* });
+                    out.push(Self { $( $f: $f.next().ok_or_else(short)? ),* });
                 }
                 Ok(out)
             }
