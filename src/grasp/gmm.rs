@@ -123,6 +123,12 @@ impl Gmm {
 
     /// One draw from the mixture.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> DVector<f64> {
+        self.sample_scaled(1.0, rng)
+    }
+
+    /// A draw with each component's spread scaled by `spread` (covariances by its square):
+    /// below 1 the draws keep nearer the components' means.
+    pub fn sample_scaled<R: Rng + ?Sized>(&self, spread: f64, rng: &mut R) -> DVector<f64> {
         let u: f64 = rng.random();
         let mut acc = 0.0;
         let mut k = self.weights.len() - 1;
@@ -137,14 +143,19 @@ impl Gmm {
         let cov = DMatrix::from_row_slice(d, d, &self.covariances[k]);
         let l = Cholesky::new(cov).map(|c| c.l()).unwrap_or_else(|| DMatrix::identity(d, d) * 1e-6);
         let z = DVector::from_fn(d, |_, _| StandardNormal.sample(rng));
-        DVector::from_vec(self.means[k].clone()) + l * z
+        DVector::from_vec(self.means[k].clone()) + l * z * spread
     }
 
     /// A draw from the mixture truncated to the box [lo, hi] (rejection sampling). After
     /// `max_tries` rejections it returns a uniform draw in the box, so it never leaves it.
     pub fn sample_truncated<R: Rng + ?Sized>(&self, lo: &[f64], hi: &[f64], max_tries: usize, rng: &mut R) -> DVector<f64> {
+        self.sample_truncated_scaled(lo, hi, 1.0, max_tries, rng)
+    }
+
+    /// [`Gmm::sample_truncated`] with the components' spread scaled ([`Gmm::sample_scaled`]).
+    pub fn sample_truncated_scaled<R: Rng + ?Sized>(&self, lo: &[f64], hi: &[f64], spread: f64, max_tries: usize, rng: &mut R) -> DVector<f64> {
         for _ in 0..max_tries {
-            let x = self.sample(rng);
+            let x = self.sample_scaled(spread, rng);
             if x.iter().zip(lo.iter().zip(hi)).all(|(v, (l, h))| v >= l && v <= h) {
                 return x;
             }

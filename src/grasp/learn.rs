@@ -2,26 +2,80 @@
 //! shape-based workspace goal regions of IKBiRRT (Berenson et al. 2009; thesis §2.6.3):
 //! [`super::cache`] keeps the result under results/grasp-models/.
 //!
-//! Map: TCP positions on a grid over the object's box (grown by a margin) × approach
-//! directions on a Fibonacci sphere × rolls in [0, π), each graded in parallel. Regions: the
-//! fit-and-split box decomposition of the successful TCP positions; each region's 6D pose
-//! samples (x, y, z and extrinsic roll-pitch-yaw, radians) get a GMM chosen by BIC and 6D
-//! bounds; regions are drawn with weights ∝ the sum of their six bound widths (thesis §3.2).
+//! Map ([`MapKind`]): either a lattice (TCP positions on a grid over the object's box × approach
+//! directions on a Fibonacci sphere × rolls) or the wrist poses that close on contact points
+//! scanned on the object's surface (thesis §2.6.2), each graded in parallel. Regions: the
+//! fit-and-split box decomposition of the successful TCP positions (splits scored on convex
+//! hulls, [`mvbb`]); each region's 6D pose samples (x, y, z and roll-pitch-yaw in the region's
+//! own chart, [`GraspRegion::chart`]) get a GMM chosen by BIC, bounded by the observed minimum
+//! and maximum of each dimension; regions are drawn with weights ∝ the sum of their six bound
+//! widths (thesis §3.2).
 
-use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::query::{Ray, RayCast};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::gmm::{self, GmmSettings};
-use super::model::{GraspModel, GraspRegion, MapRow, Wgr};
-use super::mvbb::{self, DecompositionSettings, Obb};
-use super::object::GraspObject;
+use super::model::{chart_frame, chart_origin, GraspModel, GraspRegion, MapRow, Wgr};
+use super::mvbb::{self, DecompositionSettings, Obb, SplitScore};
+use super::object::{GraspObject, MapKind};
 use super::quality::{evaluate, GraspVerdict};
 
-/// The grid of poses of an object's map.
+/// The poses of an object's map, laid out as its file says ([`MapKind`]).
 pub fn map_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
+    match obj.file.map {
+        MapKind::Lattice => lattice_poses(obj),
+        MapKind::Contacts => contact_poses(obj),
+    }
+}
+
+/// Contact poses: the object's surface scanned at `map_spacing` (one point per cell of that
+/// size, the first seen), and for each point with outward normal n the closing axis x = n, the
+/// TCP midway between the point and where the line through it along −n leaves the object on
+/// the far side (the last surface the inner pad meets, within the gripper's opening), and
+/// `map_rolls` approach directions z ⟂ x evenly around the axis, each at the grasp depths
+/// `map_depths` (the TCP moved along z). Points whose far side lies
+/// beyond the opening (the object too wide there) give no pose.
+pub fn contact_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
+    let f = &obj.file;
+    let reach = obj.gripper.max_opening - obj.gripper.finger_thickness;
+    let id = Isometry3::identity();
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for (p, n) in obj.surface_cloud(f.map_spacing) {
+        let cell = (p / f.map_spacing).map(|v| v.round() as i64);
+        if !seen.insert((cell.x, cell.y, cell.z)) {
+            continue;
+        }
+        // From a point `reach` behind the contact, back along +n: the first surface met is
+        // the far side the second pad closes on (toi 0: that point is inside the object).
+        let q = p - n * reach;
+        let Some(toi) = obj.shape.cast_ray(&id, &Ray::new(Point3::from(q), n), reach, true) else { continue };
+        if toi <= 0.0 {
+            continue;
+        }
+        let tcp = (p + q + n * toi) / 2.0;
+        let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let e = n.cross(&helper).normalize();
+        for k in 0..f.map_rolls {
+            let a = std::f64::consts::TAU * k as f64 / f.map_rolls as f64;
+            let z = e * a.cos() + n.cross(&e) * a.sin();
+            let y = z.cross(&n);
+            let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[n, y, z]));
+            for d in &f.map_depths {
+                out.push(Isometry3::from_parts(Translation3::from(tcp + z * *d), rot));
+            }
+        }
+    }
+    out
+}
+
+/// The lattice of poses: TCP positions on a grid over the object's box (grown by
+/// `map_margin`) × approach directions on a Fibonacci sphere × rolls in [0, π).
+pub fn lattice_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
     let f = &obj.file;
     let (lo, hi) = obj.aabb();
     let (lo, hi) = (lo - Vector3::repeat(f.map_margin), hi + Vector3::repeat(f.map_margin));
@@ -87,23 +141,34 @@ pub struct LearnSettings {
     pub wgr: DecompositionSettings,
     /// EM settings.
     pub gmm: GmmSettings,
-    /// Numbers of components tried per region (BIC picks one; at most one per 30 poses).
+    /// Numbers of components tried per region (BIC picks one; at most one per
+    /// `points_per_component` poses). The thesis's mixtures had 2–99 components.
     pub components: Vec<usize>,
     /// Poses per region used for fitting (a seeded subsample above this).
     pub max_fit_points: usize,
     /// Seed of subsampling and EM.
     pub seed: u64,
+    /// Poses per mixture component at least (the largest K tried is n / this).
+    pub points_per_component: usize,
+    /// Spread of the mixtures' components at draw time, relative to the fitted one
+    /// ([`GraspRegion::spread`]): below 1 the goals keep nearer the components' centres, the
+    /// "ultimate grasps" of thesis §3.2 (a choice; docs/RECONSTRUCTION.md).
+    pub draw_spread: f64,
 }
 
 impl Default for LearnSettings {
     fn default() -> Self {
         Self {
-            regions: DecompositionSettings { theta_max: 0.999, min_points: 100, max_boxes: 60, cell: 0.0 },
-            wgr: DecompositionSettings { theta_max: 0.995, min_points: 30, max_boxes: 12, cell: 0.0 },
+            regions: DecompositionSettings { theta_max: 0.999, min_points: 100, max_boxes: 60, cell: 0.0, score: SplitScore::Hull },
+            // The WGRs approximate the object's shell (IKBiRRT's shape-based regions):
+            // rectangles, as before, give the thesis's handful of boxes (hulls give two).
+            wgr: DecompositionSettings { theta_max: 0.995, min_points: 30, max_boxes: 12, cell: 0.0, score: SplitScore::Rectangle },
             gmm: GmmSettings { n_init: 2, ..GmmSettings::default() },
-            components: vec![1, 2, 3, 4, 6, 8, 12, 16, 24, 32],
-            max_fit_points: 3000,
+            components: vec![1, 2, 4, 8, 12, 16, 24, 32, 48, 64, 96],
+            max_fit_points: 6000,
             seed: 2015,
+            points_per_component: 15,
+            draw_spread: 0.8,
         }
     }
 }
@@ -120,10 +185,35 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
         .filter_map(|(obb, mut idx)| {
             // Map order, so subsampling and EM start from the same sequence whatever the split order.
             idx.sort_unstable();
-            let members: Vec<DVector<f64>> = idx.iter().map(|&i| ok[i]).map(|r| DVector::from_vec(vec![r.x, r.y, r.z, r.roll, r.pitch, r.yaw])).collect();
-            if members.len() < 7 {
+            let rows: Vec<&MapRow> = idx.iter().map(|&i| ok[i]).collect();
+            if rows.len() < 7 {
                 return None;
             }
+            // Orientations in the region's own chart (`GraspRegion::chart_coords`): roll-pitch-yaw
+            // of Qᵀ·R, each angle cut in its widest gap.
+            let rots: Vec<UnitQuaternion<f64>> = rows.iter().map(|r| UnitQuaternion::from_euler_angles(r.roll, r.pitch, r.yaw)).collect();
+            let q = chart_frame(&rots);
+            let local: Vec<(f64, f64, f64)> = rots.iter().map(|r| (q.inverse() * r).euler_angles()).collect();
+            let angle_origin = [
+                chart_origin(&local.iter().map(|a| a.0).collect::<Vec<_>>()),
+                chart_origin(&local.iter().map(|a| a.1).collect::<Vec<_>>()),
+                chart_origin(&local.iter().map(|a| a.2).collect::<Vec<_>>()),
+            ];
+            let mut region = GraspRegion {
+                obb,
+                lo: [0.0; 6],
+                hi: [0.0; 6],
+                n_poses: rows.len(),
+                gmm: gmm::Gmm { weights: Vec::new(), means: Vec::new(), covariances: Vec::new(), dim: 6 },
+                bic: Vec::new(),
+                angle_origin,
+                chart: [q.i, q.j, q.k, q.w],
+                spread: s.draw_spread,
+            };
+            let members: Vec<DVector<f64>> = rows.iter().map(|r| DVector::from_row_slice(&region.chart_coords(r))).collect();
+            // The thesis bounds each region by the observed minimum and maximum, widened here
+            // by the mixture's noise floor so that a dimension in which every pose agrees (TCPs
+            // on a mug's axis) is not a zero-width bound that no draw can meet.
             let mut lo = [f64::INFINITY; 6];
             let mut hi = [f64::NEG_INFINITY; 6];
             for m in &members {
@@ -132,24 +222,21 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
                     hi[k] = hi[k].max(m[k]);
                 }
             }
-            // Each map pose stands for a cell of the grid: half a position step and half an
-            // angular step around it. Without this a region one grid layer thick would have a
-            // zero-width bound that no mixture draw can meet.
-            let angle_step = (4.0 * std::f64::consts::PI / obj.file.map_directions.max(1) as f64).sqrt();
+            let pad = 3.0 * s.gmm.reg_covar.sqrt();
             for k in 0..6 {
-                let h = if k < 3 { obj.file.map_spacing / 2.0 } else { angle_step / 2.0 };
-                lo[k] -= h;
-                hi[k] += h;
+                lo[k] -= pad;
+                hi[k] += pad;
             }
             let fit: Vec<DVector<f64>> = if members.len() > s.max_fit_points {
                 (0..s.max_fit_points).map(|_| members[rng.random_range(0..members.len())].clone()).collect()
             } else {
                 members.clone()
             };
-            let kmax = (fit.len() / 30).max(1);
+            let kmax = (fit.len() / s.points_per_component.max(1)).max(1);
             let ks: Vec<usize> = s.components.iter().copied().filter(|&k| k <= kmax).collect();
             let (g, bic) = gmm::select_by_bic_over(&fit, &ks, &s.gmm, &mut rng).ok()?;
-            Some(GraspRegion { obb, lo, hi, n_poses: members.len(), gmm: g, bic })
+            (region.lo, region.hi, region.gmm, region.bic) = (lo, hi, g, bic);
+            Some(region)
         })
         .collect();
     GraspModel { object: obj.file.name.clone(), input_key, map_size: map.len(), map_successes: ok.len(), regions, wgrs: shape_wgrs(obj, s) }

@@ -10,7 +10,7 @@ use super::gmm::Gmm;
 use super::mvbb::Obb;
 
 /// Bumped whenever grading, map or learning code changes, so cached models are rebuilt.
-pub const ALGORITHM_REVISION: u32 = 7;
+pub const ALGORITHM_REVISION: u32 = 10;
 
 crate::row_schema! {
     /// One graded TCP pose of a graspability map (object frame).
@@ -51,6 +51,92 @@ pub struct GraspRegion {
     pub gmm: Gmm,
     /// BIC per number of components tried.
     pub bic: Vec<(usize, f64)>,
+    /// Where each angle's chart is centred (roll, pitch, yaw): the mixture and the bounds
+    /// see `angle − origin` wrapped into [−π, π), so the chart's cut falls in the widest gap
+    /// of the region's angles and no cluster of grasps straddles it.
+    #[serde(default)]
+    pub angle_origin: [f64; 3],
+    /// The frame Q (quaternion i, j, k, w) the region's orientations are charted in: the
+    /// mixture sees roll-pitch-yaw of Qᵀ·R, with Q's z the direction the region's closing axes
+    /// avoid most, so the chart's gimbal lock (a closing axis along that z) lies where the
+    /// region has no grasps.
+    #[serde(default = "identity_chart")]
+    pub chart: [f64; 4],
+    /// The spread of the mixture's components at draw time (1: as fitted).
+    #[serde(default = "unit_spread")]
+    pub spread: f64,
+}
+
+fn unit_spread() -> f64 {
+    1.0
+}
+
+fn identity_chart() -> [f64; 4] {
+    [0.0, 0.0, 0.0, 1.0]
+}
+
+/// The chart frame of a set of orientations (see [`GraspRegion::chart`]): z the eigenvector of
+/// the closing axes' scatter with the smallest eigenvalue, x the one with the largest.
+pub fn chart_frame(rotations: &[UnitQuaternion<f64>]) -> UnitQuaternion<f64> {
+    let mut m = nalgebra::Matrix3::zeros();
+    for r in rotations {
+        let x = r * Vector3::x();
+        m += x * x.transpose();
+    }
+    let e = m.symmetric_eigen();
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|a, b| e.eigenvalues[*a].total_cmp(&e.eigenvalues[*b]));
+    let z: Vector3<f64> = e.eigenvectors.column(order[0]).into_owned();
+    let x: Vector3<f64> = e.eigenvectors.column(order[2]).into_owned();
+    let y = z.cross(&x);
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]))
+}
+
+impl GraspRegion {
+    /// A map pose in the region's 6D coordinates: position, then roll-pitch-yaw of Qᵀ·R, each
+    /// angle relative to its origin (what the mixture and the bounds see).
+    pub fn chart_coords(&self, row: &MapRow) -> [f64; 6] {
+        let r = self.chart_frame().inverse() * UnitQuaternion::from_euler_angles(row.roll, row.pitch, row.yaw);
+        let (a, b, c) = r.euler_angles();
+        let o = self.angle_origin;
+        [row.x, row.y, row.z, wrap_angle(a, o[0]), wrap_angle(b, o[1]), wrap_angle(c, o[2])]
+    }
+
+    /// Whether the TCP position `p` lies in the region's box (within `tol`).
+    pub fn holds(&self, p: &Vector3<f64>, tol: f64) -> bool {
+        let l = self.obb.local(p);
+        (0..3).all(|k| l[k].abs() <= self.obb.half_extents[k] + tol)
+    }
+
+    /// The chart frame Q.
+    pub fn chart_frame(&self) -> UnitQuaternion<f64> {
+        let c = self.chart;
+        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(c[3], c[0], c[1], c[2]))
+    }
+}
+
+/// `a − origin` wrapped into [−π, π).
+pub fn wrap_angle(a: f64, origin: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    (a - origin + PI).rem_euclid(TAU) - PI
+}
+
+/// The centre of the chart for a set of angles: opposite the middle of the widest gap between
+/// them on the circle (0 for no angles).
+pub fn chart_origin(angles: &[f64]) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut a: Vec<f64> = angles.iter().map(|v| v.rem_euclid(TAU)).collect();
+    a.sort_by(f64::total_cmp);
+    let (Some(&first), Some(&last)) = (a.first(), a.last()) else { return 0.0 };
+    // The gap that wraps from the largest angle round to the smallest, then the inner ones.
+    let mut best = (first + TAU - last, last);
+    for w in a.windows(2) {
+        if w[1] - w[0] > best.0 {
+            best = (w[1] - w[0], w[0]);
+        }
+    }
+    let middle = best.1 + best.0 / 2.0;
+    wrap_angle(middle + PI, 0.0)
 }
 
 impl GraspRegion {
@@ -61,8 +147,10 @@ impl GraspRegion {
 
     /// A TCP pose (object frame) from the region's mixture truncated to its 6D bounds.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Isometry3<f64> {
-        let x = self.gmm.sample_truncated(&self.lo, &self.hi, 200, rng);
-        Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), UnitQuaternion::from_euler_angles(x[3], x[4], x[5]))
+        let x = self.gmm.sample_truncated_scaled(&self.lo, &self.hi, self.spread, 200, rng);
+        let o = self.angle_origin;
+        let local = UnitQuaternion::from_euler_angles(x[3] + o[0], x[4] + o[1], x[5] + o[2]);
+        Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), self.chart_frame() * local)
     }
 }
 

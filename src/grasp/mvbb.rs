@@ -171,18 +171,91 @@ pub struct DecompositionSettings {
     /// zero-volume box that any split would "save".
     #[serde(default)]
     pub cell: f64,
+    /// How a candidate split of a projection is scored.
+    #[serde(default)]
+    pub score: SplitScore,
+}
+
+/// The area a split's two parts are scored by, on a face projection of the parent box.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SplitScore {
+    /// The parts' convex hulls (Huebner et al. 2008): splits follow curved and non-convex
+    /// sets such as a pan's rim.
+    #[default]
+    Hull,
+    /// The parts' bounding rectangles: coarser, fewer splits of a hollow shell.
+    Rectangle,
 }
 
 impl Default for DecompositionSettings {
     fn default() -> Self {
-        Self { theta_max: 0.9, min_points: 8, max_boxes: 200, cell: 0.0 }
+        Self { theta_max: 0.9, min_points: 8, max_boxes: 200, cell: 0.0, score: SplitScore::Hull }
     }
 }
 
+/// Areas of the bounding rectangles (sides along x and y) of every prefix of `pts` (sorted by
+/// x), each side grown by 2r.
+fn prefix_rect_areas(pts: &[(f64, f64)], r: f64) -> Vec<f64> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let x0 = pts.first().map_or(0.0, |p| p.0);
+    pts.iter()
+        .map(|p| {
+            lo = lo.min(p.1);
+            hi = hi.max(p.1);
+            ((p.0 - x0).abs() + 2.0 * r) * (hi - lo + 2.0 * r)
+        })
+        .collect()
+}
+
+/// Areas of the convex hulls of every prefix of `pts` (2D, sorted by x then y), each hull
+/// grown by a disc of radius `r` (area + perimeter·r + πr², so collinear points still have an
+/// area): Andrew's monotone chains kept incrementally, with the shoelace sum and the length of
+/// each chain updated as points are pushed and popped.
+fn prefix_hull_areas(pts: &[(f64, f64)], r: f64) -> Vec<f64> {
+    fn cross(o: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    }
+    fn shoelace(a: (f64, f64), b: (f64, f64)) -> f64 {
+        a.0 * b.1 - a.1 * b.0
+    }
+    fn len(a: (f64, f64), b: (f64, f64)) -> f64 {
+        (b.0 - a.0).hypot(b.1 - a.1)
+    }
+    /// One monotone chain: its vertices, shoelace sum and length.
+    #[derive(Default)]
+    struct Chain(Vec<(f64, f64)>, f64, f64);
+    // The lower chain turns left, the upper right.
+    let mut chains = [Chain::default(), Chain::default()];
+    pts.iter()
+        .map(|&p| {
+            for (c, turn) in chains.iter_mut().zip([1.0, -1.0]) {
+                while let [.., a, b] = c.0[..] {
+                    if turn * cross(a, b, p) > 0.0 {
+                        break;
+                    }
+                    c.0.pop();
+                    c.1 -= shoelace(a, b);
+                    c.2 -= len(a, b);
+                }
+                if let Some(&a) = c.0.last() {
+                    c.1 += shoelace(a, p);
+                    c.2 += len(a, p);
+                }
+                c.0.push(p);
+            }
+            // Counter-clockwise: the lower chain left to right, the upper one back.
+            let area = ((chains[0].1 - chains[1].1) / 2.0).abs();
+            area + (chains[0].2 + chains[1].2) * r + std::f64::consts::PI * r * r
+        })
+        .collect()
+}
+
 /// Best split of `pts` inside `b`: the partition minimising the summed areas of the two
-/// parts' rectangles, relative to the whole rectangle, on one of the box's face projections.
-/// `members` indexes `pts`; the two parts come back as index lists.
-fn best_split(pts: &[Vector3<f64>], members: &[usize], b: &Obb, min_points: usize) -> Option<(Vec<usize>, Vec<usize>)> {
+/// parts (convex hulls or rectangles, `score`), relative to the whole projection's, on one of
+/// the box's face projections (Huebner et al. 2008; thesis §2.8). `members` indexes `pts`; the two parts
+/// come back as index lists. Each point stands for a disc of diameter `cell`.
+fn best_split(pts: &[Vector3<f64>], members: &[usize], b: &Obb, min_points: usize, cell: f64, score: SplitScore) -> Option<(Vec<usize>, Vec<usize>)> {
     let local: Vec<Vector3<f64>> = members.iter().map(|&i| b.local(&pts[i])).collect();
     let n = local.len();
     if n < 2 * min_points {
@@ -192,24 +265,16 @@ fn best_split(pts: &[Vector3<f64>], members: &[usize], b: &Obb, min_points: usiz
     for drop in 0..3 {
         let plane: Vec<usize> = (0..3).filter(|k| *k != drop).collect();
         for &axis in &plane {
-            let other = plane.iter().copied().find(|k| *k != axis).expect("two in-plane axes");
+            let other = plane.iter().copied().find(|k| *k != axis).unwrap_or(axis);
             let mut order: Vec<usize> = (0..n).collect();
-            order.sort_by(|i, j| local[*i][axis].total_cmp(&local[*j][axis]));
-            // Prefix/suffix extents in the projection plane.
-            let ext = |idx: &mut dyn Iterator<Item = usize>| -> Vec<f64> {
-                let (mut lo_o, mut hi_o) = (f64::INFINITY, f64::NEG_INFINITY);
-                let mut first_a = None;
-                idx.map(|i| {
-                    let p = local[i];
-                    lo_o = lo_o.min(p[other]);
-                    hi_o = hi_o.max(p[other]);
-                    let fa = *first_a.get_or_insert(p[axis]);
-                    (p[axis] - fa).abs() * (hi_o - lo_o)
-                })
-                .collect()
+            order.sort_by(|i, j| local[*i][axis].total_cmp(&local[*j][axis]).then(local[*i][other].total_cmp(&local[*j][other])));
+            let fwd: Vec<(f64, f64)> = order.iter().map(|&i| (local[i][axis], local[i][other])).collect();
+            let back: Vec<(f64, f64)> = fwd.iter().rev().map(|p| (-p.0, -p.1)).collect();
+            let areas = match score {
+                SplitScore::Hull => prefix_hull_areas,
+                SplitScore::Rectangle => prefix_rect_areas,
             };
-            let pre = ext(&mut order.iter().copied());
-            let suf = ext(&mut order.iter().rev().copied());
+            let (pre, suf) = (areas(&fwd, cell / 2.0), areas(&back, cell / 2.0));
             // Costs are relative to the whole projection's area, so planes compare fairly.
             let whole = pre[n - 1].max(1e-300);
             for cut in min_points..=n - min_points {
@@ -245,7 +310,7 @@ pub fn decompose(pts: &[Vector3<f64>], s: &DecompositionSettings) -> Vec<(Obb, V
         }
         let total: f64 = boxes.iter().map(|b| vol(&b.0)).sum();
         let (parent, members) = (&boxes[i].0, &boxes[i].1);
-        let accepted = best_split(pts, members, parent, s.min_points).and_then(|(l, r)| {
+        let accepted = best_split(pts, members, parent, s.min_points, s.cell, s.score).and_then(|(l, r)| {
             let (bl, br) = (fit(&l), fit(&r));
             let rest = total - vol(parent);
             let theta = (vol(&bl) + vol(&br) + rest) / (vol(parent) + rest);
@@ -278,6 +343,22 @@ mod tests {
                 center + rot * p.component_mul(&half)
             })
             .collect()
+    }
+
+    #[test]
+    fn prefix_hulls_have_the_areas_of_their_polygons() {
+        let square = [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)];
+        let a = prefix_hull_areas(&square, 0.0);
+        assert_eq!(a, vec![0.0, 0.0, 0.5, 1.0]);
+        // A point inside the hull so far changes nothing; one outside pops the chains.
+        let pts = [(0.0, 0.0), (1.0, -1.0), (1.0, 1.0), (1.5, 0.0), (3.0, 0.0)];
+        let a = prefix_hull_areas(&pts, 0.0);
+        assert!((a[2] - 1.0).abs() < 1e-12 && (a[3] - 1.5).abs() < 1e-12 && (a[4] - 3.0).abs() < 1e-12, "{a:?}");
+        // Collinear points grown by a disc: a stadium.
+        let line = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)];
+        let a = prefix_hull_areas(&line, 0.5);
+        let stadium = 2.0 * 2.0 * 0.5 + std::f64::consts::PI * 0.25;
+        assert!((a[2] - stadium).abs() < 1e-12, "{a:?} vs {stadium}");
     }
 
     #[test]

@@ -91,14 +91,47 @@ pub struct ObjectFile {
     pub friction: f64,
     /// Parts.
     pub parts: Vec<Part>,
-    /// Graspability map: spacing of TCP positions.
+    /// The object stands on a surface at its frame's z = 0 (a table, a shelf, a stove): a
+    /// gripper reaching below that plane penetrates the support.
+    #[serde(default)]
+    pub on_surface: bool,
+    /// Graspability map: how its poses are laid out.
+    #[serde(default)]
+    pub map: MapKind,
+    /// Graspability map: spacing of TCP positions (`lattice`) or of the surface scan
+    /// (`contacts`).
     pub map_spacing: f64,
-    /// Graspability map: margin around the object's box.
+    /// Graspability map (`lattice`): margin around the object's box.
+    #[serde(default)]
     pub map_margin: f64,
-    /// Graspability map: approach directions.
+    /// Graspability map (`lattice`): approach directions.
+    #[serde(default)]
     pub map_directions: usize,
-    /// Graspability map: rolls in [0, π).
+    /// Graspability map: rolls in [0, π) about each approach direction (`lattice`), or
+    /// approach directions in [0, 2π) about each closing axis (`contacts`).
     pub map_rolls: usize,
+    /// Graspability map (`contacts`): grasp depths, the TCP's offsets along the approach axis
+    /// from the midpoint of the contacts (positive: deeper, the palm nearer the object).
+    #[serde(default = "default_depths")]
+    pub map_depths: Vec<f64>,
+}
+
+fn default_depths() -> Vec<f64> {
+    vec![0.0]
+}
+
+/// The layout of a graspability map's poses.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapKind {
+    /// TCP positions on a grid over the object's box × approach directions on a sphere × rolls.
+    #[default]
+    Lattice,
+    /// Contact points scanned on the object's surface, then the wrist poses that close on
+    /// them (thesis §2.6.2, after Eizicovits and Berman 2014): for each scanned point, the
+    /// closing axis along its normal, the TCP midway to where that line leaves the object on
+    /// the far side, approach directions around the axis.
+    Contacts,
 }
 
 /// An object ready for queries.
@@ -193,7 +226,10 @@ impl GraspObject {
                 ));
             }
         }
-        if !positive(file.map_spacing) || file.map_directions == 0 || file.map_rolls == 0 {
+        if file.map_depths.is_empty() || file.map_depths.iter().any(|d| !d.is_finite()) {
+            return Err(InputError::new(&path, "map_depths", "needs at least one finite depth"));
+        }
+        if !positive(file.map_spacing) || file.map_rolls == 0 || (file.map == MapKind::Lattice && file.map_directions == 0) {
             return Err(InputError::new(&path, "map_spacing", "the map needs a positive spacing and at least one direction and roll"));
         }
         let gpath = layout.gripper(&file.gripper);

@@ -13,6 +13,12 @@
 //! any opening, can still be held by its rim). The reported stability is SD / finger width.
 //! A grasp succeeds when G ≥ 0.7 (thesis §4.4).
 //!
+//! The contact points are those the fingers impose: where each pad's centre meets the object,
+//! on the TCP's closing line (a pad that touches only with an edge closes on nothing), so SD
+//! is the distance from the centre of mass to that line and grows with the TCP's offset along
+//! the approach axis as much as across it (an apple held near the fingertips or the palm
+//! grades lower, as the thesis's Bounded/Bounding rates imply; reference/algorithms.md).
+//!
 //! TCP frame: x is the closing axis (the fingers sit at ±x), z the approach direction, the TCP
 //! at the centre of the open pads.
 
@@ -27,6 +33,9 @@ use super::object::GraspObject;
 pub const SUCCESS_GRADE: f64 = 0.7;
 /// Weight of the force-closure term.
 pub const FC_WEIGHT: f64 = 0.5;
+/// How far a soft pad yields after its first contact, as a share of the finger width: the
+/// depth of the contact patch.
+pub const SOFT_DEPTH: f64 = 0.1;
 
 /// Why a pose scored what it scored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -34,9 +43,9 @@ pub const FC_WEIGHT: f64 = 0.5;
 pub enum GraspVerdict {
     /// Force closure; graded.
     Graded,
-    /// The open gripper intersects the object.
+    /// The open gripper intersects the object (or the surface it stands on).
     Penetration,
-    /// A finger closes on nothing.
+    /// A finger closes on nothing at its centre (or touches only with an edge).
     Empty,
     /// Contact angles exceed the friction angle.
     NoForceClosure,
@@ -83,29 +92,41 @@ pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
         if intersection_test(pose, c, &id, obj.shape.as_ref()).unwrap_or(true) {
             return GraspQuality::zero(GraspVerdict::Penetration);
         }
+        // The lowest corner of the box, against the surface the object stands on.
+        let r = pose.rotation.to_rotation_matrix();
+        let reach_down: f64 = (0..3).map(|k| r[(2, k)].abs() * c.half_extents[k]).sum();
+        if obj.file.on_surface && pose.translation.vector.z - reach_down < 0.0 {
+            return GraspQuality::zero(GraspVerdict::Penetration);
+        }
     }
-    // 2. Close each pad along the closing axis: a 3 × 3 grid of rays over the pad; the first
-    //    hit stops the (rigid) pad, and hits within a thin patch behind it form the soft contact.
+    // 2. Close each pad along the closing axis: a 3 × 3 grid of rays over the pad. The first
+    //    hit stops the (rigid) pad; the soft pad then yields by a thin depth (0.1 w). The
+    //    contact is the one the finger imposes (thesis §2.6.2, Figs 15–16): where the pad's
+    //    centre meets the object, on the TCP's closing line, with the surface normal there. A
+    //    pad whose centre does not reach the object within that depth touches with an edge or
+    //    a corner only, and closes on nothing at its centre.
     let x = tcp.rotation * Vector3::x();
     let contact = |side: f64| -> Option<(Vector3<f64>, Vector3<f64>)> {
         let dir = -x * side;
         let mut hits = Vec::new();
+        let mut centre = None;
         for iy in [-0.8, 0.0, 0.8] {
             for iz in [-0.8, 0.0, 0.8] {
                 let o = tcp * Point3::new(side * half_open, iy * w / 2.0, iz * l / 2.0);
                 if let Some(h) = obj.shape.cast_ray_and_get_normal(&id, &Ray::new(o, dir), 2.0 * half_open, true) {
-                    hits.push((h.time_of_impact, o.coords + dir * h.time_of_impact, h.normal));
+                    if iy == 0.0 && iz == 0.0 {
+                        centre = Some((h.time_of_impact, o.coords + dir * h.time_of_impact, h.normal));
+                    }
+                    hits.push(h.time_of_impact);
                 }
             }
         }
-        let first = hits.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
-        if !first.is_finite() {
+        let (toi, p, cn) = centre?;
+        let first = hits.iter().copied().fold(f64::INFINITY, f64::min);
+        if toi > first + SOFT_DEPTH * w {
             return None;
         }
-        let patch: Vec<_> = hits.iter().filter(|h| h.0 <= first + 0.1 * w).collect();
-        let p = patch.iter().fold(Vector3::zeros(), |a, h| a + h.1) / patch.len() as f64;
-        let n = patch.iter().fold(Vector3::zeros(), |a, h| a + h.2);
-        Some((p, if n.norm() > 0.0 { n.normalize() } else { -dir }))
+        Some((p, cn))
     };
     let (Some((p1, n1)), Some((p2, n2))) = (contact(-1.0), contact(1.0)) else {
         return GraspQuality::zero(GraspVerdict::Empty);

@@ -135,7 +135,8 @@ where
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
     let panels = root.split_evenly((1, 2));
-    let views: [(usize, usize, String, String); 2] = [(0, 1, format!("x [{unit}]"), format!("y [{unit}]")), (3, 4, "roll [rad]".into(), "pitch [rad]".into())];
+    let views: [(usize, usize, String, String); 2] =
+        [(0, 1, format!("x [{unit}]"), format!("y [{unit}]")), (3, 4, "roll in the region's chart [rad]".into(), "pitch in the region's chart [rad]".into())];
     for (panel, (a, b, xl, yl)) in panels.iter().zip(views.iter()) {
         let mut curves: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
         for (ri, r) in model.regions.iter().enumerate() {
@@ -145,12 +146,14 @@ where
                 curves.push((ri, ellipse((m[*a], m[*b]), cov)));
             }
         }
+        // Each pose in the chart of the region whose box holds it, as its mixture sees it.
         let pts: Vec<(f64, f64)> = ok
             .iter()
-            .map(|r| {
-                let v = [r.x, r.y, r.z, r.roll, r.pitch, r.yaw];
-                (v[*a], v[*b])
+            .filter_map(|r| {
+                let p = nalgebra::Vector3::new(r.x, r.y, r.z);
+                model.regions.iter().find(|g| g.holds(&p, 1e-9)).map(|g| g.chart_coords(r))
             })
+            .map(|v| (v[*a], v[*b]))
             .collect();
         let all: Vec<(f64, f64)> = pts.iter().copied().chain(curves.iter().flat_map(|c| c.1.iter().copied())).collect();
         let (x0, x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.0), s.1.max(p.0)));

@@ -58,6 +58,12 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
             100.0 * ok
         );
     }
+    let held: usize = model.regions.iter().map(|r| r.n_poses).sum();
+    out += &format!(
+        "{name}: the grasp regions hold {held} of the map's {} successful poses ({:.1} %)\n",
+        model.map_successes,
+        100.0 * held as f64 / model.map_successes.max(1) as f64
+    );
     let (gr, wgr) = sampler_success(&obj, &model, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED);
     out += &format!(
         "{name}: of {DRAWS_PER_SAMPLER} seeded draws, {:.1} % from the grasp regions (GR-RRT) and {:.1} % from the WGRs (IKBiRRT) grade as successful grasps\n",

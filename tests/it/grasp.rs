@@ -93,3 +93,89 @@ fn mug_and_pan_load_with_shape_based_wgrs() {
         assert!(!wgrs.is_empty(), "{name}");
     }
 }
+
+#[test]
+fn a_closing_line_off_the_centre_along_the_approach_axis_loses_grade() {
+    // The contacts are where the pads' centres meet the object, on the TCP's closing line:
+    // moving the TCP along the closing axis keeps that line through the centre, moving it
+    // along the approach axis (the TCP backed off: the apple held towards the fingertips) does
+    // not. (Pushed in by more than 1, the palm touches the apple.)
+    let a = apple();
+    let along_closing = evaluate(&a, &Isometry3::translation(1.2, 0.0, 0.0));
+    assert_eq!(along_closing.verdict, GraspVerdict::Graded);
+    assert!((along_closing.grade - 1.0).abs() < 1e-9, "{along_closing:?}");
+    let mut last = 1.0 + 1e-9;
+    for dz in [0.2, 0.4, 0.6, 0.8] {
+        let q = evaluate(&a, &Isometry3::translation(0.0, 0.0, -dz));
+        assert_eq!(q.verdict, GraspVerdict::Graded, "{dz}");
+        // SD is the distance from the centre to the closing line (reported per finger width).
+        assert!((q.stability * a.gripper.finger_width - dz).abs() < 1e-9, "{dz}: {q:?}");
+        assert!(q.grade < last, "{dz}: {q:?}");
+        last = q.grade;
+    }
+    assert!(evaluate(&a, &Isometry3::translation(0.0, 0.0, -0.3)).success());
+    assert!(!evaluate(&a, &Isometry3::translation(0.0, 0.0, -1.2)).success(), "1.2 of a radius-4 apple off the line: outside the friction cone");
+    assert_eq!(evaluate(&a, &Isometry3::translation(0.0, 0.0, 1.2)).verdict, GraspVerdict::Penetration, "the palm");
+    // Further along, the pad's centre no longer reaches the apple before an edge of the pad
+    // does: it closes on nothing at its centre.
+    assert_eq!(evaluate(&a, &Isometry3::translation(0.0, 0.0, -3.0)).verdict, GraspVerdict::Empty);
+}
+
+#[test]
+fn a_finger_below_the_surface_a_mug_stands_on_is_a_penetration() {
+    let m = GraspObject::load(&reachgrasp::Layout::new(env!("CARGO_MANIFEST_DIR")), "mug").unwrap();
+    assert!(m.file.on_surface);
+    // Closing horizontally across the body at mid-height, approaching from the side (TCP
+    // backed off 10 mm so the palm clears the body): graded.
+    let side = Isometry3::from_parts(Translation3::new(0.0, -10.0, 45.0), UnitQuaternion::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, 0.0));
+    assert_eq!(evaluate(&m, &side).verdict, GraspVerdict::Graded, "{:?}", evaluate(&m, &side));
+    // The same grasp 30 mm lower puts the pads' lower edges (11 mm below the TCP) under the base.
+    let low = Isometry3::from_parts(Translation3::new(0.0, -10.0, 8.0), side.rotation);
+    assert_eq!(evaluate(&m, &low).verdict, GraspVerdict::Penetration);
+    let mut free = m.clone();
+    free.file.on_surface = false;
+    assert_ne!(evaluate(&free, &low).verdict, GraspVerdict::Penetration, "only the support is in the way");
+}
+
+#[test]
+fn contact_poses_close_on_the_scanned_points() {
+    // A sphere's normals all pass through its centre: every contact pose at depth 0 has its
+    // TCP at the centre and grades 1 unless the open gripper penetrates it.
+    let mut a = apple();
+    a.file.map = reachgrasp::grasp::object::MapKind::Contacts;
+    a.file.map_spacing = 1.5;
+    a.file.map_rolls = 4;
+    a.file.map_depths = vec![0.0, 1.0];
+    let poses = learn::map_poses(&a);
+    assert!(poses.len() > 100 && poses.len().is_multiple_of(8), "{} poses", poses.len());
+    for pair in poses.chunks(2) {
+        assert!(pair[0].translation.vector.norm() < 1e-6, "{:?}", pair[0].translation);
+        // The second depth moves the TCP 1 along its approach axis.
+        let z = pair[1].rotation * nalgebra::Vector3::z();
+        assert!((pair[1].translation.vector - z).norm() < 1e-6);
+        let q = evaluate(&a, &pair[0]);
+        assert!(q.verdict == GraspVerdict::Penetration || (q.grade - 1.0).abs() < 1e-6, "{q:?}");
+    }
+}
+
+#[test]
+fn region_charts_keep_a_cluster_across_the_angle_cut_together() {
+    use reachgrasp::grasp::model::{chart_frame, chart_origin, wrap_angle};
+    use std::f64::consts::PI;
+    // Angles on both sides of ±π: the chart is centred there, so they are contiguous.
+    let a = [PI - 0.1, -PI + 0.05, PI - 0.2, -PI + 0.15];
+    let o = chart_origin(&a);
+    assert!((wrap_angle(o, PI)).abs() < 0.1, "origin {o}");
+    let w: Vec<f64> = a.iter().map(|v| wrap_angle(*v, o)).collect();
+    let (lo, hi) = w.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, v| (s.0.min(*v), s.1.max(*v)));
+    assert!(hi - lo < 0.36, "{w:?}");
+    // Closing axes all vertical (pitch ±π/2 in plain roll-pitch-yaw, the gimbal lock): in the
+    // region's chart they lie on the chart's x axis, pitch 0.
+    let rots: Vec<UnitQuaternion<f64>> =
+        (0..8).map(|k| UnitQuaternion::from_euler_angles(0.0, -PI / 2.0, 0.0) * UnitQuaternion::from_euler_angles(0.3 * k as f64, 0.0, 0.0)).collect();
+    let q = chart_frame(&rots);
+    for r in &rots {
+        let (_, pitch, _) = (q.inverse() * r).euler_angles();
+        assert!(pitch.abs() < 1e-6, "pitch {pitch}");
+    }
+}
