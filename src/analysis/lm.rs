@@ -65,7 +65,8 @@ pub fn anova_type3(d: &Design, fit: &LmFit) -> Vec<AnovaRow> {
     let f_row = |source: &str, ss: f64, df: usize| {
         let f = (ss / df as f64) / mse;
         let p = if f.is_finite() {
-            FisherSnedecor::new(df as f64, dfe).expect("df > 0").sf(f)
+            // No residual degrees of freedom (a saturated design): no p-value.
+            FisherSnedecor::new(df as f64, dfe).map_or(f64::NAN, |d| d.sf(f))
         } else if f.is_nan() {
             1.0
         } else {
@@ -121,7 +122,8 @@ pub fn marginal_means(d: &Design, fit: &LmFit, factors: &[String], contrasts: Co
         let k = d.levels.get(f).map_or(0, |l| l.len());
         acc.into_iter().flat_map(|c| (0..k).map(move |j| c.iter().cloned().chain(std::iter::once((f.clone(), j))).collect::<Vec<_>>())).collect()
     });
-    let q = StudentsT::new(0.0, 1.0, fit.df_residual as f64).expect("df > 0").inverse_cdf(0.975);
+    // A saturated design has no residual degrees of freedom: its intervals are undefined.
+    let q = StudentsT::new(0.0, 1.0, fit.df_residual as f64).map_or(f64::NAN, |t| t.inverse_cdf(0.975));
     let code = |f: &str, level: Option<usize>| factor_code(d.levels[f].len(), level, contrasts);
     Ok(grid
         .into_iter()

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::gmm::{self, GmmSettings};
-use super::model::{chart_frame, chart_origin, GraspModel, GraspRegion, MapRow, Wgr};
+use super::model::{chart_coords, chart_frame, chart_origin, frame_of, GraspModel, GraspRegion, MapRow, Wgr};
 use super::mvbb::{self, DecompositionSettings, Obb, SplitScore};
 use super::object::{GraspObject, MapKind};
 use super::quality::{evaluate, GraspVerdict};
@@ -39,7 +39,7 @@ pub fn map_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
 /// `map_rolls` approach directions z ⟂ x evenly around the axis, each at the grasp depths
 /// `map_depths` (the TCP moved along z). Points whose far side lies
 /// beyond the opening (the object too wide there) give no pose.
-pub fn contact_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
+fn contact_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
     let f = &obj.file;
     let reach = obj.gripper.max_opening - obj.gripper.finger_thickness;
     let id = Isometry3::identity();
@@ -75,7 +75,7 @@ pub fn contact_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
 
 /// The lattice of poses: TCP positions on a grid over the object's box (grown by
 /// `map_margin`) × approach directions on a Fibonacci sphere × rolls in [0, π).
-pub fn lattice_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
+fn lattice_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
     let f = &obj.file;
     let (lo, hi) = obj.aabb();
     let (lo, hi) = (lo - Vector3::repeat(f.map_margin), hi + Vector3::repeat(f.map_margin));
@@ -160,8 +160,9 @@ impl Default for LearnSettings {
     fn default() -> Self {
         Self {
             regions: DecompositionSettings { theta_max: 0.999, min_points: 100, max_boxes: 60, cell: 0.0, score: SplitScore::Hull },
-            // The WGRs approximate the object's shell (IKBiRRT's shape-based regions):
-            // rectangles, as before, give the thesis's handful of boxes (hulls give two).
+            // The WGRs approximate the object's shell (IKBiRRT's shape-based regions): its
+            // projections are convex, so hulls would split it into two boxes where rectangles
+            // give the thesis's handful.
             wgr: DecompositionSettings { theta_max: 0.995, min_points: 30, max_boxes: 12, cell: 0.0, score: SplitScore::Rectangle },
             gmm: GmmSettings { n_init: 2, ..GmmSettings::default() },
             components: vec![1, 2, 4, 8, 12, 16, 24, 32, 48, 64, 96],
@@ -199,18 +200,9 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
                 chart_origin(&local.iter().map(|a| a.1).collect::<Vec<_>>()),
                 chart_origin(&local.iter().map(|a| a.2).collect::<Vec<_>>()),
             ];
-            let mut region = GraspRegion {
-                obb,
-                lo: [0.0; 6],
-                hi: [0.0; 6],
-                n_poses: rows.len(),
-                gmm: gmm::Gmm { weights: Vec::new(), means: Vec::new(), covariances: Vec::new(), dim: 6 },
-                bic: Vec::new(),
-                angle_origin,
-                chart: [q.i, q.j, q.k, q.w],
-                spread: s.draw_spread,
-            };
-            let members: Vec<DVector<f64>> = rows.iter().map(|r| DVector::from_row_slice(&region.chart_coords(r))).collect();
+            let chart = [q.i, q.j, q.k, q.w];
+            let frame = frame_of(chart);
+            let members: Vec<DVector<f64>> = rows.iter().map(|r| DVector::from_row_slice(&chart_coords(&frame, angle_origin, r))).collect();
             // The thesis bounds each region by the observed minimum and maximum, widened here
             // by the mixture's noise floor so that a dimension in which every pose agrees (TCPs
             // on a mug's axis) is not a zero-width bound that no draw can meet.
@@ -235,8 +227,7 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
             let kmax = (fit.len() / s.points_per_component.max(1)).max(1);
             let ks: Vec<usize> = s.components.iter().copied().filter(|&k| k <= kmax).collect();
             let (g, bic) = gmm::select_by_bic_over(&fit, &ks, &s.gmm, &mut rng).ok()?;
-            (region.lo, region.hi, region.gmm, region.bic) = (lo, hi, g, bic);
-            Some(region)
+            Some(GraspRegion { obb, lo, hi, n_poses: rows.len(), gmm: g, bic, angle_origin, chart, spread: s.draw_spread })
         })
         .collect();
     GraspModel { object: obj.file.name.clone(), input_key, map_size: map.len(), map_successes: ok.len(), regions, wgrs: shape_wgrs(obj, s) }

@@ -92,14 +92,22 @@ pub fn chart_frame(rotations: &[UnitQuaternion<f64>]) -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]))
 }
 
+/// The chart frame stored as quaternion coordinates (i, j, k, w).
+pub fn frame_of(c: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_normalize(nalgebra::Quaternion::new(c[3], c[0], c[1], c[2]))
+}
+
+/// A map pose in a chart's 6D coordinates: position, then roll-pitch-yaw of Qᵀ·R, each angle
+/// relative to its origin and wrapped into [−π, π).
+pub fn chart_coords(frame: &UnitQuaternion<f64>, origin: [f64; 3], row: &MapRow) -> [f64; 6] {
+    let (a, b, c) = (frame.inverse() * UnitQuaternion::from_euler_angles(row.roll, row.pitch, row.yaw)).euler_angles();
+    [row.x, row.y, row.z, wrap_angle(a, origin[0]), wrap_angle(b, origin[1]), wrap_angle(c, origin[2])]
+}
+
 impl GraspRegion {
-    /// A map pose in the region's 6D coordinates: position, then roll-pitch-yaw of Qᵀ·R, each
-    /// angle relative to its origin (what the mixture and the bounds see).
+    /// A map pose in the region's 6D coordinates (what the mixture and the bounds see).
     pub fn chart_coords(&self, row: &MapRow) -> [f64; 6] {
-        let r = self.chart_frame().inverse() * UnitQuaternion::from_euler_angles(row.roll, row.pitch, row.yaw);
-        let (a, b, c) = r.euler_angles();
-        let o = self.angle_origin;
-        [row.x, row.y, row.z, wrap_angle(a, o[0]), wrap_angle(b, o[1]), wrap_angle(c, o[2])]
+        chart_coords(&self.chart_frame(), self.angle_origin, row)
     }
 
     /// Whether the TCP position `p` lies in the region's box (within `tol`).
@@ -110,8 +118,7 @@ impl GraspRegion {
 
     /// The chart frame Q.
     pub fn chart_frame(&self) -> UnitQuaternion<f64> {
-        let c = self.chart;
-        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(c[3], c[0], c[1], c[2]))
+        frame_of(self.chart)
     }
 }
 

@@ -133,8 +133,16 @@ pub fn fit_box(pts: &[Vector3<f64>]) -> Obb {
         let t = golden * i as f64;
         cands.push(Vector3::new(r * t.cos(), r * t.sin(), z));
     }
-    let mut best =
-        cands.iter().filter(|c| c.norm() > 1e-12).map(|c| box_for_axis(pts, *c)).min_by(|a, b| a.volume().total_cmp(&b.volume())).expect("candidates");
+    // The world axes are among the candidates, so there is always a box to start from.
+    let mut best = cands
+        .iter()
+        .filter(|c| c.norm() > 1e-12)
+        .map(|c| box_for_axis(pts, *c))
+        .fold(None, |b: Option<Obb>, c| match b {
+            Some(b) if b.volume().total_cmp(&c.volume()).is_le() => Some(b),
+            _ => Some(c),
+        })
+        .unwrap_or_else(|| box_for_axis(pts, Vector3::z()));
     // Pattern search around the best first axis.
     let mut step = 0.1;
     while step > 1e-5 {

@@ -108,7 +108,7 @@ pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
     let x = tcp.rotation * Vector3::x();
     let contact = |side: f64| -> Option<(Vector3<f64>, Vector3<f64>)> {
         let dir = -x * side;
-        let mut hits = Vec::new();
+        let mut first = f64::INFINITY;
         let mut centre = None;
         for iy in [-0.8, 0.0, 0.8] {
             for iz in [-0.8, 0.0, 0.8] {
@@ -117,12 +117,11 @@ pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
                     if iy == 0.0 && iz == 0.0 {
                         centre = Some((h.time_of_impact, o.coords + dir * h.time_of_impact, h.normal));
                     }
-                    hits.push(h.time_of_impact);
+                    first = first.min(h.time_of_impact);
                 }
             }
         }
         let (toi, p, cn) = centre?;
-        let first = hits.iter().copied().fold(f64::INFINITY, f64::min);
         if toi > first + SOFT_DEPTH * w {
             return None;
         }

@@ -23,9 +23,10 @@ impl Progress {
     pub fn new(label: &str, total: u64, quiet: bool) -> Self {
         let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::new(total);
-            let style =
-                ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})").expect("static template is valid");
-            b.set_style(style);
+            // The template is a constant; should indicatif ever reject it, the default bar stays.
+            if let Ok(style) = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, ETA {eta})") {
+                b.set_style(style);
+            }
             b.set_message(label.to_string());
             b
         });
