@@ -113,7 +113,17 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Print the summary of a runs file written by `reachgrasp run` (either study kind).
+    /// The simulated robot controller of the hardware stage.
+    Controller {
+        #[command(subcommand)]
+        command: ControllerCommand,
+    },
+    /// The hardware stage's report (account table and figures).
+    Hardware {
+        #[command(subcommand)]
+        command: HardwareCommand,
+    },
+    /// Print the summary of a runs file written by `reachgrasp run` (any study kind).
     Summary {
         /// A runs.parquet (or runs.csv).
         runs: PathBuf,
@@ -148,6 +158,54 @@ enum RobotCommand {
         /// x y z rx ry rz.
         #[arg(allow_negative_numbers = true, num_args = 6)]
         pose: Vec<f64>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ControllerCommand {
+    /// Serve the simulated controller (MotoROS simple_message) until SIGINT/SIGTERM.
+    Serve {
+        /// Address to bind.
+        #[arg(long, default_value = "127.0.0.1")]
+        bind: std::net::IpAddr,
+        /// Motion port (one connection at a time).
+        #[arg(long, default_value_t = 50240)]
+        motion_port: u16,
+        /// State port (up to four connections).
+        #[arg(long, default_value_t = 50241)]
+        state_port: u16,
+        /// Robot (experiments/robots/<name>.toml).
+        #[arg(long, default_value = "up6")]
+        robot: String,
+        /// Simulated seconds per wall second.
+        #[arg(long, default_value_t = 1.0)]
+        speedup: f64,
+        /// Step mode: time moves only on `step <seconds>` / `feedback` lines on stdin.
+        #[arg(long)]
+        step: bool,
+        /// Check contacts against this scene (and start at its q_init).
+        #[arg(long)]
+        scene: Option<String>,
+        /// The scene's target object the gripper reaches for (its gripper, and the object as
+        /// a solid).
+        #[arg(long)]
+        target: Option<String>,
+        /// Stop after this many wall seconds.
+        #[arg(long)]
+        seconds: Option<f64>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum HardwareCommand {
+    /// The account table and the figures of a hardware study's rows.
+    Report {
+        /// The experiment file the rows came from.
+        #[arg(long, default_value = "experiments/hardware.toml")]
+        experiment: PathBuf,
+        /// The results folder (default: results/<study>/).
+        #[arg(long)]
+        results: Option<PathBuf>,
     },
 }
 
@@ -247,7 +305,10 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
     let layout = Layout::default();
     match cli.command {
         Command::Run { experiment, threads, out, repetitions, format, quiet } => {
-            print!("{}", runner::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &OutputOptions { out, format })?);
+            print!(
+                "{}",
+                reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &OutputOptions { out, format })?
+            );
         }
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => {
             let exp = experiment.unwrap_or_else(|| layout.default_experiment());
@@ -278,7 +339,14 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         Command::Bench { command: BenchCommand::Cd { scenes, configs, naive_configs } } => {
             print!("{}", report::bench::render_cd(&report::bench::bench_cd(&layout, &scenes, configs as usize, naive_configs as usize)?));
         }
-        Command::Summary { runs } => print!("{}", runner::summarize_file(&runs)?),
+        Command::Controller { command: ControllerCommand::Serve { bind, motion_port, state_port, robot, speedup, step, scene, target, seconds } } => {
+            let o = reachgrasp::hardware::serve::ServeOptions { bind, motion_port, state_port, robot, speedup, step, scene, target, seconds };
+            eprint!("{}", reachgrasp::hardware::serve::serve(&layout, &o)?);
+        }
+        Command::Hardware { command: HardwareCommand::Report { experiment, results } } => {
+            print!("{}", reachgrasp::hardware::report::report(&experiment, results)?);
+        }
+        Command::Summary { runs } => print!("{}", reachgrasp::hardware::study::summarize_file(&runs)?),
         Command::Compare { before, after } => {
             let c = reachgrasp::store::compare::compare_files(&before, &after)?;
             print!("{c}");

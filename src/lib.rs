@@ -15,6 +15,7 @@ pub mod analysis;
 pub mod base;
 pub mod collision;
 pub mod grasp;
+pub mod hardware;
 pub mod metrics;
 pub mod planner;
 pub mod plots;

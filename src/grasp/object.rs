@@ -187,6 +187,22 @@ fn shapes(parts: &[Part]) -> Vec<(Isometry3<f64>, SharedShape)> {
 }
 
 impl Gripper {
+    /// The open gripper as capsules in the flange frame, for a collision skeleton: the
+    /// adapter from the flange to the palm (of radius `adapter_radius`), the palm across, and
+    /// each finger along the approach axis; each radius covers its box's cross-section.
+    pub fn body_segments(&self, adapter_radius: f64) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
+        let (half_open, t, w, l) = (self.max_opening / 2.0, self.finger_thickness, self.finger_width, self.finger_length);
+        let palm_z = self.tcp_offset - l / 2.0 - self.palm_depth / 2.0;
+        let fx = half_open + t / 2.0;
+        let finger_r = (t / 2.0).hypot(w / 2.0);
+        vec![
+            (Vector3::zeros(), Vector3::new(0.0, 0.0, palm_z - self.palm_depth / 2.0), adapter_radius),
+            (Vector3::new(-fx, 0.0, palm_z), Vector3::new(fx, 0.0, palm_z), (self.palm_depth / 2.0).hypot(w / 2.0)),
+            (Vector3::new(-fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(-fx, 0.0, self.tcp_offset + l / 2.0), finger_r),
+            (Vector3::new(fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(fx, 0.0, self.tcp_offset + l / 2.0), finger_r),
+        ]
+    }
+
     /// T_e^w: the flange → TCP transform an arm carrying this gripper uses as its tool.
     pub fn tool_transform(&self) -> Isometry3<f64> {
         Isometry3::translation(0.0, 0.0, self.tcp_offset)

@@ -27,7 +27,7 @@ use parry3d_f64::query::{intersection_test, Ray, RayCast};
 use parry3d_f64::shape::Cuboid;
 use serde::{Deserialize, Serialize};
 
-use super::object::GraspObject;
+use super::object::{GraspObject, Gripper};
 
 /// The grade threshold of a successful grasp (thesis §4.4).
 pub const SUCCESS_GRADE: f64 = 0.7;
@@ -75,20 +75,26 @@ impl GraspQuality {
     }
 }
 
+/// The open gripper's solid parts at TCP pose `tcp`: the two fingers (at ∓x) and the palm
+/// behind them, as (name, pose, box), in `tcp`'s frame of reference.
+pub fn gripper_parts(g: &Gripper, tcp: &Isometry3<f64>) -> [(&'static str, Isometry3<f64>, Cuboid); 3] {
+    let (half_open, t, w, l) = (g.max_opening / 2.0, g.finger_thickness, g.finger_width, g.finger_length);
+    let finger = Cuboid::new(Vector3::new(t / 2.0, w / 2.0, l / 2.0));
+    let palm = Cuboid::new(Vector3::new(half_open + t, w / 2.0, g.palm_depth / 2.0));
+    [
+        ("finger-left", tcp * Isometry3::translation(-(half_open + t / 2.0), 0.0, 0.0), finger),
+        ("finger-right", tcp * Isometry3::translation(half_open + t / 2.0, 0.0, 0.0), finger),
+        ("palm", tcp * Isometry3::translation(0.0, 0.0, -(l / 2.0 + g.palm_depth / 2.0)), palm),
+    ]
+}
+
 /// Evaluates the TCP pose `tcp` given in the object frame.
 pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
     let g = &obj.gripper;
-    let (half_open, t, w, l) = (g.max_opening / 2.0, g.finger_thickness, g.finger_width, g.finger_length);
+    let (half_open, w, l) = (g.max_opening / 2.0, g.finger_width, g.finger_length);
     let id = Isometry3::identity();
     // 1. The open gripper must not intersect the object: two fingers and the palm.
-    let finger = Cuboid::new(Vector3::new(t / 2.0, w / 2.0, l / 2.0));
-    let palm = Cuboid::new(Vector3::new(half_open + t, w / 2.0, g.palm_depth / 2.0));
-    let parts = [
-        (tcp * Isometry3::translation(-(half_open + t / 2.0), 0.0, 0.0), finger),
-        (tcp * Isometry3::translation(half_open + t / 2.0, 0.0, 0.0), finger),
-        (tcp * Isometry3::translation(0.0, 0.0, -(l / 2.0 + g.palm_depth / 2.0)), palm),
-    ];
-    for (pose, c) in &parts {
+    for (_, pose, c) in &gripper_parts(g, tcp) {
         if intersection_test(pose, c, &id, obj.shape.as_ref()).unwrap_or(true) {
             return GraspQuality::zero(GraspVerdict::Penetration);
         }

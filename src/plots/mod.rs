@@ -3,5 +3,6 @@
 
 pub mod charts;
 pub mod grasp_figures;
+pub mod hardware_figures;
 pub mod map_render;
 pub mod scene_render;

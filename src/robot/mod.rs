@@ -58,6 +58,68 @@ pub struct RobotFile {
     /// Base pose in the world: translation.
     #[serde(default)]
     pub base_xyz: [f64; 3],
+    /// The controller's parameters (the hardware stage's simulated controller).
+    #[serde(default)]
+    pub controller: ControllerParams,
+    /// Parts of the real arm its planning model lacks (cable loops, wires): checked only by
+    /// the simulated controller, never by a planner (thesis ch. 5, Fig. 33).
+    #[serde(default)]
+    pub unmodelled: Vec<Attachment>,
+}
+
+/// `[controller]` of a robot file: what the arm's controller does between the trajectory
+/// points a client sends (reference/motoros.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    /// Encoder pulses per degree of each axis.
+    pub pulses_per_degree: Vec<f64>,
+    /// Interpolation period: one queue increment per period, seconds.
+    pub interpolation_period_s: f64,
+    /// State-server period (JOINT_FEEDBACK, then ROBOT_STATUS), seconds.
+    pub feedback_period_s: f64,
+    /// Increment queue length.
+    pub queue_size: usize,
+    /// A trajectory's point 0 must lie this close to the commanded position, pulses.
+    pub start_tolerance_pulses: f64,
+    /// Servo model: each joint follows its commanded position as a first-order lag with this
+    /// time constant (1 / position-loop gain), seconds.
+    pub servo_time_constant_s: f64,
+    /// The arm is at rest when every axis is within this many pulses of its command.
+    pub settle_pulses: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        // MA1440 pulses (reference/motoros.md); DX100's 4 ms interpolation; a 40 1/s position
+        // loop (docs/RECONSTRUCTION.md).
+        Self {
+            pulses_per_degree: vec![1435.350459, 1300.317471, 1422.222174, 969.9555508, 980.2392898, 454.754161],
+            interpolation_period_s: 0.004,
+            feedback_period_s: 0.025,
+            queue_size: 200,
+            start_tolerance_pulses: 30.0,
+            servo_time_constant_s: 0.025,
+            settle_pulses: 2.0,
+        }
+    }
+}
+
+/// A capsule fixed to one of the arm's frames that the planning model does not have.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Attachment {
+    /// Name (alarms name it).
+    pub name: String,
+    /// The frame it is fixed in: 0 the base, i the frame after joint i (the flange is the
+    /// last).
+    pub frame: usize,
+    /// Capsule axis start, in that frame (units).
+    pub from: [f64; 3],
+    /// Capsule axis end.
+    pub to: [f64; 3],
+    /// Capsule radius.
+    pub radius: f64,
 }
 
 /// A serial chain ready for kinematics.
@@ -69,6 +131,9 @@ pub struct SerialChain {
     pub base: Isometry3<f64>,
     /// Flange → TCP.
     pub tool: Isometry3<f64>,
+    /// Solid parts carried at the flange that the collision skeleton includes, as (start,
+    /// end, radius) segments in the flange frame (empty: the model ends at the flange).
+    pub tool_body: Vec<(Vector3<f64>, Vector3<f64>, f64)>,
 }
 
 /// Builds a pose from a translation and extrinsic roll-pitch-yaw angles (radians).
@@ -113,8 +178,31 @@ impl SerialChain {
         if let Some(i) = file.link_radius.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
             return Err(InputError::new(path, format!("link_radius[{i}]"), "must not be negative"));
         }
+        let c = &file.controller;
+        if c.pulses_per_degree.len() != n || c.pulses_per_degree.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(InputError::new(path, "controller.pulses_per_degree", format!("needs {n} positive numbers")));
+        }
+        for (field, v) in [
+            ("controller.interpolation_period_s", c.interpolation_period_s),
+            ("controller.feedback_period_s", c.feedback_period_s),
+            ("controller.servo_time_constant_s", c.servo_time_constant_s),
+            ("controller.start_tolerance_pulses", c.start_tolerance_pulses),
+            ("controller.settle_pulses", c.settle_pulses),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(InputError::new(path, field, format!("must be a positive number, got {v}")));
+            }
+        }
+        if c.queue_size == 0 {
+            return Err(InputError::new(path, "controller.queue_size", "must be at least 1"));
+        }
+        for (i, a) in file.unmodelled.iter().enumerate() {
+            if a.frame > n || !(a.radius.is_finite() && a.radius > 0.0) || a.from.iter().chain(&a.to).any(|v| !v.is_finite()) {
+                return Err(InputError::new(path, format!("unmodelled[{i}]"), format!("needs a frame in 0..={n}, finite ends and a positive radius")));
+            }
+        }
         let rpy = file.tool_rpy_deg.map(f64::to_radians);
-        Ok(Self { base: pose(file.base_xyz, [0.0; 3]), tool: pose(file.tool_xyz, rpy), file })
+        Ok(Self { base: pose(file.base_xyz, [0.0; 3]), tool: pose(file.tool_xyz, rpy), tool_body: Vec::new(), file })
     }
 
     /// Loads a robot by name from `experiments/robots/<name>.toml`.
@@ -186,7 +274,8 @@ impl SerialChain {
     }
 
     /// The two segments of every DH row (along z_{i-1} by d_i, then along x_i by a_i) with the
-    /// link's radius, from frames computed by [`Self::frames`]; zero-length ones included.
+    /// link's radius, from frames computed by [`Self::frames`]; zero-length ones included;
+    /// then the [`Self::tool_body`] segments.
     pub fn link_segments(&self, frames: &[Isometry3<f64>]) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
         let mut out = Vec::with_capacity(2 * self.dof());
         for (i, r) in self.file.dh.iter().enumerate() {
@@ -195,6 +284,9 @@ impl SerialChain {
             let b = (frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d)).coords;
             out.push((a, b, self.file.link_radius[i]));
             out.push((b, c, self.file.link_radius[i]));
+        }
+        if let Some(f) = frames.last() {
+            out.extend(self.tool_body.iter().map(|(a, b, r)| ((f * nalgebra::Point3::from(*a)).coords, (f * nalgebra::Point3::from(*b)).coords, *r)));
         }
         out
     }

@@ -26,6 +26,9 @@ pub enum WorldKind {
     /// A 6-DOF arm reaching to grasp an object in a point-cloud scene (thesis ch. 4,
     /// Appendix II).
     ReachToGrasp,
+    /// Reach-to-grasp plans executed through the simulated UP6 controller (thesis ch. 5);
+    /// the study kind lives in `hardware::study`.
+    Hardware,
 }
 
 impl WorldKind {
@@ -34,6 +37,7 @@ impl WorldKind {
         match self {
             Self::PlanarArm => "planar-arm",
             Self::ReachToGrasp => "reach-to-grasp",
+            Self::Hardware => "hardware",
         }
     }
 }

@@ -115,7 +115,7 @@ pub fn load<S: Study>(path: &Path, opts: &RunOptions) -> Result<S> {
 }
 
 /// Expands a parsed experiment's design and resolves it as study kind `S`.
-fn resolve<S: Study>(exp: Experiment<S::World>, opts: &RunOptions) -> Result<S> {
+pub fn resolve<S: Study>(exp: Experiment<S::World>, opts: &RunOptions) -> Result<S> {
     let design = exp.design(opts.repetitions);
     S::resolve(exp, design, opts)
 }
@@ -354,6 +354,8 @@ pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) ->
             let study: reach::ReachStudy = resolve(Experiment::parse(path, source, reach::ReachStudy::FACTORS)?, opts)?;
             run_study(&study, opts, output)
         }
+        // The hardware stage sits above the runner; its entry point dispatches every kind.
+        WorldKind::Hardware => Err(InputError::new(path, "world.kind", "`hardware` studies run through reachgrasp::hardware::study::run_experiment").into()),
     }
 }
 
@@ -409,6 +411,7 @@ pub fn summarize_file(path: &Path) -> Result<String> {
     match kind_of(&meta) {
         WorldKind::ReachToGrasp => Ok(reach::ReachStudy::summary(&read_rows(path)?)),
         WorldKind::PlanarArm => Ok(planar::PlanarStudy::summary(&read_rows(path)?)),
+        WorldKind::Hardware => Err(InputError::new(path, "file", "hardware rows are summarised by reachgrasp::hardware::study::summarize_file").into()),
     }
 }
 
@@ -423,6 +426,7 @@ pub fn kind_of(meta: &BTreeMap<String, String>) -> WorldKind {
     };
     match named.map(str::to_string).or_else(in_text).as_deref() {
         Some("reach-to-grasp") => WorldKind::ReachToGrasp,
+        Some("hardware") => WorldKind::Hardware,
         _ => WorldKind::PlanarArm,
     }
 }

@@ -72,10 +72,10 @@ pub struct ReachLevels {
     pub object: String,
 }
 
-/// A resolved reach-to-grasp study.
-pub struct ReachStudy {
-    /// The experiment.
-    pub exp: Experiment<ReachWorld>,
+/// The scenes, grasp models and IK solvers a set of reach trials needs, loaded once each as
+/// the design names them. The reach-to-grasp study and the hardware stage resolve their
+/// planner × scene × target levels through it.
+pub struct ReachResources {
     /// `[grasp]` settings.
     pub grasp: GraspSection,
     /// Scenes by name.
@@ -84,11 +84,85 @@ pub struct ReachStudy {
     pub models: BTreeMap<String, Learned>,
     /// IK per (scene, object): the scene's arm carrying the object's gripper as its tool.
     pub solvers: BTreeMap<(String, String), IkSolver>,
-    /// Trials in design order.
-    pub trials: Vec<Trial<ReachLevels>>,
 }
 
-impl ReachStudy {
+/// What one reach plan produced: the planner's outcome and the row's reach columns.
+pub struct ReachPlan {
+    /// The plan.
+    pub planned: planner::Planned,
+    /// The reach columns (grasp graded at the path's end, moved forward by the approach).
+    pub columns: ReachColumns,
+    /// The grasp pose in the object frame.
+    pub grasp: Option<Isometry3<f64>>,
+}
+
+impl ReachResources {
+    /// Empty resources for a study's `[grasp]` settings.
+    pub fn new(grasp: GraspSection) -> Self {
+        Self { grasp, scenes: BTreeMap::new(), models: BTreeMap::new(), solvers: BTreeMap::new() }
+    }
+
+    /// Resolves the (algorithm, scene, target) levels of design point `p` (its first three
+    /// levels), loading what they name; errors name the experiment file's field.
+    pub fn resolve_levels<W>(&mut self, exp: &Experiment<W>, scenes_dir: &str, p: &DesignPoint, opts: &RunOptions) -> Result<ReachLevels> {
+        let path = exp.path.clone();
+        let bad = |field: &str, msg: String| -> crate::base::Error { InputError::new(&path, field, msg).into() };
+        let f = |k: &str| format!("blocks[{}].{k}", p.block);
+        let (a, (scene, scene_pos), target) = (&p.levels[0].0, &p.levels[1], &p.levels[2].0);
+        let algorithm =
+            ReachAlgorithm::from_name(a).ok_or_else(|| bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: {})", ReachAlgorithm::KNOWN)))?;
+        if !self.scenes.contains_key(scene) {
+            let sp = exp.path.parent().unwrap_or(Path::new(".")).join(scenes_dir).join(format!("{scene}.toml"));
+            let ls = load_scene(&exp.layout, &exp.path, &sp, &self.grasp, &f("factors.scene"))?;
+            self.scenes.insert(scene.clone(), ls);
+        }
+        let ls = &self.scenes[scene].scene;
+        let ti = ls
+            .file
+            .targets
+            .iter()
+            .position(|x| &x.name == target)
+            .ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
+        let obj = ls.file.targets[ti]
+            .object
+            .clone()
+            .ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
+        if !self.models.contains_key(&obj) {
+            if !opts.quiet {
+                eprintln!("grasp model `{obj}`: {} (learned first if missing or stale)", exp.layout.grasp_model(&obj).display());
+            }
+            self.models.insert(obj.clone(), load_or_learn(&exp.layout, &obj, false, false)?);
+        }
+        let learned = &self.models[&obj];
+        if let Some(w) = algorithm.wgr() {
+            if !learned.model.wgrs.iter().any(|g| g.name == w) {
+                let names: Vec<&str> = learned.model.wgrs.iter().map(|g| g.name.as_str()).collect();
+                return Err(bad(&f("factors.algorithm"), format!("`ikbirrt-{w}`: object `{obj}` has no WGR `{w}` (has: {})", names.join(", "))));
+            }
+        }
+        let key = (scene.clone(), obj.clone());
+        if let std::collections::btree_map::Entry::Vacant(slot) = self.solvers.entry(key) {
+            let mut arm = ls.arm.clone();
+            arm.tool = learned.object.gripper.tool_transform();
+            slot.insert(IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?);
+        }
+        Ok(ReachLevels { algorithm, scene: (scene.clone(), *scene_pos as i64 + 1), target: ti, object: obj })
+    }
+
+    /// Checks that every scene's arm has the same joint count.
+    pub fn check_one_dof(&self, exp_path: &Path) -> Result<()> {
+        let dofs: std::collections::BTreeSet<usize> = self.scenes.values().map(|s| s.scene.arm.dof()).collect();
+        if dofs.len() > 1 {
+            return Err(InputError::new(
+                exp_path,
+                "blocks.factors.scene",
+                format!("the scenes' arms have different numbers of joints ({dofs:?}); one study plans for one joint count"),
+            )
+            .into());
+        }
+        Ok(())
+    }
+
     /// IK of a trial: its scene's arm carrying its object's gripper (T_e^w as the tool).
     pub fn solver(&self, t: &ReachLevels) -> &IkSolver {
         &self.solvers[&(t.scene.0.clone(), t.object.clone())]
@@ -99,30 +173,120 @@ impl ReachStudy {
         self.solver(t).chain()
     }
 
-    fn checker(&self, t: &ReachLevels) -> &CloudChecker {
+    /// The checker the planner uses for a trial (obstacles; the target too when asked).
+    pub fn checker(&self, t: &ReachLevels) -> &CloudChecker {
         let s = &self.scenes[&t.scene.0];
         &s.checkers[if self.grasp.target_as_obstacle { t.target } else { 0 }]
     }
 
-    fn load_scene(exp: &Experiment<ReachWorld>, grasp: &GraspSection, name: &str, field: &str) -> Result<LoadedScene> {
-        let sp = exp.scene_path(name);
-        if !sp.exists() {
-            return Err(InputError::new(&exp.path, field, format!("no scene file {}", sp.display())).into());
-        }
-        let scene = PlanningScene::load(&exp.layout, &sp)?;
-        // Planning against obstacles only needs one checker; against a target too, one per
-        // target.
-        let checkers: Vec<Arc<CloudChecker>> = if grasp.target_as_obstacle {
-            (0..scene.clouds.targets.len()).map(|i| scene.checker(Some(i)).map(Arc::new)).collect::<Result<_, _>>()?
-        } else {
-            vec![Arc::new(scene.checker(None)?)]
-        };
-        if !checkers[0].is_valid(&scene.file.q_init_deg) {
-            return Err(InputError::new(&sp, "q_init_deg", "the initial configuration collides or leaves the limits").into());
-        }
-        let bounds = scene.arm.joint_bounds();
-        Ok(LoadedScene { scene, checkers, bounds })
+    /// Joints of the arm.
+    pub fn dof(&self) -> usize {
+        self.scenes.values().map(|s| s.scene.arm.dof()).max().unwrap_or(0)
     }
+
+    /// Plans trial `t` with `seed` against `checker`: goals from the algorithm's source, each
+    /// backed off by `approach` along its approach axis; the grasp is the path's final TCP in
+    /// the object frame moved forward by `approach`, graded by the evaluator.
+    pub fn plan(&self, planner_settings: &planner::PlannerSettings, t: &ReachLevels, seed: u64, checker: &CloudChecker, approach: f64) -> ReachPlan {
+        let loaded = &self.scenes[&t.scene.0];
+        let scene = &loaded.scene;
+        let target = &scene.file.targets[t.target];
+        let learned = &self.models[&t.object];
+        let object_pose = target.object_pose();
+        let mut sampler = PoseGoalSampler { source: t.algorithm.goal_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach };
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let start = &scene.file.q_init_deg;
+        let planned =
+            planner::plan(Query::Sampled { start, bounds: &loaded.bounds, sampler: &mut sampler }, planner_settings, &CountingChecker::new(checker), &mut rng);
+        let p = &planned.outcome;
+        let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
+            let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
+            object_pose.inverse() * self.arm_for(t).tcp(&q) * Translation3::new(0.0, 0.0, approach)
+        });
+        let quality = grasp.as_ref().map(|g| evaluate(&learned.object, g));
+        let columns = ReachColumns {
+            scene: t.scene.0.clone(),
+            target: target.name.clone(),
+            location_id: t.target as i64 + 1,
+            object: t.object.clone(),
+            goal_samples: planned.goals.samples,
+            ik_solutions: planned.goals.ik_solutions,
+            goal_roots: planned.goals.roots,
+            tcp_x: grasp.map(|g| g.translation.x),
+            tcp_y: grasp.map(|g| g.translation.y),
+            tcp_z: grasp.map(|g| g.translation.z),
+            tcp_roll: grasp.map(|g| g.rotation.euler_angles().0),
+            tcp_pitch: grasp.map(|g| g.rotation.euler_angles().1),
+            tcp_yaw: grasp.map(|g| g.rotation.euler_angles().2),
+            grade: quality.map_or(0.0, |q| q.grade),
+            grasp_verdict: verdict_name(quality.map(|q| q.verdict)).to_string(),
+            grasp_success: quality.is_some_and(|q| q.success()),
+        };
+        ReachPlan { planned, columns, grasp }
+    }
+
+    /// The identity columns of a reach trial.
+    pub fn identity(&self, t: &ReachLevels) -> Identity {
+        let target = &self.scenes[&t.scene.0].scene.file.targets[t.target];
+        Identity {
+            algorithm: t.algorithm.name(),
+            environment: t.scene.0.clone(),
+            environment_id: t.scene.1,
+            level: target.level.number(),
+            level_name: target.level.name().to_string(),
+        }
+    }
+
+    /// The `[grasp]` settings and each model's input key, for the metadata.
+    pub fn extra_settings(&self) -> serde_json::Map<String, serde_json::Value> {
+        let keys: BTreeMap<&str, &str> = self.models.iter().map(|(k, v)| (k.as_str(), v.model.input_key.as_str())).collect();
+        let mut m = serde_json::Map::new();
+        m.insert("grasp".into(), serde_json::to_value(&self.grasp).unwrap_or_default());
+        m.insert("grasp_models".into(), serde_json::to_value(keys).unwrap_or_default());
+        m
+    }
+}
+
+/// The row's name of a grade verdict (`no_path` without a path).
+pub fn verdict_name(v: Option<GraspVerdict>) -> &'static str {
+    match v {
+        None => "no_path",
+        Some(GraspVerdict::Graded) => "graded",
+        Some(GraspVerdict::Penetration) => "penetration",
+        Some(GraspVerdict::Empty) => "empty",
+        Some(GraspVerdict::NoForceClosure) => "no_force_closure",
+    }
+}
+
+/// Loads scene file `sp` (named by `field` of the experiment at `exp_path`) with the checkers
+/// a reach study plans against.
+pub fn load_scene(layout: &crate::base::Layout, exp_path: &Path, sp: &Path, grasp: &GraspSection, field: &str) -> Result<LoadedScene> {
+    if !sp.exists() {
+        return Err(InputError::new(exp_path, field, format!("no scene file {}", sp.display())).into());
+    }
+    let scene = PlanningScene::load(layout, sp)?;
+    // Planning against obstacles only needs one checker; against a target too, one per
+    // target.
+    let checkers: Vec<Arc<CloudChecker>> = if grasp.target_as_obstacle {
+        (0..scene.clouds.targets.len()).map(|i| scene.checker(Some(i)).map(Arc::new)).collect::<Result<_, _>>()?
+    } else {
+        vec![Arc::new(scene.checker(None)?)]
+    };
+    if !checkers[0].is_valid(&scene.file.q_init_deg) {
+        return Err(InputError::new(sp, "q_init_deg", "the initial configuration collides or leaves the limits").into());
+    }
+    let bounds = scene.arm.joint_bounds();
+    Ok(LoadedScene { scene, checkers, bounds })
+}
+
+/// A resolved reach-to-grasp study.
+pub struct ReachStudy {
+    /// The experiment.
+    pub exp: Experiment<ReachWorld>,
+    /// Scenes, models and solvers.
+    pub res: ReachResources,
+    /// Trials in design order.
+    pub trials: Vec<Trial<ReachLevels>>,
 }
 
 impl Study for ReachStudy {
@@ -137,62 +301,14 @@ impl Study for ReachStudy {
     ];
 
     fn resolve(exp: Experiment<ReachWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {
-        let path = exp.path.clone();
-        let grasp = exp.file.grasp.clone().unwrap_or_default();
-        let bad = |field: &str, msg: String| -> crate::base::Error { InputError::new(&path, field, msg).into() };
-        let mut scenes: BTreeMap<String, LoadedScene> = BTreeMap::new();
-        let mut models: BTreeMap<String, Learned> = BTreeMap::new();
-        let mut solvers: BTreeMap<(String, String), IkSolver> = BTreeMap::new();
+        let mut res = ReachResources::new(exp.file.grasp.clone().unwrap_or_default());
         let mut trials = Vec::with_capacity(design.len());
         for p in &design {
-            let f = |k: &str| format!("blocks[{}].{k}", p.block);
-            let (a, (scene, scene_pos), target) = (&p.levels[0].0, &p.levels[1], &p.levels[2].0);
-            let algorithm = ReachAlgorithm::from_name(a)
-                .ok_or_else(|| bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: {})", ReachAlgorithm::KNOWN)))?;
-            if !scenes.contains_key(scene) {
-                let ls = Self::load_scene(&exp, &grasp, scene, &f("factors.scene"))?;
-                scenes.insert(scene.clone(), ls);
-            }
-            let ls = &scenes[scene].scene;
-            let ti = ls
-                .file
-                .targets
-                .iter()
-                .position(|x| &x.name == target)
-                .ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
-            let obj = ls.file.targets[ti]
-                .object
-                .clone()
-                .ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
-            if !models.contains_key(&obj) {
-                if !opts.quiet {
-                    eprintln!("grasp model `{obj}`: {} (learned first if missing or stale)", exp.layout.grasp_model(&obj).display());
-                }
-                models.insert(obj.clone(), load_or_learn(&exp.layout, &obj, false, false)?);
-            }
-            let learned = &models[&obj];
-            if let Some(w) = algorithm.wgr() {
-                if !learned.model.wgrs.iter().any(|g| g.name == w) {
-                    let names: Vec<&str> = learned.model.wgrs.iter().map(|g| g.name.as_str()).collect();
-                    return Err(bad(&f("factors.algorithm"), format!("`ikbirrt-{w}`: object `{obj}` has no WGR `{w}` (has: {})", names.join(", "))));
-                }
-            }
-            let key = (scene.clone(), obj.clone());
-            if let std::collections::btree_map::Entry::Vacant(slot) = solvers.entry(key) {
-                let mut arm = ls.arm.clone();
-                arm.tool = learned.object.gripper.tool_transform();
-                slot.insert(IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?);
-            }
-            trials.push(exp.trial(p, ReachLevels { algorithm, scene: (scene.clone(), *scene_pos as i64 + 1), target: ti, object: obj }));
+            let levels = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
+            trials.push(exp.trial(p, levels));
         }
-        let dofs: std::collections::BTreeSet<usize> = scenes.values().map(|s| s.scene.arm.dof()).collect();
-        if dofs.len() > 1 {
-            return Err(bad(
-                "blocks.factors.scene",
-                format!("the scenes' arms have different numbers of joints ({dofs:?}); one study plans for one joint count"),
-            ));
-        }
-        Ok(Self { exp, grasp, scenes, models, solvers, trials })
+        res.check_one_dof(&exp.path)?;
+        Ok(Self { exp, res, trials })
     }
 
     fn experiment(&self) -> &Experiment<ReachWorld> {
@@ -205,76 +321,19 @@ impl Study for ReachStudy {
 
     fn run_trial(&self, trial: &Trial<ReachLevels>) -> TrialOutput<ReachColumns> {
         let t = &trial.levels;
-        let loaded = &self.scenes[&t.scene.0];
-        let scene = &loaded.scene;
-        let target = &scene.file.targets[t.target];
-        let learned = &self.models[&t.object];
-        let approach = if self.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
-        let object_pose = target.object_pose();
-        let mut sampler = PoseGoalSampler { source: t.algorithm.goal_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach };
-        let mut rng = Pcg64::seed_from_u64(trial.seed);
-        let checker = self.checker(t);
-        let start = &scene.file.q_init_deg;
-        let planned = planner::plan(
-            Query::Sampled { start, bounds: &loaded.bounds, sampler: &mut sampler },
-            &self.exp.file.planner,
-            &CountingChecker::new(checker),
-            &mut rng,
-        );
-        let p = &planned.outcome;
-        // The grasp: the final configuration's TCP in the object frame (moved forward by the
-        // final approach), graded by the evaluator.
-        let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
-            let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
-            object_pose.inverse() * self.arm_for(t).tcp(&q) * Translation3::new(0.0, 0.0, approach)
-        });
-        let quality = grasp.as_ref().map(|g| evaluate(&learned.object, g));
-        let rpy = grasp.map(|g| g.rotation.euler_angles());
-        let kind = ReachColumns {
-            scene: t.scene.0.clone(),
-            target: target.name.clone(),
-            location_id: t.target as i64 + 1,
-            object: t.object.clone(),
-            goal_samples: planned.goals.samples,
-            ik_solutions: planned.goals.ik_solutions,
-            goal_roots: planned.goals.roots,
-            tcp_x: grasp.map(|g| g.translation.x),
-            tcp_y: grasp.map(|g| g.translation.y),
-            tcp_z: grasp.map(|g| g.translation.z),
-            tcp_roll: rpy.map(|r| r.0),
-            tcp_pitch: rpy.map(|r| r.1),
-            tcp_yaw: rpy.map(|r| r.2),
-            grade: quality.map_or(0.0, |q| q.grade),
-            grasp_verdict: quality
-                .map_or("no_path", |q| match q.verdict {
-                    GraspVerdict::Graded => "graded",
-                    GraspVerdict::Penetration => "penetration",
-                    GraspVerdict::Empty => "empty",
-                    GraspVerdict::NoForceClosure => "no_force_closure",
-                })
-                .to_string(),
-            grasp_success: quality.is_some_and(|q| q.success()),
-        };
-        let identity = Identity {
-            algorithm: t.algorithm.name(),
-            environment: t.scene.0.clone(),
-            environment_id: t.scene.1,
-            level: target.level.number(),
-            level_name: target.level.name().to_string(),
-        };
-        record_trial(&self.exp, trial, &identity, p, checker, kind)
+        let learned = &self.res.models[&t.object];
+        let approach = if self.res.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
+        let checker = self.res.checker(t);
+        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach);
+        record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns)
     }
 
     fn dof(&self) -> usize {
-        self.scenes.values().map(|s| s.scene.arm.dof()).max().unwrap_or(0)
+        self.res.dof()
     }
 
     fn extra_settings(&self) -> serde_json::Map<String, serde_json::Value> {
-        let keys: BTreeMap<&str, &str> = self.models.iter().map(|(k, v)| (k.as_str(), v.model.input_key.as_str())).collect();
-        let mut m = serde_json::Map::new();
-        m.insert("grasp".into(), serde_json::to_value(&self.grasp).unwrap_or_default());
-        m.insert("grasp_models".into(), serde_json::to_value(keys).unwrap_or_default());
-        m
+        self.res.extra_settings()
     }
 
     fn summary(rows: &[ReachRow]) -> String {

@@ -34,12 +34,24 @@ impl PlanningScene {
     /// A KD-tree checker against the obstacles and, with `include_target`, that target's
     /// points too (the thesis planned against obstacles only).
     pub fn checker(&self, include_target: Option<usize>) -> Result<CloudChecker, InputError> {
+        self.checker_at(include_target, self.file.d_min)
+    }
+
+    /// [`Self::checker`] with clearance `d_min` instead of the scene file's (the hardware
+    /// stage's margin for parts the model lacks).
+    pub fn checker_at(&self, include_target: Option<usize>, d_min: f64) -> Result<CloudChecker, InputError> {
+        self.checker_for(self.arm.clone(), include_target, d_min)
+    }
+
+    /// A checker for `arm` (the scene's arm with a [`SerialChain::tool_body`], say) with
+    /// clearance `d_min`.
+    pub fn checker_for(&self, arm: SerialChain, include_target: Option<usize>, d_min: f64) -> Result<CloudChecker, InputError> {
         let mut pts = self.clouds.obstacles.clone();
         if let Some(i) = include_target {
             pts.extend(self.clouds.targets.get(i).ok_or_else(|| InputError::new(&self.path, "targets", format!("no target {i}")))?);
         }
         let f = &self.file;
-        let arm = ArmInScene::new(self.arm.clone(), f.d_min, f.d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max);
+        let arm = ArmInScene::new(arm, d_min, d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max);
         Ok(CloudChecker::new(arm, &pts))
     }
 

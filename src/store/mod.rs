@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::base::{write_atomically, IoContext, Result};
 
-pub use rows::{CoreRow, PathRow, PlanarColumns, ReachColumns, ReachRow, Row, RunRow};
+pub use rows::{CoreRow, HardwareColumns, HardwareRow, PathRow, PlanarColumns, ReachColumns, ReachRow, Row, RunRow};
 pub use schema::Columns;
 
 /// Output format of the runner.

@@ -153,6 +153,37 @@ impl<K: Columns> Columns for Row<K> {
     }
 }
 
+/// Two groups side by side (a study kind whose columns extend another kind's).
+impl<A: Columns, B: Columns> Columns for (A, B) {
+    fn names() -> Vec<&'static str> {
+        let mut n = A::names();
+        n.extend(B::names());
+        n
+    }
+
+    fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<polars::prelude::Column>
+    where
+        Self: 'a,
+    {
+        let mut c = A::columns(rows.clone().map(|r| &r.0));
+        c.extend(B::columns(rows.map(|r| &r.1)));
+        c
+    }
+
+    fn from_frame(df: &DataFrame) -> PolarsResult<Vec<Self>> {
+        Ok(A::from_frame(df)?.into_iter().zip(B::from_frame(df)?).collect())
+    }
+
+    fn csv_fields(&self, out: &mut Vec<String>) {
+        self.0.csv_fields(out);
+        self.1.csv_fields(out);
+    }
+
+    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self> {
+        Ok((A::from_csv(headers, record)?, B::from_csv(headers, record)?))
+    }
+}
+
 impl<K: Columns> Row<K> {
     /// Rows → a DataFrame with one typed column per field (core first).
     pub fn to_dataframe(rows: &[Self]) -> PolarsResult<DataFrame> {
@@ -191,6 +222,22 @@ impl PathRow {
             cols.push(Column::new(format!("q{}", j + 1).into(), rows.iter().map(|r| r.q_deg[j]).collect::<Vec<_>>()));
         }
         DataFrame::new(rows.len(), cols)
+    }
+
+    /// A frame written by [`Self::to_dataframe`] → rows (every `q<j>` column, in order).
+    pub fn from_dataframe(df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<PathRow>> {
+        use super::schema::ColumnValue;
+        let trial = u64::extract(df.column("trial")?)?;
+        let path = String::extract(df.column("path")?)?;
+        let vertex = u64::extract(df.column("vertex")?)?;
+        let mut qs = Vec::new();
+        for j in 1.. {
+            match df.column(&format!("q{j}")) {
+                Ok(c) => qs.push(f64::extract(c)?),
+                Err(_) => break,
+            }
+        }
+        Ok((0..df.height()).map(|i| PathRow { trial: trial[i], path: path[i].clone(), vertex: vertex[i], q_deg: qs.iter().map(|c| c[i]).collect() }).collect())
     }
 
     /// Flat records for CSV: trial, path, vertex, q1..qn.
@@ -243,3 +290,51 @@ crate::row_schema! {
         pub grasp_success: bool,
     }
 }
+
+crate::row_schema! {
+    /// The hardware stage's columns, after the reach columns: the trial's execution settings
+    /// and how executing its smoothed path through the simulated controller went. Columns
+    /// undefined for a path that was not executed are null.
+    pub struct HardwareColumns {
+        /// `final`: planned to the grasp backed off by twice the finger length, then a
+        /// straight approach; `none`: planned to the grasp itself.
+        pub approach: String,
+        /// The planner's clearance d_min (scene units).
+        pub d_min: f64,
+        /// How execution went: `completed`, `alarm`, `rejected`, `no_path`,
+        /// `approach_blocked` (no collision-free straight approach) or `client_error`.
+        pub execution: String,
+        /// Whether the whole trajectory was accepted and the arm came to rest.
+        pub executed: bool,
+        /// The alarm number, when an alarm stopped the arm.
+        pub alarm_code: Option<i64>,
+        /// What touched what (`finger-left touched mug`).
+        pub alarm: Option<String>,
+        /// The alarm's class: `finger-object`, `arm-object`, `wire-obstacle`,
+        /// `gripper-obstacle`, `arm-obstacle`, `wire-object` or `limit`.
+        pub contact: Option<String>,
+        /// A refused request: its result and subcode.
+        pub reject_result: Option<i64>,
+        /// The subcode of the refusal.
+        pub reject_subcode: Option<i64>,
+        /// Trajectory points streamed (point 0 included).
+        pub trajectory_points: Option<u64>,
+        /// BUSY replies, each answered by a resend.
+        pub busy_replies: Option<u64>,
+        /// The trajectory's planned duration, seconds.
+        pub planned_duration_s: Option<f64>,
+        /// Simulated time from the first increment until the arm rested or stopped, seconds.
+        pub execution_time_s: Option<f64>,
+        /// Largest |commanded − fed back| over joints during the motion, degrees.
+        pub tracking_error_max_deg: Option<f64>,
+        /// Largest |final fed-back − planned final| over joints, degrees.
+        pub final_error_deg: Option<f64>,
+        /// Grade of the grasp at the executed final pose.
+        pub executed_grade: Option<f64>,
+        /// Grasp success at the executed final pose (a completed execution graded ≥ 0.7).
+        pub executed_grasp_success: bool,
+    }
+}
+
+/// A row of the hardware stage.
+pub type HardwareRow = Row<(ReachColumns, HardwareColumns)>;

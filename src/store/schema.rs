@@ -59,6 +59,18 @@ impl ColumnValue for String {
     }
 }
 
+impl ColumnValue for Option<String> {
+    fn column(name: &str, values: Vec<Self>) -> Column {
+        Column::new(name.into(), values)
+    }
+    fn extract(c: &Column) -> PolarsResult<Vec<Self>> {
+        Ok(c.str()?.iter().map(|v| v.map(str::to_string)).collect())
+    }
+    fn absent(rows: usize) -> Option<Vec<Self>> {
+        Some(vec![None; rows])
+    }
+}
+
 /// A value that can be a CSV field: written as text, read back by serde.
 pub trait CsvValue {
     /// The field's text (empty for a null).

@@ -154,7 +154,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
         // The grade is the evaluator's on the last vertex's TCP in the object frame.
         let last: Vec<f64> = one.paths.iter().rfind(|v| v.trial == r.trial && v.path == "raw").unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
         let target = orchard.targets.iter().find(|t| t.name == r.kind.target).unwrap();
-        let tcp = target.object_pose().inverse() * exp.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
+        let tcp = target.object_pose().inverse() * exp.res.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
         let q = reachgrasp::grasp::quality::evaluate(&apple, &tcp);
         assert!((q.grade - r.kind.grade).abs() < 1e-12, "{}: grade {} vs {}", r.trial_key, q.grade, r.kind.grade);
         assert_eq!(r.kind.grasp_success, q.grade >= 0.7);
@@ -228,7 +228,7 @@ fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     let target = orchard.targets.iter().find(|t| t.name == "location-1").unwrap();
     for r in s.rows.iter().filter(|r| r.success) {
         let last: Vec<f64> = s.paths.iter().rfind(|v| v.trial == r.trial && v.path == "raw").unwrap().q_deg.iter().map(|v| v.to_radians()).collect();
-        let tcp = exp.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
+        let tcp = exp.res.arm_for(&exp.trials[r.trial as usize].levels).tcp(&last);
         let grasp = target.object_pose().inverse() * tcp * nalgebra::Translation3::new(0.0, 0.0, back);
         let recorded = nalgebra::Vector3::new(r.kind.tcp_x.unwrap(), r.kind.tcp_y.unwrap(), r.kind.tcp_z.unwrap());
         assert!((grasp.translation.vector - recorded).norm() < 1e-9);

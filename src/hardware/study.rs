@@ -1,0 +1,493 @@
+//! The `hardware` study kind (thesis ch. 5): each trial plans a reach-to-grasp path as the
+//! reach study does, smooths it, appends the final approach when asked, and executes it
+//! through a simulated UP6 controller over loopback, recording how the execution went.
+//!
+//! Factors: `algorithm`, `scene`, `target` (as in reach-to-grasp studies), `approach`
+//! (`none`: plan to the grasp; `final`: plan to the grasp backed off by twice the finger
+//! length along the approach axis, then a straight, collision-checked approach that is part
+//! of the executed trajectory) and `d_min` (the planner's clearance, scene units). Every
+//! execution gets a fresh controller on its own free port with a stepped clock, so a trial's
+//! rows depend only on its seed, at any thread count.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Translation3};
+use serde::{Deserialize, Serialize};
+
+use super::client::{time_parameterize, ClientError, MotoClient, Outcome, Profile, StepClock};
+use super::controller::Controller;
+use super::protocol::TrajPoint;
+use super::server::{ClockMode, Server, ServerConfig};
+use super::world::SceneWorld;
+use crate::base::{InputError, Result};
+use crate::collision::cloud::CloudChecker;
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
+use crate::grasp::quality::evaluate;
+use crate::runner::experiment::{read_kind, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
+use crate::runner::reach::{ReachLevels, ReachResources};
+use crate::runner::{self, record_trial, OutputOptions, RunOptions, RunReport, Study, TrialOutput};
+use crate::store::{HardwareColumns, HardwareRow, ReachColumns};
+
+/// `[world]` of a hardware study.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HardwareWorld {
+    /// `hardware`.
+    pub kind: WorldKind,
+    /// Folder of scene files, relative to the experiment file.
+    pub scenes_dir: String,
+    /// Share of each axis's maximum speed the trajectory may use.
+    #[serde(default = "default_speed_scale")]
+    pub speed_scale: f64,
+    /// How trajectory points get their velocities.
+    #[serde(default = "default_profile")]
+    pub profile: Profile,
+    /// Spacing of the final approach's waypoints along the approach axis (scene units).
+    #[serde(default = "default_approach_step")]
+    pub approach_step: f64,
+    /// Whether the planner's collision model carries the open gripper (adapter, palm and
+    /// fingers as capsules) against the obstacles, as the thesis's arm model did.
+    #[serde(default = "default_true")]
+    pub gripper_in_model: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_speed_scale() -> f64 {
+    0.25
+}
+fn default_profile() -> Profile {
+    Profile::StopAtVertices
+}
+fn default_approach_step() -> f64 {
+    10.0
+}
+
+/// A hardware trial's levels.
+#[derive(Debug, Clone)]
+pub struct HardwareLevels {
+    /// Planner, scene, target.
+    pub reach: ReachLevels,
+    /// Whether the final approach is planned and executed.
+    pub approach: bool,
+    /// The planner's clearance.
+    pub d_min: f64,
+}
+
+/// A resolved hardware study.
+pub struct HardwareStudy {
+    /// The experiment.
+    pub exp: Experiment<HardwareWorld>,
+    /// Scenes, grasp models and IK.
+    pub res: ReachResources,
+    /// Checkers by (scene, object, d_min bits).
+    pub checkers: BTreeMap<(String, String, u64), Arc<CloudChecker>>,
+    /// The physical worlds by (scene, target).
+    pub worlds: BTreeMap<(String, usize), Arc<SceneWorld>>,
+    /// Trials in design order.
+    pub trials: Vec<Trial<HardwareLevels>>,
+}
+
+/// The straight final approach from the last planned configuration (degrees): the TCP moved
+/// `distance` along its approach axis in steps of at most `step`, each solved by IK nearest
+/// the previous configuration and checked, with the motion between, by `mv`. `None` when a
+/// step has no solution near the previous one or collides.
+pub fn final_approach<V: ValidityChecker + ?Sized>(
+    res: &ReachResources,
+    t: &ReachLevels,
+    from_deg: &[f64],
+    distance: f64,
+    step: f64,
+    mv: &MotionValidator<'_, '_, V>,
+) -> Option<Vec<Vec<f64>>> {
+    let arm = res.arm_for(t);
+    let start = arm.tcp(&from_deg.iter().map(|v| v.to_radians()).collect::<Vec<_>>());
+    let n = (distance / step).ceil().max(1.0) as usize;
+    let mut prev = from_deg.to_vec();
+    let mut out = Vec::with_capacity(n);
+    for k in 1..=n {
+        let pose = start * Translation3::new(0.0, 0.0, distance * k as f64 / n as f64);
+        let best = res
+            .solver(t)
+            .solve(&pose)
+            .into_iter()
+            .map(|q| q.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>())
+            .map(|q| (q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), q))
+            .min_by(|a, b| a.0.total_cmp(&b.0))?;
+        // A jump to another IK branch is not a straight approach.
+        if best.0 > 15.0 || !mv.check_motion(&prev, &best.1) {
+            return None;
+        }
+        prev = best.1.clone();
+        out.push(best.1);
+    }
+    Some(out)
+}
+
+/// The class of an alarm number (see [`super::world`]).
+pub fn contact_class(code: i32) -> &'static str {
+    match code {
+        4011..=4019 => "arm-obstacle",
+        4021..=4029 => "arm-object",
+        4031..=4033 => "finger-object",
+        4041..=4043 => "gripper-obstacle",
+        4051..=4059 => "wire-obstacle",
+        4061..=4069 => "wire-object",
+        4091..=4099 => "limit",
+        _ => "other",
+    }
+}
+
+/// What executing one trajectory gave.
+pub struct Executed {
+    /// The columns.
+    pub columns: HardwareColumns,
+    /// The controller's trace (when asked for).
+    pub trace: Vec<super::controller::TraceSample>,
+    /// The executed joint angles when the last alarm was raised, degrees.
+    pub alarm_q_deg: Option<Vec<f64>>,
+}
+
+impl HardwareStudy {
+    fn checker(&self, t: &HardwareLevels) -> &CloudChecker {
+        &self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), t.d_min.to_bits())]
+    }
+
+    /// The executed joint path of a trial's smoothed path `path_deg`: the path, then the
+    /// final approach when the trial has one (`None`: the approach is blocked).
+    pub fn executed_path(&self, t: &HardwareLevels, path_deg: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+        let mut q = path_deg.to_vec();
+        if t.approach {
+            let learned = &self.res.models[&t.reach.object];
+            let cc = CountingChecker::new(self.checker(t));
+            let mv = MotionValidator::new(&cc, self.exp.file.planner.resolution());
+            let last = q.last()?.clone();
+            q.extend(final_approach(&self.res, &t.reach, &last, 2.0 * learned.object.gripper.finger_length, self.exp.file.world.approach_step, &mv)?);
+        }
+        Some(q)
+    }
+
+    /// The trajectory points of an executed path.
+    pub fn trajectory(&self, t: &HardwareLevels, q: &[Vec<f64>]) -> Vec<TrajPoint> {
+        let arm = self.res.arm_for(&t.reach);
+        let w = &self.exp.file.world;
+        let dt = arm.file.controller.interpolation_period_s;
+        time_parameterize(q, &arm.file.max_speed_deg_s, w.speed_scale, w.profile, 10.0 * dt)
+    }
+
+    /// Executes joint path `q` (degrees) of trial `t` through a fresh simulated controller
+    /// over loopback, with a stepped clock; `trace` keeps the controller's per-tick trace.
+    pub fn execute(&self, t: &HardwareLevels, q: &[Vec<f64>], trace: bool) -> std::result::Result<Executed, ClientError> {
+        let arm = self.res.arm_for(&t.reach);
+        let scene = &self.res.scenes[&t.reach.scene.0].scene;
+        let world = self.worlds[&(t.reach.scene.0.clone(), t.reach.target)].clone();
+        let mut ctrl = Controller::new(arm, &scene.file.q_init_deg, Some(Box::new(ArcWorld(world))));
+        if trace {
+            ctrl = ctrl.with_trace();
+        }
+        let cfg = ServerConfig { motion_port: 0, state_port: 0, clock: ClockMode::Step, ..Default::default() };
+        let server = Arc::new(Server::start(ctrl, &cfg)?);
+        let points = self.trajectory(t, q);
+        let mut client = MotoClient::connect(server.motion_addr(), server.state_addr(), StepClock(server.clone()))?;
+        // A stepped clock sends feedback only to connections already accepted.
+        if !server.wait_for_state_clients(1, std::time::Duration::from_secs(5)) {
+            return Err(ClientError::Timeout("the controller to accept the state connection"));
+        }
+        let ex = client.execute(&points)?;
+        client.close()?;
+        let (record, alarm, trace) =
+            server.with_controller(|c| (c.records().last().cloned(), c.alarms().last().cloned(), c.trace().map(<[_]>::to_vec).unwrap_or_default()));
+        let dof = arm.dof();
+        let final_deg: Vec<f64> = ex.final_position[..dof].iter().map(|v| v.to_degrees()).collect();
+        let planned_final = q.last().cloned().unwrap_or_default();
+        let completed = ex.outcome == Outcome::Completed;
+        let learned = &self.res.models[&t.reach.object];
+        let object_pose = scene.file.targets[t.reach.target].object_pose();
+        let tcp: Isometry3<f64> = object_pose.inverse() * arm.tcp(&ex.final_position[..dof]);
+        let grade = evaluate(&learned.object, &tcp);
+        let (execution, code, reject) = match ex.outcome {
+            Outcome::Completed => ("completed", None, None),
+            Outcome::Alarm { code } => ("alarm", Some(code as i64), None),
+            Outcome::Rejected { result, subcode, .. } => ("rejected", None, Some((result as i64, subcode as i64))),
+        };
+        let columns = HardwareColumns {
+            approach: if t.approach { "final" } else { "none" }.to_string(),
+            d_min: t.d_min,
+            execution: execution.to_string(),
+            executed: completed,
+            alarm_code: code,
+            alarm: code.and(alarm.as_ref().map(|a| a.text.clone())),
+            contact: code.map(|c| contact_class(c as i32).to_string()),
+            reject_result: reject.map(|r| r.0),
+            reject_subcode: reject.map(|r| r.1),
+            trajectory_points: Some(points.len() as u64),
+            busy_replies: Some(ex.busy as u64),
+            planned_duration_s: points.last().map(|p| p.time as f64),
+            execution_time_s: record.as_ref().map(|r| r.end_s - r.start_s),
+            tracking_error_max_deg: record.as_ref().map(|r| r.max_tracking_error_deg),
+            final_error_deg: Some(final_deg.iter().zip(&planned_final).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)),
+            executed_grade: Some(grade.grade),
+            executed_grasp_success: completed && grade.success(),
+        };
+        drop(client_guard(server));
+        Ok(Executed { columns, trace, alarm_q_deg: alarm.map(|a| a.q_deg) })
+    }
+}
+
+/// Drops the last handle of a server (joining its threads).
+fn client_guard(server: Arc<Server>) -> Option<Server> {
+    Arc::try_unwrap(server).ok()
+}
+
+/// A shared physical world as the controller's boxed world.
+struct ArcWorld(Arc<SceneWorld>);
+
+impl super::world::PhysicalWorld for ArcWorld {
+    fn contact(&self, q: &[f64]) -> Option<super::world::Contact> {
+        self.0.contact(q)
+    }
+}
+
+fn not_executed(t: &HardwareLevels, why: &str) -> HardwareColumns {
+    HardwareColumns {
+        approach: if t.approach { "final" } else { "none" }.to_string(),
+        d_min: t.d_min,
+        execution: why.to_string(),
+        executed: false,
+        alarm_code: None,
+        alarm: None,
+        contact: None,
+        reject_result: None,
+        reject_subcode: None,
+        trajectory_points: None,
+        busy_replies: None,
+        planned_duration_s: None,
+        execution_time_s: None,
+        tracking_error_max_deg: None,
+        final_error_deg: None,
+        executed_grade: None,
+        executed_grasp_success: false,
+    }
+}
+
+impl Study for HardwareStudy {
+    type World = HardwareWorld;
+    type Levels = HardwareLevels;
+    type Columns = (ReachColumns, HardwareColumns);
+    const KIND: WorldKind = WorldKind::Hardware;
+    const FACTORS: &'static [Factor] = &[
+        Factor { name: "algorithm", values: FactorValues::Names },
+        Factor { name: "scene", values: FactorValues::Names },
+        Factor { name: "target", values: FactorValues::Names },
+        Factor { name: "approach", values: FactorValues::Names },
+        Factor { name: "d_min", values: FactorValues::Numbers },
+    ];
+
+    fn resolve(exp: Experiment<HardwareWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {
+        let w = &exp.file.world;
+        if !(w.speed_scale.is_finite() && w.speed_scale > 0.0 && w.speed_scale <= 1.0) {
+            return Err(InputError::new(&exp.path, "world.speed_scale", format!("must lie in (0, 1], got {}", w.speed_scale)).into());
+        }
+        if !(w.approach_step.is_finite() && w.approach_step > 0.0) {
+            return Err(InputError::new(&exp.path, "world.approach_step", format!("must be a positive length, got {}", w.approach_step)).into());
+        }
+        let grasp = exp.file.grasp.clone().unwrap_or_default();
+        if grasp.final_approach {
+            return Err(InputError::new(&exp.path, "grasp.final_approach", "a hardware study sets the approach per trial with the `approach` factor").into());
+        }
+        let mut res = ReachResources::new(grasp);
+        let (mut checkers, mut worlds) = (BTreeMap::new(), BTreeMap::new());
+        let mut trials = Vec::with_capacity(design.len());
+        for p in &design {
+            let f = |k: &str| format!("blocks[{}].factors.{k}", p.block);
+            let reach = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
+            let approach = match p.levels[3].0.as_str() {
+                "none" => false,
+                "final" => true,
+                other => return Err(InputError::new(&exp.path, f("approach"), format!("unknown approach `{other}` (known: none, final)")).into()),
+            };
+            let d_min: f64 = p.levels[4].0.parse().map_err(|_| InputError::new(&exp.path, f("d_min"), "must be whole numbers"))?;
+            if d_min < 0.0 {
+                return Err(InputError::new(&exp.path, f("d_min"), "must not be negative").into());
+            }
+            let ls = &res.scenes[&reach.scene.0];
+            let key = (reach.scene.0.clone(), reach.object.clone(), d_min.to_bits());
+            if let std::collections::btree_map::Entry::Vacant(slot) = checkers.entry(key) {
+                let mut arm = ls.scene.arm.clone();
+                if exp.file.world.gripper_in_model {
+                    let adapter = arm.file.link_radius.last().copied().unwrap_or(0.0);
+                    arm.tool_body = res.models[&reach.object].object.gripper.body_segments(adapter);
+                }
+                let c = ls.scene.checker_for(arm, None, d_min)?;
+                if !c.is_valid(&ls.scene.file.q_init_deg) {
+                    return Err(InputError::new(
+                        &exp.path,
+                        f("d_min"),
+                        format!("with d_min {d_min} the initial configuration of `{}` collides", reach.scene.0),
+                    )
+                    .into());
+                }
+                slot.insert(Arc::new(c));
+            }
+            let wkey = (reach.scene.0.clone(), reach.target);
+            if let std::collections::btree_map::Entry::Vacant(slot) = worlds.entry(wkey) {
+                let learned = &res.models[&reach.object];
+                let world = SceneWorld::new(&ls.scene.file, &ls.scene.path, res.arm_for(&reach).clone(), Some((reach.target, &learned.object)))?;
+                slot.insert(Arc::new(world));
+            }
+            trials.push(exp.trial(p, HardwareLevels { reach, approach, d_min }));
+        }
+        res.check_one_dof(&exp.path)?;
+        Ok(Self { exp, res, checkers, worlds, trials })
+    }
+
+    fn experiment(&self) -> &Experiment<HardwareWorld> {
+        &self.exp
+    }
+
+    fn trials(&self) -> &[Trial<HardwareLevels>] {
+        &self.trials
+    }
+
+    fn run_trial(&self, trial: &Trial<HardwareLevels>) -> TrialOutput<(ReachColumns, HardwareColumns)> {
+        let t = &trial.levels;
+        let learned = &self.res.models[&t.reach.object];
+        let approach = if t.approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
+        let checker = self.checker(t);
+        let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach);
+        let placeholder = (plan.columns, not_executed(t, "no_path"));
+        let mut out = record_trial(&self.exp, trial, &self.res.identity(&t.reach), &plan.planned.outcome, checker, placeholder);
+        // Each row executes its own smoother's path.
+        for row in &mut out.rows {
+            let path: Vec<Vec<f64>> = out.paths.iter().filter(|p| p.path == row.core.smoother).map(|p| p.q_deg.clone()).collect();
+            if path.is_empty() {
+                continue;
+            }
+            let Some(q) = self.executed_path(t, &path) else {
+                row.kind.1 = not_executed(t, "approach_blocked");
+                continue;
+            };
+            if t.approach {
+                let name = format!("{}+approach", row.core.smoother);
+                for (i, v) in q.iter().enumerate().skip(path.len()) {
+                    out.paths.push(crate::store::PathRow { trial: trial.index, path: name.clone(), vertex: (i - path.len()) as u64, q_deg: v.clone() });
+                }
+            }
+            row.kind.1 = match self.execute(t, &q, false) {
+                Ok(e) => e.columns,
+                Err(e) => {
+                    eprintln!("{}: trial {}: {e}", self.exp.file.study.name, trial.key);
+                    not_executed(t, "client_error")
+                }
+            };
+        }
+        out
+    }
+
+    fn dof(&self) -> usize {
+        self.res.dof()
+    }
+
+    fn extra_settings(&self) -> serde_json::Map<String, serde_json::Value> {
+        let mut m = self.res.extra_settings();
+        let arm = self.res.scenes.values().next().map(|s| s.scene.arm.file.clone());
+        m.insert("controller".into(), serde_json::to_value(arm.as_ref().map(|a| &a.controller)).unwrap_or_default());
+        m.insert("unmodelled".into(), serde_json::to_value(arm.as_ref().map(|a| &a.unmodelled)).unwrap_or_default());
+        m
+    }
+
+    fn summary(rows: &[HardwareRow]) -> String {
+        account(rows).0
+    }
+}
+
+/// The thesis's account of its hardware runs (ch. 5), per object × approach × d_min: trials,
+/// paths found, executions completed, finger–object and wire alarms, other alarms, grasp
+/// success at the executed pose, median tracking error. Text and Markdown.
+pub fn account(rows: &[HardwareRow]) -> (String, String) {
+    let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+    let mut seen = std::collections::HashSet::new();
+    for r in rows.iter().filter(|r| seen.insert(r.core.trial)) {
+        by.entry((r.kind.0.object.clone(), r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+    }
+    let head = [
+        "object",
+        "approach",
+        "d_min",
+        "trials",
+        "path found",
+        "executed",
+        "finger–object",
+        "wire–obstacle",
+        "other alarm",
+        "grasp at executed pose",
+        "median tracking err [deg]",
+    ];
+    let mut lines = Vec::new();
+    for ((obj, app, d), rs) in &by {
+        let n = rs.len();
+        let pct = |k: usize| format!("{:.1}% ({k})", 100.0 * k as f64 / n.max(1) as f64);
+        let count = |f: &dyn Fn(&HardwareRow) -> bool| rs.iter().filter(|r| f(r)).count();
+        let paths = count(&|r| r.core.success);
+        let contact = |c: &'static str| move |r: &HardwareRow| r.kind.1.contact.as_deref() == Some(c);
+        let other = count(&|r| r.kind.1.execution == "alarm" && !matches!(r.kind.1.contact.as_deref(), Some("finger-object" | "wire-obstacle")));
+        let mut te: Vec<f64> = rs.iter().filter_map(|r| r.kind.1.tracking_error_max_deg).collect();
+        te.sort_by(f64::total_cmp);
+        let med = if te.is_empty() { "-".to_string() } else { format!("{:.2}", te[te.len() / 2]) };
+        lines.push(vec![
+            obj.clone(),
+            app.clone(),
+            d.to_string(),
+            n.to_string(),
+            pct(paths),
+            pct(count(&|r| r.kind.1.executed)),
+            pct(count(&contact("finger-object"))),
+            pct(count(&contact("wire-obstacle"))),
+            pct(other),
+            pct(count(&|r| r.kind.1.executed_grasp_success)),
+            med,
+        ]);
+    }
+    let mut text = String::from("Hardware stage (thesis ch. 5): executions through the simulated UP6 controller\n");
+    let widths: Vec<usize> = (0..head.len()).map(|i| lines.iter().map(|l| l[i].chars().count()).chain([head[i].chars().count()]).max().unwrap_or(0)).collect();
+    let row = |cells: Vec<String>| cells.iter().zip(&widths).map(|(c, w)| format!("{c:>w$}", w = w)).collect::<Vec<_>>().join("  ");
+    let _ = writeln!(text, "{}", row(head.iter().map(|s| s.to_string()).collect()));
+    for l in &lines {
+        let _ = writeln!(text, "{}", row(l.clone()));
+    }
+    let mut md = format!("| {} |\n|{}|\n", head.join(" | "), head.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+    for l in &lines {
+        let _ = writeln!(md, "| {} |", l.join(" | "));
+    }
+    (text, md)
+}
+
+/// Runs any experiment file: `hardware` studies here, the other kinds through
+/// [`runner::run_experiment`].
+pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
+    opts.validate()?;
+    let (source, kind) = read_kind(path)?;
+    if kind != WorldKind::Hardware {
+        return runner::run_experiment(path, opts, output);
+    }
+    let study: HardwareStudy = runner::resolve(Experiment::parse(path, source, HardwareStudy::FACTORS)?, opts)?;
+    runner::run_study(&study, opts, output)
+}
+
+/// The summary of a runs file of any kind.
+pub fn summarize_file(path: &Path) -> Result<String> {
+    let meta = if path.extension().is_some_and(|e| e == "parquet") && path.exists() {
+        crate::store::read_parquet_metadata(path).unwrap_or_default()
+    } else {
+        BTreeMap::new()
+    };
+    if runner::kind_of(&meta) == WorldKind::Hardware {
+        return Ok(account(&runner::read_rows::<(ReachColumns, HardwareColumns)>(path)?).0);
+    }
+    runner::summarize_file(path)
+}
