@@ -7,7 +7,8 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
+PHONY_HW := hardware controller
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env $(PHONY_HW) learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
 
 all: smoothing-study
 
@@ -58,6 +59,19 @@ home-env: build
 	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
 	$(BIN) analyze home-env
 
+## Thesis chapter 5: GR-RRT plans in home environments #3 and #4 (mug, pan) executed through
+## the simulated UP6 controller over loopback, with and without the final approach and the
+## wire margin; then the account table and Figs 31-33 (results/hardware/).
+hardware: build
+	$(BIN) learn mug
+	$(BIN) learn pan
+	$(BIN) run experiments/hardware.toml $(THREAD_FLAG)
+	$(BIN) hardware report
+
+## The simulated controller for any MotoROS client, in real time on 127.0.0.1:50240/50241.
+controller: build
+	$(BIN) controller serve --scene home-3 --target mug
+
 ## Planning-stage wall time of both reach-to-grasp studies (models cached first), written to
 ## results/bench/; the run lines report total wall time and mean/median time per plan.
 bench-reach: build
@@ -87,4 +101,4 @@ render-maps: build
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/maps
 
 clean:
-	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/bench
+	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/bench

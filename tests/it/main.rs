@@ -5,6 +5,7 @@ mod common;
 mod analyze;
 mod cli_errors;
 mod grasp;
+mod hardware;
 mod kinematics;
 mod layering;
 mod maps;

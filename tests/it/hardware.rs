@@ -1,0 +1,471 @@
+//! The hardware stage: the simulated controller's checks (in MotoROS's order), interpolation,
+//! servo and feedback, contact alarms, its sockets under bad input, the client end to end, and
+//! the hardware study's rows at any thread count.
+
+use crate::common;
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+use reachgrasp::hardware::client::{time_parameterize, MotoClient, Outcome, Profile, StepClock, WallClock};
+use reachgrasp::hardware::controller::Controller;
+use reachgrasp::hardware::protocol::{command, comm, msg, result, subcode, valid, FrameReader, Message, MotionCtrl, MotionReply, TrajPoint, SLOTS};
+use reachgrasp::hardware::server::{ClockMode, Server, ServerConfig};
+use reachgrasp::hardware::world::{Contact, PhysicalWorld};
+use reachgrasp::robot::SerialChain;
+use reachgrasp::Layout;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn up6() -> SerialChain {
+    SerialChain::by_name(&Layout::new(root()), "up6").unwrap()
+}
+
+fn ctrl_msg(command: i32, sequence: i32) -> MotionCtrl {
+    MotionCtrl { group: 0, sequence, command, data: [0.0; SLOTS] }
+}
+
+fn point(sequence: i32, time: f32, q_deg: &[f64]) -> TrajPoint {
+    let mut p = TrajPoint { group: 0, sequence, valid_fields: valid::TIME | valid::POSITION | valid::VELOCITY, time, ..Default::default() };
+    for (j, v) in q_deg.iter().enumerate() {
+        p.pos[j] = v.to_radians() as f32;
+    }
+    p
+}
+
+fn code(r: &MotionReply) -> (i32, i32) {
+    (r.result, r.subcode)
+}
+
+/// A controller in trajectory mode at rest at zero.
+fn ready() -> Controller {
+    let mut c = Controller::new(&up6(), &[0.0; 6], None);
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 1))), (result::SUCCESS, 0));
+    c
+}
+
+#[test]
+fn trajectory_points_are_checked_in_motoros_order() {
+    let arm = up6();
+    let ppd = arm.file.controller.pulses_per_degree.clone();
+    let mut c = Controller::new(&arm, &[0.0; 6], None);
+    let p0 = point(0, 0.0, &[0.0; 6]);
+    // Not ready: servos off, then trajectory mode not started.
+    assert_eq!(code(&c.handle_point(&p0)), (result::NOT_READY, subcode::NOT_READY_SERVO_OFF));
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::START_SERVOS, 1))), (result::SUCCESS, 0));
+    assert_eq!(code(&c.handle_point(&p0)), (result::NOT_READY, subcode::NOT_READY_NOT_STARTED));
+    let mut c = ready();
+    // A point wrong in every way gets the first check's answer: the group.
+    let mut bad = point(-3, 20_000.0, &[0.0; 6]);
+    bad.group = 1;
+    bad.valid_fields = valid::TIME;
+    assert_eq!(code(&c.handle_point(&bad)), (result::INVALID, subcode::GROUPNO));
+    bad.group = 0;
+    assert_eq!(code(&c.handle_point(&bad)), (result::INVALID, subcode::DATA_INSUFFICIENT));
+    bad.valid_fields = valid::TIME | valid::POSITION | valid::VELOCITY;
+    assert_eq!(code(&c.handle_point(&bad)), (result::INVALID, subcode::DATA_TIME), "time ≥ 14,400 s");
+    // Point 0 within 30 pulses of the commanded position on every axis, not 31.
+    let near: Vec<f64> = (0..6).map(|j| if j == 2 { 29.0 / ppd[j] } else { 0.0 }).collect();
+    let far: Vec<f64> = (0..6).map(|j| if j == 2 { 31.5 / ppd[j] } else { 0.0 }).collect();
+    assert_eq!(code(&c.handle_point(&point(0, 0.0, &far))), (result::INVALID, subcode::DATA_START_POS));
+    assert_eq!(code(&c.handle_point(&point(0, 0.0, &near))), (result::SUCCESS, 0));
+    // Over the limit (S ±170°) and over speed (S 140°/s).
+    assert_eq!(code(&c.handle_point(&point(1, 1.0, &[171.0, 0.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::DATA_POSITION));
+    let mut fast = point(1, 1.0, &[10.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    fast.vel[0] = 141f64.to_radians() as f32;
+    assert_eq!(code(&c.handle_point(&fast)), (result::INVALID, subcode::DATA_SPEED));
+    let mut nan = point(1, 1.0, &[10.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    nan.pos[3] = f32::NAN;
+    assert_eq!(code(&c.handle_point(&nan)), (result::INVALID, subcode::DATA_POSITION));
+    nan.pos[3] = 0.0;
+    nan.vel[1] = f32::NAN;
+    assert_eq!(code(&c.handle_point(&nan)), (result::INVALID, subcode::DATA_SPEED));
+    // A 2 s segment is 500 increments: 200 fit, the rest wait, so the next point is BUSY (a
+    // negative sequence is not a next point: INVALID).
+    assert_eq!(code(&c.handle_point(&point(1, 2.0, &[20.0, 0.0, 0.0, 0.0, 0.0, 0.0]))), (result::SUCCESS, 0));
+    assert_eq!(c.queue_len(), 200);
+    assert_eq!(code(&c.handle_point(&point(2, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::BUSY, 0));
+    assert_eq!(code(&c.handle_point(&point(-1, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::SEQUENCE));
+    for _ in 0..310 {
+        c.tick();
+    }
+    assert_eq!(code(&c.handle_point(&point(-1, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::SEQUENCE));
+    assert_eq!(code(&c.handle_point(&point(3, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::SEQUENCE), "a skipped number");
+    assert_eq!(code(&c.handle_point(&point(2, 2.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::DATA_TIME), "time running backwards");
+    assert_eq!(code(&c.handle_point(&point(2, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::SUCCESS, 0));
+    // Commands: the queue count, an unknown command, a bad group.
+    let q = c.handle_ctrl(&ctrl_msg(command::CHECK_QUEUE_CNT, 7));
+    assert_eq!((q.result, q.subcode, q.sequence, q.command), (result::SUCCESS, c.queue_len() as i32, 7, command::CHECK_QUEUE_CNT));
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(123, 8))), (result::INVALID, subcode::COMMAND));
+    let mut g = ctrl_msg(command::CHECK_MOTION_READY, 9);
+    g.group = 2;
+    assert_eq!(code(&c.handle_ctrl(&g)), (result::INVALID, subcode::GROUPNO));
+    // STOP_MOTION empties the queue; a new trajectory must start at point 0 again.
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::STOP_MOTION, 10))), (result::SUCCESS, 0));
+    assert_eq!(c.queue_len(), 0);
+    assert_eq!(code(&c.handle_point(&point(3, 4.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::SEQUENCE));
+}
+
+#[test]
+fn interpolation_follows_the_cubic_in_pulses_and_the_servo_lags_it() {
+    let arm = up6();
+    let ptor: Vec<f64> = arm.file.controller.pulses_per_degree.iter().map(|p| p * 180.0 / std::f64::consts::PI).collect();
+    let mut c = ready();
+    let goal = [30.0, -10.0, 15.0, 40.0, -20.0, 90.0];
+    let t1 = 1.5f64;
+    assert_eq!(c.handle_point(&point(0, 0.0, &[0.0; 6])).result, result::SUCCESS);
+    assert_eq!(c.handle_point(&point(1, t1 as f32, &goal)).result, result::SUCCESS);
+    let (dt, tau) = (arm.file.controller.interpolation_period_s, arm.file.controller.servo_time_constant_s);
+    let (mut feedbacks, mut max_lag, mut k) = (0, 0.0f64, 0usize);
+    while c.in_motion() || k == 0 {
+        k += 1;
+        if c.tick().is_some() {
+            feedbacks += 1;
+        }
+        let t = (k as f64 * dt).min(t1);
+        let cmd = c.commanded();
+        for j in 0..6 {
+            // Rest to rest: p(t) = Δp (3 s² − 2 s³), s = t / T, truncated to pulses.
+            let s = t / t1;
+            let want = goal[j].to_radians() * (3.0 * s * s - 2.0 * s * s * s);
+            assert!(((cmd[j] - want) * ptor[j]).abs() <= 1.0 + 1e-6, "tick {k} axis {j}: {} vs {want} rad", cmd[j]);
+            max_lag = max_lag.max((cmd[j] - c.executed()[j]).abs());
+        }
+        assert!(k < 1000, "the motion ends");
+    }
+    // The steepest axis (T, 90° in 1.5 s: 90° s⁻¹ peak) lags about v·τ behind.
+    let peak = 1.5 * 90f64.to_radians() / t1;
+    assert!(max_lag > 0.8 * peak * tau && max_lag < 1.2 * peak * tau, "lag {max_lag} rad against v·τ {}", peak * tau);
+    let fb = c.feedback();
+    for j in 0..6 {
+        let pulses = fb.pos[j] as f64 * ptor[j];
+        assert!((pulses - pulses.round()).abs() < 0.05 * pulses.abs().max(1.0) / 100.0 + 0.02, "feedback counts whole pulses");
+        assert!((fb.pos[j] as f64 - goal[j].to_radians()).abs() * ptor[j] < 3.0, "settled at the goal");
+    }
+    // One state message per 25 ms of simulated time.
+    let sim = k as f64 * dt;
+    assert!((feedbacks as f64 - sim / 0.025).abs() <= 1.0, "{feedbacks} feedbacks in {sim} s");
+}
+
+struct Wall(f64);
+
+impl PhysicalWorld for Wall {
+    fn contact(&self, q: &[f64]) -> Option<Contact> {
+        (q[0] > self.0).then(|| Contact { code: 4011, text: "link 1 touched a wall".into() })
+    }
+}
+
+#[test]
+fn a_contact_raises_an_alarm_that_stops_the_arm_until_reset() {
+    let mut c = Controller::new(&up6(), &[0.0; 6], Some(Box::new(Wall(10f64.to_radians()))));
+    c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 1));
+    c.handle_point(&point(0, 0.0, &[0.0; 6]));
+    c.handle_point(&point(1, 2.0, &[40.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    for _ in 0..600 {
+        c.tick();
+    }
+    let st = c.status();
+    assert_eq!((st.in_error, st.e_stopped, st.error_code, st.drives_powered, st.in_motion, st.motion_possible), (1, 1, 4011, 0, 0, 0));
+    let a = c.alarm().unwrap().clone();
+    assert!(a.q_deg[0] > 10.0 && a.q_deg[0] < 11.0, "stopped where it touched: {}", a.q_deg[0]);
+    assert_eq!(c.executed()[0].to_degrees(), a.q_deg[0], "and stays there");
+    assert_eq!(c.records().last().unwrap().alarm.as_ref().map(|x| x.code), Some(4011));
+    assert_eq!(code(&c.handle_point(&point(0, 0.0, &a.q_deg))), (result::NOT_READY, subcode::NOT_READY_ALARM));
+    assert_eq!(c.handle_ctrl(&ctrl_msg(command::CHECK_MOTION_READY, 2)).result, result::FAILURE);
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 3))), (result::NOT_READY, subcode::NOT_READY_ALARM));
+    assert_eq!(c.handle_ctrl(&ctrl_msg(command::RESET_ALARM, 4)).result, result::SUCCESS);
+    assert_eq!(c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 5)).result, result::SUCCESS);
+    assert_eq!(c.status().error_code, 0);
+}
+
+fn stepped() -> Arc<Server> {
+    let cfg = ServerConfig { motion_port: 0, state_port: 0, clock: ClockMode::Step, ..Default::default() };
+    Arc::new(Server::start(Controller::new(&up6(), &[0.0; 6], None), &cfg).unwrap())
+}
+
+fn path() -> Vec<Vec<f64>> {
+    vec![vec![0.0; 6], vec![20.0, 10.0, -5.0, 0.0, 30.0, 0.0], vec![35.0, 5.0, 0.0, 10.0, 20.0, -45.0]]
+}
+
+#[test]
+fn a_trajectory_runs_end_to_end_over_loopback_on_both_clocks() {
+    let arm = up6();
+    let pts = time_parameterize(&path(), &arm.file.max_speed_deg_s, 0.5, Profile::StopAtVertices, 0.04);
+    assert_eq!(pts.len(), 3);
+    assert!(pts.iter().all(|p| p.vel.iter().all(|v| *v == 0.0)) && pts[1].time > 0.0 && pts[2].time > pts[1].time);
+    let server = stepped();
+    let mut client = MotoClient::connect(server.motion_addr(), server.state_addr(), StepClock(server.clone())).unwrap();
+    assert!(server.wait_for_state_clients(1, Duration::from_secs(5)));
+    let ex = client.execute(&pts).unwrap();
+    client.close().unwrap();
+    assert_eq!(ex.outcome, Outcome::Completed);
+    for (j, v) in path()[2].iter().enumerate() {
+        assert!((ex.final_position[j].to_degrees() - v).abs() < 0.01, "axis {j}");
+    }
+    let rec = server.with_controller(|c| c.records().to_vec());
+    assert_eq!(rec.len(), 1);
+    assert!(rec[0].end_s - rec[0].start_s >= pts[2].time as f64 && rec[0].max_tracking_error_deg > 0.1);
+    // The same trajectory, stepped again: the same states, message for message.
+    let again = stepped();
+    let mut c2 = MotoClient::connect(again.motion_addr(), again.state_addr(), StepClock(again.clone())).unwrap();
+    assert!(again.wait_for_state_clients(1, Duration::from_secs(5)));
+    let ex2 = c2.execute(&pts).unwrap();
+    assert_eq!(ex.states, ex2.states);
+    // Blended points through the middle vertex where both segments move an axis the same way.
+    let b = time_parameterize(&path(), &arm.file.max_speed_deg_s, 0.5, Profile::Blended, 0.04);
+    assert!(b[1].vel[0] > 0.0 && b[1].vel[2] == 0.0 && b[0].vel[0] == 0.0);
+    // Sped-up real time (20×): the outcome is the same.
+    let cfg = ServerConfig { motion_port: 0, state_port: 0, clock: ClockMode::RealTime { speedup: 20.0 }, ..Default::default() };
+    let rt = Server::start(Controller::new(&up6(), &[0.0; 6], None), &cfg).unwrap();
+    let mut c3 = MotoClient::connect(rt.motion_addr(), rt.state_addr(), WallClock).unwrap();
+    let ex3 = c3.execute(&pts).unwrap();
+    c3.close().unwrap();
+    assert_eq!(ex3.outcome, Outcome::Completed);
+    assert!((ex3.final_position[0].to_degrees() - 35.0).abs() < 0.01);
+}
+
+/// Sends raw bytes and reads one reply (None: the controller closed the connection).
+fn exchange(s: &mut TcpStream, bytes: &[u8]) -> Option<MotionReply> {
+    s.write_all(bytes).ok()?;
+    read_reply(s)
+}
+
+fn read_reply(s: &mut TcpStream) -> Option<MotionReply> {
+    let mut r = FrameReader::new();
+    let mut buf = [0u8; 512];
+    loop {
+        if let Some(f) = r.next_frame().ok()? {
+            assert_eq!((f.header.msg_type, f.header.comm_type, f.header.reply_code), (msg::MOTO_MOTION_REPLY, comm::SERVICE_REPLY, 1));
+            return match Message::decode(f.header.msg_type, &f.body) {
+                Ok(Message::MotionReply(m)) => Some(m),
+                _ => None,
+            };
+        }
+        let n = s.read(&mut buf).ok()?;
+        if n == 0 {
+            return None;
+        }
+        r.push(&buf[..n]);
+    }
+}
+
+fn connect(server: &Server) -> TcpStream {
+    let s = TcpStream::connect(server.motion_addr()).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    s
+}
+
+/// Connects once the controller has noticed that the previous client left (a connection
+/// made before that is closed at once, as the real motion server does): retries, bounded.
+fn reconnect(server: &Server, req: &[u8]) -> (TcpStream, MotionReply) {
+    for _ in 0..500 {
+        let mut s = connect(server);
+        if let Some(r) = exchange(&mut s, req) {
+            return (s, r);
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    panic!("the motion port stays busy");
+}
+
+fn frame(len: i32, msg_type: i32, comm_type: i32, body: &[u8]) -> Vec<u8> {
+    let mut v = Vec::new();
+    for x in [len, msg_type, comm_type, 0] {
+        v.extend_from_slice(&x.to_le_bytes());
+    }
+    v.extend_from_slice(body);
+    v
+}
+
+#[test]
+fn the_controller_survives_bad_frames_and_bad_clients() {
+    let server = stepped();
+    let ready_req = Message::MotionCtrl(ctrl_msg(command::CHECK_MOTION_READY, 41)).encode();
+    // Unknown type: INVALID/3003 echoing the type, with group and sequence −1.
+    let mut s = connect(&server);
+    let r = exchange(&mut s, &frame(12 + 8, 99, comm::SERVICE_REQUEST, &[0; 8])).unwrap();
+    assert_eq!((r.group, r.sequence, r.command, r.result, r.subcode), (-1, -1, 99, result::INVALID, subcode::MSGTYPE));
+    // A known type with the wrong body size: INVALID/3001.
+    let r = exchange(&mut s, &frame(12 + 48, msg::MOTO_MOTION_CTRL, comm::SERVICE_REQUEST, &[0; 48])).unwrap();
+    assert_eq!((r.command, r.result, r.subcode), (msg::MOTO_MOTION_CTRL, result::INVALID, subcode::MSGSIZE));
+    // A state message sent to the motion port: INVALID/3003.
+    let r = exchange(&mut s, &Message::RobotStatus(Default::default()).encode()).unwrap();
+    assert_eq!((r.command, r.subcode), (msg::ROBOT_STATUS, subcode::MSGTYPE));
+    // A SERVICE_REPLY gets no reply: the next reply is the next request's.
+    let mut quiet = Message::MotionCtrl(ctrl_msg(command::CHECK_MOTION_READY, 40)).encode_with(comm::SERVICE_REPLY, 1);
+    quiet.extend(&ready_req);
+    let r = exchange(&mut s, &quiet).unwrap();
+    assert_eq!((r.sequence, r.result), (41, result::SUCCESS));
+    // One frame split over many writes is one request.
+    for chunk in ready_req.chunks(5) {
+        s.write_all(chunk).unwrap();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert_eq!(read_reply(&mut s).unwrap().sequence, 41);
+    // A second motion connection is closed at once; the first still works.
+    let mut second = connect(&server);
+    assert!(exchange(&mut second, &ready_req).is_none(), "second connection refused");
+    assert_eq!(exchange(&mut s, &ready_req).unwrap().result, result::SUCCESS);
+    // A length it cannot trust closes the connection; the next client is served.
+    assert!(exchange(&mut s, &frame(-5, 2001, 2, &[])).is_none());
+    let mut s = connect(&server);
+    assert!(exchange(&mut s, &frame(1 << 20, 2001, 2, &[])).is_none(), "a huge length");
+    let mut s = connect(&server);
+    // A truncated frame, then the client goes away.
+    s.write_all(&ready_req[..30]).unwrap();
+    drop(s);
+    let (mut s, r) = reconnect(&server, &ready_req);
+    assert_eq!(r.result, result::SUCCESS);
+    // A client that disconnects mid-trajectory: the motion stops and the queue empties.
+    assert_eq!(exchange(&mut s, &Message::MotionCtrl(ctrl_msg(command::START_TRAJ_MODE, 1)).encode()).unwrap().result, result::SUCCESS);
+    assert_eq!(exchange(&mut s, &Message::TrajPoint(point(0, 0.0, &[0.0; 6])).encode()).unwrap().result, result::SUCCESS);
+    assert_eq!(exchange(&mut s, &Message::TrajPoint(point(1, 3.0, &[40.0, 0.0, 0.0, 0.0, 0.0, 0.0])).encode()).unwrap().result, result::SUCCESS);
+    server.advance(0.5);
+    drop(s);
+    let (mut s, r) = reconnect(&server, &ready_req);
+    assert_eq!(r.result, result::SUCCESS, "served after the disconnect");
+    server.advance(0.5);
+    let (q, moving) = server.with_controller(|c| (c.executed()[0].to_degrees(), c.in_motion()));
+    assert!(!moving && q > 0.5 && q < 20.0, "stopped part way: {q}");
+    // DISCONNECT replies, then closes.
+    let r = exchange(&mut s, &Message::MotionCtrl(ctrl_msg(command::DISCONNECT, 77)).encode()).unwrap();
+    assert_eq!((r.sequence, r.command, r.result), (77, command::DISCONNECT, result::SUCCESS));
+    let mut buf = [0u8; 8];
+    assert_eq!(s.read(&mut buf).unwrap_or(0), 0);
+    let log = server.log();
+    assert!(log.iter().any(|l| l.contains("one motion connection at a time")) && log.iter().filter(|l| l.contains("closing")).count() == 2, "{log:?}");
+}
+
+#[test]
+fn the_controller_serve_command_answers_and_quits_in_step_mode() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .current_dir(root())
+        .args(["controller", "serve", "--step", "--motion-port", "0", "--state-port", "0", "--scene", "home-3", "--target", "mug"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    // "controller `up6`: motion 127.0.0.1:P state 127.0.0.1:Q (...)"
+    let addr = |key: &str| line.split_whitespace().skip_while(|w| *w != key).nth(1).unwrap().to_string();
+    let mut m = TcpStream::connect(addr("motion")).unwrap();
+    m.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let r = exchange(&mut m, &Message::MotionCtrl(ctrl_msg(command::CHECK_MOTION_READY, 3)).encode()).unwrap();
+    assert_eq!((r.sequence, r.result), (3, result::SUCCESS));
+    let mut stdin = child.stdin.take().unwrap();
+    writeln!(stdin, "step 0.1").unwrap();
+    writeln!(stdin, "quit").unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut status = String::new();
+    out.read_line(&mut status).unwrap();
+    assert!(status.starts_with("time 0.100 in_motion 0 in_error 0"), "{status}");
+    assert!(child.wait().unwrap().success());
+    // Bad flags: one line, exit 2.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["controller", "serve", "--speedup=-2", "--seconds", "1"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("--speedup"), "{e}");
+}
+
+fn mini(dir: &Path) -> std::path::PathBuf {
+    let text = format!(
+        r#"[study]
+name = "hw-mini"
+master_seed = 11
+[world]
+kind = "hardware"
+scenes_dir = "{scenes}"
+[planner]
+epsilon_deg = 10.0
+resolution_deg = 5.0
+max_iterations = 20000
+[smoothing]
+methods = ["triple"]
+[[blocks]]
+name = "main"
+repetitions = 2
+factors = {{ algorithm = ["gr-rrt"], scene = ["home-3"], target = ["mug"], approach = ["none", "final"], d_min = [10] }}
+"#,
+        scenes = root().join("experiments/scenes").display()
+    );
+    let p = dir.join("hw.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn hardware_rows_record_executions_and_do_not_depend_on_threads() {
+    use reachgrasp::hardware::study::HardwareStudy;
+    use reachgrasp::runner::{self, RunOptions};
+    let dir = common::tempdir();
+    std::env::set_current_dir(root()).unwrap();
+    let p = mini(dir.path());
+    let study: HardwareStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
+    let one = runner::sweep(&study, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
+    let two = runner::sweep(&study, &RunOptions { threads: Some(2), repetitions: None, quiet: true }).unwrap();
+    let strip = |r: &reachgrasp::store::HardwareRow| {
+        let mut r = r.clone();
+        r.core.planning_time_s = 0.0;
+        r.core.smoothing_time_s = None;
+        r.core.total_time_s = None;
+        r
+    };
+    assert_eq!(one.rows.len(), 4);
+    assert!(one.rows.iter().zip(&two.rows).all(|(a, b)| strip(a) == strip(b)), "same rows at 1 and 2 threads");
+    assert_eq!(one.paths, two.paths);
+    for r in &one.rows {
+        let h = &r.kind.1;
+        assert!(r.success, "{}", r.trial_key);
+        assert_eq!(h.approach, if r.trial_key.contains("approach=final") { "final" } else { "none" });
+        match h.execution.as_str() {
+            "completed" => {
+                assert!(h.executed && h.final_error_deg.unwrap() < 0.01 && h.tracking_error_max_deg.unwrap() > 0.0);
+                assert!(h.execution_time_s.unwrap() >= h.planned_duration_s.unwrap());
+                assert_eq!(h.executed_grasp_success, h.executed_grade.unwrap() >= 0.7);
+            }
+            "alarm" => assert!(!h.executed && h.alarm_code.is_some() && h.alarm.as_deref().is_some_and(|a| a.contains("touched")) && h.contact.is_some()),
+            other => panic!("{}: unexpected execution `{other}`", r.trial_key),
+        }
+        // The final approach is stored and ends 2 × the finger length further along the
+        // approach axis than the planned path.
+        let approach: Vec<_> = one.paths.iter().filter(|v| v.trial == r.trial && v.path == "triple+approach").collect();
+        assert_eq!(approach.len(), if h.approach == "final" { 16 } else { 0 });
+        if let (Some(last), Some(off)) = (approach.last(), one.paths.iter().rfind(|v| v.trial == r.trial && v.path == "triple")) {
+            let arm = study.res.arm_for(&study.trials[r.trial as usize].levels.reach);
+            let rad = |q: &[f64]| q.iter().map(|v| v.to_radians()).collect::<Vec<_>>();
+            let (a, b) = (arm.tcp(&rad(&off.q_deg)), arm.tcp(&rad(&last.q_deg)));
+            let d = a.inverse() * b;
+            assert!((d.translation.z - 160.0).abs() < 1e-6 && d.translation.x.abs() < 1e-6 && d.rotation.angle() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn a_bad_hardware_experiment_names_its_field() {
+    use std::process::Command;
+    let dir = common::tempdir();
+    let text = std::fs::read_to_string(mini(dir.path())).unwrap();
+    for (from, to, field) in [
+        (r#"approach = ["none", "final"]"#, r#"approach = ["sideways"]"#, "blocks[0].factors.approach"),
+        ("d_min = [10]", "d_min = [-5]", "blocks[0].factors.d_min"),
+        (r#"kind = "hardware""#, "kind = \"hardware\"\nspeed_scale = 1.5", "world.speed_scale"),
+    ] {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, text.replace(from, to)).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["run", p.to_str().unwrap(), "--quiet", "--out"]).arg(dir.path().join("out")).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.lines().count() == 1 && e.contains(field) && e.contains("bad.toml"), "{e}");
+        assert!(!dir.path().join("out").exists(), "no partial output");
+    }
+}
