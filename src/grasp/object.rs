@@ -195,11 +195,14 @@ impl Gripper {
         let palm_z = self.tcp_offset - l / 2.0 - self.palm_depth / 2.0;
         let fx = half_open + t / 2.0;
         let finger_r = (t / 2.0).hypot(w / 2.0);
+        // The finger's axis stops one radius short of the tip, so the rounded end stays
+        // within the pad's length (a grasp may hold its fingertips just above a table).
+        let tip = self.tcp_offset + l / 2.0 - finger_r;
         vec![
             (Vector3::zeros(), Vector3::new(0.0, 0.0, palm_z - self.palm_depth / 2.0), adapter_radius),
             (Vector3::new(-fx, 0.0, palm_z), Vector3::new(fx, 0.0, palm_z), (self.palm_depth / 2.0).hypot(w / 2.0)),
-            (Vector3::new(-fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(-fx, 0.0, self.tcp_offset + l / 2.0), finger_r),
-            (Vector3::new(fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(fx, 0.0, self.tcp_offset + l / 2.0), finger_r),
+            (Vector3::new(-fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(-fx, 0.0, tip), finger_r),
+            (Vector3::new(fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(fx, 0.0, tip), finger_r),
         ]
     }
 

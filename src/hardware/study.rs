@@ -48,6 +48,10 @@ pub struct HardwareWorld {
     /// Spacing of the final approach's waypoints along the approach axis (scene units).
     #[serde(default = "default_approach_step")]
     pub approach_step: f64,
+    /// Clearance the straight final approach is checked with (scene units): it ends with the
+    /// fingers around an object standing on a table, nearer to it than any planning margin.
+    #[serde(default)]
+    pub approach_clearance: f64,
     /// Whether the planner's collision model carries the open gripper (adapter, palm and
     /// fingers as capsules) against the obstacles, as the thesis's arm model did.
     #[serde(default = "default_true")]
@@ -120,7 +124,7 @@ pub fn final_approach<V: ValidityChecker + ?Sized>(
             .map(|q| (q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), q))
             .min_by(|a, b| a.0.total_cmp(&b.0))?;
         // A jump to another IK branch is not a straight approach.
-        if best.0 > 15.0 || !mv.check_motion(&prev, &best.1) {
+        if best.0 > 15.0 || !mv.checker().check(&best.1) || !mv.check_motion(&prev, &best.1) {
             return None;
         }
         prev = best.1.clone();
@@ -158,13 +162,17 @@ impl HardwareStudy {
         &self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), t.d_min.to_bits())]
     }
 
+    fn approach_checker(&self, t: &HardwareLevels) -> &CloudChecker {
+        &self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), self.exp.file.world.approach_clearance.to_bits())]
+    }
+
     /// The executed joint path of a trial's smoothed path `path_deg`: the path, then the
     /// final approach when the trial has one (`None`: the approach is blocked).
     pub fn executed_path(&self, t: &HardwareLevels, path_deg: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
         let mut q = path_deg.to_vec();
         if t.approach {
             let learned = &self.res.models[&t.reach.object];
-            let cc = CountingChecker::new(self.checker(t));
+            let cc = CountingChecker::new(self.approach_checker(t));
             let mv = MotionValidator::new(&cc, self.exp.file.planner.resolution());
             let last = q.last()?.clone();
             q.extend(final_approach(&self.res, &t.reach, &last, 2.0 * learned.object.gripper.finger_length, self.exp.file.world.approach_step, &mv)?);
@@ -293,6 +301,9 @@ impl Study for HardwareStudy {
         if !(w.speed_scale.is_finite() && w.speed_scale > 0.0 && w.speed_scale <= 1.0) {
             return Err(InputError::new(&exp.path, "world.speed_scale", format!("must lie in (0, 1], got {}", w.speed_scale)).into());
         }
+        if !(w.approach_clearance.is_finite() && w.approach_clearance >= 0.0) {
+            return Err(InputError::new(&exp.path, "world.approach_clearance", format!("must be a non-negative length, got {}", w.approach_clearance)).into());
+        }
         if !(w.approach_step.is_finite() && w.approach_step > 0.0) {
             return Err(InputError::new(&exp.path, "world.approach_step", format!("must be a positive length, got {}", w.approach_step)).into());
         }
@@ -316,23 +327,21 @@ impl Study for HardwareStudy {
                 return Err(InputError::new(&exp.path, f("d_min"), "must not be negative").into());
             }
             let ls = &res.scenes[&reach.scene.0];
-            let key = (reach.scene.0.clone(), reach.object.clone(), d_min.to_bits());
-            if let std::collections::btree_map::Entry::Vacant(slot) = checkers.entry(key) {
-                let mut arm = ls.scene.arm.clone();
-                if exp.file.world.gripper_in_model {
-                    let adapter = arm.file.link_radius.last().copied().unwrap_or(0.0);
-                    arm.tool_body = res.models[&reach.object].object.gripper.body_segments(adapter);
+            for (clearance, plans) in [(d_min, true), (exp.file.world.approach_clearance, false)] {
+                let key = (reach.scene.0.clone(), reach.object.clone(), clearance.to_bits());
+                if let std::collections::btree_map::Entry::Vacant(slot) = checkers.entry(key) {
+                    let mut arm = ls.scene.arm.clone();
+                    if exp.file.world.gripper_in_model {
+                        let adapter = arm.file.link_radius.last().copied().unwrap_or(0.0);
+                        arm.tool_body = res.models[&reach.object].object.gripper.body_segments(adapter);
+                    }
+                    let c = ls.scene.checker_for(arm, None, clearance)?;
+                    if plans && !c.is_valid(&ls.scene.file.q_init_deg) {
+                        let msg = format!("with d_min {clearance} the initial configuration of `{}` collides", reach.scene.0);
+                        return Err(InputError::new(&exp.path, f("d_min"), msg).into());
+                    }
+                    slot.insert(Arc::new(c));
                 }
-                let c = ls.scene.checker_for(arm, None, d_min)?;
-                if !c.is_valid(&ls.scene.file.q_init_deg) {
-                    return Err(InputError::new(
-                        &exp.path,
-                        f("d_min"),
-                        format!("with d_min {d_min} the initial configuration of `{}` collides", reach.scene.0),
-                    )
-                    .into());
-                }
-                slot.insert(Arc::new(c));
             }
             let wkey = (reach.scene.0.clone(), reach.target);
             if let std::collections::btree_map::Entry::Vacant(slot) = worlds.entry(wkey) {
@@ -407,7 +416,7 @@ impl Study for HardwareStudy {
 }
 
 /// The thesis's account of its hardware runs (ch. 5), per object × approach × d_min: trials,
-/// paths found, executions completed, finger–object and wire alarms, other alarms, grasp
+/// paths found, final approaches blocked, executions completed, finger–object and wire alarms, other alarms, grasp
 /// success at the executed pose, median tracking error. Text and Markdown.
 pub fn account(rows: &[HardwareRow]) -> (String, String) {
     let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
@@ -421,6 +430,7 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
         "d_min",
         "trials",
         "path found",
+        "approach blocked",
         "executed",
         "finger–object",
         "wire–obstacle",
@@ -445,6 +455,7 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
             d.to_string(),
             n.to_string(),
             pct(paths),
+            pct(count(&|r| r.kind.1.execution == "approach_blocked")),
             pct(count(&|r| r.kind.1.executed)),
             pct(count(&contact("finger-object"))),
             pct(count(&contact("wire-obstacle"))),
@@ -481,10 +492,11 @@ pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) ->
 
 /// The summary of a runs file of any kind.
 pub fn summarize_file(path: &Path) -> Result<String> {
-    let meta = if path.extension().is_some_and(|e| e == "parquet") && path.exists() {
+    let meta: BTreeMap<String, String> = if path.extension().is_some_and(|e| e == "parquet") {
         crate::store::read_parquet_metadata(path).unwrap_or_default()
     } else {
-        BTreeMap::new()
+        let m = path.with_file_name("runs.meta.json");
+        std::fs::read_to_string(&m).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
     };
     if runner::kind_of(&meta) == WorldKind::Hardware {
         return Ok(account(&runner::read_rows::<(ReachColumns, HardwareColumns)>(path)?).0);

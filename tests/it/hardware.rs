@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use reachgrasp::hardware::client::{time_parameterize, MotoClient, Outcome, Profile, StepClock, WallClock};
 use reachgrasp::hardware::controller::Controller;
-use reachgrasp::hardware::protocol::{command, comm, msg, result, subcode, valid, FrameReader, Message, MotionCtrl, MotionReply, TrajPoint, SLOTS};
+use reachgrasp::hardware::protocol::{comm, command, msg, result, subcode, valid, FrameReader, Message, MotionCtrl, MotionReply, TrajPoint, SLOTS};
 use reachgrasp::hardware::server::{ClockMode, Server, ServerConfig};
 use reachgrasp::hardware::world::{Contact, PhysicalWorld};
 use reachgrasp::robot::SerialChain;
@@ -370,7 +370,8 @@ fn the_controller_serve_command_answers_and_quits_in_step_mode() {
     assert!(status.starts_with("time 0.100 in_motion 0 in_error 0"), "{status}");
     assert!(child.wait().unwrap().success());
     // Bad flags: one line, exit 2.
-    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["controller", "serve", "--speedup=-2", "--seconds", "1"]).output().unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["controller", "serve", "--speedup=-2", "--seconds", "1"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(e.lines().count(), 1, "{e}");
@@ -462,7 +463,12 @@ fn a_bad_hardware_experiment_names_its_field() {
     ] {
         let p = dir.path().join("bad.toml");
         std::fs::write(&p, text.replace(from, to)).unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(root()).args(["run", p.to_str().unwrap(), "--quiet", "--out"]).arg(dir.path().join("out")).output().unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+            .current_dir(root())
+            .args(["run", p.to_str().unwrap(), "--quiet", "--out"])
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
         let e = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{e}");
         assert!(e.lines().count() == 1 && e.contains(field) && e.contains("bad.toml"), "{e}");
