@@ -78,7 +78,7 @@ pub enum Profile {
 /// no axis exceeds `speed_scale` × its maximum speed (a cubic's peak is 1.5 × its mean
 /// speed), positions and velocities in radians, times from 0.
 pub fn time_parameterize(path_deg: &[Vec<f64>], max_speed_deg_s: &[f64], speed_scale: f64, profile: Profile, min_segment_s: f64) -> Vec<TrajPoint> {
-    let n = path_deg.first().map_or(0, Vec::len).min(SLOTS);
+    let n = path_deg.iter().map(Vec::len).min().unwrap_or(0).min(max_speed_deg_s.len()).min(SLOTS);
     let durations: Vec<f64> = path_deg
         .windows(2)
         .map(|w| {

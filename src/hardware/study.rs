@@ -242,14 +242,10 @@ impl HardwareStudy {
             executed_grade: Some(grade.grade),
             executed_grasp_success: completed && grade.success(),
         };
-        drop(client_guard(server));
+        // The last handle: dropping it stops the server's threads and closes its sockets.
+        drop(server);
         Ok(Executed { columns, trace, alarm_q_deg: alarm.map(|a| a.q_deg) })
     }
-}
-
-/// Drops the last handle of a server (joining its threads).
-fn client_guard(server: Arc<Server>) -> Option<Server> {
-    Arc::try_unwrap(server).ok()
 }
 
 /// A shared physical world as the controller's boxed world.
@@ -314,9 +310,10 @@ impl Study for HardwareStudy {
         let mut res = ReachResources::new(grasp);
         let (mut checkers, mut worlds) = (BTreeMap::new(), BTreeMap::new());
         let mut trials = Vec::with_capacity(design.len());
+        // The hardware factors first: a bad level is reported before any model is learned.
+        let mut hw = Vec::with_capacity(design.len());
         for p in &design {
             let f = |k: &str| format!("blocks[{}].factors.{k}", p.block);
-            let reach = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
             let approach = match p.levels[3].0.as_str() {
                 "none" => false,
                 "final" => true,
@@ -326,6 +323,11 @@ impl Study for HardwareStudy {
             if d_min < 0.0 {
                 return Err(InputError::new(&exp.path, f("d_min"), "must not be negative").into());
             }
+            hw.push((approach, d_min));
+        }
+        for (p, &(approach, d_min)) in design.iter().zip(&hw) {
+            let f = |k: &str| format!("blocks[{}].factors.{k}", p.block);
+            let reach = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
             let ls = &res.scenes[&reach.scene.0];
             for (clearance, plans) in [(d_min, true), (exp.file.world.approach_clearance, false)] {
                 let key = (reach.scene.0.clone(), reach.object.clone(), clearance.to_bits());

@@ -378,14 +378,40 @@ fn the_controller_serve_command_answers_and_quits_in_step_mode() {
     assert!(e.contains("--speedup"), "{e}");
 }
 
+/// A small tree of its own: the UP6 and the home gripper, a can (a cylinder whose grasp model
+/// learns in seconds) on home #3's table, and a hardware study of it.
 fn mini(dir: &Path) -> std::path::PathBuf {
-    let text = format!(
-        r#"[study]
+    let e = dir.join("experiments");
+    for sub in ["robots", "grippers", "objects", "scenes"] {
+        std::fs::create_dir_all(e.join(sub)).unwrap();
+    }
+    std::fs::copy(root().join("experiments/robots/up6.toml"), e.join("robots/up6.toml")).unwrap();
+    std::fs::copy(root().join("experiments/grippers/home.toml"), e.join("grippers/home.toml")).unwrap();
+    std::fs::write(
+        e.join("objects/can.toml"),
+        r#"name = "can"
+unit = "mm"
+gripper = "home"
+friction = 0.5
+on_surface = true
+parts = [{ kind = "cylinder", center = [0.0, 0.0, 50.0], radius = 35.0, half_height = 50.0 }]
+map = "contacts"
+map_spacing = 12.0
+map_rolls = 12
+map_depths = [-10.0, 0.0, 10.0]
+"#,
+    )
+    .unwrap();
+    let home3 = std::fs::read_to_string(root().join("experiments/scenes/home-3.toml")).unwrap();
+    let scene = home3.split("[[targets]]").next().unwrap().to_string()
+        + "[[targets]]\nname = \"can\"\nlevel = \"object\"\nobject = \"can\"\nposition = [780.0, -150.0, 720.0]\n";
+    std::fs::write(e.join("scenes/bench.toml"), scene).unwrap();
+    let text = r#"[study]
 name = "hw-mini"
 master_seed = 11
 [world]
 kind = "hardware"
-scenes_dir = "{scenes}"
+scenes_dir = "scenes"
 [planner]
 epsilon_deg = 10.0
 resolution_deg = 5.0
@@ -394,12 +420,10 @@ max_iterations = 20000
 methods = ["triple"]
 [[blocks]]
 name = "main"
-repetitions = 2
-factors = {{ algorithm = ["gr-rrt"], scene = ["home-3"], target = ["mug"], approach = ["none", "final"], d_min = [10] }}
-"#,
-        scenes = root().join("experiments/scenes").display()
-    );
-    let p = dir.join("hw.toml");
+repetitions = 3
+factors = { algorithm = ["gr-rrt"], scene = ["bench"], target = ["can"], approach = ["none", "final"], d_min = [10] }
+"#;
+    let p = e.join("hw.toml");
     std::fs::write(&p, text).unwrap();
     p
 }
@@ -409,7 +433,6 @@ fn hardware_rows_record_executions_and_do_not_depend_on_threads() {
     use reachgrasp::hardware::study::HardwareStudy;
     use reachgrasp::runner::{self, RunOptions};
     let dir = common::tempdir();
-    std::env::set_current_dir(root()).unwrap();
     let p = mini(dir.path());
     let study: HardwareStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
     let one = runner::sweep(&study, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
@@ -421,7 +444,7 @@ fn hardware_rows_record_executions_and_do_not_depend_on_threads() {
         r.core.total_time_s = None;
         r
     };
-    assert_eq!(one.rows.len(), 4);
+    assert_eq!(one.rows.len(), 6);
     assert!(one.rows.iter().zip(&two.rows).all(|(a, b)| strip(a) == strip(b)), "same rows at 1 and 2 threads");
     assert_eq!(one.paths, two.paths);
     for r in &one.rows {
@@ -461,7 +484,7 @@ fn a_bad_hardware_experiment_names_its_field() {
         ("d_min = [10]", "d_min = [-5]", "blocks[0].factors.d_min"),
         (r#"kind = "hardware""#, "kind = \"hardware\"\nspeed_scale = 1.5", "world.speed_scale"),
     ] {
-        let p = dir.path().join("bad.toml");
+        let p = dir.path().join("experiments/bad.toml");
         std::fs::write(&p, text.replace(from, to)).unwrap();
         let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
             .current_dir(root())
