@@ -101,7 +101,12 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         ("fig33-wire-collision", "wire-obstacle", "Fig. 33 — the unmodelled cable loop (red) touches an obstacle"),
         ("finger-object-collision", "finger-object", "Without the final approach: a finger runs into the object"),
     ] {
-        let Some(r) = find(&|r| r.kind.1.contact.as_deref() == Some(class)) else { continue };
+        // A pad, not the palm, for the finger figure.
+        let Some(r) = find(&|r| {
+            r.kind.1.contact.as_deref() == Some(class) && (class != "finger-object" || r.kind.1.alarm.as_deref().is_some_and(|a| a.starts_with("finger")))
+        }) else {
+            continue;
+        };
         let t = levels[r.core.trial_key.as_str()];
         let (q, _) = executed(r);
         let e = study.execute(t, &q, false).map_err(|e| crate::base::Error::Failed(format!("re-executing {}: {e}", r.core.trial_key)))?;
@@ -110,7 +115,7 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         let (b0, _) = body(&study, t, first);
         let (b1, wires) = body(&study, t, at);
         let f = PoseFigure {
-            title: format!("{title} ({}: {})", label(r), r.kind.1.alarm.clone().unwrap_or_default()),
+            title: format!("{title} ({})", label(r)),
             obstacles,
             target,
             panels: vec![
