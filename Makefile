@@ -7,8 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-PHONY_HW := hardware controller
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env $(PHONY_HW) learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
 
 all: smoothing-study
 

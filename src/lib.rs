@@ -8,7 +8,8 @@
 //! variants and goal samplers behind one `plan`) → [`smoothing`] → [`metrics`] → [`runner`]
 //! (the study seam: experiment files, seeded parallel sweeps, rows) → [`analysis`] (GLMs,
 //! GLMMs, ANOVA, tests) → [`plots`] (charts) → [`report`] (analysis specs → tables and
-//! figures, learning and benchmark reports). The binary (`main.rs`, `cli.rs`) is a thin
+//! figures, learning and benchmark reports) → [`hardware`] (the simulated UP6 controller,
+//! its MotoROS client, and the hardware study kind). The binary (`main.rs`, `cli.rs`) is a thin
 //! CLI over it.
 
 pub mod analysis;
