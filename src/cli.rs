@@ -39,6 +39,27 @@ enum Command {
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Continue the partial results in the output folder (a plain rerun does too).
+        #[arg(long, conflicts_with = "restart")]
+        resume: bool,
+        /// Discard partial results found in the output folder.
+        #[arg(long)]
+        restart: bool,
+        /// Run only shard i of n (e.g. 2/4), into results/<study>/shard-i-of-n/.
+        #[arg(long)]
+        shard: Option<reachgrasp::runner::checkpoint::Shard>,
+        /// Persist completed trials in parts of this many (default: every two seconds).
+        #[arg(long)]
+        checkpoint_every: Option<usize>,
+    },
+    /// Merge shard folders into the results an unsharded run writes.
+    Merge {
+        /// Shard folders (each with runs.parquet and paths.parquet).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Generate or draw the planar maps.
     Maps {
@@ -304,12 +325,22 @@ pub fn main_exit_code(args: Vec<String>) -> i32 {
 fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
     let layout = Layout::default();
     match cli.command {
-        Command::Run { experiment, threads, out, repetitions, format, quiet } => {
-            print!(
-                "{}",
-                reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &OutputOptions { out, format })?
-            );
+        Command::Run { experiment, threads, out, repetitions, format, quiet, resume, restart, shard, checkpoint_every } => {
+            use reachgrasp::runner::checkpoint::ResumeMode;
+            if checkpoint_every == Some(0) {
+                return Err(reachgrasp::InputError::flag("--checkpoint-every", "must be at least 1").into());
+            }
+            let resume = if restart {
+                ResumeMode::Restart
+            } else if resume {
+                ResumeMode::Resume
+            } else {
+                ResumeMode::Auto
+            };
+            let output = OutputOptions { out, format, resume, shard, checkpoint_every };
+            print!("{}", reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &output)?);
         }
+        Command::Merge { dirs, out } => print!("{}", runner::merge(&dirs, &out)?),
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => {
             let exp = experiment.unwrap_or_else(|| layout.default_experiment());
             runner::map_generation::generate_maps(seed, &exp, out, &only)?.iter().for_each(|l| println!("{l}"));

@@ -9,6 +9,7 @@
 //! planar smoothing study ([`planar`]) and the reach-to-grasp studies ([`reach`]) are its
 //! two kinds.
 
+pub mod checkpoint;
 pub mod experiment;
 pub mod map_generation;
 pub mod planar;
@@ -228,31 +229,123 @@ fn push_path(out: &mut Vec<PathRow>, trial: u64, name: &str, p: &CPath) {
 /// concatenates rows and paths in design order (so the output does not depend on the
 /// thread count).
 pub fn sweep<S: Study>(study: &S, opts: &RunOptions) -> Result<Sweep<S::Columns>> {
+    let all: Vec<&Trial<S::Levels>> = study.trials().iter().collect();
+    let started = std::time::Instant::now();
+    let out = run_trials(study, opts, &all, 0, &|_| Ok(()))?;
+    Ok(assemble(out, started))
+}
+
+/// Runs `trials` in parallel; `done` trials were finished before (the progress counts
+/// them); `on_done` sees each output as it completes (checkpointing). Outputs come back in
+/// the order of `trials`.
+fn run_trials<S: Study>(
+    study: &S,
+    opts: &RunOptions,
+    trials: &[&Trial<S::Levels>],
+    done: usize,
+    on_done: &(dyn Fn(&TrialOutput<S::Columns>) -> Result<()> + Sync),
+) -> Result<Vec<TrialOutput<S::Columns>>> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
         builder = builder.num_threads(n);
     }
     let pool = builder.build().map_err(|e| Error::Failed(format!("cannot start {} worker threads: {e}", opts.threads.unwrap_or(0))))?;
-    let trials = study.trials();
-    let progress = Progress::new(&study.experiment().file.study.name, trials.len() as u64, opts.quiet);
-    let started = std::time::Instant::now();
+    let progress = Progress::new(&study.experiment().file.study.name, (done + trials.len()) as u64, opts.quiet);
+    progress.advance(done as u64);
+    let failed: std::sync::Mutex<Option<Error>> = std::sync::Mutex::new(None);
     let results: Vec<TrialOutput<S::Columns>> = pool.install(|| {
         trials
             .par_iter()
             .map(|t| {
                 let r = study.run_trial(t);
+                if let Err(e) = on_done(&r) {
+                    failed.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
+                }
                 progress.inc();
                 r
             })
             .collect()
     });
     progress.finish();
+    match failed.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        Some(e) => Err(e),
+        None => Ok(results),
+    }
+}
+
+fn assemble<K>(outputs: Vec<TrialOutput<K>>, started: std::time::Instant) -> Sweep<K> {
     let (mut rows, mut paths) = (Vec::new(), Vec::new());
-    for r in results {
+    for r in outputs {
         rows.extend(r.rows);
         paths.extend(r.paths);
     }
-    Ok(Sweep { rows, paths, wall_time_s: started.elapsed().as_secs_f64() })
+    Sweep { rows, paths, wall_time_s: started.elapsed().as_secs_f64() }
+}
+
+/// A crash-safe sweep into `dir`: the trials of `shard` not already in its parts, each
+/// persisted as it completes (in parts of `every` trials, or every two seconds), then every
+/// output of the shard in design order.
+fn sweep_durable<S: Study>(
+    study: &S,
+    opts: &RunOptions,
+    output: &OutputOptions,
+    dir: &Path,
+    meta: &BTreeMap<String, String>,
+) -> Result<(Sweep<S::Columns>, checkpoint::Checkpoint)> {
+    let trials = study.trials();
+    let fp = checkpoint::Fingerprint::of(meta, trials.len(), output.shard);
+    let (ckpt, found) = checkpoint::Checkpoint::open::<S::Columns>(dir, &fp, output.resume)?;
+    let keys: Vec<&str> = trials.iter().map(|t| t.key.as_str()).collect();
+    let members = checkpoint::shard_members(&keys, output.shard);
+    let mine: Vec<&Trial<S::Levels>> = trials.iter().zip(&members).filter(|(_, m)| **m).map(|(t, _)| t).collect();
+    let mut done = found.done;
+    done.retain(|k, _| mine.iter().any(|t| t.index == *k));
+    let todo: Vec<&Trial<S::Levels>> = mine.iter().copied().filter(|t| !done.contains_key(&t.index)).collect();
+    if let Some(m) = &found.message {
+        eprintln!("{}: {m}; running the remaining {} of {}", study.experiment().file.study.name, todo.len(), mine.len());
+    }
+    // Parts are written by a thread of their own: never on a worker of the sweep's pool
+    // (polars' writer schedules work on rayon, and a blocked pool would wait on itself).
+    let every = output.checkpoint_every.unwrap_or(usize::MAX);
+    let dim = study.dof();
+    let (tx, rx) = std::sync::mpsc::channel::<TrialOutput<S::Columns>>();
+    let started = std::time::Instant::now();
+    let ckpt_ref = &ckpt;
+    let (new, written) = std::thread::scope(|scope| {
+        let writer = scope.spawn(move || -> Result<()> {
+            let mut buf = Vec::new();
+            let mut last = std::time::Instant::now();
+            loop {
+                match rx.recv_timeout(std::time::Duration::from_millis(200)) {
+                    Ok(o) => buf.push(o),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
+                }
+                if !buf.is_empty() && (buf.len() >= every || last.elapsed() >= std::time::Duration::from_secs(2)) {
+                    ckpt_ref.write(&buf, dim)?;
+                    buf.clear();
+                    last = std::time::Instant::now();
+                }
+            }
+            // The last trials' part, so that a failure writing the results loses nothing.
+            ckpt_ref.write(&buf, dim)
+        });
+        let send = std::sync::Mutex::new(tx);
+        let new = run_trials(study, opts, &todo, done.len(), &|r| {
+            // A writer that stopped (a failed write) reports its error below.
+            let _ = send.lock().unwrap_or_else(|p| p.into_inner()).send(r.clone());
+            Ok(())
+        });
+        drop(send);
+        (new, writer.join().unwrap_or_else(|_| Err(Error::Failed("the part writer panicked".into()))))
+    });
+    written?;
+    let new = new?;
+    for (t, o) in todo.iter().zip(new) {
+        done.insert(t.index, o);
+    }
+    // Parts are removed by the caller once the results are written.
+    Ok((assemble(done.into_values().collect(), started), ckpt))
 }
 
 /// Metadata stored with the results: version, study, the experiment's path and text, and
@@ -272,6 +365,8 @@ pub fn metadata<S: Study>(study: &S, opts: &RunOptions) -> BTreeMap<String, Stri
     resolved.extend(study.extra_settings());
     BTreeMap::from([
         ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("reachgrasp.commit".to_string(), checkpoint::COMMIT.to_string()),
+        ("reachgrasp.design_trials".to_string(), study.trials().len().to_string()),
         ("reachgrasp.study".to_string(), exp.file.study.name.clone()),
         ("reachgrasp.kind".to_string(), S::KIND.name().to_string()),
         ("reachgrasp.experiment_file".to_string(), exp.path.display().to_string()),
@@ -330,13 +425,26 @@ impl std::fmt::Display for RunReport {
     }
 }
 
-/// Where results go and in what format.
+/// Where results go, in what format, and how they survive a crash.
 #[derive(Debug, Clone)]
 pub struct OutputOptions {
-    /// Output folder (default: `results/<study>/`).
+    /// Output folder (default: `results/<study>/`, or `results/<study>/shard-<i>-of-<n>/`).
     pub out: Option<PathBuf>,
     /// File format.
     pub format: Format,
+    /// What to do with partial results found in the folder.
+    pub resume: checkpoint::ResumeMode,
+    /// Run only this shard of the design.
+    pub shard: Option<checkpoint::Shard>,
+    /// Persist completed trials in parts of this many (default: every two seconds).
+    pub checkpoint_every: Option<usize>,
+}
+
+impl OutputOptions {
+    /// Results in `out` (or the default folder) in `format`, resumable, unsharded.
+    pub fn new(out: Option<PathBuf>, format: Format) -> Self {
+        Self { out, format, resume: checkpoint::ResumeMode::Auto, shard: None, checkpoint_every: None }
+    }
 }
 
 /// Runs the experiment file at `path` end to end, whatever its kind: resolve, sweep, write
@@ -366,12 +474,24 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
         let per = if exp.smoother_is_factor() { "one smoother each".to_string() } else { format!("{} smoothers each", exp.smoothers.len()) };
         eprintln!("{}: {} trials, {per}", exp.file.study.name, study.trials().len());
     }
-    let dir = output.out.clone().unwrap_or_else(|| exp.layout.study_results(&exp.file.study.name));
+    let dir = output.out.clone().unwrap_or_else(|| {
+        let d = exp.layout.study_results(&exp.file.study.name);
+        match output.shard {
+            Some(s) => d.join(format!("shard-{}-of-{}", s.index, s.count)),
+            None => d,
+        }
+    });
     // An unusable output folder is bad input: say so before the sweep, not after it.
     crate::base::fs::check_writable(&dir)?;
-    let sweep = sweep(study, opts)?;
-    let meta = metadata(study, opts);
+    let mut meta = metadata(study, opts);
+    if let Some(s) = output.shard {
+        meta.insert("reachgrasp.shard".into(), s.to_string());
+        // So that a merge can name the trials a missing shard would have held.
+        meta.insert("reachgrasp.design_keys".into(), study.trials().iter().map(|t| t.key.as_str()).collect::<Vec<_>>().join("\n"));
+    }
+    let (sweep, ckpt) = sweep_durable(study, opts, output, &dir, &meta)?;
     let file = write_results(&dir, output.format, &sweep, &meta, study.dof())?;
+    ckpt.finish();
     Ok(RunReport {
         study: exp.file.study.name.clone(),
         rows: sweep.rows.len(),
@@ -429,4 +549,95 @@ pub fn kind_of(meta: &BTreeMap<String, String>) -> WorldKind {
         Some("hardware") => WorldKind::Hardware,
         _ => WorldKind::PlanarArm,
     }
+}
+
+/// Merges shard folders (each `runs.parquet` and `paths.parquet` of one `--shard i/n` run of
+/// one experiment) into `out`, the files an unsharded run writes: every shard must come from
+/// the same experiment, settings, version and commit, and every trial of the design must be
+/// present exactly once (missing or duplicated trials are an error naming them).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
+    use polars::prelude::DataFrame;
+    let mut metas = Vec::new();
+    let mut frames: Vec<(DataFrame, DataFrame)> = Vec::new();
+    let mut trials: Vec<u64> = Vec::new();
+    let mut keys: BTreeMap<u64, String> = BTreeMap::new();
+    for d in dirs {
+        let rf = d.join("runs.parquet");
+        let pf = d.join("paths.parquet");
+        for f in [&rf, &pf] {
+            if !f.exists() {
+                return Err(InputError::new(f, "file", "does not exist (merge reads the Parquet files of `reachgrasp run --shard`)").into());
+            }
+        }
+        let meta = store::read_parquet_metadata(&rf).map_err(|e| InputError::new(&rf, "file", format!("not a readable Parquet file: {e}")))?;
+        let r = store::read_parquet(&rf).map_err(|e| InputError::new(&rf, "file", e.to_string()))?;
+        let p = store::read_parquet(&pf).map_err(|e| InputError::new(&pf, "file", e.to_string()))?;
+        let core = CoreRow::from_frame(&r).map_err(|e| InputError::new(&rf, "columns", e.to_string()))?;
+        let mut seen = std::collections::BTreeSet::new();
+        for c in &core {
+            if seen.insert(c.trial) {
+                trials.push(c.trial);
+                keys.insert(c.trial, c.trial_key.clone());
+            }
+        }
+        frames.push((r, p));
+        metas.push((rf, meta));
+    }
+    let Some((first_file, first)) = metas.first().cloned() else { return Err(InputError::flag("merge", "needs at least one folder").into()) };
+    let design: usize = first
+        .get("reachgrasp.design_trials")
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| InputError::new(&first_file, "metadata", "has no reachgrasp.design_trials (written before shards existed)"))?;
+    let fp0 = checkpoint::Fingerprint::of(&first, design, None);
+    for (f, m) in &metas[1..] {
+        if let Some(d) = fp0.difference(&checkpoint::Fingerprint::of(m, design, None)) {
+            return Err(InputError::new(f, "metadata", format!("comes from another run than {} ({d})", first_file.display())).into());
+        }
+    }
+    let design_keys: Vec<&str> = first.get("reachgrasp.design_keys").map(|k| k.lines().collect()).unwrap_or_default();
+    let name = |t: u64| keys.get(&t).cloned().or_else(|| design_keys.get(t as usize).map(|k| k.to_string())).unwrap_or_else(|| format!("trial {t}"));
+    checkpoint::check_coverage(&trials, design, &name).map_err(|e| InputError::new(out, "merge", format!("the shards do not cover the design once: {e}")))?;
+    let runs = interleave(&frames.iter().map(|f| &f.0).collect::<Vec<_>>(), &first_file)?;
+    let paths = interleave(&frames.iter().map(|f| &f.1).collect::<Vec<_>>(), &first_file)?;
+    // Ours only: the footer also holds the writer's own keys (the Arrow schema of the runs).
+    let mut meta: BTreeMap<String, String> = first.iter().filter(|(k, _)| k.starts_with("reachgrasp.")).map(|(k, v)| (k.clone(), v.clone())).collect();
+    meta.remove("reachgrasp.shard");
+    meta.remove("reachgrasp.design_keys");
+    crate::base::fs::check_writable(out)?;
+    let height = runs.height();
+    store::write_parquet(&out.join("paths.parquet"), &mut { paths }, &meta)?;
+    store::write_parquet(&out.join("runs.parquet"), &mut { runs }, &meta)?;
+    Ok(format!("merged {} shards: {} trials, {height} rows into {}\n", dirs.len(), trials.len(), out.display()))
+}
+
+/// The rows of frames each in design order, with disjoint trials, in design order: runs of
+/// consecutive rows of one frame, sliced and stacked by their `trial`.
+fn interleave(frames: &[&polars::prelude::DataFrame], file: &Path) -> Result<polars::prelude::DataFrame> {
+    let bad = |e: polars::prelude::PolarsError| -> Error { InputError::new(file, "columns", e.to_string()).into() };
+    let mut order: Vec<(u64, usize, usize)> = Vec::new();
+    for (k, df) in frames.iter().enumerate() {
+        let t = df.column("trial").map_err(bad)?;
+        let t = <u64 as crate::store::schema::ColumnValue>::extract(t).map_err(bad)?;
+        order.extend(t.into_iter().enumerate().map(|(i, v)| (v, k, i)));
+    }
+    // Stable: rows of one trial keep their order.
+    order.sort_by_key(|o| o.0);
+    let mut out: Option<polars::prelude::DataFrame> = None;
+    let mut i = 0;
+    while i < order.len() {
+        let (_, k, start) = order[i];
+        let mut j = i + 1;
+        while j < order.len() && order[j].1 == k && order[j].2 == order[j - 1].2 + 1 {
+            j += 1;
+        }
+        let piece = frames[k].slice(start as i64, j - i);
+        match out.as_mut() {
+            None => out = Some(piece),
+            Some(a) => {
+                a.vstack_mut(&piece).map_err(bad)?;
+            }
+        }
+        i = j;
+    }
+    Ok(out.unwrap_or_default())
 }

@@ -13,6 +13,8 @@ pub struct Progress {
     bar: Option<ProgressBar>,
     total: u64,
     done: AtomicU64,
+    /// Units done before this run (resumed): counted, but not in the rate.
+    before: AtomicU64,
     started: Instant,
     last_line: Mutex<Instant>,
     label: String,
@@ -35,10 +37,20 @@ impl Progress {
             bar,
             total,
             done: AtomicU64::new(0),
+            before: AtomicU64::new(0),
             started: Instant::now(),
             // Far in the past = print the first line promptly; quiet = never print.
             last_line: Mutex::new(if quiet_lines { Instant::now() + Duration::from_secs(u32::MAX as u64) } else { Instant::now() }),
             label: label.to_string(),
+        }
+    }
+
+    /// Counts `n` units done before this run (a resumed sweep's).
+    pub fn advance(&self, n: u64) {
+        self.done.fetch_add(n, Ordering::Relaxed);
+        self.before.fetch_add(n, Ordering::Relaxed);
+        if let Some(b) = &self.bar {
+            b.inc(n);
         }
     }
 
@@ -49,12 +61,12 @@ impl Progress {
             b.inc(1);
             return;
         }
-        let mut last = self.last_line.lock().expect("progress lock");
+        let mut last = self.last_line.lock().unwrap_or_else(|p| p.into_inner());
         let now = Instant::now();
         if now >= *last + Duration::from_secs(5) || (done == self.total && now >= *last) {
             *last = now;
             let el = self.started.elapsed().as_secs_f64();
-            let rate = done as f64 / el.max(1e-9);
+            let rate = (done - self.before.load(Ordering::Relaxed)) as f64 / el.max(1e-9);
             let eta = (self.total - done) as f64 / rate.max(1e-9);
             eprintln!("{}: {done}/{} trials ({rate:.1}/s, elapsed {el:.1} s, ETA {eta:.1} s)", self.label, self.total);
         }

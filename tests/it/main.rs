@@ -12,6 +12,7 @@ mod maps;
 mod planners;
 mod reach;
 mod reach_stats;
+mod resume;
 mod scenes;
 mod stats_vs_r;
 mod sweep;

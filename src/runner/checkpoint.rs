@@ -1,0 +1,287 @@
+//! Sweeps that survive a crash, and shards of one sweep.
+//!
+//! While a sweep runs, completed trials are persisted in part files under `<out>/.parts/`:
+//! each part is a Parquet file of paths then one of rows (each written to a temporary name,
+//! synced and renamed; the rows file's presence marks the part complete), beside a manifest
+//! that fingerprints what produced them (experiment text and resolved settings, version,
+//! commit, shard). A `kill -9` loses at most the trials not yet flushed. A rerun into the same
+//! folder reads the parts, says what it found, runs only the missing trials and writes the
+//! same files an uninterrupted run writes (rows in design order). A part written by another
+//! experiment, build or shard is refused unless the run restarts.
+//!
+//! A shard `i/n` runs the trials whose position within their (block, algorithm) group is
+//! `i − 1` modulo `n`, so every shard gets a balanced share of every block and planner.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::TrialOutput;
+use crate::base::seed::fnv1a;
+use crate::base::{write_bytes_atomically, Error, InputError, Result};
+use crate::store::{self, Columns, PathRow, Row};
+
+/// The folder of part files inside an output folder.
+pub const PARTS_DIR: &str = ".parts";
+
+/// The commit this binary was built from (`unknown` outside a git checkout).
+pub const COMMIT: &str = env!("REACHGRASP_GIT_COMMIT");
+
+/// One of `n` shards, from 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which, 1..=n.
+    pub index: u32,
+    /// How many.
+    pub count: u32,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let (i, n) = s.split_once('/').ok_or_else(|| format!("`{s}`: expected i/n, e.g. 2/4"))?;
+        let (index, count): (u32, u32) =
+            (i.trim().parse().map_err(|_| format!("`{i}` is not a number"))?, n.trim().parse().map_err(|_| format!("`{n}` is not a number"))?);
+        if count == 0 || index == 0 || index > count {
+            return Err(format!("`{s}`: need 1 ≤ i ≤ n"));
+        }
+        Ok(Self { index, count })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// Which trials of a design (by their keys, in design order) belong to `shard`.
+pub fn shard_members(keys: &[&str], shard: Option<Shard>) -> Vec<bool> {
+    let Some(s) = shard else { return vec![true; keys.len()] };
+    let mut seen: BTreeMap<String, u32> = BTreeMap::new();
+    keys.iter()
+        .map(|k| {
+            // `block=…;algorithm=…;…`: the group is the block and the first factor.
+            let group: String = k.split(';').take(2).collect::<Vec<_>>().join(";");
+            let n = seen.entry(group).or_insert(0);
+            let mine = *n % s.count == s.index - 1;
+            *n += 1;
+            mine
+        })
+        .collect()
+}
+
+/// What produced a set of results; parts and shards must agree on it to be combined.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Fingerprint {
+    /// Study name.
+    pub study: String,
+    /// Study kind.
+    pub kind: String,
+    /// FNV-1a of the experiment text and the resolved settings, hex.
+    pub experiment_hash: String,
+    /// Crate version.
+    pub version: String,
+    /// Git commit of the build.
+    pub commit: String,
+    /// Trials in the whole design.
+    pub design_trials: usize,
+    /// The shard, if one.
+    pub shard: Option<Shard>,
+}
+
+impl Fingerprint {
+    /// From a study's metadata (as [`super::metadata`] writes it).
+    pub fn of(meta: &BTreeMap<String, String>, design_trials: usize, shard: Option<Shard>) -> Self {
+        let get = |k: &str| meta.get(k).cloned().unwrap_or_default();
+        let text = get("reachgrasp.experiment") + "\u{0}" + &get("reachgrasp.resolved_settings");
+        Self {
+            study: get("reachgrasp.study"),
+            kind: get("reachgrasp.kind"),
+            experiment_hash: format!("{:016x}", fnv1a(text.as_bytes())),
+            version: get("reachgrasp.version"),
+            commit: get("reachgrasp.commit"),
+            design_trials,
+            shard,
+        }
+    }
+
+    /// The first field in which `self` and `other` differ, if any.
+    pub fn difference(&self, other: &Self) -> Option<String> {
+        let pairs = [
+            ("study", &self.study, &other.study),
+            ("kind", &self.kind, &other.kind),
+            ("experiment (text or resolved settings)", &self.experiment_hash, &other.experiment_hash),
+            ("version", &self.version, &other.version),
+            ("commit", &self.commit, &other.commit),
+        ];
+        for (what, a, b) in pairs {
+            if a != b {
+                return Some(format!("{what}: `{a}` then, `{b}` now"));
+            }
+        }
+        if self.design_trials != other.design_trials {
+            return Some(format!("design size: {} trials then, {} now", self.design_trials, other.design_trials));
+        }
+        if self.shard != other.shard {
+            let s = |x: &Option<Shard>| x.map_or("none".to_string(), |v| v.to_string());
+            return Some(format!("shard: {} then, {} now", s(&self.shard), s(&other.shard)));
+        }
+        None
+    }
+}
+
+/// What to do with parts found in the output folder.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ResumeMode {
+    /// Use matching parts (a plain rerun does, and says so).
+    #[default]
+    Auto,
+    /// `--resume`: the same, and say so even when there is nothing to resume.
+    Resume,
+    /// `--restart`: discard them.
+    Restart,
+}
+
+/// The part files of one output folder.
+pub struct Checkpoint {
+    dir: PathBuf,
+    next: std::sync::atomic::AtomicU64,
+}
+
+/// What a checkpoint held when opened.
+pub struct Found<K> {
+    /// Completed trials' outputs by trial index.
+    pub done: BTreeMap<u64, TrialOutput<K>>,
+    /// A line for the user (what was found and what happens next), if anything was found.
+    pub message: Option<String>,
+}
+
+fn manifest_path(dir: &Path) -> PathBuf {
+    dir.join("manifest.json")
+}
+
+impl Checkpoint {
+    /// Opens (or creates) the parts of `out` for a run with fingerprint `fp`: reads every
+    /// complete part, or refuses one from another experiment, build or shard (unless
+    /// `mode` is Restart, which discards them).
+    pub fn open<K: Columns>(out: &Path, fp: &Fingerprint, mode: ResumeMode) -> Result<(Self, Found<K>)> {
+        let dir = out.join(PARTS_DIR);
+        let manifest = manifest_path(&dir);
+        if mode == ResumeMode::Restart && dir.exists() {
+            std::fs::remove_dir_all(&dir).map_err(|e| InputError::new(&dir, "output", format!("cannot remove old parts: {e}")))?;
+        }
+        let mut done = BTreeMap::new();
+        let mut message = None;
+        let mut parts = 0u64;
+        if manifest.exists() {
+            let text = std::fs::read_to_string(&manifest).map_err(|e| InputError::new(&manifest, "file", e.to_string()))?;
+            let then: Fingerprint = serde_json::from_str(&text).map_err(|e| InputError::new(&manifest, "file", format!("not a parts manifest: {e}")))?;
+            if let Some(d) = then.difference(fp) {
+                return Err(InputError::new(
+                    &manifest,
+                    "fingerprint",
+                    format!("the partial results in {} come from another run ({d}); use --restart to discard them, or another --out", dir.display()),
+                )
+                .into());
+            }
+            let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+                .map_err(|e| InputError::new(&dir, "output", e.to_string()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("part-") && n.ends_with(".runs.parquet")))
+                .collect();
+            names.sort();
+            for runs in names {
+                let paths = PathBuf::from(runs.to_string_lossy().replace(".runs.parquet", ".paths.parquet"));
+                let bad = |e: String| -> Error { InputError::new(&runs, "file", format!("unreadable part ({e}); use --restart")).into() };
+                let rows = Row::<K>::from_dataframe(&store::read_parquet(&runs).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?;
+                let path_rows = PathRow::from_dataframe(&store::read_parquet(&paths).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?;
+                for r in rows {
+                    done.entry(r.core.trial).or_insert_with(|| TrialOutput { rows: Vec::new(), paths: Vec::new() }).rows.push(r);
+                }
+                for p in path_rows {
+                    if let Some(o) = done.get_mut(&p.trial) {
+                        o.paths.push(p);
+                    }
+                }
+                parts += 1;
+            }
+            message = Some(format!("found {} completed trials in {parts} parts in {}", done.len(), dir.display()));
+        } else if mode == ResumeMode::Resume {
+            message = Some(format!("nothing to resume in {}: starting afresh", dir.display()));
+        }
+        std::fs::create_dir_all(&dir).map_err(|e| InputError::new(&dir, "output", format!("cannot write here: {e}")))?;
+        write_bytes_atomically(&manifest, serde_json::to_string_pretty(fp)?.as_bytes())?;
+        sync_dir(&dir);
+        Ok((Self { dir, next: std::sync::atomic::AtomicU64::new(parts) }, Found { done, message }))
+    }
+
+    /// Persists the outputs of some completed trials as one part.
+    pub fn write<K: Columns>(&self, outputs: &[TrialOutput<K>], dim: usize) -> Result<()> {
+        if outputs.is_empty() {
+            return Ok(());
+        }
+        let n = self.next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        // A part of another process with the same number (two runs into one folder) is
+        // skipped over, never overwritten.
+        let mut n = n;
+        while self.dir.join(format!("part-{n:06}.runs.parquet")).exists() {
+            n = self.next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        }
+        let rows: Vec<Row<K>> = outputs.iter().flat_map(|o| o.rows.iter().cloned()).collect();
+        let paths: Vec<PathRow> = outputs.iter().flat_map(|o| o.paths.iter().cloned()).collect();
+        let none = BTreeMap::new();
+        store::write_parquet(&self.dir.join(format!("part-{n:06}.paths.parquet")), &mut PathRow::to_dataframe(&paths, dim)?, &none)?;
+        store::write_parquet(&self.dir.join(format!("part-{n:06}.runs.parquet")), &mut Row::to_dataframe(&rows)?, &none)?;
+        sync_dir(&self.dir);
+        Ok(())
+    }
+
+    /// Removes the parts once the results are written.
+    pub fn finish(self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Makes the renames in `dir` durable (best effort: not every file system syncs folders).
+fn sync_dir(dir: &Path) {
+    if let Ok(f) = std::fs::File::open(dir) {
+        let _ = f.sync_all();
+    }
+}
+
+/// Checks that `trials` (indices seen, with duplicates) cover `0..expected` exactly once;
+/// the error names missing and duplicated trials.
+pub fn check_coverage(seen: &[u64], expected: usize, keys: &dyn Fn(u64) -> String) -> std::result::Result<(), String> {
+    let mut count: BTreeMap<u64, usize> = BTreeMap::new();
+    for t in seen {
+        *count.entry(*t).or_default() += 1;
+    }
+    let dup: Vec<String> = count.iter().filter(|(_, c)| **c > 1).map(|(t, _)| keys(*t)).collect();
+    let present: BTreeSet<u64> = count.keys().copied().collect();
+    let missing: Vec<String> = (0..expected as u64).filter(|t| !present.contains(t)).map(keys).collect();
+    let extra: Vec<String> = present.iter().filter(|t| **t >= expected as u64).map(|t| format!("trial {t}")).collect();
+    let list = |v: &[String]| {
+        let mut s = v.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+        if v.len() > 5 {
+            s += &format!(" and {} more", v.len() - 5);
+        }
+        s
+    };
+    let mut problems = Vec::new();
+    if !missing.is_empty() {
+        problems.push(format!("{} missing ({})", missing.len(), list(&missing)));
+    }
+    if !dup.is_empty() {
+        problems.push(format!("{} duplicated ({})", dup.len(), list(&dup)));
+    }
+    if !extra.is_empty() {
+        problems.push(format!("{} outside the design ({})", extra.len(), list(&extra)));
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(problems.join("; "))
+    }
+}

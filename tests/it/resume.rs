@@ -1,0 +1,125 @@
+//! Sweeps that survive kill -9 and resume to the same rows; shards and their merge.
+
+use crate::common;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use reachgrasp::runner::checkpoint::{shard_members, Shard};
+use reachgrasp::store::{CoreRow, PathRow, RunRow};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+}
+
+fn rows(dir: &Path) -> Vec<RunRow> {
+    let mut r = reachgrasp::runner::read_rows::<reachgrasp::store::PlanarColumns>(&dir.join("runs.parquet")).unwrap();
+    for x in &mut r {
+        x.core =
+            CoreRow { planning_time_s: 0.0, smoothing_time_s: x.smoothing_time_s.map(|_| 0.0), total_time_s: x.total_time_s.map(|_| 0.0), ..x.core.clone() };
+    }
+    r
+}
+
+fn paths(dir: &Path) -> Vec<PathRow> {
+    PathRow::from_dataframe(&reachgrasp::store::read_parquet(&dir.join("paths.parquet")).unwrap()).unwrap()
+}
+
+fn run(exp: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    bin().arg("run").arg(exp).arg("--quiet").arg("--out").arg(out).args(extra).output().unwrap()
+}
+
+fn parts(out: &Path) -> usize {
+    std::fs::read_dir(out.join(".parts"))
+        .map(|d| d.filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".runs.parquet")).count())
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_sweep_killed_with_sigkill_resumes_to_the_rows_of_an_uninterrupted_run() {
+    let dir = common::tempdir();
+    let exp = common::small_study(dir.path(), 150);
+    let full = dir.path().join("full");
+    assert!(run(&exp, &full, &["--threads", "2"]).status.success());
+    // Kill once some trials are durable (parts on disk), not after a blind sleep.
+    let out = dir.path().join("killed");
+    let mut child = bin()
+        .arg("run")
+        .arg(&exp)
+        .args(["--quiet", "--threads", "1", "--checkpoint-every", "1", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let until = Instant::now() + Duration::from_secs(60);
+    while parts(&out) < 10 && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let durable = parts(&out);
+    assert!(durable >= 10 && !out.join("runs.parquet").exists(), "killed part way ({durable} parts)");
+    // A changed experiment is refused, naming the difference.
+    let changed = dir.path().join("changed.toml");
+    std::fs::write(&changed, std::fs::read_to_string(&exp).unwrap().replace("master_seed = 42", "master_seed = 43")).unwrap();
+    std::fs::create_dir_all(dir.path().join("maps2")).unwrap();
+    let o = run(&changed, &out, &["--resume"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("another run") && e.contains("experiment") && e.contains("--restart"), "{e}");
+    // The same experiment resumes, says what it found, and writes the uninterrupted rows.
+    let o = run(&exp, &out, &["--resume", "--threads", "2"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("completed trials in") && e.contains("running the remaining"), "{e}");
+    assert_eq!(rows(&out), rows(&full), "same rows, same order, none lost or duplicated");
+    assert_eq!(paths(&out), paths(&full));
+    assert!(!out.join(".parts").exists(), "parts removed once the results are written");
+}
+
+#[test]
+fn shards_partition_the_design_and_merge_into_the_unsharded_run() {
+    let keys: Vec<String> = (0..2).flat_map(|a| (0..10).map(move |r| format!("block=main;algorithm={a};map=1;rep={r}"))).collect();
+    let k: Vec<&str> = keys.iter().map(String::as_str).collect();
+    let mut owner = vec![0u32; k.len()];
+    for i in 1..=3 {
+        for (j, m) in shard_members(&k, Some(Shard { index: i, count: 3 })).into_iter().enumerate() {
+            if m {
+                owner[j] += i;
+            }
+        }
+    }
+    // Each trial has exactly one shard; each algorithm's 10 trials split 4/3/3.
+    assert!(owner.iter().all(|o| (1..=3).contains(o)));
+    assert_eq!((0..10).filter(|j| owner[*j] == 1).count(), 4);
+    assert_eq!((10..20).filter(|j| owner[*j] == 3).count(), 3);
+    assert!("0/2".parse::<Shard>().is_err() && "3/2".parse::<Shard>().is_err() && "2-4".parse::<Shard>().is_err());
+
+    let dir = common::tempdir();
+    let exp = common::small_study(dir.path(), 3);
+    let full = dir.path().join("full");
+    assert!(run(&exp, &full, &[]).status.success());
+    for n in [1u32, 2, 4] {
+        let shards: Vec<_> = (1..=n).map(|i| dir.path().join(format!("s{n}-{i}"))).collect();
+        for (i, s) in shards.iter().enumerate() {
+            let o = run(&exp, s, &["--shard", &format!("{}/{n}", i + 1), "--threads", if i % 2 == 0 { "1" } else { "2" }]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        let merged = dir.path().join(format!("merged-{n}"));
+        let o = bin().arg("merge").args(&shards).arg("--out").arg(&merged).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(rows(&merged), rows(&full), "{n} shards");
+        assert_eq!(paths(&merged), paths(&full), "{n} shards");
+    }
+    // A missing and a duplicated shard are errors naming trials.
+    let s = |i: u32| dir.path().join(format!("s4-{i}"));
+    for (set, word) in [(vec![s(1), s(2), s(4)], "missing"), (vec![s(1), s(2), s(3), s(4), s(4)], "duplicated")] {
+        let out = dir.path().join(format!("bad-{word}"));
+        let o = bin().arg("merge").args(&set).arg("--out").arg(&out).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(word) && e.contains("block=main;algorithm="), "{e}");
+        assert!(!out.join("runs.parquet").exists());
+    }
+}
