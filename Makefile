@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
 
 all: smoothing-study
 
@@ -70,6 +70,11 @@ hardware: build
 ## The simulated controller for any MotoROS client, in real time on 127.0.0.1:50240/50241.
 controller: build
 	$(BIN) controller serve --scene home-3 --target mug
+
+## A one-node Slurm cluster on localhost (installs slurm-wlm and munge when missing; root):
+## the smoothing study as a 4-task job array and its merge job, compared with a local run.
+slurm-test: build
+	tests/slurm/run.sh
 
 ## Planning-stage wall time of both reach-to-grasp studies (models cached first), written to
 ## results/bench/; the run lines report total wall time and mean/median time per plan.

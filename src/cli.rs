@@ -52,6 +52,30 @@ enum Command {
         #[arg(long)]
         checkpoint_every: Option<usize>,
     },
+    /// Write (and with --submit, submit) a Slurm job array running the shards of an
+    /// experiment, and a merge job after it.
+    Slurm {
+        /// The experiment file.
+        experiment: PathBuf,
+        /// Shards, one array task each.
+        #[arg(long)]
+        shards: u32,
+        /// Partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per task (e.g. 01:00:00).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task (the sweep's threads).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: u32,
+        /// Results folder (default: results/<study>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Submit with sbatch.
+        #[arg(long)]
+        submit: bool,
+    },
     /// Merge shard folders into the results an unsharded run writes.
     Merge {
         /// Shard folders (each with runs.parquet and paths.parquet).
@@ -339,6 +363,18 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             };
             let output = OutputOptions { out, format, resume, shard, checkpoint_every };
             print!("{}", reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &output)?);
+        }
+        Command::Slurm { experiment, shards, partition, time, cpus_per_task, out, submit } => {
+            let (source, _) = reachgrasp::runner::experiment::read_kind(&experiment)?;
+            #[derive(serde::Deserialize)]
+            struct Head {
+                study: reachgrasp::runner::experiment::StudySection,
+            }
+            let head: Head =
+                reachgrasp::base::parse_toml(&experiment, &source).map_err(|_| reachgrasp::InputError::new(&experiment, "study", "needs a [study] table"))?;
+            let results = out.unwrap_or_else(|| Layout::of_experiment(&experiment).study_results(&head.study.name));
+            let o = reachgrasp::runner::slurm::SlurmOptions { shards, partition, time, cpus_per_task, submit };
+            print!("{}", reachgrasp::runner::slurm::write_jobs(&experiment, &head.study.name, &results, &o)?);
         }
         Command::Merge { dirs, out } => print!("{}", runner::merge(&dirs, &out)?),
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => {

@@ -16,6 +16,7 @@ pub mod planar;
 pub mod progress;
 pub mod reach;
 pub mod scene;
+pub mod slurm;
 pub mod summary;
 
 use std::collections::BTreeMap;

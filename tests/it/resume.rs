@@ -123,3 +123,44 @@ fn shards_partition_the_design_and_merge_into_the_unsharded_run() {
         assert!(!out.join("runs.parquet").exists());
     }
 }
+
+#[test]
+fn the_slurm_command_writes_an_array_and_a_dependent_merge() {
+    let dir = common::tempdir();
+    let exp = common::small_study(dir.path(), 1);
+    let out = dir.path().join("res");
+    let o = bin()
+        .arg("slurm")
+        .arg(&exp)
+        .args(["--shards", "3", "--cpus-per-task", "2", "--time", "00:10:00", "--partition", "short", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let array = std::fs::read_to_string(out.join("slurm/array.sbatch")).unwrap();
+    for want in [
+        "#SBATCH --array=1-3",
+        "#SBATCH --cpus-per-task=2",
+        "#SBATCH --time=00:10:00",
+        "#SBATCH --partition=short",
+        "--shard \"$SLURM_ARRAY_TASK_ID/3\"",
+        "--threads 2",
+        "\"shard-$SLURM_ARRAY_TASK_ID-of-3\"",
+    ] {
+        assert!(array.contains(want), "array.sbatch lacks `{want}`:\n{array}");
+    }
+    let merge = std::fs::read_to_string(out.join("slurm/merge.sbatch")).unwrap();
+    assert!(merge.contains(" merge ") && merge.contains("shard-1-of-3") && merge.contains("shard-3-of-3"), "{merge}");
+    // What the array task runs, run by hand, then the merge: the unsharded rows.
+    for k in 1..=3 {
+        let o = run(&exp, &out.join(format!("shard-{k}-of-3")), &["--shard", &format!("{k}/3")]);
+        assert!(o.status.success());
+    }
+    let o = bin().arg("merge").args((1..=3).map(|k| out.join(format!("shard-{k}-of-3")))).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let full = dir.path().join("full");
+    assert!(run(&exp, &full, &[]).status.success());
+    assert_eq!(rows(&out), rows(&full));
+    let o = bin().arg("slurm").arg(&exp).args(["--shards", "0"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
