@@ -41,8 +41,19 @@ pub struct ServeOptions {
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
+#[cfg(unix)]
 extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
+}
+
+/// SIGINT and SIGTERM end the service cleanly (elsewhere the process just ends).
+fn stop_on_signals() {
+    #[cfg(unix)]
+    // SAFETY: the handler only stores to an atomic.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
 }
 
 /// Builds the controller the options describe.
@@ -83,11 +94,7 @@ pub fn serve(layout: &Layout, o: &ServeOptions) -> Result<String> {
     let clock = if o.step { ClockMode::Step } else { ClockMode::RealTime { speedup: o.speedup } };
     let cfg = ServerConfig { bind: o.bind, motion_port: o.motion_port, state_port: o.state_port, clock };
     let server = Server::start(ctrl, &cfg).map_err(|e| Error::Failed(format!("cannot listen on {}:{}/{}: {e}", o.bind, o.motion_port, o.state_port)))?;
-    // SAFETY: the handler only stores to an atomic.
-    unsafe {
-        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
-    }
+    stop_on_signals();
     eprintln!(
         "controller `{}`: motion {} state {} ({})",
         o.robot,
