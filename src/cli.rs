@@ -365,16 +365,8 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             print!("{}", reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &output)?);
         }
         Command::Slurm { experiment, shards, partition, time, cpus_per_task, out, submit } => {
-            let (source, _) = reachgrasp::runner::experiment::read_kind(&experiment)?;
-            #[derive(serde::Deserialize)]
-            struct Head {
-                study: reachgrasp::runner::experiment::StudySection,
-            }
-            let head: Head =
-                reachgrasp::base::parse_toml(&experiment, &source).map_err(|_| reachgrasp::InputError::new(&experiment, "study", "needs a [study] table"))?;
-            let results = out.unwrap_or_else(|| Layout::of_experiment(&experiment).study_results(&head.study.name));
             let o = reachgrasp::runner::slurm::SlurmOptions { shards, partition, time, cpus_per_task, submit };
-            print!("{}", reachgrasp::runner::slurm::write_jobs(&experiment, &head.study.name, &results, &o)?);
+            print!("{}", reachgrasp::runner::slurm::write_jobs(&experiment, out, &o)?);
         }
         Command::Merge { dirs, out } => print!("{}", runner::merge(&dirs, &out)?),
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => {

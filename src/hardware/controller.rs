@@ -209,8 +209,7 @@ impl Controller {
     }
 
     fn settled(&self) -> bool {
-        let cmd = self.commanded();
-        (0..self.dof).all(|j| ((cmd[j] - self.servo[j]) * self.ptor[j]).abs() <= self.params.settle_pulses)
+        (0..self.dof).all(|j| (self.cmd_pulses[j] as f64 - self.servo[j] * self.ptor[j]).abs() <= self.params.settle_pulses)
     }
 
     /// Whether the arm moves or has motion queued.
@@ -408,8 +407,8 @@ impl Controller {
         }
     }
 
-    /// Handles any motion-port message; `None` for messages that get no reply (a
-    /// SERVICE_REPLY) is decided by the server, so every message here gets one.
+    /// Handles a motion-port message and returns its reply (the server decides which frames
+    /// get none: those sent as SERVICE_REPLY).
     pub fn handle(&mut self, m: &Message) -> MotionReply {
         match m {
             Message::MotionCtrl(c) => self.handle_ctrl(c),
@@ -450,8 +449,10 @@ impl Controller {
                     *c += i;
                 }
             }
+        }
+        let cmd = self.commanded();
+        if self.servos_on {
             let alpha = 1.0 - (-dt / self.params.servo_time_constant_s).exp();
-            let cmd = self.commanded();
             for ((s, v), c) in self.servo.iter_mut().zip(&mut self.servo_vel).zip(&cmd) {
                 let step = (c - *s) * alpha;
                 *s += step;
@@ -459,7 +460,6 @@ impl Controller {
             }
         }
         self.time_s += dt;
-        let cmd = self.commanded();
         if let Some(m) = self.motion.as_mut() {
             let err = (0..self.dof).map(|j| (cmd[j] - self.servo[j]).abs().to_degrees()).fold(0.0, f64::max);
             m.max_tracking_error_deg = m.max_tracking_error_deg.max(err);

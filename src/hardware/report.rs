@@ -33,11 +33,8 @@ fn body(study: &HardwareStudy, t: &HardwareLevels, q_deg: &[f64]) -> (Segments, 
     let g = &study.res.models[&t.reach.object].object.gripper;
     let p = |v: Vector3<f64>| (flange * Point3::from(v)).coords;
     segs.extend(g.body_segments(0.0).into_iter().map(|(a, b, _)| (p(a), p(b))));
-    let wires = arm.file.unmodelled.iter().map(|a| {
-        let f = frames.get(a.frame).copied().unwrap_or(flange);
-        ((f * Point3::from(a.from)).coords, (f * Point3::from(a.to)).coords)
-    });
-    (segs, wires.collect())
+    let wires = arm.unmodelled_segments(&frames).into_iter().map(|(a, b, _)| (a, b)).collect();
+    (segs, wires)
 }
 
 /// Writes the account and the figures; returns what it wrote.

@@ -83,6 +83,17 @@ pub struct HardwareLevels {
     pub d_min: f64,
 }
 
+impl HardwareLevels {
+    /// The `approach` level's name.
+    pub fn approach_name(&self) -> &'static str {
+        if self.approach {
+            "final"
+        } else {
+            "none"
+        }
+    }
+}
+
 /// A resolved hardware study.
 pub struct HardwareStudy {
     /// The experiment.
@@ -194,7 +205,7 @@ impl HardwareStudy {
         let arm = self.res.arm_for(&t.reach);
         let scene = &self.res.scenes[&t.reach.scene.0].scene;
         let world = self.worlds[&(t.reach.scene.0.clone(), t.reach.target)].clone();
-        let mut ctrl = Controller::new(arm, &scene.file.q_init_deg, Some(Box::new(ArcWorld(world))));
+        let mut ctrl = Controller::new(arm, &scene.file.q_init_deg, Some(Box::new(world)));
         if trace {
             ctrl = ctrl.with_trace();
         }
@@ -224,9 +235,6 @@ impl HardwareStudy {
             Outcome::Rejected { result, subcode, .. } => ("rejected", None, Some((result as i64, subcode as i64))),
         };
         let columns = HardwareColumns {
-            approach: if t.approach { "final" } else { "none" }.to_string(),
-            d_min: t.d_min,
-            execution: execution.to_string(),
             executed: completed,
             alarm_code: code,
             alarm: code.and(alarm.as_ref().map(|a| a.text.clone())),
@@ -241,6 +249,7 @@ impl HardwareStudy {
             final_error_deg: Some(final_deg.iter().zip(&planned_final).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)),
             executed_grade: Some(grade.grade),
             executed_grasp_success: completed && grade.success(),
+            ..not_executed(t, execution)
         };
         // The last handle: dropping it stops the server's threads and closes its sockets.
         drop(server);
@@ -248,18 +257,10 @@ impl HardwareStudy {
     }
 }
 
-/// A shared physical world as the controller's boxed world.
-struct ArcWorld(Arc<SceneWorld>);
-
-impl super::world::PhysicalWorld for ArcWorld {
-    fn contact(&self, q: &[f64]) -> Option<super::world::Contact> {
-        self.0.contact(q)
-    }
-}
-
+/// The columns of a trial whose path was not executed (`why`): its settings, nulls.
 fn not_executed(t: &HardwareLevels, why: &str) -> HardwareColumns {
     HardwareColumns {
-        approach: if t.approach { "final" } else { "none" }.to_string(),
+        approach: t.approach_name().to_string(),
         d_min: t.d_min,
         execution: why.to_string(),
         executed: false,
@@ -494,13 +495,7 @@ pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) ->
 
 /// The summary of a runs file of any kind.
 pub fn summarize_file(path: &Path) -> Result<String> {
-    let meta: BTreeMap<String, String> = if path.extension().is_some_and(|e| e == "parquet") {
-        crate::store::read_parquet_metadata(path).unwrap_or_default()
-    } else {
-        let m = path.with_file_name("runs.meta.json");
-        std::fs::read_to_string(&m).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
-    };
-    if runner::kind_of(&meta) == WorldKind::Hardware {
+    if runner::kind_of(&runner::read_meta(path)?) == WorldKind::Hardware {
         return Ok(account(&runner::read_rows::<(ReachColumns, HardwareColumns)>(path)?).0);
     }
     runner::summarize_file(path)

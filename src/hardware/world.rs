@@ -36,6 +36,13 @@ pub trait PhysicalWorld: Send + Sync {
     fn contact(&self, q: &[f64]) -> Option<Contact>;
 }
 
+/// A world shared between controllers (one per execution, on many threads).
+impl<W: PhysicalWorld + ?Sized> PhysicalWorld for std::sync::Arc<W> {
+    fn contact(&self, q: &[f64]) -> Option<Contact> {
+        (**self).contact(q)
+    }
+}
+
 /// A scene's obstacles, its target object and the arm's full body.
 pub struct SceneWorld {
     arm: SerialChain,
@@ -127,14 +134,13 @@ impl PhysicalWorld for SceneWorld {
                 }
             }
         }
-        for (k, a) in self.arm.file.unmodelled.iter().enumerate() {
-            let f = frames.get(a.frame).copied().unwrap_or(flange);
-            let cap = Capsule::new(f * Point3::from(a.from), f * Point3::from(a.to), a.radius);
+        for (k, ((a, b, r), part)) in self.arm.unmodelled_segments(&frames).into_iter().zip(&self.arm.file.unmodelled).enumerate() {
+            let cap = Capsule::new(Point3::from(a), Point3::from(b), r);
             if let Some(o) = self.hits(&id, &cap) {
-                return touched(4051 + k as i32, &a.name, o);
+                return touched(4051 + k as i32, &part.name, o);
             }
             if let Some(t) = self.hits_target(&id, &cap) {
-                return touched(4061 + k as i32, &a.name, t);
+                return touched(4061 + k as i32, &part.name, t);
             }
         }
         None

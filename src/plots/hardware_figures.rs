@@ -9,6 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::charts::{ensure_font, PALETTE};
+use super::scene_render::oblique_view;
 use crate::base::fs::produce_atomically;
 
 fn err<E: std::fmt::Debug>(e: E) -> crate::base::Error {
@@ -92,11 +93,9 @@ pub struct PoseFigure {
     pub panels: Vec<PosePanel>,
 }
 
+/// The view from the table's far side (the home scenes' arm stands at the origin).
 fn oblique(p: &Vector3<f64>) -> (f64, f64) {
-    let (yaw, pitch) = (-55f64.to_radians(), 25f64.to_radians());
-    let x = p.x * yaw.cos() - p.y * yaw.sin();
-    let y = p.x * yaw.sin() + p.y * yaw.cos();
-    (x, p.z * pitch.cos() + y * pitch.sin())
+    oblique_view(p, -55.0, 25.0)
 }
 
 fn draw_poses<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &PoseFigure) -> crate::base::Result<()> {

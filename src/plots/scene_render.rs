@@ -36,7 +36,13 @@ fn err<E: std::fmt::Debug>(e: E) -> crate::base::Error {
 
 /// The oblique view of both renders: yaw 35° about z, then pitch 25° towards the viewer.
 fn oblique(p: &Vector3<f64>) -> (f64, f64) {
-    let (yaw, pitch) = (35f64.to_radians(), 25f64.to_radians());
+    oblique_view(p, 35.0, 25.0)
+}
+
+/// A point seen obliquely: turned by `yaw_deg` about z, then tilted by `pitch_deg` towards
+/// the viewer; (horizontal, vertical) on the page.
+pub fn oblique_view(p: &Vector3<f64>, yaw_deg: f64, pitch_deg: f64) -> (f64, f64) {
+    let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
     let x = p.x * yaw.cos() - p.y * yaw.sin();
     let y = p.x * yaw.sin() + p.y * yaw.cos();
     (x, p.z * pitch.cos() + y * pitch.sin())

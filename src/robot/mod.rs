@@ -291,6 +291,20 @@ impl SerialChain {
         out
     }
 
+    /// The `[[unmodelled]]` parts as (start, end, radius) segments in the world, from frames
+    /// computed by [`Self::frames`] (the part's frame is validated on load).
+    pub fn unmodelled_segments(&self, frames: &[Isometry3<f64>]) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
+        let last = frames.last().copied().unwrap_or(self.base);
+        self.file
+            .unmodelled
+            .iter()
+            .map(|a| {
+                let f = frames.get(a.frame).copied().unwrap_or(last);
+                ((f * nalgebra::Point3::from(a.from)).coords, (f * nalgebra::Point3::from(a.to)).coords, a.radius)
+            })
+            .collect()
+    }
+
     /// The arm as a polyline for drawing: every joint frame's origin along the DH segments,
     /// then the flange and the TCP; `q_deg` in degrees.
     pub fn polyline(&self, q_deg: &[f64]) -> Vec<Vector3<f64>> {

@@ -517,19 +517,23 @@ pub fn read_rows<K: Columns>(path: &Path) -> Result<Vec<Row<K>>> {
     Row::<K>::from_dataframe(&df).map_err(|e| InputError::new(path, "columns", e.to_string()).into())
 }
 
-/// The summary of a runs file of either kind (its kind from the Parquet footer, or the
-/// `runs.meta.json` beside a CSV file).
-pub fn summarize_file(path: &Path) -> Result<String> {
+/// The metadata of a runs file: the Parquet footer, or the `runs.meta.json` beside a CSV file
+/// (empty when there is none).
+pub fn read_meta(path: &Path) -> Result<BTreeMap<String, String>> {
     if !path.exists() {
         return Err(InputError::new(path, "file", "does not exist").into());
     }
-    let meta: BTreeMap<String, String> = if path.extension().is_some_and(|e| e == "parquet") {
+    Ok(if path.extension().is_some_and(|e| e == "parquet") {
         store::read_parquet_metadata(path).map_err(|e| InputError::new(path, "file", format!("not a readable Parquet file: {e}")))?
     } else {
         let m = path.with_file_name("runs.meta.json");
         std::fs::read_to_string(&m).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
-    };
-    match kind_of(&meta) {
+    })
+}
+
+/// The summary of a runs file of the runner's kinds (its kind from [`read_meta`]).
+pub fn summarize_file(path: &Path) -> Result<String> {
+    match kind_of(&read_meta(path)?) {
         WorldKind::ReachToGrasp => Ok(reach::ReachStudy::summary(&read_rows(path)?)),
         WorldKind::PlanarArm => Ok(planar::PlanarStudy::summary(&read_rows(path)?)),
         WorldKind::Hardware => Err(InputError::new(path, "file", "hardware rows are summarised by reachgrasp::hardware::study::summarize_file").into()),
@@ -552,93 +556,4 @@ pub fn kind_of(meta: &BTreeMap<String, String>) -> WorldKind {
     }
 }
 
-/// Merges shard folders (each `runs.parquet` and `paths.parquet` of one `--shard i/n` run of
-/// one experiment) into `out`, the files an unsharded run writes: every shard must come from
-/// the same experiment, settings, version and commit, and every trial of the design must be
-/// present exactly once (missing or duplicated trials are an error naming them).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
-    use polars::prelude::DataFrame;
-    let mut metas = Vec::new();
-    let mut frames: Vec<(DataFrame, DataFrame)> = Vec::new();
-    let mut trials: Vec<u64> = Vec::new();
-    let mut keys: BTreeMap<u64, String> = BTreeMap::new();
-    for d in dirs {
-        let rf = d.join("runs.parquet");
-        let pf = d.join("paths.parquet");
-        for f in [&rf, &pf] {
-            if !f.exists() {
-                return Err(InputError::new(f, "file", "does not exist (merge reads the Parquet files of `reachgrasp run --shard`)").into());
-            }
-        }
-        let meta = store::read_parquet_metadata(&rf).map_err(|e| InputError::new(&rf, "file", format!("not a readable Parquet file: {e}")))?;
-        let r = store::read_parquet(&rf).map_err(|e| InputError::new(&rf, "file", e.to_string()))?;
-        let p = store::read_parquet(&pf).map_err(|e| InputError::new(&pf, "file", e.to_string()))?;
-        let core = CoreRow::from_frame(&r).map_err(|e| InputError::new(&rf, "columns", e.to_string()))?;
-        let mut seen = std::collections::BTreeSet::new();
-        for c in &core {
-            if seen.insert(c.trial) {
-                trials.push(c.trial);
-                keys.insert(c.trial, c.trial_key.clone());
-            }
-        }
-        frames.push((r, p));
-        metas.push((rf, meta));
-    }
-    let Some((first_file, first)) = metas.first().cloned() else { return Err(InputError::flag("merge", "needs at least one folder").into()) };
-    let design: usize = first
-        .get("reachgrasp.design_trials")
-        .and_then(|v| v.parse().ok())
-        .ok_or_else(|| InputError::new(&first_file, "metadata", "has no reachgrasp.design_trials (written before shards existed)"))?;
-    let fp0 = checkpoint::Fingerprint::of(&first, design, None);
-    for (f, m) in &metas[1..] {
-        if let Some(d) = fp0.difference(&checkpoint::Fingerprint::of(m, design, None)) {
-            return Err(InputError::new(f, "metadata", format!("comes from another run than {} ({d})", first_file.display())).into());
-        }
-    }
-    let design_keys: Vec<&str> = first.get("reachgrasp.design_keys").map(|k| k.lines().collect()).unwrap_or_default();
-    let name = |t: u64| keys.get(&t).cloned().or_else(|| design_keys.get(t as usize).map(|k| k.to_string())).unwrap_or_else(|| format!("trial {t}"));
-    checkpoint::check_coverage(&trials, design, &name).map_err(|e| InputError::new(out, "merge", format!("the shards do not cover the design once: {e}")))?;
-    let runs = interleave(&frames.iter().map(|f| &f.0).collect::<Vec<_>>(), &first_file)?;
-    let paths = interleave(&frames.iter().map(|f| &f.1).collect::<Vec<_>>(), &first_file)?;
-    // Ours only: the footer also holds the writer's own keys (the Arrow schema of the runs).
-    let mut meta: BTreeMap<String, String> = first.iter().filter(|(k, _)| k.starts_with("reachgrasp.")).map(|(k, v)| (k.clone(), v.clone())).collect();
-    meta.remove("reachgrasp.shard");
-    meta.remove("reachgrasp.design_keys");
-    crate::base::fs::check_writable(out)?;
-    let height = runs.height();
-    store::write_parquet(&out.join("paths.parquet"), &mut { paths }, &meta)?;
-    store::write_parquet(&out.join("runs.parquet"), &mut { runs }, &meta)?;
-    Ok(format!("merged {} shards: {} trials, {height} rows into {}\n", dirs.len(), trials.len(), out.display()))
-}
-
-/// The rows of frames each in design order, with disjoint trials, in design order: runs of
-/// consecutive rows of one frame, sliced and stacked by their `trial`.
-fn interleave(frames: &[&polars::prelude::DataFrame], file: &Path) -> Result<polars::prelude::DataFrame> {
-    let bad = |e: polars::prelude::PolarsError| -> Error { InputError::new(file, "columns", e.to_string()).into() };
-    let mut order: Vec<(u64, usize, usize)> = Vec::new();
-    for (k, df) in frames.iter().enumerate() {
-        let t = df.column("trial").map_err(bad)?;
-        let t = <u64 as crate::store::schema::ColumnValue>::extract(t).map_err(bad)?;
-        order.extend(t.into_iter().enumerate().map(|(i, v)| (v, k, i)));
-    }
-    // Stable: rows of one trial keep their order.
-    order.sort_by_key(|o| o.0);
-    let mut out: Option<polars::prelude::DataFrame> = None;
-    let mut i = 0;
-    while i < order.len() {
-        let (_, k, start) = order[i];
-        let mut j = i + 1;
-        while j < order.len() && order[j].1 == k && order[j].2 == order[j - 1].2 + 1 {
-            j += 1;
-        }
-        let piece = frames[k].slice(start as i64, j - i);
-        match out.as_mut() {
-            None => out = Some(piece),
-            Some(a) => {
-                a.vstack_mut(&piece).map_err(bad)?;
-            }
-        }
-        i = j;
-    }
-    Ok(out.unwrap_or_default())
-}
+pub use checkpoint::merge;

@@ -26,9 +26,18 @@ fn quote(p: &Path) -> String {
 }
 
 /// Writes `<results>/slurm/array.sbatch` and `merge.sbatch` for the experiment at `exp`
-/// (results under `results`, the study's folder) and, with `submit`, submits both (the merge
-/// after the array succeeds). Returns what it did.
-pub fn write_jobs(exp: &Path, study: &str, results: &Path, o: &SlurmOptions) -> Result<String> {
+/// (`results`: the study's folder, by default `results/<study>/`) and, with `submit`,
+/// submits both (the merge after the array succeeds). Returns what it did.
+pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Result<String> {
+    #[derive(serde::Deserialize)]
+    struct Head {
+        study: super::experiment::StudySection,
+    }
+    let (source, _) = super::experiment::read_kind(exp)?;
+    let head: Head = crate::base::parse_toml(exp, &source)?;
+    let study = head.study.name.as_str();
+    let results = results.unwrap_or_else(|| crate::base::Layout::of_experiment(exp).study_results(study));
+    let results = results.as_path();
     if o.shards == 0 {
         return Err(InputError::flag("--shards", "must be at least 1").into());
     }
