@@ -4,6 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
+/// The environment variable that moves the grasp-model cache ([`Layout::model_cache`]).
+pub const MODEL_CACHE_VAR: &str = "REACHGRASP_MODEL_CACHE";
+
 /// The folders of a reachgrasp tree, relative to its root.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Layout {
@@ -111,9 +114,19 @@ impl Layout {
         self.results().join("grasp-models")
     }
 
-    /// A cached grasp model: `results/grasp-models/<object>.json`.
+    /// Where learned grasp models and maps are cached: `results/`, or the folder named by
+    /// the environment variable `REACHGRASP_MODEL_CACHE` (CI keeps them outside the clone,
+    /// like the build).
+    pub fn model_cache(&self) -> PathBuf {
+        match std::env::var_os(MODEL_CACHE_VAR) {
+            Some(d) if !d.is_empty() => PathBuf::from(d),
+            _ => self.results(),
+        }
+    }
+
+    /// A cached grasp model: `results/grasp-models/<object>.json` (under [`Self::model_cache`]).
     pub fn grasp_model(&self, object: &str) -> PathBuf {
-        self.grasp_models().join(format!("{object}.json"))
+        self.model_cache().join("grasp-models").join(format!("{object}.json"))
     }
 
     /// Figures of the grasp models: `results/grasp-models/figures/`.
@@ -123,7 +136,7 @@ impl Layout {
 
     /// An object's graspability map: `results/grasp-maps/<object>.parquet`.
     pub fn grasp_map(&self, object: &str) -> PathBuf {
-        self.results().join("grasp-maps").join(format!("{object}.parquet"))
+        self.model_cache().join("grasp-maps").join(format!("{object}.parquet"))
     }
 
     /// Scene drawings: `results/scenes/`.

@@ -31,10 +31,17 @@ pub fn input_key(obj: &GraspObject, settings: &LearnSettings) -> Result<String, 
 /// unchanged, else builds map and model and saves both (temp file + rename). Without
 /// `need_map` a cached model comes back with an empty map (the planners need none).
 pub fn load_or_learn(layout: &Layout, name: &str, force: bool, need_map: bool) -> Result<Learned> {
+    load_or_learn_with(layout, name, &LearnSettings::default(), force, need_map)
+}
+
+/// [`load_or_learn`] with `settings`: a model learned at a success grade other than the
+/// default is cached beside the default's (`<name>@grade-<g>.json`), so neither evicts the
+/// other. The map does not depend on the settings and is shared.
+pub fn load_or_learn_with(layout: &Layout, name: &str, settings: &LearnSettings, force: bool, need_map: bool) -> Result<Learned> {
     let object = GraspObject::load(layout, name)?;
-    let settings = LearnSettings::default();
-    let key = input_key(&object, &settings)?;
-    let model_path = layout.grasp_model(name);
+    let key = input_key(&object, settings)?;
+    let default_grade = settings.success_grade == crate::grasp::quality::SUCCESS_GRADE;
+    let model_path = if default_grade { layout.grasp_model(name) } else { layout.grasp_model(&format!("{name}@grade-{}", settings.success_grade)) };
     let map_path = layout.grasp_map(name);
     let cached: Option<GraspModel> = std::fs::read_to_string(&model_path).ok().and_then(|t| serde_json::from_str(&t).ok());
     if let Some(m) = cached.filter(|m| m.input_key == key && !force && map_path.exists()) {
@@ -45,13 +52,26 @@ pub fn load_or_learn(layout: &Layout, name: &str, force: bool, need_map: bool) -
             return Ok(Learned { object, model: m, map, cached: true });
         }
     }
-    let map = graspability_map(&object);
-    let meta = std::collections::BTreeMap::from([
-        ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-        ("reachgrasp.object".to_string(), object.source.clone()),
-    ]);
-    crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
-    let model = learn(&object, &map, &settings, key);
+    let map_key = format!("{}:{}", env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
+    // A map built from the same object by the same algorithm is reused (building it is most
+    // of the learning time); the model is refitted.
+    let reusable = !force
+        && crate::store::read_parquet_metadata(&map_path)
+            .is_ok_and(|m| m.get("reachgrasp.object") == Some(&object.source) && m.get("reachgrasp.map_key") == Some(&map_key));
+    let map = match reusable.then(|| crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_dataframe(&df)?))) {
+        Some(Ok(map)) => map,
+        _ => {
+            let map = graspability_map(&object);
+            let meta = std::collections::BTreeMap::from([
+                ("reachgrasp.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+                ("reachgrasp.object".to_string(), object.source.clone()),
+                ("reachgrasp.map_key".to_string(), map_key),
+            ]);
+            crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
+            map
+        }
+    };
+    let model = learn(&object, &map, settings, key);
     let json = serde_json::to_string_pretty(&model)?;
     write_bytes_atomically(&model_path, json.as_bytes())?;
     Ok(Learned { object, model, map, cached: false })

@@ -22,7 +22,7 @@ use super::gmm::{self, GmmSettings};
 use super::model::{chart_coords, chart_frame, chart_origin, frame_of, GraspModel, GraspRegion, MapRow, Wgr};
 use super::mvbb::{self, DecompositionSettings, Obb, SplitScore};
 use super::object::{GraspObject, MapKind};
-use super::quality::{evaluate, GraspVerdict};
+use super::quality::{evaluate, GraspVerdict, SUCCESS_GRADE};
 
 /// The poses of an object's map, laid out as its file says ([`MapKind`]).
 pub fn map_poses(obj: &GraspObject) -> Vec<Isometry3<f64>> {
@@ -154,6 +154,16 @@ pub struct LearnSettings {
     /// ([`GraspRegion::spread`]): below 1 the goals keep nearer the components' centres, the
     /// "ultimate grasps" of thesis §3.2 (a choice; docs/RECONSTRUCTION.md).
     pub draw_spread: f64,
+    /// The grade from which a map pose counts as a successful grasp the regions learn from
+    /// (thesis §4.4: 0.7; a study's `[grasp] success_grade`).
+    #[serde(skip_serializing_if = "is_default_grade")]
+    pub success_grade: f64,
+}
+
+// The default threshold is left out of the cache key, so models learned before the setting
+// existed stay valid.
+fn is_default_grade(g: &f64) -> bool {
+    *g == SUCCESS_GRADE
 }
 
 impl Default for LearnSettings {
@@ -170,13 +180,14 @@ impl Default for LearnSettings {
             seed: 2015,
             points_per_component: 15,
             draw_spread: 0.8,
+            success_grade: SUCCESS_GRADE,
         }
     }
 }
 
 /// Builds the grasp model of `obj` from its map.
 pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: String) -> GraspModel {
-    let ok: Vec<&MapRow> = map.iter().filter(|r| r.success).collect();
+    let ok: Vec<&MapRow> = map.iter().filter(|r| r.grade >= s.success_grade).collect();
     let pos: Vec<Vector3<f64>> = ok.iter().map(|r| Vector3::new(r.x, r.y, r.z)).collect();
     let mut rng = Pcg64::seed_from_u64(s.seed);
     // Each TCP position stands for a cell of the map's grid.

@@ -248,7 +248,7 @@ impl HardwareStudy {
             tracking_error_max_deg: record.as_ref().map(|r| r.max_tracking_error_deg),
             final_error_deg: Some(final_deg.iter().zip(&planned_final).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)),
             executed_grade: Some(grade.grade),
-            executed_grasp_success: completed && grade.success(),
+            executed_grasp_success: completed && grade.grade >= self.res.grasp.success_grade,
             ..not_executed(t, execution)
         };
         // The last handle: dropping it stops the server's threads and closes its sockets.

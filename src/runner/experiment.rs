@@ -83,14 +83,31 @@ pub struct SmoothingSection {
 }
 
 /// `[grasp]` (reach-to-grasp studies): how goals relate to grasps.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GraspSection {
+    /// The grade at which a grasp counts as successful (thesis §4.4: 0.7). It decides the
+    /// rows' `grasp_success` and which poses of the graspability map the grasp regions are
+    /// learned from (a model learned at another threshold is cached beside the default's).
+    #[serde(skip_serializing_if = "is_default_grade")]
+    pub success_grade: f64,
     /// The final approach of thesis ch. 5: plan to the grasp backed off by twice the finger
     /// length along the approach axis; the grasp is then reached by a straight motion.
     pub final_approach: bool,
     /// Plan against the target's own points too (the thesis planned against obstacles only).
     pub target_as_obstacle: bool,
+}
+
+impl Default for GraspSection {
+    fn default() -> Self {
+        Self { success_grade: crate::grasp::quality::SUCCESS_GRADE, final_approach: false, target_as_obstacle: false }
+    }
+}
+
+// The default threshold is left out of the recorded settings, so results written before the
+// setting existed keep their fingerprint.
+fn is_default_grade(g: &f64) -> bool {
+    *g == crate::grasp::quality::SUCCESS_GRADE
 }
 
 /// `[[blocks]]`: one full-factorial design block.
@@ -272,6 +289,11 @@ impl<W: DeserializeOwned> Experiment<W> {
         })?;
         validate_planner(path, &file.planner)?;
         check(file.smoothing.settings.triple_k >= 3, path, "smoothing.triple_k", || "must be at least 3".into())?;
+        check(file.smoothing.settings.max_passes >= 1, path, "smoothing.max_passes", || "must be at least 1".into())?;
+        check(file.smoothing.settings.triple_max_passes != Some(0), path, "smoothing.triple_max_passes", || "must be at least 1".into())?;
+        if let Some(g) = &file.grasp {
+            check(g.success_grade > 0.0 && g.success_grade <= 1.0, path, "grasp.success_grade", || format!("must lie in (0, 1], got {}", g.success_grade))?;
+        }
         check(!file.smoothing.methods.is_empty(), path, "smoothing.methods", || "needs at least one method".into())?;
         let smoothers = file
             .smoothing

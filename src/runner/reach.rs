@@ -4,7 +4,7 @@
 //! The experiment file (`world.kind = "reach-to-grasp"`) crosses `algorithm` (`gr-rrt`,
 //! `ikbirrt` = every shape WGR by volume, `ikbirrt-<wgr>` = one named WGR such as the apple's
 //! `bounding` or `bounded`) × `scene` (files under `world.scenes_dir`) × `target` (target
-//! names inside the scenes). Grasp models come from [`crate::grasp::cache::load_or_learn`].
+//! names inside the scenes). Grasp models come from [`crate::grasp::cache::load_or_learn_with`].
 //! Each trial plans once; each smoother gives one row whose grade is evaluated on the path's
 //! final TCP pose.
 
@@ -24,7 +24,8 @@ use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
 use crate::collision::{CountingChecker, ValidityChecker};
-use crate::grasp::cache::{load_or_learn, Learned};
+use crate::grasp::cache::{load_or_learn_with, Learned};
+use crate::grasp::learn::LearnSettings;
 use crate::grasp::quality::{evaluate, GraspVerdict};
 use crate::planner::{self, PoseGoalSampler, Query, ReachAlgorithm};
 use crate::robot::ik::IkSolver;
@@ -131,7 +132,8 @@ impl ReachResources {
             if !opts.quiet {
                 eprintln!("grasp model `{obj}`: {} (learned first if missing or stale)", exp.layout.grasp_model(&obj).display());
             }
-            self.models.insert(obj.clone(), load_or_learn(&exp.layout, &obj, false, false)?);
+            let settings = LearnSettings { success_grade: self.grasp.success_grade, ..LearnSettings::default() };
+            self.models.insert(obj.clone(), load_or_learn_with(&exp.layout, &obj, &settings, false, false)?);
         }
         let learned = &self.models[&obj];
         if let Some(w) = algorithm.wgr() {
@@ -220,7 +222,7 @@ impl ReachResources {
             tcp_yaw: grasp.map(|g| g.rotation.euler_angles().2),
             grade: quality.map_or(0.0, |q| q.grade),
             grasp_verdict: verdict_name(quality.map(|q| q.verdict)).to_string(),
-            grasp_success: quality.is_some_and(|q| q.success()),
+            grasp_success: quality.is_some_and(|q| q.grade >= self.grasp.success_grade),
         };
         ReachPlan { planned, columns, grasp }
     }

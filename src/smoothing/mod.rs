@@ -58,11 +58,25 @@ pub struct SmoothingSettings {
     /// Classical smoothing uses the memory matrix too (default false: the thesis introduces
     /// it as part of triple smoothing; true is an ablation that isolates the split rule).
     pub memory_matrix: bool,
+    /// Triple smoothing keeps its memory matrix (default true, thesis §3.3.2; false is an
+    /// ablation, and one of the regression self-test's perturbations).
+    #[serde(skip_serializing_if = "is_true")]
+    pub triple_memory_matrix: bool,
+    /// A cap on triple smoothing's passes below `max_passes` (default none; 1 stops it after
+    /// its first pass, an ablation and a regression self-test perturbation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub triple_max_passes: Option<usize>,
+}
+
+// The defaults of the ablation switches are left out of the recorded settings, so results
+// written before the switches existed keep their fingerprint.
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 impl Default for SmoothingSettings {
     fn default() -> Self {
-        Self { triple_k: 16, max_passes: 10_000, memory_matrix: false }
+        Self { triple_k: 16, max_passes: 10_000, memory_matrix: false, triple_memory_matrix: true, triple_max_passes: None }
     }
 }
 
@@ -86,12 +100,19 @@ pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settin
     let started = Instant::now();
     let calls0 = motion.checker().calls();
     let verts = path.vertices();
-    let memoise = method == Smoother::Triple || settings.memory_matrix;
+    let memoise = match method {
+        Smoother::Triple => settings.triple_memory_matrix,
+        Smoother::Classical => settings.memory_matrix,
+    };
+    let max_passes = match method {
+        Smoother::Triple => settings.triple_max_passes.map_or(settings.max_passes, |n| n.min(settings.max_passes)),
+        Smoother::Classical => settings.max_passes,
+    };
     let mut memo = MemoryMatrix::new(if memoise { verts.len() } else { 0 });
     let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion, k: settings.triple_k, memoise, unmemoised: 0 };
     let mut current: Vec<u32> = (0..verts.len() as u32).collect();
     let mut passes = 0;
-    while passes < settings.max_passes {
+    while passes < max_passes {
         passes += 1;
         let mut next = Vec::with_capacity(current.len());
         if !current.is_empty() {

@@ -159,3 +159,26 @@ fn classical_revalidates_pairs_unless_the_memory_matrix_is_asked_for() {
     assert_eq!(plain.0, memo.0, "the same path either way");
     assert!(plain.1 > memo.1 && plain.2 > memo.2, "without the matrix pairs are checked again: {plain:?} vs {memo:?}");
 }
+
+#[test]
+fn triple_switches_turn_off_its_memory_matrix_and_cap_its_passes() {
+    // The arc of the test above: several passes, and pairs the first pass judged come back.
+    let vs: Vec<[f64; 2]> = (0..=10).map(|i| [10.0 * i as f64, 25.0 - 0.25 * (10.0 * i as f64 - 50.0).powi(2) / 25.0]).collect();
+    let run = |s: SmoothingSettings| {
+        let w = BoxWorld(Some([45.0, 55.0, -100.0, 18.0]));
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 0.5);
+        let out = smooth(Smoother::Triple, &path(&vs), &s, &mv);
+        (out.path.len(), out.pair_checks, out.cd_calls, out.passes)
+    };
+    let full = run(SmoothingSettings::default());
+    let bare = run(SmoothingSettings { triple_memory_matrix: false, ..Default::default() });
+    assert_eq!(full.0, bare.0, "the same path either way");
+    assert!(bare.1 > full.1 && bare.2 > full.2, "without the matrix pairs are checked again: {bare:?} vs {full:?}");
+    assert!(full.3 >= 2, "the arc needs more than one pass: {full:?}");
+    // With the matrix the second pass costs nothing (every pair is remembered), so the cap
+    // shows in the calls without it.
+    let once = run(SmoothingSettings { triple_max_passes: Some(1), triple_memory_matrix: false, ..Default::default() });
+    assert_eq!(once.3, 1);
+    assert!(once.0 >= bare.0 && once.2 < bare.2, "one pass keeps at least as many vertices for fewer calls: {once:?} vs {bare:?}");
+}
