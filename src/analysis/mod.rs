@@ -9,6 +9,7 @@ pub mod frame;
 pub mod glm;
 pub mod glmm;
 pub mod lm;
+pub mod shift;
 pub mod tables;
 pub mod twosample;
 

@@ -14,5 +14,6 @@ mod reach;
 mod reach_stats;
 mod resume;
 mod scenes;
+mod shift_vs_scipy;
 mod stats_vs_r;
 mod sweep;
