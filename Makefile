@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
 
 all: smoothing-study
 
@@ -75,6 +75,23 @@ controller: build
 ## the smoothing study as a 4-task job array and its merge job, compared with a local run.
 slurm-test: build
 	tests/slurm/run.sh
+
+## The regression check on metric distributions (tests/baselines/regress.toml): each study's
+## reduced design rerun with another master seed and compared, metric by metric and cell by
+## cell, with the committed baselines; reports in results/regress/. CI runs it.
+regress: build
+	$(BIN) regress $(THREAD_FLAG)
+
+## Rewrite the baselines with the experiments' own seeds, when a change is meant to move a
+## distribution (its note shows `make regress` before the rewrite).
+regress-baseline: build
+	$(BIN) regress --update-baseline $(THREAD_FLAG)
+
+## Both error rates of the check: the unchanged code over 50 master seeds of the smoothing
+## study (false alarms), and every perturbation of tests/baselines/perturbations.toml caught.
+## About 15 minutes on 2 cores; results/regress/selftest.md.
+regress-selftest: build
+	$(BIN) regress --selftest $(THREAD_FLAG)
 
 ## Planning-stage wall time of both reach-to-grasp studies (models cached first), written to
 ## results/bench/; the run lines report total wall time and mean/median time per plan.

@@ -173,6 +173,45 @@ enum Command {
         /// A runs.parquet (or runs.csv).
         runs: PathBuf,
     },
+    /// The regression check on metric distributions: rerun each study's reduced design
+    /// (tests/baselines/regress.toml) with another master seed and compare every metric per
+    /// cell with the committed baseline; exit 1 naming what shifted.
+    Regress {
+        /// Rerun with the experiments' own seeds and rewrite the baselines instead.
+        #[arg(long, conflicts_with_all = ["seed", "set", "perturb", "selftest"])]
+        update_baseline: bool,
+        /// Only these studies (repeatable; default: all of the configuration's).
+        #[arg(long = "study")]
+        studies: Vec<String>,
+        /// Master seed of the rerun (default: the configuration's check_seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Change a setting of every checked experiment, `key=value` (repeatable), e.g.
+        /// `planner.goal_bias=0.3`.
+        #[arg(long = "set")]
+        set: Vec<reachgrasp::regress::Override>,
+        /// Apply a named perturbation of the perturbations file.
+        #[arg(long)]
+        perturb: Option<String>,
+        /// Both error rates: false alarms over many seeds, and every perturbation caught.
+        #[arg(long)]
+        selftest: bool,
+        /// The configuration.
+        #[arg(long, default_value = reachgrasp::regress::CONFIG)]
+        config: PathBuf,
+        /// The perturbations file.
+        #[arg(long, default_value = reachgrasp::regress::selftest::PERTURBATIONS)]
+        perturbations: PathBuf,
+        /// Folder of the reports.
+        #[arg(long, default_value = "results/regress")]
+        out: PathBuf,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Compare two Parquet result files column by column (wall-clock columns aside); exit 1
     /// when they differ.
     Compare {
@@ -406,6 +445,50 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             print!("{}", reachgrasp::hardware::report::report(&experiment, results)?);
         }
         Command::Summary { runs } => print!("{}", reachgrasp::hardware::study::summarize_file(&runs)?),
+        Command::Regress { update_baseline, studies, seed, set, perturb, selftest, config, perturbations, out, threads, quiet } => {
+            use reachgrasp::regress;
+            let run = RunOptions { threads, repetitions: None, quiet };
+            run.validate()?;
+            if update_baseline {
+                let cfg = regress::Config::load(&config)?;
+                let dir = config.parent().unwrap_or(std::path::Path::new(".")).to_path_buf();
+                for s in cfg.select(&studies)? {
+                    let p = regress::update_baseline(layout.root(), &dir, s, &run)?;
+                    println!(
+                        "{}: baseline of {} rows (seed {}, commit {}) in {}",
+                        p.study,
+                        p.rows,
+                        p.master_seed,
+                        p.commit,
+                        regress::baseline_path(&dir, &p.study).display()
+                    );
+                }
+                return Ok(());
+            }
+            let mut overrides = set;
+            if let Some(name) = &perturb {
+                let cfg = regress::Config::load(&config)?;
+                overrides.extend(regress::selftest::Perturbations::load(&perturbations, &cfg)?.get(name)?.overrides());
+            }
+            let o = regress::CheckOptions { root: layout.root().to_path_buf(), config, only: studies, seed, overrides, out, run };
+            if selftest {
+                let t = regress::selftest::run(&o, &perturbations)?;
+                print!("{}", t.markdown());
+                println!("(written to {})", o.out.join("selftest.md").display());
+                if let Some(e) = regress::selftest::failure(&t) {
+                    return Err(e);
+                }
+                return Ok(());
+            }
+            let reports = regress::check(&o)?;
+            for r in &reports {
+                println!("{}", r.terminal(8));
+            }
+            println!("(full tables in {}/<study>.md and .json)", o.out.display());
+            if let Some(e) = regress::failure(&reports) {
+                return Err(e);
+            }
+        }
         Command::Compare { before, after } => {
             let c = reachgrasp::store::compare::compare_files(&before, &after)?;
             print!("{c}");

@@ -9,7 +9,8 @@
 //! (the study seam: experiment files, seeded parallel sweeps, rows) → [`analysis`] (GLMs,
 //! GLMMs, ANOVA, tests) → [`plots`] (charts) → [`report`] (analysis specs → tables and
 //! figures, learning and benchmark reports) → [`hardware`] (the simulated UP6 controller,
-//! its MotoROS client, and the hardware study kind). The binary (`main.rs`, `cli.rs`) is a thin
+//! its MotoROS client, and the hardware study kind) → [`regress`] (the regression check on
+//! metric distributions over every kind). The binary (`main.rs`, `cli.rs`) is a thin
 //! CLI over it.
 
 pub mod analysis;
@@ -20,6 +21,7 @@ pub mod hardware;
 pub mod metrics;
 pub mod planner;
 pub mod plots;
+pub mod regress;
 pub mod report;
 pub mod robot;
 pub mod runner;

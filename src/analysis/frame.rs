@@ -104,6 +104,13 @@ impl Frame {
 
     fn read_parquet(path: &Path, columns: Option<&[String]>) -> Result<Self, InputError> {
         let df = crate::store::read_parquet(path).map_err(|e| InputError::new(path, "file", format!("not a readable Parquet file: {e}")))?;
+        Self::from_dataframe(&df, path, columns)
+    }
+
+    /// The columns of a polars frame (numbers and bools as numbers, the rest as labels),
+    /// keeping only `columns` when given; errors name `source`.
+    pub fn from_dataframe(df: &polars::prelude::DataFrame, source: &Path, columns: Option<&[String]>) -> Result<Self, InputError> {
+        let path = source;
         let mut f = Frame::new(path);
         f.n = df.height();
         for c in df.columns() {
@@ -128,6 +135,11 @@ impl Frame {
             f.cols.insert(name, col);
         }
         Ok(f)
+    }
+
+    /// Column names.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.cols.keys().map(String::as_str)
     }
 
     fn read_csv(path: &Path, columns: Option<&[String]>) -> Result<Self, InputError> {

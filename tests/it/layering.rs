@@ -7,8 +7,23 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The stage folders, bottom first: a folder may import only folders listed before it.
-const STAGES: &[&str] =
-    &["base", "store", "world", "robot", "collision", "grasp", "planner", "smoothing", "metrics", "runner", "analysis", "plots", "report", "hardware"];
+const STAGES: &[&str] = &[
+    "base",
+    "store",
+    "world",
+    "robot",
+    "collision",
+    "grasp",
+    "planner",
+    "smoothing",
+    "metrics",
+    "runner",
+    "analysis",
+    "plots",
+    "report",
+    "hardware",
+    "regress",
+];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {

@@ -12,6 +12,7 @@ mod maps;
 mod planners;
 mod reach;
 mod reach_stats;
+mod regress;
 mod resume;
 mod scenes;
 mod shift_vs_scipy;
