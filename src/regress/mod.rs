@@ -267,7 +267,16 @@ pub fn read_baseline(dir: &Path, study: &StudyConfig) -> Result<(Frame, Provenan
         .get("reachgrasp.regress.provenance")
         .and_then(|t| serde_json::from_str(t).ok())
         .ok_or_else(|| InputError::new(&p, "reachgrasp.regress.provenance", "missing or unreadable"))?;
-    Ok((Frame::read(&p, None)?, prov))
+    let frame = Frame::read(&p, None)?;
+    if let Some(c) = study.columns().into_iter().find(|c| frame.col(c).is_err()) {
+        return Err(InputError::new(
+            &p,
+            c,
+            "the configuration compares this column but the baseline lacks it: rewrite it with `reachgrasp regress --update-baseline`",
+        )
+        .into());
+    }
+    Ok((frame, prov))
 }
 
 /// The master seed an experiment file names.
