@@ -12,6 +12,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use reachgrasp::collision::cloud::CloudChecker;
 use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
 use reachgrasp::planner::{plan_to, Algorithm, KiddoNn, LinearNn, NearestNeighbors, Problem, Status};
 use reachgrasp::runner::planar::PlanarStudy;
@@ -47,10 +48,14 @@ fn checkers(c: &mut Criterion) {
     let qs = configs(&lims, 1000, 1);
     let mut g = c.benchmark_group("cd");
     g.bench_function("planar map 6 (1000 configs)", |bch| bch.iter(|| qs.iter().filter(|q| planar.is_valid(black_box(q))).count()));
-    let orchard = PlanningScene::load(&Layout::new(root()), &root().join("experiments/scenes/orchard.toml")).expect("orchard loads");
-    let cloud = orchard.checker(None).expect("checker");
-    let qs = configs(&cloud.arm.chain.limits(), 1000, 2);
-    g.bench_function("kd-tree cloud orchard (1000 configs)", |bch| bch.iter(|| qs.iter().filter(|q| cloud.is_valid(black_box(q))).count()));
+    for scene in ["orchard", "home-1"] {
+        let ps = PlanningScene::load(&Layout::new(root()), &root().join(format!("experiments/scenes/{scene}.toml"))).expect("scene loads");
+        let grid = ps.checker(None).expect("checker");
+        let kd = CloudChecker::new(grid.arm.clone(), &ps.clouds.obstacles);
+        let qs = configs(&kd.arm.chain.limits(), 1000, 2);
+        g.bench_function(format!("kd-tree cloud {scene} (1000 configs)"), |bch| bch.iter(|| qs.iter().filter(|q| kd.is_valid(black_box(q))).count()));
+        g.bench_function(format!("grid cloud {scene} (1000 configs)"), |bch| bch.iter(|| qs.iter().filter(|q| grid.is_valid(black_box(q))).count()));
+    }
     g.finish();
 }
 

@@ -8,6 +8,7 @@ use kiddo::immutable::float::kdtree::ImmutableKdTree;
 use kiddo::SquaredEuclidean;
 use nalgebra::Vector3;
 
+use super::grid::DistanceGrid;
 use super::ValidityChecker;
 pub use crate::base::segment_distance;
 use crate::robot::SerialChain;
@@ -27,51 +28,152 @@ pub struct ArmInScene {
     pub lo: [f64; 3],
     /// Workspace max corner.
     pub hi: [f64; 3],
+    /// Each DH row's constant factor Tx(a)·Rx(α) (the hot loop's forward kinematics computes
+    /// only Tz(d)·Rz(θ); the product is the same as [`crate::robot::dh_transform`]'s).
+    post: Vec<nalgebra::Isometry3<f64>>,
 }
 
 impl ArmInScene {
     /// Builds the shared part of both checkers.
     pub fn new(chain: SerialChain, d_min: f64, spacing: f64, lo: [f64; 3], hi: [f64; 3]) -> Self {
         let limits = chain.limits();
-        Self { chain, limits, d_min, spacing, lo, hi }
+        let post = chain
+            .file
+            .dh
+            .iter()
+            .map(|r| {
+                nalgebra::Isometry3::from_parts(
+                    nalgebra::Translation3::new(r.a, 0.0, 0.0),
+                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r.alpha),
+                )
+            })
+            .collect();
+        Self { chain, limits, d_min, spacing, lo, hi, post }
     }
 
-    /// Skeleton points (with radii) for `q_deg`, or `None` when the configuration violates the
-    /// joint limits, the workspace or self-collision. Frames are computed once per call.
-    fn skeleton_if_plausible(&self, q_deg: &[f64]) -> Option<Vec<(Vector3<f64>, f64)>> {
-        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
-        if !self.limits.iter().zip(&q).all(|((lo, hi), v)| *v >= lo - 1e-9 && *v <= hi + 1e-9) {
-            return None;
-        }
-        let segs: Vec<(Vector3<f64>, Vector3<f64>, f64)> =
-            self.chain.link_segments(&self.chain.frames(&q)).into_iter().filter(|(a, b, _)| (b - a).norm() > 1e-9).collect();
-        // Consecutive segments share a joint and the next pair shares a short offset link;
-        // pairs three or more apart must keep their radii apart.
-        for i in 0..segs.len() {
-            for j in i + 3..segs.len() {
-                if segment_distance(segs[i].0, segs[i].1, segs[j].0, segs[j].1) <= segs[i].2 + segs[j].2 {
-                    return None;
+    /// Whether `q_deg` is inside the joint limits, free of self-collision, and every skeleton
+    /// point lies inside the workspace and is clear of the cloud by `clear(point, link
+    /// radius)`: a negative value means blocked, a value s ≥ 0 that the point is clear and so
+    /// is every point within s of it (the later sample points of the segment within s are
+    /// not asked about). The verdict is the same as asking about every point. Stops at the
+    /// first failure; the cheap tests (limits, workspace, self-collision) come first.
+    /// Allocation-free after a thread's first call (its scratch is reused).
+    pub fn for_each_point(&self, q_deg: &[f64], mut clear: impl FnMut(&Vector3<f64>, f64) -> f64) -> bool {
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let Scratch { q, frames, segs, mids } = &mut *s;
+            q.clear();
+            q.extend(q_deg.iter().map(|v| v.to_radians()));
+            if !self.limits.iter().zip(q.iter()).all(|((lo, hi), v)| *v >= lo - 1e-9 && *v <= hi + 1e-9) {
+                return false;
+            }
+            // SerialChain::frames with the rows' constant factors cached.
+            frames.clear();
+            let mut t = self.chain.base;
+            frames.push(t);
+            for ((r, qi), post) in self.chain.file.dh.iter().zip(q.iter()).zip(&self.post) {
+                let rz = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), qi + r.offset);
+                t *= nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(0.0, 0.0, r.d), rz) * post;
+                frames.push(t);
+            }
+            self.chain.link_segments_into(frames, segs);
+            segs.retain(|(a, b, _)| (b - a).norm() > 1e-9);
+            // The points of `crate::robot::sample_segments` must all lie inside the workspace
+            // (checked first: no query is spent on a configuration that leaves it). The box is
+            // convex, so a segment's points are inside when its ends are.
+            let inside = |p: &Vector3<f64>| (0..3).all(|k| p[k] >= self.lo[k] - 1e-9 && p[k] <= self.hi[k] + 1e-9);
+            if !segs.iter().all(|(a, b, _)| inside(a) && inside(b)) {
+                return false;
+            }
+            let steps = |a: &Vector3<f64>, b: &Vector3<f64>| ceil_to_usize((b - a).norm() / self.spacing).max(1);
+            // Consecutive segments share a joint and the next pair shares a short offset link;
+            // pairs three or more apart must keep their radii apart. The distance of the
+            // midpoints less the half lengths bounds the segments' distance from below.
+            mids.clear();
+            mids.extend(segs.iter().map(|(a, b, r)| ((a + b) * 0.5, (b - a).norm() * 0.5 + r)));
+            for i in 0..segs.len() {
+                let (ai, bi, ri) = segs[i];
+                let (mi, ei) = mids[i];
+                for (j, &(mj, ej)) in mids.iter().enumerate().skip(i + 3) {
+                    let reach = ei + ej;
+                    if (mj - mi).norm_squared() > reach * reach {
+                        continue;
+                    }
+                    let (aj, bj, rj) = segs[j];
+                    if segment_distance(ai, bi, aj, bj) <= ri + rj {
+                        return false;
+                    }
                 }
             }
-        }
-        let pts = crate::robot::sample_segments(&segs, self.spacing);
-        let inside = |p: &Vector3<f64>| (0..3).all(|k| p[k] >= self.lo[k] - 1e-9 && p[k] <= self.hi[k] + 1e-9);
-        pts.iter().all(|(p, _)| inside(p)).then_some(pts)
+            for (a, b, r) in segs.iter() {
+                let n = steps(a, b);
+                let step = (b - a).norm() / n as f64;
+                let mut k = 0;
+                while k <= n {
+                    let slack = clear(&(a + (b - a) * (k as f64 / n as f64)), *r);
+                    if slack < 0.0 {
+                        return false;
+                    }
+                    // Sample points strictly closer than `slack` are clear too.
+                    k += 1 + if slack > 0.0 { ceil_to_usize(slack / step).saturating_sub(1) } else { 0 };
+                }
+            }
+            true
+        })
     }
 }
 
-/// The KD-tree checker used by the planners.
+/// ⌈x⌉ for a finite x ≥ 0 (below 2^53), without a libm call.
+#[inline]
+fn ceil_to_usize(x: f64) -> usize {
+    let t = x as usize;
+    t + usize::from((t as f64) < x)
+}
+
+/// Per-thread buffers of [`ArmInScene::for_each_point`].
+#[derive(Default)]
+struct Scratch {
+    q: Vec<f64>,
+    frames: Vec<nalgebra::Isometry3<f64>>,
+    segs: Vec<(Vector3<f64>, Vector3<f64>, f64)>,
+    /// Per segment: midpoint, and half length plus radius.
+    mids: Vec<(Vector3<f64>, f64)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+/// The checker used by the planners: a KD-tree over the cloud, and optionally a
+/// [`DistanceGrid`] in front of it that clears most skeleton points with one array read (the
+/// verdicts are the KD-tree's either way: points the grid cannot clear go to the tree).
 pub struct CloudChecker {
     /// Arm and limits.
     pub arm: ArmInScene,
     tree: ImmutableKdTree<f64, u64, 3, 32>,
     n_points: usize,
+    grid: Option<DistanceGrid>,
 }
 
+/// Largest distance grid built for a scene (16 Mi cells of one byte); a finer cell would be
+/// coarsened to fit.
+pub const MAX_GRID_CELLS: usize = 1 << 24;
+
 impl CloudChecker {
-    /// Builds the KD-tree over `points` once.
+    /// Builds the KD-tree over `points` once (the reference backend, no grid).
     pub fn new(arm: ArmInScene, points: &[[f64; 3]]) -> Self {
-        Self { arm, tree: ImmutableKdTree::new_from_slice(points), n_points: points.len() }
+        Self { arm, tree: ImmutableKdTree::new_from_slice(points), n_points: points.len(), grid: None }
+    }
+
+    /// The KD-tree and a distance grid with cells of `cell` units over the workspace.
+    pub fn with_grid(arm: ArmInScene, points: &[[f64; 3]], cell: f64) -> Self {
+        let grid = (!points.is_empty()).then(|| DistanceGrid::build(points, arm.lo, arm.hi, cell, MAX_GRID_CELLS));
+        Self { grid, ..Self::new(arm, points) }
+    }
+
+    /// The distance grid, if the checker has one.
+    pub fn grid(&self) -> Option<&DistanceGrid> {
+        self.grid.as_ref()
     }
 
     /// Points in the cloud.
@@ -91,16 +193,28 @@ impl ValidityChecker for CloudChecker {
     }
 
     fn is_valid(&self, q: &[f64]) -> bool {
-        let Some(pts) = self.arm.skeleton_if_plausible(q) else { return false };
         if self.n_points == 0 {
-            return true;
+            return self.arm.for_each_point(q, |_, _| f64::INFINITY);
         }
-        // A bounded search ("any point within d_min + r?") prunes far more than a full
-        // nearest-neighbour query: about 8x faster on the orchard cloud.
-        let one = std::num::NonZero::new(1).expect("1 is not zero");
-        pts.iter().all(|(p, r)| {
-            let lim = self.arm.d_min + r;
-            self.tree.nearest_n_within::<SquaredEuclidean>(&[p.x, p.y, p.z], lim * lim, one, false).is_empty()
+        let one = std::num::NonZero::<usize>::MIN;
+        let d_min = self.arm.d_min;
+        self.arm.for_each_point(q, |p, r| {
+            let lim = d_min + r;
+            let at = [p.x, p.y, p.z];
+            if let Some(g) = &self.grid {
+                let slack = g.lower_bound(&at) - lim;
+                if slack > 0.0 {
+                    return slack;
+                }
+            }
+            // A bounded search ("any point within d_min + r?") prunes far more than a full
+            // nearest-neighbour query: about 8x faster on the orchard cloud. It allocates
+            // only when it finds a point, and then the configuration is invalid.
+            if self.tree.nearest_n_within::<SquaredEuclidean>(&at, lim * lim, one, false).is_empty() {
+                0.0
+            } else {
+                -1.0
+            }
         })
     }
 }
@@ -125,10 +239,13 @@ impl ValidityChecker for NaiveCloudChecker {
     }
 
     fn is_valid(&self, q: &[f64]) -> bool {
-        let Some(pts) = self.arm.skeleton_if_plausible(q) else { return false };
-        pts.iter().all(|(p, r)| {
+        self.arm.for_each_point(q, |p, r| {
             let lim = self.arm.d_min + r;
-            self.points.iter().all(|o| (o[0] - p.x).powi(2) + (o[1] - p.y).powi(2) + (o[2] - p.z).powi(2) > lim * lim)
+            if self.points.iter().all(|o| (o[0] - p.x).powi(2) + (o[1] - p.y).powi(2) + (o[2] - p.z).powi(2) > lim * lim) {
+                0.0
+            } else {
+                -1.0
+            }
         })
     }
 }

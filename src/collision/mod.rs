@@ -6,6 +6,7 @@
 //! Planners and smoothers see only these types, never bitmaps or point clouds (OMPL's seam).
 
 pub mod cloud;
+pub mod grid;
 pub mod planar;
 
 use std::cell::Cell;

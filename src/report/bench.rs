@@ -1,10 +1,13 @@
-//! `reachgrasp bench cd`: CD calls per second on seeded random configurations, the KD-tree
-//! checker against the naive scan, with the share of verdicts on which they agree.
+//! `reachgrasp bench cd`: CD calls per second on seeded random configurations: the grid
+//! checker (distance grid in front of the KD-tree), the KD-tree alone and the naive scan,
+//! with the verdicts on which they agree, on random configurations and on configurations
+//! near contact (bisected to within 0.01° of the boundary between a valid and an invalid
+//! one).
 
 use rand::{Rng, SeedableRng};
 
 use crate::base::{Layout, Result};
-use crate::collision::cloud::NaiveCloudChecker;
+use crate::collision::cloud::{CloudChecker, NaiveCloudChecker};
 use crate::collision::ValidityChecker;
 use crate::runner::scene::PlanningScene;
 
@@ -32,6 +35,41 @@ pub struct CdBench {
     pub naive_configs: usize,
     /// Verdicts that agree, of `naive_configs`.
     pub agree: usize,
+    /// Grid checks per second.
+    pub grid_rate: f64,
+    /// Seconds to build the grid.
+    pub grid_build_s: f64,
+    /// Grid cells and bytes.
+    pub grid_cells: (usize, usize),
+    /// Grid cell size.
+    pub grid_cell: f64,
+    /// Grid verdicts equal to the KD-tree's, of `configs`.
+    pub grid_agree_kd: usize,
+    /// Grid verdicts equal to the naive scan's, of `naive_configs`.
+    pub grid_agree_naive: usize,
+    /// Near-contact configurations, and on how many grid, KD-tree and naive verdicts all agree.
+    pub near: (usize, usize),
+}
+
+/// Configurations near contact: for pairs (valid, invalid) of `qs` under `kd`, the valid end
+/// of the segment between them after bisecting to 0.01°, and the invalid end.
+fn near_contact(kd: &CloudChecker, qs: &[Vec<f64>], pairs: usize) -> Vec<Vec<f64>> {
+    let (valid, invalid): (Vec<&Vec<f64>>, Vec<&Vec<f64>>) = qs.iter().partition(|q| kd.is_valid(q));
+    let mut out = Vec::new();
+    for (a, b) in valid.iter().zip(invalid.iter()).take(pairs) {
+        let (mut lo, mut hi) = ((*a).clone(), (*b).clone());
+        while lo.iter().zip(&hi).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) > 0.01 {
+            let mid: Vec<f64> = lo.iter().zip(&hi).map(|(x, y)| 0.5 * (x + y)).collect();
+            if kd.is_valid(&mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        out.push(lo);
+        out.push(hi);
+    }
+    out
 }
 
 /// Measures the scenes (names or files; default orchard and home-1).
@@ -41,6 +79,10 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
     for name in list {
         let ps = PlanningScene::load(layout, &layout.scene(&name))?;
         let kd = ps.checker(None)?;
+        let kd = CloudChecker::new(kd.arm.clone(), &ps.clouds.obstacles);
+        let tb = std::time::Instant::now();
+        let grid = CloudChecker::with_grid(kd.arm.clone(), &ps.clouds.obstacles, ps.file.grid_cell());
+        let grid_build_s = tb.elapsed().as_secs_f64();
         let naive = NaiveCloudChecker::new(kd.arm.clone(), &ps.clouds.obstacles);
         let lims = kd.arm.chain.limits();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(CONFIG_SEED);
@@ -53,6 +95,18 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
         let valid_naive = qs[..n].iter().filter(|q| naive.is_valid(q)).count();
         let naive_rate = n as f64 / t1.elapsed().as_secs_f64();
         let agree = qs[..n].iter().filter(|q| kd.is_valid(q) == naive.is_valid(q)).count();
+        let t2 = std::time::Instant::now();
+        let grid_verdicts: Vec<bool> = qs.iter().map(|q| grid.is_valid(q)).collect();
+        let grid_rate = configs as f64 / t2.elapsed().as_secs_f64();
+        let grid_agree_kd = qs.iter().zip(&grid_verdicts).filter(|(q, g)| kd.is_valid(q) == **g).count();
+        let grid_agree_naive = qs[..n].iter().zip(&grid_verdicts).filter(|(q, g)| naive.is_valid(q) == **g).count();
+        let near = near_contact(&kd, &qs, n / 2);
+        let near_agree = near.iter().filter(|q| {
+            let g = grid.is_valid(q);
+            g == kd.is_valid(q) && g == naive.is_valid(q)
+        });
+        let near_agree = near_agree.count();
+        let g = grid.grid();
         out.push(CdBench {
             scene: ps.file.name.clone(),
             points: ps.clouds.obstacles.len(),
@@ -63,6 +117,13 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
             valid_naive,
             naive_configs: n,
             agree,
+            grid_rate,
+            grid_build_s,
+            grid_cells: g.map_or((0, 0), |g| (g.cells(), g.bytes())),
+            grid_cell: g.map_or(0.0, |g| g.cell()),
+            grid_agree_kd,
+            grid_agree_naive,
+            near: (near.len(), near_agree),
         });
     }
     Ok(out)
@@ -70,12 +131,30 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
 
 /// The table `bench cd` prints.
 pub fn render_cd(rows: &[CdBench]) -> String {
-    let mut s = format!("{:<12} {:>9} {:>16} {:>16} {:>9}\n", "scene", "points", "KD-tree CD/s", "naive CD/s", "speed-up");
+    let mut s =
+        format!("{:<12} {:>9} {:>14} {:>14} {:>12} {:>10} {:>10}\n", "scene", "points", "grid CD/s", "KD-tree CD/s", "naive CD/s", "grid/KD", "KD/naive");
     for r in rows {
-        s += &format!("{:<12} {:>9} {:>16.0} {:>16.0} {:>8.0}x\n", r.scene, r.points, r.kd_rate, r.naive_rate, r.kd_rate / r.naive_rate);
         s += &format!(
-            "{:<12} valid {}/{} (KD), {}/{} (naive); verdicts agree on {}/{}\n",
-            "", r.valid_kd, r.configs, r.valid_naive, r.naive_configs, r.agree, r.naive_configs
+            "{:<12} {:>9} {:>14.0} {:>14.0} {:>12.0} {:>9.1}x {:>9.0}x\n",
+            r.scene,
+            r.points,
+            r.grid_rate,
+            r.kd_rate,
+            r.naive_rate,
+            r.grid_rate / r.kd_rate,
+            r.kd_rate / r.naive_rate
+        );
+        s += &format!(
+            "{:<12} valid {}/{} (KD), {}/{} (naive); KD and naive agree on {}/{}; grid agrees with KD on {}/{}, with naive on {}/{}, all three on {}/{} near contact\n",
+            "", r.valid_kd, r.configs, r.valid_naive, r.naive_configs, r.agree, r.naive_configs, r.grid_agree_kd, r.configs, r.grid_agree_naive, r.naive_configs, r.near.1, r.near.0
+        );
+        s += &format!(
+            "{:<12} grid: cell {:.3}, {} cells, {:.1} MiB, built in {:.3} s\n",
+            "",
+            r.grid_cell,
+            r.grid_cells.0,
+            r.grid_cells.1 as f64 / (1u64 << 20) as f64,
+            r.grid_build_s
         );
     }
     s

@@ -247,14 +247,20 @@ impl SerialChain {
 
     /// World poses of the base frame and every joint frame 1..n (n + 1 poses); `q` in radians.
     pub fn frames(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
-        let mut t = self.base;
         let mut out = Vec::with_capacity(self.dof() + 1);
+        self.frames_into(q, &mut out);
+        out
+    }
+
+    /// [`Self::frames`] into `out` (cleared first; no allocation once it has the capacity).
+    pub fn frames_into(&self, q: &[f64], out: &mut Vec<Isometry3<f64>>) {
+        out.clear();
+        let mut t = self.base;
         out.push(t);
         for (r, qi) in self.file.dh.iter().zip(q) {
             t *= dh_transform(r, qi + r.offset);
             out.push(t);
         }
-        out
     }
 
     /// World pose of the flange.
@@ -278,6 +284,14 @@ impl SerialChain {
     /// then the [`Self::tool_body`] segments.
     pub fn link_segments(&self, frames: &[Isometry3<f64>]) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
         let mut out = Vec::with_capacity(2 * self.dof());
+        self.link_segments_into(frames, &mut out);
+        out
+    }
+
+    /// [`Self::link_segments`] into `out` (cleared first; no allocation once it has the
+    /// capacity).
+    pub fn link_segments_into(&self, frames: &[Isometry3<f64>], out: &mut Vec<(Vector3<f64>, Vector3<f64>, f64)>) {
+        out.clear();
         for (i, r) in self.file.dh.iter().enumerate() {
             let (a, c) = (frames[i].translation.vector, frames[i + 1].translation.vector);
             // The end of the d part: z_{i-1} does not depend on θ_i.
@@ -288,7 +302,6 @@ impl SerialChain {
         if let Some(f) = frames.last() {
             out.extend(self.tool_body.iter().map(|(a, b, r)| ((f * nalgebra::Point3::from(*a)).coords, (f * nalgebra::Point3::from(*b)).coords, *r)));
         }
-        out
     }
 
     /// The `[[unmodelled]]` parts as (start, end, radius) segments in the world, from frames

@@ -8,7 +8,7 @@ use crate::base::{InputError, Layout};
 use crate::collision::cloud::{ArmInScene, CloudChecker};
 use crate::grasp::object::GraspObject;
 use crate::robot::SerialChain;
-use crate::world::scene::{SceneClouds, SceneFile};
+use crate::world::scene::{CollisionBackend, SceneClouds, SceneFile};
 
 /// A loaded scene.
 pub struct PlanningScene {
@@ -31,8 +31,8 @@ impl PlanningScene {
         Ok(Self { file, path: path.to_path_buf(), arm, clouds })
     }
 
-    /// A KD-tree checker against the obstacles and, with `include_target`, that target's
-    /// points too (the thesis planned against obstacles only).
+    /// A checker (the scene's `[collision]` backend) against the obstacles and, with
+    /// `include_target`, that target's points too (the thesis planned against obstacles only).
     pub fn checker(&self, include_target: Option<usize>) -> Result<CloudChecker, InputError> {
         self.checker_at(include_target, self.file.d_min)
     }
@@ -52,7 +52,10 @@ impl PlanningScene {
         }
         let f = &self.file;
         let arm = ArmInScene::new(arm, d_min, d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max);
-        Ok(CloudChecker::new(arm, &pts))
+        Ok(match f.collision.backend {
+            CollisionBackend::Grid => CloudChecker::with_grid(arm, &pts, f.grid_cell()),
+            CollisionBackend::Kdtree => CloudChecker::new(arm, &pts),
+        })
     }
 
     /// The index of target `name`.

@@ -191,6 +191,38 @@ pub struct SceneFile {
     /// Target objects (planned against as obstacles only when asked).
     #[serde(default)]
     pub targets: Vec<Target>,
+    /// How collisions are checked against the cloud.
+    #[serde(default)]
+    pub collision: CollisionSection,
+}
+
+/// The collision backend of a scene.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CollisionBackend {
+    /// A distance grid in front of the KD-tree (default): the same verdicts, faster.
+    #[default]
+    Grid,
+    /// The KD-tree alone (the reference).
+    Kdtree,
+}
+
+/// `[collision]` of a scene file.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollisionSection {
+    /// Backend.
+    pub backend: CollisionBackend,
+    /// Cell of the distance grid, in scene units (default: d_min, at least a fifth of the
+    /// resolution); coarsened if the grid would exceed 16 Mi cells.
+    pub grid_cell: Option<f64>,
+}
+
+impl SceneFile {
+    /// The distance grid's cell size.
+    pub fn grid_cell(&self) -> f64 {
+        self.collision.grid_cell.unwrap_or(self.d_min.max(self.resolution / 5.0))
+    }
 }
 
 impl SceneFile {
@@ -205,6 +237,9 @@ impl SceneFile {
         }
         if !(s.resolution.is_finite() && s.resolution > 0.0) {
             return Err(InputError::new(path, "resolution", format!("must be a positive number, got {}", s.resolution)));
+        }
+        if let Some(c) = s.collision.grid_cell.filter(|c| !(c.is_finite() && *c > 0.0)) {
+            return Err(InputError::new(path, "collision.grid_cell", format!("must be a positive number, got {c}")));
         }
         if !(s.d_min.is_finite() && s.d_min >= 0.0) {
             return Err(InputError::new(path, "d_min", format!("must be a non-negative number, got {}", s.d_min)));

@@ -52,6 +52,51 @@ fn kdtree_checker_agrees_with_the_naive_scan() {
     }
 }
 
+/// The grid checker on the full clouds gives the KD-tree's verdict on random configurations
+/// and on configurations within 0.01° of contact (bisected between a valid and an invalid
+/// one), where a conservative bound is most likely to be wrong; the naive scan confirms a
+/// share of them.
+#[test]
+fn grid_checker_gives_the_kdtree_verdict_at_random_and_near_contact() {
+    for name in ["orchard", "home-4"] {
+        let (_, p) = scene(name);
+        let ps = loaded(&p);
+        let grid = ps.checker(None).unwrap();
+        assert!(grid.grid().is_some(), "{name}: the scenes' default backend is the grid");
+        let kd = CloudChecker::new(grid.arm.clone(), &ps.clouds.obstacles);
+        let naive = NaiveCloudChecker::new(grid.arm.clone(), &ps.clouds.obstacles);
+        let lims = kd.arm.chain.limits();
+        let mut rng = Pcg64::seed_from_u64(12);
+        let qs: Vec<Vec<f64>> = (0..4000).map(|_| lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect()).collect();
+        let verdicts: Vec<bool> = qs.iter().map(|q| kd.is_valid(q)).collect();
+        for (q, v) in qs.iter().zip(&verdicts) {
+            assert_eq!(grid.is_valid(q), *v, "{name}: grid and KD-tree differ at {q:?}");
+        }
+        let (valid, invalid): (Vec<_>, Vec<_>) = qs.iter().zip(&verdicts).partition(|(_, v)| **v);
+        let mut near = 0;
+        for (k, ((a, _), (b, _))) in valid.iter().zip(&invalid).take(300).enumerate() {
+            let (mut lo, mut hi) = ((*a).clone(), (*b).clone());
+            while lo.iter().zip(&hi).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) > 0.01 {
+                let mid: Vec<f64> = lo.iter().zip(&hi).map(|(x, y)| 0.5 * (x + y)).collect();
+                if kd.is_valid(&mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            for q in [&lo, &hi] {
+                let v = kd.is_valid(q);
+                assert_eq!(grid.is_valid(q), v, "{name}: grid and KD-tree differ near contact at {q:?}");
+                if k % 10 == 0 {
+                    assert_eq!(naive.is_valid(q), v, "{name}: naive and KD-tree differ near contact at {q:?}");
+                }
+                near += 1;
+            }
+        }
+        assert_eq!(near, 600, "{name}: 300 pairs bisected");
+    }
+}
+
 #[test]
 fn clouds_are_deterministic_and_targets_kept_apart() {
     let (s, p) = scene("orchard");

@@ -1,0 +1,186 @@
+//! A distance grid of a static point cloud: for every cell of a regular grid over the
+//! workspace, a lower bound on the distance from any point of the cell to the nearest cloud
+//! point. One array read then clears most skeleton points; the few whose bound does not
+//! clear their clearance are decided exactly by the KD-tree, so a checker using the grid
+//! gives the KD-tree's (and the naive scan's) verdict on every configuration.
+//!
+//! The bound comes from the Euclidean distance transform of the cells that hold points
+//! (Felzenszwalb & Huttenlocher 2012, "Distance transforms of sampled functions": three
+//! separable passes of the lower envelope of parabolas; written here because no maintained
+//! crate does 3D). If cell c's centre is `e·h` from the nearest point-holding cell's centre,
+//! every point x of c is at least `e·h − √3·h` from every cloud point (each of x and the point
+//! lies within half a cell diagonal of its cell's centre). Points outside the grid are
+//! projected onto it first, which only shortens distances from inside it (projection onto a
+//! box is non-expansive), so the bound stays a lower bound.
+
+/// Lower bounds on the distance to a cloud, per cell.
+#[derive(Debug, Clone)]
+pub struct DistanceGrid {
+    lo: [f64; 3],
+    inv_h: f64,
+    dims: [usize; 3],
+    /// Lower bound per cell (x fastest) in steps of `quantum`, rounded down (one byte a cell:
+    /// the grid is read at random, so its size in cache decides the speed).
+    bound: Vec<u8>,
+    /// Scene units per step of `bound`.
+    quantum: f64,
+}
+
+/// Empty cells before the transform (any finite value far above a squared distance in cells).
+const FAR: f64 = 1e18;
+
+/// The squared distance transform of `f` along one line (FH's `dt1d`); `v`, `z` are scratch.
+fn dt1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+    let n = f.len();
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in 1..n {
+        let fq = f[q] + (q * q) as f64;
+        // z[0] = −∞ ends the loop at k = 0 at the latest.
+        let mut s;
+        loop {
+            let p = v[k];
+            s = (fq - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+            if s <= z[k] {
+                k -= 1;
+            } else {
+                break;
+            }
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, out) in d.iter_mut().enumerate().take(n) {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let p = v[k];
+        *out = (q as f64 - p as f64).powi(2) + f[p];
+    }
+}
+
+impl DistanceGrid {
+    /// Builds the grid over the box `[lo, hi]` with cells of size `h` (grown until the grid
+    /// has at most `max_cells` cells).
+    pub fn build(points: &[[f64; 3]], lo: [f64; 3], hi: [f64; 3], h: f64, max_cells: usize) -> Self {
+        let mut h = h.max(1e-9);
+        let dims_for = |h: f64| -> [usize; 3] { std::array::from_fn(|k| (((hi[k] - lo[k]) / h).ceil() as usize).max(1)) };
+        let mut dims = dims_for(h);
+        while dims.iter().product::<usize>() > max_cells.max(1) {
+            h *= 1.25;
+            dims = dims_for(h);
+        }
+        let [nx, ny, nz] = dims;
+        let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+        let mut g = vec![FAR; nx * ny * nz];
+        for p in points {
+            let c: [usize; 3] = std::array::from_fn(|k| (((p[k].clamp(lo[k], hi[k]) - lo[k]) / h).floor().max(0.0) as usize).min(dims[k] - 1));
+            g[idx(c[0], c[1], c[2])] = 0.0;
+        }
+        let n_max = nx.max(ny).max(nz);
+        let (mut f, mut d, mut v, mut z) = (vec![0.0; n_max], vec![0.0; n_max], vec![0usize; n_max], vec![0.0; n_max + 1]);
+        // Pass along x, then y, then z: each replaces the values by the line's transform.
+        for (axis, &n) in dims.iter().enumerate() {
+            let (a, b) = match axis {
+                0 => (ny, nz),
+                1 => (nx, nz),
+                _ => (nx, ny),
+            };
+            for u in 0..a {
+                for w in 0..b {
+                    let at = |t: usize| match axis {
+                        0 => idx(t, u, w),
+                        1 => idx(u, t, w),
+                        _ => idx(u, w, t),
+                    };
+                    for t in 0..n {
+                        f[t] = g[at(t)];
+                    }
+                    dt1d(&f[..n], &mut d[..n], &mut v[..n], &mut z[..n + 1]);
+                    for t in 0..n {
+                        g[at(t)] = d[t].min(FAR);
+                    }
+                }
+            }
+        }
+        let margin = 3f64.sqrt() * h;
+        // Half a cell per step: bounds up to 127 cells; farther cells keep that bound.
+        let quantum = h / 2.0;
+        let bound = g.iter().map(|&e2| ((e2.sqrt() * h - margin).max(0.0) / quantum * (1.0 - 1e-9)).floor().min(255.0) as u8).collect();
+        Self { lo, inv_h: 1.0 / h, dims, bound, quantum }
+    }
+
+    /// A lower bound on the distance from `p` to the cloud (0 outside the grid).
+    #[inline]
+    pub fn lower_bound(&self, p: &[f64; 3]) -> f64 {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let t = (p[k] - self.lo[k]) * self.inv_h;
+            if !(t >= 0.0 && t < self.dims[k] as f64) {
+                return 0.0;
+            }
+            c[k] = t as usize;
+        }
+        self.bound[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])] as f64 * self.quantum
+    }
+
+    /// Cell size.
+    pub fn cell(&self) -> f64 {
+        1.0 / self.inv_h
+    }
+
+    /// Cells.
+    pub fn cells(&self) -> usize {
+        self.bound.len()
+    }
+
+    /// Memory of the bounds, bytes.
+    pub fn bytes(&self) -> usize {
+        self.bound.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    #[test]
+    fn one_dimensional_transform_is_the_squared_distance_to_the_nearest_seed() {
+        let f = [FAR, 0.0, FAR, FAR, FAR, 0.0, FAR];
+        let mut d = [0.0; 7];
+        dt1d(&f, &mut d, &mut [0; 7], &mut [0.0; 8]);
+        assert_eq!(d, [1.0, 0.0, 1.0, 4.0, 1.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn bounds_never_exceed_true_distances() {
+        let mut rng = Pcg64::seed_from_u64(3);
+        let nearest = |pts: &[[f64; 3]], q: &[f64; 3]| {
+            pts.iter().map(|p| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()).fold(f64::INFINITY, f64::min)
+        };
+        // Some points outside the grid (x beyond [0, 100]): projected, they keep it a bound.
+        let outside: Vec<[f64; 3]> = (0..300).map(|_| [rng.random_range(-20.0..120.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)]).collect();
+        let inside: Vec<[f64; 3]> = (0..300).map(|_| [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)]).collect();
+        let (h, diag) = (2.0, 2.0 * 3f64.sqrt());
+        let (go, gi) = (
+            DistanceGrid::build(&outside, [0.0; 3], [100.0, 100.0, 50.0], h, 1 << 20),
+            DistanceGrid::build(&inside, [0.0; 3], [100.0, 100.0, 50.0], h, 1 << 20),
+        );
+        assert_eq!((go.cell(), go.cells()), (2.0, 50 * 50 * 25));
+        for _ in 0..20_000 {
+            let q = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)];
+            let (to, lo) = (nearest(&outside, &q), go.lower_bound(&q));
+            assert!(lo <= to, "bound {lo} above the distance {to} at {q:?}");
+            let (ti, li) = (nearest(&inside, &q), gi.lower_bound(&q));
+            assert!(li <= ti && ti - li <= 2.0 * diag, "bound {li}, distance {ti} at {q:?}: within two cell diagonals");
+        }
+        assert_eq!(go.lower_bound(&[-1.0, 0.0, 0.0]), 0.0);
+    }
+}
