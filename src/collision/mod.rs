@@ -80,13 +80,21 @@ impl<'c, 'a, V: ValidityChecker + ?Sized> MotionValidator<'c, 'a, V> {
     pub fn check_motion(&self, a: &[f64], b: &[f64]) -> bool {
         let d = euclidean(a, b);
         let n = (d / self.resolution_deg).ceil() as usize;
-        let mut q = vec![0.0; a.len()];
+        // On the stack for arms of up to 16 joints: no allocation per motion check.
+        let mut stack = [0.0f64; 16];
+        let mut heap = Vec::new();
+        let q: &mut [f64] = if a.len() <= stack.len() {
+            &mut stack[..a.len()]
+        } else {
+            heap.resize(a.len(), 0.0);
+            &mut heap
+        };
         for i in 1..n {
             let t = i as f64 / n as f64;
             for (k, qk) in q.iter_mut().enumerate() {
                 *qk = a[k] + (b[k] - a[k]) * t;
             }
-            if !self.checker.check(&q) {
+            if !self.checker.check(q) {
                 return false;
             }
         }

@@ -11,6 +11,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// EM settings (scikit-learn's defaults, plus restarts).
@@ -64,7 +65,8 @@ pub enum GmmError {
 
 struct Comp {
     mean: DVector<f64>,
-    chol: Cholesky<f64, Dyn>,
+    /// The Cholesky factor L (built once per E-step, not once per point).
+    l: DMatrix<f64>,
     log_norm: f64,
 }
 
@@ -75,23 +77,48 @@ fn components(g: &Gmm) -> Result<Vec<Comp>, GmmError> {
         .zip(&g.covariances)
         .map(|(m, c)| {
             let cov = DMatrix::from_row_slice(d, d, c);
-            let chol = Cholesky::new(cov).ok_or(GmmError::Degenerate)?;
-            let log_det: f64 = 2.0 * chol.l().diagonal().iter().map(|v| v.ln()).sum::<f64>();
-            Ok(Comp { mean: DVector::from_vec(m.clone()), chol, log_norm: -0.5 * (d as f64 * (2.0 * std::f64::consts::PI).ln() + log_det) })
+            let chol = Cholesky::<f64, Dyn>::new(cov).ok_or(GmmError::Degenerate)?;
+            let l = chol.l();
+            let log_det: f64 = 2.0 * l.diagonal().iter().map(|v| v.ln()).sum::<f64>();
+            Ok(Comp { mean: DVector::from_vec(m.clone()), l, log_norm: -0.5 * (d as f64 * (2.0 * std::f64::consts::PI).ln() + log_det) })
         })
         .collect()
 }
 
-/// log N(x; μ, Σ) for every component.
-fn log_densities(comps: &[Comp], x: &DVector<f64>) -> Vec<f64> {
-    comps
-        .iter()
-        .map(|c| {
-            let diff = x - &c.mean;
-            let z = c.chol.l().solve_lower_triangular(&diff).expect("triangular solve");
-            c.log_norm - 0.5 * z.norm_squared()
-        })
-        .collect()
+/// log N(x; μ, Σ) + log w for every component into `out`, with `diff` as scratch (no
+/// allocation per point; the arithmetic of x − μ, L⁻¹(x − μ) and its squared norm as before).
+fn log_densities_into(comps: &[Comp], lw: &[f64], x: &DVector<f64>, diff: &mut DVector<f64>, out: &mut Vec<f64>) {
+    out.clear();
+    for (c, w) in comps.iter().zip(lw) {
+        diff.copy_from(x);
+        *diff -= &c.mean;
+        // L has a positive diagonal (its Cholesky succeeded), so the solve cannot fail.
+        let solved = solve_lower(&c.l, diff.as_mut_slice());
+        let ld = if solved { c.log_norm - 0.5 * diff.norm_squared() } else { f64::NEG_INFINITY };
+        out.push(ld + w);
+    }
+}
+
+/// Solves L·z = b in place for lower-triangular `l` (column-major), with nalgebra's
+/// `solve_lower_triangular_mut` arithmetic step for step (coefficient by division, then the
+/// column's axpy `y = (−c·l)·1 + 1·y`), so the results are the same bit for bit, without its
+/// per-call view and stride overhead. False on a zero diagonal.
+fn solve_lower(l: &DMatrix<f64>, b: &mut [f64]) -> bool {
+    let d = b.len();
+    let m = l.as_slice();
+    for i in 0..d {
+        let diag = m[i + i * d];
+        if diag == 0.0 {
+            return false;
+        }
+        let coeff = b[i] / diag;
+        b[i] = coeff;
+        let col = &m[i * d..(i + 1) * d];
+        for j in i + 1..d {
+            b[j] += -coeff * col[j];
+        }
+    }
+    true
 }
 
 fn logsumexp(v: &[f64]) -> f64 {
@@ -107,7 +134,14 @@ impl Gmm {
     pub fn log_likelihood(&self, data: &[DVector<f64>]) -> Result<f64, GmmError> {
         let comps = components(self)?;
         let lw: Vec<f64> = self.weights.iter().map(|w| w.ln()).collect();
-        Ok(data.iter().map(|x| logsumexp(&log_densities(&comps, x).iter().zip(&lw).map(|(a, b)| a + b).collect::<Vec<_>>())).sum())
+        let (mut diff, mut lp) = (DVector::zeros(self.dim), Vec::with_capacity(comps.len()));
+        Ok(data
+            .iter()
+            .map(|x| {
+                log_densities_into(&comps, &lw, x, &mut diff, &mut lp);
+                logsumexp(&lp)
+            })
+            .sum())
     }
 
     /// Free parameters of a full-covariance mixture.
@@ -213,21 +247,44 @@ fn x_dim(data: &[DVector<f64>]) -> usize {
 fn m_step(data: &[DVector<f64>], resp: &DMatrix<f64>, reg: f64) -> Gmm {
     let (n, k, d) = (data.len(), resp.ncols(), x_dim(data));
     let mut g = Gmm { weights: Vec::with_capacity(k), means: Vec::with_capacity(k), covariances: Vec::with_capacity(k), dim: d };
-    for c in 0..k {
-        let nk: f64 = resp.column(c).sum() + 10.0 * f64::EPSILON;
-        let mean = data.iter().enumerate().fold(DVector::zeros(d), |a, (i, x)| a + x * resp[(i, c)]) / nk;
-        let mut cov = DMatrix::zeros(d, d);
-        for (i, x) in data.iter().enumerate() {
-            let diff = x - &mean;
-            cov += &diff * diff.transpose() * resp[(i, c)];
-        }
-        cov /= nk;
-        for j in 0..d {
-            cov[(j, j)] += reg;
-        }
+    // Components are independent: fitted in parallel, collected in order.
+    let fitted: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..k)
+        .into_par_iter()
+        .map(|c| {
+            let nk: f64 = resp.column(c).sum() + 10.0 * f64::EPSILON;
+            // In place, element by element, in the order of `Σ r·x` and `Σ r·(x − μ)(x − μ)ᵀ` as
+            // vector expressions would evaluate them (so the fits are the same bit for bit).
+            let mut mean = DVector::zeros(d);
+            for (i, x) in data.iter().enumerate() {
+                let r = resp[(i, c)];
+                for j in 0..d {
+                    mean[j] += x[j] * r;
+                }
+            }
+            mean /= nk;
+            let mut cov = DMatrix::zeros(d, d);
+            let mut diff = DVector::zeros(d);
+            for (i, x) in data.iter().enumerate() {
+                let r = resp[(i, c)];
+                diff.copy_from(x);
+                diff -= &mean;
+                for b in 0..d {
+                    for a in 0..d {
+                        cov[(a, b)] += diff[a] * diff[b] * r;
+                    }
+                }
+            }
+            cov /= nk;
+            for j in 0..d {
+                cov[(j, j)] += reg;
+            }
+            (nk, mean.iter().copied().collect(), cov.transpose().iter().copied().collect())
+        })
+        .collect();
+    for (nk, mean, cov) in fitted {
         g.weights.push(nk / n as f64);
-        g.means.push(mean.iter().copied().collect());
-        g.covariances.push(cov.transpose().iter().copied().collect());
+        g.means.push(mean);
+        g.covariances.push(cov);
     }
     let s: f64 = g.weights.iter().sum();
     g.weights.iter_mut().for_each(|w| *w /= s);
@@ -253,9 +310,18 @@ pub fn fit<R: Rng>(data: &[DVector<f64>], k: usize, settings: &GmmSettings, rng:
             let comps = components(&g)?;
             let lw: Vec<f64> = g.weights.iter().map(|w| w.ln()).collect();
             let mut total = 0.0;
-            for (i, x) in data.iter().enumerate() {
-                let lp: Vec<f64> = log_densities(&comps, x).iter().zip(&lw).map(|(a, b)| a + b).collect();
-                let norm = logsumexp(&lp);
+            // Every point's log densities in parallel (row i of `all`), then the sums in
+            // point order: the same numbers at any thread count.
+            let mut all = vec![0.0; n * k];
+            all.par_chunks_mut(k).zip(data.par_iter()).for_each_init(
+                || (DVector::zeros(g.dim), Vec::with_capacity(k)),
+                |(diff, lp), (row, x)| {
+                    log_densities_into(&comps, &lw, x, diff, lp);
+                    row.copy_from_slice(lp);
+                },
+            );
+            for (i, lp) in all.chunks(k).enumerate() {
+                let norm = logsumexp(lp);
                 total += norm;
                 for c in 0..k {
                     resp[(i, c)] = (lp[c] - norm).exp();
