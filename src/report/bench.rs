@@ -51,9 +51,9 @@ pub struct CdBench {
     pub near: (usize, usize),
 }
 
-/// Configurations near contact: for pairs (valid, invalid) of `qs` under `kd`, the valid end
-/// of the segment between them after bisecting to 0.01°, and the invalid end.
-fn near_contact(kd: &CloudChecker, qs: &[Vec<f64>], pairs: usize) -> Vec<Vec<f64>> {
+/// Configurations near contact: for up to `pairs` pairs (valid, invalid) of `qs` under `kd`,
+/// the valid end of the segment between them after bisecting to 0.01°, then the invalid end.
+pub fn near_contact(kd: &CloudChecker, qs: &[Vec<f64>], pairs: usize) -> Vec<Vec<f64>> {
     let (valid, invalid): (Vec<&Vec<f64>>, Vec<&Vec<f64>>) = qs.iter().partition(|q| kd.is_valid(q));
     let mut out = Vec::new();
     for (a, b) in valid.iter().zip(invalid.iter()).take(pairs) {

@@ -72,28 +72,16 @@ fn grid_checker_gives_the_kdtree_verdict_at_random_and_near_contact() {
         for (q, v) in qs.iter().zip(&verdicts) {
             assert_eq!(grid.is_valid(q), *v, "{name}: grid and KD-tree differ at {q:?}");
         }
-        let (valid, invalid): (Vec<_>, Vec<_>) = qs.iter().zip(&verdicts).partition(|(_, v)| **v);
-        let mut near = 0;
-        for (k, ((a, _), (b, _))) in valid.iter().zip(&invalid).take(300).enumerate() {
-            let (mut lo, mut hi) = ((*a).clone(), (*b).clone());
-            while lo.iter().zip(&hi).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) > 0.01 {
-                let mid: Vec<f64> = lo.iter().zip(&hi).map(|(x, y)| 0.5 * (x + y)).collect();
-                if kd.is_valid(&mid) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            for q in [&lo, &hi] {
-                let v = kd.is_valid(q);
-                assert_eq!(grid.is_valid(q), v, "{name}: grid and KD-tree differ near contact at {q:?}");
-                if k % 10 == 0 {
-                    assert_eq!(naive.is_valid(q), v, "{name}: naive and KD-tree differ near contact at {q:?}");
-                }
-                near += 1;
+        let near = reachgrasp::report::bench::near_contact(&kd, &qs, 300);
+        assert_eq!(near.len(), 600, "{name}: 300 pairs bisected");
+        for (k, q) in near.iter().enumerate() {
+            let v = kd.is_valid(q);
+            assert_eq!(v, k % 2 == 0, "{name}: the valid end first, then the invalid one");
+            assert_eq!(grid.is_valid(q), v, "{name}: grid and KD-tree differ near contact at {q:?}");
+            if k % 20 < 2 {
+                assert_eq!(naive.is_valid(q), v, "{name}: naive and KD-tree differ near contact at {q:?}");
             }
         }
-        assert_eq!(near, 600, "{name}: 300 pairs bisected");
     }
 }
 
