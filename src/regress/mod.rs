@@ -79,8 +79,11 @@ impl Config {
         if !(c.alpha > 0.0 && c.alpha < 1.0) {
             return Err(bad("alpha", "must lie in (0, 1)"));
         }
-        if !(0.0..=1.0).contains(&c.min_effect_ks) || !(0.0..=1.0).contains(&c.min_effect_rate) {
-            return Err(bad("min_effect_ks", "effect floors must lie in [0, 1]"));
+        if !(0.0..=1.0).contains(&c.min_effect_ks) {
+            return Err(bad("min_effect_ks", "must lie in [0, 1]"));
+        }
+        if !(0.0..=1.0).contains(&c.min_effect_rate) {
+            return Err(bad("min_effect_rate", "must lie in [0, 1]"));
         }
         if c.min_samples < 2 {
             return Err(bad("min_samples", "must be at least 2"));
