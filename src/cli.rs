@@ -190,7 +190,8 @@ enum Command {
         /// `planner.goal_bias=0.3`.
         #[arg(long = "set")]
         set: Vec<reachgrasp::regress::Override>,
-        /// Apply a named perturbation of the perturbations file.
+        /// Apply a named perturbation of the perturbations file (to the studies it lists,
+        /// unless --study is given).
         #[arg(long)]
         perturb: Option<String>,
         /// Both error rates: false alarms over many seeds, and every perturbation caught.
@@ -465,10 +466,17 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
                 }
                 return Ok(());
             }
-            let mut overrides = set;
+            let (mut overrides, mut studies) = (set, studies);
             if let Some(name) = &perturb {
                 let cfg = regress::Config::load(&config)?;
-                overrides.extend(regress::selftest::Perturbations::load(&perturbations, &cfg)?.get(name)?.overrides());
+                let all = regress::selftest::Perturbations::load(&perturbations, &cfg)?;
+                let p = all.get(name)?;
+                overrides.extend(p.overrides());
+                // A perturbation is applied to the studies it lists (its settings may not
+                // exist in the others' experiments), unless --study names some.
+                if studies.is_empty() {
+                    studies = p.studies.clone();
+                }
             }
             let o = regress::CheckOptions { root: layout.root().to_path_buf(), config, only: studies, seed, overrides, out, run };
             if selftest {

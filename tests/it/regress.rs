@@ -61,6 +61,21 @@ fn baseline_then_another_seed_passes_and_a_doubled_step_fails_naming_the_metric(
     assert!(err.starts_with("error: regress: distributions shifted: smoothing-study: nodes [algorithm="), "{err}");
     assert!(err.contains("nodes [algorithm=rrt-connect, smoother=triple]"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+
+    // The same change as a named perturbation, applied to the studies it lists.
+    let pert = dir.path().join("perturbations.toml");
+    std::fs::write(
+        &pert,
+        "false_alarm_study = \"smoothing-study\"\nfalse_alarm_seeds = 2\n[[perturbations]]\nname = \"eps\"\ndescription = \"epsilon doubled\"\nstudies = [\"smoothing-study\"]\nset = { \"planner.epsilon_deg\" = 20.0 }\n",
+    )
+    .unwrap();
+    let pert_s = pert.to_str().unwrap();
+    let (code, stdout, err) = regress(&["--config", cfg_s, "--out", out_s, "--perturbations", pert_s, "--perturb", "eps"]);
+    assert_eq!(code, 1, "{stdout}{err}");
+    assert!(stdout.contains("settings changed: planner.epsilon_deg=20.0"), "{stdout}");
+    let (code, _, err) = regress(&["--config", cfg_s, "--out", out_s, "--perturbations", pert_s, "--perturb", "nope"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--perturb") && err.contains("unknown perturbation `nope` (known: eps)"), "{err}");
 }
 
 #[test]
