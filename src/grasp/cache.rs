@@ -53,8 +53,8 @@ pub fn load_or_learn_with(layout: &Layout, name: &str, settings: &LearnSettings,
         }
     }
     let map_key = format!("{}:{}", env!("CARGO_PKG_VERSION"), ALGORITHM_REVISION);
-    // A map built from the same object by the same algorithm is reused (building it is most
-    // of the learning time); the model is refitted.
+    // A map built from the same object by the same algorithm is reused (grading every pose
+    // is a large share of the learning time); only the model is refitted.
     let reusable = !force
         && crate::store::read_parquet_metadata(&map_path)
             .is_ok_and(|m| m.get("reachgrasp.object") == Some(&object.source) && m.get("reachgrasp.map_key") == Some(&map_key));
