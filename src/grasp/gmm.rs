@@ -268,10 +268,16 @@ fn m_step(data: &[DVector<f64>], resp: &DMatrix<f64>, reg: f64) -> Gmm {
                 let r = resp[(i, c)];
                 diff.copy_from(x);
                 diff -= &mean;
+                // The lower triangle only: (x_a·x_b)·r is (x_b·x_a)·r bit for bit.
                 for b in 0..d {
-                    for a in 0..d {
+                    for a in b..d {
                         cov[(a, b)] += diff[a] * diff[b] * r;
                     }
+                }
+            }
+            for b in 0..d {
+                for a in b + 1..d {
+                    cov[(b, a)] = cov[(a, b)];
                 }
             }
             cov /= nk;
