@@ -8,8 +8,8 @@
 //! (Felzenszwalb & Huttenlocher 2012, "Distance transforms of sampled functions": three
 //! separable passes of the lower envelope of parabolas; written here because no maintained
 //! crate does 3D). If cell c's centre is `e·h` from the nearest point-holding cell's centre,
-//! every point x of c is at least `e·h − √3·h` from every cloud point (each of x and the point
-//! lies within half a cell diagonal of its cell's centre). Points outside the grid are
+//! the centre is at least `e·h − √3·h/2` from every cloud point (a point lies within half a
+//! cell diagonal of its cell's centre), and a point x of c at least that less |x − centre|. Points outside the grid are
 //! projected onto it first, which only shortens distances from inside it (projection onto a
 //! box is non-expansive), so the bound stays a lower bound.
 
@@ -108,7 +108,9 @@ impl DistanceGrid {
                 }
             }
         }
-        let margin = 3f64.sqrt() * h;
+        // The cloud point lies within half a cell diagonal of its cell's centre; the query
+        // point's own offset from its cell's centre is subtracted at lookup.
+        let margin = 3f64.sqrt() * h / 2.0;
         // Half a cell per step: bounds up to 127 cells; farther cells keep that bound.
         let quantum = h / 2.0;
         let bound = g.iter().map(|&e2| ((e2.sqrt() * h - margin).max(0.0) / quantum * (1.0 - 1e-9)).floor().min(255.0) as u8).collect();
@@ -119,14 +121,19 @@ impl DistanceGrid {
     #[inline]
     pub fn lower_bound(&self, p: &[f64; 3]) -> f64 {
         let mut c = [0usize; 3];
+        let mut off2 = 0.0;
         for k in 0..3 {
             let t = (p[k] - self.lo[k]) * self.inv_h;
             if !(t >= 0.0 && t < self.dims[k] as f64) {
                 return 0.0;
             }
             c[k] = t as usize;
+            let o = t - c[k] as f64 - 0.5;
+            off2 += o * o;
         }
-        self.bound[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])] as f64 * self.quantum
+        // (The offset in cells, scaled back, rounded up a little against rounding.)
+        let off = off2.sqrt() * (1.0 + 1e-9) / self.inv_h;
+        (self.bound[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])] as f64 * self.quantum - off).max(0.0)
     }
 
     /// Cell size.
