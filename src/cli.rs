@@ -451,18 +451,9 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             let run = RunOptions { threads, repetitions: None, quiet };
             run.validate()?;
             if update_baseline {
-                let cfg = regress::Config::load(&config)?;
-                let dir = config.parent().unwrap_or(std::path::Path::new(".")).to_path_buf();
-                for s in cfg.select(&studies)? {
-                    let p = regress::update_baseline(layout.root(), &dir, s, &run)?;
-                    println!(
-                        "{}: baseline of {} rows (seed {}, commit {}) in {}",
-                        p.study,
-                        p.rows,
-                        p.master_seed,
-                        p.commit,
-                        regress::baseline_path(&dir, &p.study).display()
-                    );
+                for p in regress::update_baselines(layout.root(), &config, &studies, &run)? {
+                    let file = regress::baseline_path(config.parent().unwrap_or(std::path::Path::new(".")), &p.study);
+                    println!("{}: baseline of {} rows (seed {}, commit {}) in {}", p.study, p.rows, p.master_seed, p.commit, file.display());
                 }
                 return Ok(());
             }

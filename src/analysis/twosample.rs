@@ -36,7 +36,8 @@ fn var(v: &[f64]) -> f64 {
     v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)
 }
 
-fn median(v: &[f64]) -> f64 {
+/// The median of `v` (mean of the middle two for an even count); NaN-free input assumed.
+pub fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use super::grid::DistanceGrid;
 use super::ValidityChecker;
 pub use crate::base::segment_distance;
-use crate::robot::SerialChain;
+use crate::robot::{segment_point, segment_steps, SerialChain};
 
 /// What both checkers share: the arm, clearance and workspace.
 #[derive(Debug, Clone)]
@@ -28,27 +28,16 @@ pub struct ArmInScene {
     pub lo: [f64; 3],
     /// Workspace max corner.
     pub hi: [f64; 3],
-    /// Each DH row's constant factor Tx(a)·Rx(α) (the hot loop's forward kinematics computes
-    /// only Tz(d)·Rz(θ); the product is the same as [`crate::robot::dh_transform`]'s).
-    post: Vec<nalgebra::Isometry3<f64>>,
+    /// The chain's [`SerialChain::dh_constants`], computed once.
+    dh_constants: Vec<nalgebra::Isometry3<f64>>,
 }
 
 impl ArmInScene {
     /// Builds the shared part of both checkers.
     pub fn new(chain: SerialChain, d_min: f64, spacing: f64, lo: [f64; 3], hi: [f64; 3]) -> Self {
         let limits = chain.limits();
-        let post = chain
-            .file
-            .dh
-            .iter()
-            .map(|r| {
-                nalgebra::Isometry3::from_parts(
-                    nalgebra::Translation3::new(r.a, 0.0, 0.0),
-                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r.alpha),
-                )
-            })
-            .collect();
-        Self { chain, limits, d_min, spacing, lo, hi, post }
+        let dh_constants = chain.dh_constants();
+        Self { chain, limits, d_min, spacing, lo, hi, dh_constants }
     }
 
     /// Whether `q_deg` is inside the joint limits, free of self-collision, and every skeleton
@@ -67,15 +56,7 @@ impl ArmInScene {
             if !self.limits.iter().zip(q.iter()).all(|((lo, hi), v)| *v >= lo - 1e-9 && *v <= hi + 1e-9) {
                 return false;
             }
-            // SerialChain::frames with the rows' constant factors cached.
-            frames.clear();
-            let mut t = self.chain.base;
-            frames.push(t);
-            for ((r, qi), post) in self.chain.file.dh.iter().zip(q.iter()).zip(&self.post) {
-                let rz = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), qi + r.offset);
-                t *= nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(0.0, 0.0, r.d), rz) * post;
-                frames.push(t);
-            }
+            self.chain.frames_with(&self.dh_constants, q, frames);
             self.chain.link_segments_into(frames, segs);
             segs.retain(|(a, b, _)| (b - a).norm() > 1e-9);
             // The points of `crate::robot::sample_segments` must all lie inside the workspace
@@ -85,7 +66,6 @@ impl ArmInScene {
             if !segs.iter().all(|(a, b, _)| inside(a) && inside(b)) {
                 return false;
             }
-            let steps = |a: &Vector3<f64>, b: &Vector3<f64>| ceil_to_usize((b - a).norm() / self.spacing).max(1);
             // Consecutive segments share a joint and the next pair shares a short offset link;
             // pairs three or more apart must keep their radii apart. The distance of the
             // midpoints less the half lengths bounds the segments' distance from below.
@@ -106,28 +86,22 @@ impl ArmInScene {
                 }
             }
             for (a, b, r) in segs.iter() {
-                let n = steps(a, b);
+                let n = segment_steps((b - a).norm(), self.spacing);
                 let step = (b - a).norm() / n as f64;
                 let mut k = 0;
                 while k <= n {
-                    let slack = clear(&(a + (b - a) * (k as f64 / n as f64)), *r);
+                    let slack = clear(&segment_point(a, b, k, n), *r);
                     if slack < 0.0 {
                         return false;
                     }
                     // Sample points strictly closer than `slack` are clear too.
-                    k += 1 + if slack > 0.0 { ceil_to_usize(slack / step).saturating_sub(1) } else { 0 };
+                    // The largest m with m·step < slack is ⌈slack/step⌉ − 1.
+                    k += 1 + if slack > 0.0 { segment_steps(slack, step) - 1 } else { 0 };
                 }
             }
             true
         })
     }
-}
-
-/// ⌈x⌉ for a finite x ≥ 0 (below 2^53), without a libm call.
-#[inline]
-fn ceil_to_usize(x: f64) -> usize {
-    let t = x as usize;
-    t + usize::from((t as f64) < x)
 }
 
 /// Per-thread buffers of [`ArmInScene::for_each_point`].

@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::{Config, Override, Provenance, StudyConfig};
 use crate::analysis::shift::{fisher_exact, holm, ks_two_sample};
+use crate::analysis::twosample::median;
 use crate::analysis::{Col, Frame};
 
 /// The verdict of one comparison.
@@ -34,13 +35,23 @@ impl Verdict {
     }
 }
 
+/// Which test a metric gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Test {
+    /// A continuous metric: two-sample Kolmogorov–Smirnov.
+    Continuous,
+    /// A 0/1 column: Fisher's exact test of the rates.
+    Rate,
+}
+
 /// One metric in one cell.
 #[derive(Debug, Clone, Serialize)]
 pub struct Comparison {
     /// Metric (column).
     pub metric: String,
-    /// `continuous` (KS) or `rate` (Fisher).
-    pub test: &'static str,
+    /// The test.
+    pub test: Test,
     /// The cell: `column=value` joined by `, `.
     pub cell: String,
     /// Values in the baseline and now.
@@ -84,16 +95,6 @@ pub struct StudyReport {
     pub comparisons: Vec<Comparison>,
 }
 
-fn median(v: &[f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    Some(if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) })
-}
-
 /// Rows by cell of `grouping` (cells named by their labels).
 fn cells(f: &Frame, grouping: &[String]) -> BTreeMap<String, Vec<usize>> {
     let cols: Vec<Option<&Col>> = grouping.iter().map(|g| f.col(g).ok()).collect();
@@ -123,10 +124,10 @@ pub fn compare(cfg: &Config, study: &StudyConfig, base: &Frame, now: &Frame, pro
             let metrics = study.continuous.iter().map(|m| (m, true)).chain(study.rates.iter().map(|m| (m, false)));
             for (metric, continuous) in metrics {
                 let (a, b) = (values(base, metric, rb), values(now, metric, rn));
-                let summary = |v: &[f64]| if continuous { median(v) } else { (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64) };
+                let summary = |v: &[f64]| (!v.is_empty()).then(|| if continuous { median(v) } else { v.iter().sum::<f64>() / v.len() as f64 });
                 let mut c = Comparison {
                     metric: metric.clone(),
-                    test: if continuous { "continuous" } else { "rate" },
+                    test: if continuous { Test::Continuous } else { Test::Rate },
                     cell: key.clone(),
                     n_baseline: a.len(),
                     n_now: b.len(),
@@ -160,7 +161,10 @@ pub fn compare(cfg: &Config, study: &StudyConfig, base: &Frame, now: &Frame, pro
     for (&i, p) in tested.iter().zip(adjusted) {
         let c = &mut out[i];
         c.p_adjusted = Some(p);
-        let floor = if c.test == "continuous" { cfg.min_effect_ks } else { cfg.min_effect_rate };
+        let floor = match c.test {
+            Test::Continuous => cfg.min_effect_ks,
+            Test::Rate => cfg.min_effect_rate,
+        };
         let effect = c.statistic.map_or(0.0, f64::abs);
         c.verdict = if p < cfg.alpha && effect >= floor { Verdict::Shifted } else { Verdict::Same };
     }
@@ -211,7 +215,10 @@ impl StudyReport {
     fn table(rows: &[&Comparison]) -> String {
         let mut t = String::from("| metric | cell | n (base/now) | baseline | now | statistic | adj. p | verdict |\n|---|---|---|---|---|---|---|---|\n");
         for c in rows {
-            let stat = c.statistic.map(|s| if c.test == "continuous" { format!("D = {}", num(Some(s))) } else { format!("Δ = {:+.3}", s) });
+            let stat = c.statistic.map(|s| match c.test {
+                Test::Continuous => format!("D = {}", num(Some(s))),
+                Test::Rate => format!("Δ = {s:+.3}"),
+            });
             t += &format!(
                 "| {} | {} | {}/{} | {} | {} | {} | {} | {} |\n",
                 c.metric,
@@ -269,7 +276,7 @@ mod tests {
     use rand_pcg::Pcg64;
 
     fn cfg(min_effect_ks: f64) -> Config {
-        Config { alpha: 0.01, min_effect_ks, min_effect_rate: 0.05, min_samples: 5, check_seed: 1, studies: vec![study()] }
+        Config { alpha: 0.01, min_effect_ks, min_effect_rate: 0.05, min_samples: 5, check_seed: 1, studies: vec![study()], path: "regress.toml".into() }
     }
 
     fn study() -> StudyConfig {

@@ -49,6 +49,9 @@ pub struct Config {
     pub check_seed: u64,
     /// The studies, checked in this order.
     pub studies: Vec<StudyConfig>,
+    /// The file it was read from (errors about its studies name it; the baselines lie beside it).
+    #[serde(skip)]
+    pub path: PathBuf,
 }
 
 /// One study of the check.
@@ -74,7 +77,8 @@ pub struct StudyConfig {
 impl Config {
     /// Reads and checks the configuration at `path`.
     pub fn load(path: &Path) -> Result<Self, InputError> {
-        let c: Config = parse_toml(path, &read_input(path, "regression configuration")?)?;
+        let mut c: Config = parse_toml(path, &read_input(path, "regression configuration")?)?;
+        c.path = path.to_path_buf();
         let bad = |field: &str, msg: &str| InputError::new(path, field, msg);
         if !(c.alpha > 0.0 && c.alpha < 1.0) {
             return Err(bad("alpha", "must lie in (0, 1)"));
@@ -104,6 +108,11 @@ impl Config {
             }
         }
         Ok(c)
+    }
+
+    /// The folder of the baselines: the configuration's own.
+    pub fn baseline_dir(&self) -> PathBuf {
+        self.path.parent().unwrap_or(Path::new(".")).to_path_buf()
     }
 
     /// The studies named in `only` (all when empty); an unknown name is a flag error.
@@ -182,7 +191,7 @@ pub fn patched_experiment(path: &Path, overrides: &[Override]) -> Result<String,
 
 /// Runs the reduced design of `study` with master seed `seed` and `overrides`, in memory,
 /// and returns the baseline's columns of its rows.
-pub fn run_design(root: &Path, study: &StudyConfig, seed: u64, overrides: &[Override], opts: &RunOptions) -> Result<Frame> {
+pub fn run_design(root: &Path, cfg: &Config, study: &StudyConfig, seed: u64, overrides: &[Override], opts: &RunOptions) -> Result<Frame> {
     let path = root.join(&study.experiment);
     let mut all = vec![Override { key: "study.master_seed".into(), value: toml::Value::Integer(seed as i64) }];
     all.extend(overrides.iter().cloned());
@@ -197,7 +206,7 @@ pub fn run_design(root: &Path, study: &StudyConfig, seed: u64, overrides: &[Over
     let cols = study.columns();
     for c in &cols {
         if !df.get_column_names().iter().any(|n| n.as_str() == c) {
-            return Err(InputError::new(root.join(CONFIG), format!("studies.{}", study.name), format!("the study's rows have no column `{c}`")).into());
+            return Err(InputError::new(&cfg.path, format!("studies.{}", study.name), format!("the study's rows have no column `{c}`")).into());
         }
     }
     Ok(Frame::from_dataframe(&df.select(cols.iter().map(String::as_str))?, &path, None)?)
@@ -235,13 +244,20 @@ pub struct Provenance {
     pub experiment_hash: String,
 }
 
+/// Rewrites the baselines of the studies in `only` (all when empty); returns their provenance.
+pub fn update_baselines(root: &Path, config: &Path, only: &[String], opts: &RunOptions) -> Result<Vec<Provenance>> {
+    let cfg = Config::load(config)?;
+    cfg.select(only)?.into_iter().map(|s| update_baseline(root, &cfg, s, opts)).collect()
+}
+
 /// Runs `study`'s reduced design with its experiment's master seed and writes its baseline
-/// (Parquet with the provenance in the footer, and `<name>.provenance.json`) into `dir`.
-pub fn update_baseline(root: &Path, dir: &Path, study: &StudyConfig, opts: &RunOptions) -> Result<Provenance> {
+/// (Parquet with the provenance in the footer, and `<name>.provenance.json`) beside `cfg`.
+pub fn update_baseline(root: &Path, cfg: &Config, study: &StudyConfig, opts: &RunOptions) -> Result<Provenance> {
+    let dir = cfg.baseline_dir();
     let path = root.join(&study.experiment);
     let source = read_input(&path, "experiment file")?;
     let seed = experiment_seed(&path, &source)?;
-    let frame = run_design(root, study, seed, &[], opts)?;
+    let frame = run_design(root, cfg, study, seed, &[], opts)?;
     let prov = Provenance {
         study: study.name.clone(),
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -254,7 +270,7 @@ pub fn update_baseline(root: &Path, dir: &Path, study: &StudyConfig, opts: &RunO
     };
     let meta = BTreeMap::from([("reachgrasp.regress.provenance".to_string(), serde_json::to_string(&prov)?)]);
     let mut df = frame_to_dataframe(&frame, &study.columns())?;
-    crate::store::write_parquet(&baseline_path(dir, &study.name), &mut df, &meta)?;
+    crate::store::write_parquet(&baseline_path(&dir, &study.name), &mut df, &meta)?;
     write_bytes_atomically(&dir.join(format!("{}.provenance.json", study.name)), (serde_json::to_string_pretty(&prov)? + "\n").as_bytes())?;
     Ok(prov)
 }
@@ -348,7 +364,7 @@ pub struct CheckOptions {
 /// (`<out>/<study>.md`, `.json`); returns the reports in configuration order.
 pub fn check(o: &CheckOptions) -> Result<Vec<StudyReport>> {
     let cfg = Config::load(&o.config)?;
-    let dir = o.config.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let dir = cfg.baseline_dir();
     let seed = o.seed.unwrap_or(cfg.check_seed);
     crate::base::fs::check_writable(&o.out)?;
     let mut out = Vec::new();
@@ -360,7 +376,7 @@ pub fn check(o: &CheckOptions) -> Result<Vec<StudyReport>> {
         if !o.run.quiet {
             eprintln!("regress: {} (baseline {} rows, commit {}, seed {}; check seed {seed})", s.name, prov.rows, prov.commit, prov.master_seed);
         }
-        let now = run_design(&o.root, s, seed, &o.overrides, &o.run)?;
+        let now = run_design(&o.root, &cfg, s, seed, &o.overrides, &o.run)?;
         let report = compare(&cfg, s, &base, &now, &prov, seed, &o.overrides);
         write_report(&o.out, &report)?;
         out.push(report);

@@ -178,7 +178,7 @@ fn top_shifts(r: &StudyReport, n: usize) -> Vec<String> {
 /// `.json`.
 pub fn run(o: &CheckOptions, file: &Path) -> Result<SelfTest> {
     let cfg = Config::load(&o.config)?;
-    let dir = o.config.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let dir = cfg.baseline_dir();
     let p = Perturbations::load(file, &cfg)?;
     crate::base::fs::check_writable(&o.out)?;
     let study = cfg.select(std::slice::from_ref(&p.false_alarm_study))?[0];
@@ -187,7 +187,7 @@ pub fn run(o: &CheckOptions, file: &Path) -> Result<SelfTest> {
     let (mut false_alarms, mut alarms) = (0, Vec::new());
     let first = o.seed.unwrap_or(cfg.check_seed) + 1;
     for (k, seed) in (first..).filter(|&s| s != prov.master_seed).take(p.false_alarm_seeds as usize).enumerate() {
-        let now = run_design(&o.root, study, seed, &[], &quiet)?;
+        let now = run_design(&o.root, &cfg, study, seed, &[], &quiet)?;
         let r = compare(&cfg, study, &base, &now, &prov, seed, &[]);
         if !r.passed() {
             false_alarms += 1;
@@ -203,7 +203,7 @@ pub fn run(o: &CheckOptions, file: &Path) -> Result<SelfTest> {
             let s = cfg.select(std::slice::from_ref(sname))?[0];
             let (base, prov) = read_baseline(&dir, s)?;
             let seed = o.seed.unwrap_or(cfg.check_seed);
-            let now = run_design(&o.root, s, seed, &x.overrides(), &quiet)?;
+            let now = run_design(&o.root, &cfg, s, seed, &x.overrides(), &quiet)?;
             let r = compare(&cfg, s, &base, &now, &prov, seed, &x.overrides());
             if !o.run.quiet {
                 eprintln!("selftest: {} in {}: {}", x.name, s.name, if r.passed() { "passes" } else { "fails (caught)" });

@@ -78,8 +78,7 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
     let mut out = Vec::new();
     for name in list {
         let ps = PlanningScene::load(layout, &layout.scene(&name))?;
-        let kd = ps.checker(None)?;
-        let kd = CloudChecker::new(kd.arm.clone(), &ps.clouds.obstacles);
+        let kd = CloudChecker::new(ps.arm_in_scene(ps.arm.clone(), ps.file.d_min), &ps.clouds.obstacles);
         let tb = std::time::Instant::now();
         let grid = CloudChecker::with_grid(kd.arm.clone(), &ps.clouds.obstacles, ps.file.grid_cell());
         let grid_build_s = tb.elapsed().as_secs_f64();

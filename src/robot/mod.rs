@@ -141,19 +141,43 @@ pub fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]))
 }
 
-/// The DH transform of one row at DH angle θ.
+/// The DH transform of one row at DH angle θ: [`dh_joint`] · [`dh_constant`].
 pub fn dh_transform(r: &DhRow, theta: f64) -> Isometry3<f64> {
-    let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta);
-    let rx = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r.alpha);
-    Isometry3::from_parts(Translation3::new(0.0, 0.0, r.d), rz) * Isometry3::from_parts(Translation3::new(r.a, 0.0, 0.0), rx)
+    dh_joint(r, theta) * dh_constant(r)
+}
+
+/// The part of a row's DH transform that moves with its joint: Tz(d)·Rz(θ).
+#[inline]
+pub fn dh_joint(r: &DhRow, theta: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(Translation3::new(0.0, 0.0, r.d), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta))
+}
+
+/// The constant part of a row's DH transform: Tx(a)·Rx(α) (hot loops cache it per row).
+pub fn dh_constant(r: &DhRow) -> Isometry3<f64> {
+    Isometry3::from_parts(Translation3::new(r.a, 0.0, 0.0), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r.alpha))
+}
+
+/// How many steps a segment of `length` is sampled in at spacing ≤ `spacing` (at least one):
+/// ⌈length / spacing⌉, without a libm call (it sits in the collision checker's hot loop).
+#[inline]
+pub fn segment_steps(length: f64, spacing: f64) -> usize {
+    let x = length / spacing;
+    let t = x as usize;
+    (t + usize::from((t as f64) < x)).max(1)
+}
+
+/// Sample point `k` of `n` steps from `a` to `b`.
+#[inline]
+pub fn segment_point(a: &Vector3<f64>, b: &Vector3<f64>, k: usize, n: usize) -> Vector3<f64> {
+    a + (b - a) * (k as f64 / n as f64)
 }
 
 /// Points along each (start, end, radius) segment at spacing ≤ `spacing`, both ends included.
 pub fn sample_segments(segs: &[(Vector3<f64>, Vector3<f64>, f64)], spacing: f64) -> Vec<(Vector3<f64>, f64)> {
     let mut pts = Vec::with_capacity(64);
     for (a, b, r) in segs {
-        let n = ((b - a).norm() / spacing).ceil().max(1.0) as usize;
-        pts.extend((0..=n).map(|k| (a + (b - a) * (k as f64 / n as f64), *r)));
+        let n = segment_steps((b - a).norm(), spacing);
+        pts.extend((0..=n).map(|k| (segment_point(a, b, k, n), *r)));
     }
     pts
 }
@@ -259,6 +283,24 @@ impl SerialChain {
         out.push(t);
         for (r, qi) in self.file.dh.iter().zip(q) {
             t *= dh_transform(r, qi + r.offset);
+            out.push(t);
+        }
+    }
+
+    /// Every row's [`dh_constant`], for [`Self::frames_with`].
+    pub fn dh_constants(&self) -> Vec<Isometry3<f64>> {
+        self.file.dh.iter().map(dh_constant).collect()
+    }
+
+    /// [`Self::frames_into`] with the rows' constant factors computed once beforehand
+    /// (`constants` from [`Self::dh_constants`]): the same frames, bit for bit.
+    #[inline]
+    pub fn frames_with(&self, constants: &[Isometry3<f64>], q: &[f64], out: &mut Vec<Isometry3<f64>>) {
+        out.clear();
+        let mut t = self.base;
+        out.push(t);
+        for ((r, qi), c) in self.file.dh.iter().zip(q).zip(constants) {
+            t *= dh_joint(r, qi + r.offset) * c;
             out.push(t);
         }
     }

@@ -51,11 +51,18 @@ impl PlanningScene {
             pts.extend(self.clouds.targets.get(i).ok_or_else(|| InputError::new(&self.path, "targets", format!("no target {i}")))?);
         }
         let f = &self.file;
-        let arm = ArmInScene::new(arm, d_min, d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max);
+        let arm = self.arm_in_scene(arm, d_min);
         Ok(match f.collision.backend {
             CollisionBackend::Grid => CloudChecker::with_grid(arm, &pts, f.grid_cell()),
             CollisionBackend::Kdtree => CloudChecker::new(arm, &pts),
         })
+    }
+
+    /// `arm` placed in this scene with clearance `d_min`: the part every checker of the scene
+    /// shares (skeleton spacing from d_min and the sampling resolution, workspace box).
+    pub fn arm_in_scene(&self, arm: SerialChain, d_min: f64) -> ArmInScene {
+        let f = &self.file;
+        ArmInScene::new(arm, d_min, d_min.max(f.resolution * 0.5), f.workspace_min, f.workspace_max)
     }
 
     /// The index of target `name`.
