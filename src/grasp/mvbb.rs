@@ -11,6 +11,7 @@
 //! threshold (a ratio: smaller is stricter) and both parts keep `min_points`.
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector2, Vector3};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// An oriented box.
@@ -134,10 +135,10 @@ pub fn fit_box(pts: &[Vector3<f64>]) -> Obb {
         cands.push(Vector3::new(r * t.cos(), r * t.sin(), z));
     }
     // The world axes are among the candidates, so there is always a box to start from.
-    let mut best = cands
-        .iter()
-        .filter(|c| c.norm() > 1e-12)
-        .map(|c| box_for_axis(pts, *c))
+    // Candidates in parallel, the best taken in candidate order.
+    let boxes: Vec<Obb> = cands.par_iter().filter(|c| c.norm() > 1e-12).map(|c| box_for_axis(pts, *c)).collect();
+    let mut best = boxes
+        .into_iter()
         .fold(None, |b: Option<Obb>, c| match b {
             Some(b) if b.volume().total_cmp(&c.volume()).is_le() => Some(b),
             _ => Some(c),
@@ -149,8 +150,9 @@ pub fn fit_box(pts: &[Vector3<f64>]) -> Obb {
         let a = Vector3::from(best.axes[2]);
         let (u, v) = orthonormal(a);
         let mut improved = false;
-        for d in [u, -u, v, -v] {
-            let b = box_for_axis(pts, a + d * step);
+        // The four probes in parallel, judged in order as one after the other.
+        let probes: Vec<Obb> = [u, -u, v, -v].par_iter().map(|d| box_for_axis(pts, a + d * step)).collect();
+        for b in probes {
             if b.volume() < best.volume() * (1.0 - 1e-12) {
                 best = b;
                 improved = true;
@@ -269,11 +271,14 @@ fn best_split(pts: &[Vector3<f64>], members: &[usize], b: &Obb, min_points: usiz
     if n < 2 * min_points {
         return None;
     }
-    let mut best: Option<(f64, usize, Vec<usize>)> = None;
-    for drop in 0..3 {
-        let plane: Vec<usize> = (0..3).filter(|k| *k != drop).collect();
-        for &axis in &plane {
-            let other = plane.iter().copied().find(|k| *k != axis).unwrap_or(axis);
+    // The six (dropped axis, sort axis) planes in parallel; each keeps its first cheapest
+    // cut, and the planes are judged in order, so the split is the one a single sweep over
+    // planes and cuts would keep.
+    let planes: Vec<(usize, usize)> = (0..3).flat_map(|drop| (0..3).filter(move |k| *k != drop).map(move |axis| (drop, axis))).collect();
+    let candidates: Vec<Option<(f64, usize, Vec<usize>)>> = planes
+        .par_iter()
+        .map(|&(drop, axis)| {
+            let other = (0..3).find(|k| *k != drop && *k != axis).unwrap_or(axis);
             let mut order: Vec<usize> = (0..n).collect();
             order.sort_by(|i, j| local[*i][axis].total_cmp(&local[*j][axis]).then(local[*i][other].total_cmp(&local[*j][other])));
             let fwd: Vec<(f64, f64)> = order.iter().map(|&i| (local[i][axis], local[i][other])).collect();
@@ -285,16 +290,24 @@ fn best_split(pts: &[Vector3<f64>], members: &[usize], b: &Obb, min_points: usiz
             let (pre, suf) = (areas(&fwd, cell / 2.0), areas(&back, cell / 2.0));
             // Costs are relative to the whole projection's area, so planes compare fairly.
             let whole = pre[n - 1].max(1e-300);
+            let mut best: Option<(f64, usize)> = None;
             for cut in min_points..=n - min_points {
                 // Points [0, cut) go left; skip cuts between equal coordinates.
                 if local[order[cut - 1]][axis] == local[order[cut]][axis] {
                     continue;
                 }
                 let cost = (pre[cut - 1] + suf[n - cut - 1]) / whole;
-                if best.as_ref().is_none_or(|b| cost < b.0) {
-                    best = Some((cost, cut, order.clone()));
+                if best.is_none_or(|b| cost < b.0) {
+                    best = Some((cost, cut));
                 }
             }
+            best.map(|(cost, cut)| (cost, cut, order))
+        })
+        .collect();
+    let mut best: Option<(f64, usize, Vec<usize>)> = None;
+    for c in candidates.into_iter().flatten() {
+        if best.as_ref().is_none_or(|b| c.0 < b.0) {
+            best = Some(c);
         }
     }
     let (_, cut, order) = best?;
@@ -319,7 +332,7 @@ pub fn decompose(pts: &[Vector3<f64>], s: &DecompositionSettings) -> Vec<(Obb, V
         let total: f64 = boxes.iter().map(|b| vol(&b.0)).sum();
         let (parent, members) = (&boxes[i].0, &boxes[i].1);
         let accepted = best_split(pts, members, parent, s.min_points, s.cell, s.score).and_then(|(l, r)| {
-            let (bl, br) = (fit(&l), fit(&r));
+            let (bl, br) = rayon::join(|| fit(&l), || fit(&r));
             let rest = total - vol(parent);
             let theta = (vol(&bl) + vol(&br) + rest) / (vol(parent) + rest);
             (theta < s.theta_max).then_some(((bl, l), (br, r)))
