@@ -48,6 +48,9 @@ fn checkers(c: &mut Criterion) {
     let qs = configs(&lims, 1000, 1);
     let mut g = c.benchmark_group("cd");
     g.bench_function("planar map 6 (1000 configs)", |bch| bch.iter(|| qs.iter().filter(|q| planar.is_valid(black_box(q))).count()));
+    g.bench_function("planar map 6, traversal only (1000 configs)", |bch| {
+        bch.iter(|| qs.iter().filter(|q| planar.is_valid_by_traversal(black_box(q))).count())
+    });
     for scene in ["orchard", "home-1"] {
         let ps = PlanningScene::load(&Layout::new(root()), &root().join(format!("experiments/scenes/{scene}.toml"))).expect("scene loads");
         let grid = ps.checker(None).expect("checker");

@@ -30,7 +30,7 @@ pub struct DistanceGrid {
 const FAR: f64 = 1e18;
 
 /// The squared distance transform of `f` along one line (FH's `dt1d`); `v`, `z` are scratch.
-fn dt1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+pub(super) fn dt1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     let mut k = 0usize;
     v[0] = 0;

@@ -5,10 +5,24 @@
 //! traced with an exact grid traversal (Amanatides & Woo 1987), which visits every pixel a
 //! segment touches: stricter than sampling at 1 px, so a link clipping an obstacle corner
 //! between two sample points is still caught.
+//!
+//! Most links pass far from every obstacle, so the checker first walks each link by the
+//! clearance of the pixels it is in (sphere tracing on a precomputed clearance field, a
+//! Euclidean distance transform of the obstacles and the map's outside): from a point of
+//! pixel c, every point nearer than c's clearance is at least 0.01 px from any obstacle
+//! pixel, so a link covered by such discs touches no obstacle pixel and the traversal,
+//! which only visits pixels containing a point of the link, would call it free. A link that
+//! comes within 2 px of an obstacle is decided by the exact traversal, whole: the verdict is
+//! the traversal's on every configuration, only faster (test
+//! `clearance_walk_gives_the_traversal_verdict`).
 
+use super::grid::dt1d;
 use super::ValidityChecker;
 use crate::base::JointBounds;
 use crate::world::{OccupancyMap, PlanarArm};
+
+/// Clearance below which a link is handed to the exact traversal, pixels.
+const MIN_STEP: f64 = 2.0;
 
 /// Collision checker for a [`PlanarArm`] on an [`OccupancyMap`].
 #[derive(Debug, Clone)]
@@ -16,13 +30,62 @@ pub struct PlanarArmChecker {
     arm: PlanarArm,
     bounds: JointBounds,
     map: OccupancyMap,
+    /// Per pixel (row-major from y = 0), a lower bound on the distance from any point of the
+    /// pixel to any obstacle pixel or the outside of the map, less a 0.01 px margin.
+    clearance: Vec<f32>,
+}
+
+/// The clearance field of `map`: the squared distances between pixel centres to the nearest
+/// obstacle (the map padded by one ring of obstacle pixels, its outside), by two separable
+/// passes of the 1D transform; a centre e px from an obstacle pixel's centre is at least
+/// e − √2 from any of its points (two half diagonals), the margin (0.01 px, far above the f32
+/// rounding of distances below 1,500 px) keeps the bound strict.
+pub fn clearance_field(map: &OccupancyMap) -> Vec<f32> {
+    const FAR: f64 = 1e18;
+    let (w, h) = (map.width() as usize, map.height() as usize);
+    let (pw, ph) = (w + 2, h + 2);
+    let mut f: Vec<f64> = (0..pw * ph)
+        .map(|i| {
+            let (x, y) = ((i % pw) as i64 - 1, (i / pw) as i64 - 1);
+            if map.is_occupied(x, y) {
+                0.0
+            } else {
+                FAR
+            }
+        })
+        .collect();
+    let n = pw.max(ph);
+    let (mut line, mut out, mut v, mut z) = (vec![0.0; n], vec![0.0; n], vec![0usize; n], vec![0.0; n + 1]);
+    for y in 0..ph {
+        line[..pw].copy_from_slice(&f[y * pw..(y + 1) * pw]);
+        dt1d(&line[..pw], &mut out[..pw], &mut v, &mut z);
+        f[y * pw..(y + 1) * pw].copy_from_slice(&out[..pw]);
+    }
+    for x in 0..pw {
+        for y in 0..ph {
+            line[y] = f[y * pw + x];
+        }
+        dt1d(&line[..ph], &mut out[..ph], &mut v, &mut z);
+        for y in 0..ph {
+            f[y * pw + x] = out[y];
+        }
+    }
+    let mut c = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let e = f[(y + 1) * pw + x + 1].sqrt();
+            c.push((e - std::f64::consts::SQRT_2 - 0.01).max(0.0) as f32);
+        }
+    }
+    c
 }
 
 impl PlanarArmChecker {
-    /// A checker for `arm` on `map`.
+    /// A checker for `arm` on `map` (builds the map's clearance field).
     pub fn new(arm: PlanarArm, map: OccupancyMap) -> Self {
         let bounds = arm.bounds();
-        Self { arm, bounds, map }
+        let clearance = clearance_field(&map);
+        Self { arm, bounds, map, clearance }
     }
 
     /// The arm.
@@ -35,13 +98,49 @@ impl PlanarArmChecker {
         &self.map
     }
 
+    /// [`segment_free`]'s verdict: walked by clearance while the link keeps at least
+    /// [`MIN_STEP`] from obstacles, else the exact traversal of the whole link.
+    fn link_free(&self, p: [f64; 2], q: [f64; 2]) -> bool {
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        let (w, h) = (self.map.width() as i64, self.map.height() as i64);
+        if len > 0.0 {
+            let (ux, uy) = (dx / len, dy / len);
+            let mut t = 0.0;
+            loop {
+                let (cx, cy) = (floor(p[0] + ux * t), floor(p[1] + uy * t));
+                if cx < 0 || cy < 0 || cx >= w || cy >= h {
+                    break;
+                }
+                let g = self.clearance[(cy * w + cx) as usize] as f64;
+                if g < MIN_STEP {
+                    break;
+                }
+                // Every point of the rest of the link is nearer than g: clear.
+                if len - t < g {
+                    return true;
+                }
+                t += g;
+            }
+        }
+        segment_free(&self.map, p, q)
+    }
+
     /// Why `q` is invalid, or `None` when valid (for error messages and tests).
     pub fn violation(&self, q: &[f64]) -> Option<&'static str> {
         if !self.bounds.contains(q) {
             return Some("outside the joint ranges");
         }
-        let pts = self.arm.forward(q);
-        if pts.windows(2).any(|w| !segment_free(&self.map, w[0], w[1])) {
+        // On the stack for arms of up to 16 links: no allocation per CD call.
+        let mut stack = [[0.0f64; 2]; 17];
+        let mut heap = Vec::new();
+        let pts: &[[f64; 2]] = if q.len() < stack.len() {
+            forward_into(&self.arm, q, &mut stack)
+        } else {
+            self.arm.forward_into(q, &mut heap);
+            &heap
+        };
+        if pts.windows(2).any(|w| !self.link_free(w[0], w[1])) {
             return Some("a link touches an obstacle or leaves the map");
         }
         for i in 0..pts.len() - 1 {
@@ -55,6 +154,33 @@ impl PlanarArmChecker {
     }
 }
 
+impl PlanarArmChecker {
+    /// The verdict by the exact traversal of every link alone, without the clearance walk:
+    /// the definition [`ValidityChecker::is_valid`] keeps, as a reference for tests and
+    /// benchmarks.
+    pub fn is_valid_by_traversal(&self, q: &[f64]) -> bool {
+        if !self.bounds.contains(q) {
+            return false;
+        }
+        let pts = self.arm.forward(q);
+        pts.windows(2).all(|w| segment_free(&self.map, w[0], w[1]))
+            && !(0..pts.len() - 1).any(|i| (i + 2..pts.len() - 1).any(|j| segments_intersect(pts[i], pts[i + 1], pts[j], pts[j + 1])))
+    }
+}
+
+/// [`PlanarArm::forward_into`]'s arithmetic into a fixed buffer; returns the filled prefix.
+fn forward_into<'a>(arm: &PlanarArm, q_deg: &[f64], out: &'a mut [[f64; 2]]) -> &'a [[f64; 2]] {
+    let mut p = arm.base;
+    let mut theta = 0.0f64;
+    out[0] = p;
+    for (i, (len, q)) in arm.link_lengths.iter().zip(q_deg).enumerate() {
+        theta += q.to_radians();
+        p = [p[0] + len * theta.cos(), p[1] + len * theta.sin()];
+        out[i + 1] = p;
+    }
+    &out[..arm.link_lengths.len().min(q_deg.len()) + 1]
+}
+
 impl ValidityChecker for PlanarArmChecker {
     fn dim(&self) -> usize {
         self.arm.dof()
@@ -65,10 +191,23 @@ impl ValidityChecker for PlanarArmChecker {
     }
 }
 
+/// `v.floor() as i64` without the libm call that plain x86-64 makes of `floor` (no SSE4.1
+/// rounding instruction): truncate, then step down for negative non-integers. The same value
+/// for every f64, NaN and infinities included.
+#[inline]
+fn floor(v: f64) -> i64 {
+    let i = v as i64;
+    if (i as f64) > v {
+        i.saturating_sub(1)
+    } else {
+        i
+    }
+}
+
 /// True when every pixel the segment p→q passes through is free (and inside the map).
 pub fn segment_free(map: &OccupancyMap, p: [f64; 2], q: [f64; 2]) -> bool {
-    let (mut x, mut y) = (p[0].floor() as i64, p[1].floor() as i64);
-    let (ex, ey) = (q[0].floor() as i64, q[1].floor() as i64);
+    let (mut x, mut y) = (floor(p[0]), floor(p[1]));
+    let (ex, ey) = (floor(q[0]), floor(q[1]));
     let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
     let axis = |d: f64, start: f64, cell: i64| -> (i64, f64, f64) {
         if d > 0.0 {
@@ -166,6 +305,100 @@ mod tests {
         let c = PlanarArmChecker::new(arm(), m);
         assert!(!c.is_valid(&[0.0, 0.0, 0.0]));
         assert!(c.is_valid(&[90.0, 0.0, 0.0]));
+    }
+
+    fn traversal_violation(c: &PlanarArmChecker, q: &[f64]) -> bool {
+        !c.is_valid_by_traversal(q)
+    }
+
+    fn random_map(rng: &mut rand_pcg::Pcg64, n: usize) -> OccupancyMap {
+        use rand::Rng;
+        let mut m = OccupancyMap::empty(300, 240);
+        for _ in 0..n {
+            let (x0, y0) = (rng.random_range(0..300u32), rng.random_range(0..240u32));
+            m.fill_rect(Rect { x0, y0, x1: x0 + rng.random_range(1..40u32), y1: y0 + rng.random_range(1..40u32) });
+        }
+        m
+    }
+
+    #[test]
+    fn clearance_is_a_strict_lower_bound_on_the_distance_to_obstacle_pixels() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let m = random_map(&mut rng, 12);
+        let c = clearance_field(&m);
+        let occ: Vec<(f64, f64)> =
+            (-1..301i64).flat_map(|x| (-1..241i64).map(move |y| (x, y))).filter(|&(x, y)| m.is_occupied(x, y)).map(|(x, y)| (x as f64, y as f64)).collect();
+        let mut tight = 0.0f64;
+        for _ in 0..400 {
+            let (x, y) = (rng.random_range(0.0..300.0f64), rng.random_range(0.0..240.0f64));
+            let g = c[y.floor() as usize * 300 + x.floor() as usize] as f64;
+            // Distance from (x, y) to the nearest obstacle square [ox, ox+1] × [oy, oy+1].
+            let d = occ.iter().map(|&(ox, oy)| ((ox - x).max(x - ox - 1.0).max(0.0)).hypot((oy - y).max(y - oy - 1.0).max(0.0))).fold(f64::INFINITY, f64::min);
+            assert!(g <= d - 0.009 || g == 0.0 && d >= 0.0, "clearance {g} at ({x}, {y}) but an obstacle at {d}");
+            tight = tight.max(g - d);
+        }
+        // Not vacuous: the bound is within √2 + 0.01 of the truth somewhere.
+        assert!(tight > -1.43, "{tight}");
+    }
+
+    #[test]
+    fn clearance_walk_gives_the_traversal_verdict() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+        let arm =
+            PlanarArm { base: [150.0, 120.0], link_lengths: vec![70.0, 55.0, 40.0], joint_ranges_deg: vec![[-180.0, 180.0], [-170.0, 170.0], [-170.0, 170.0]] };
+        let (mut valid, mut checked) = (0, 0);
+        for obstacles in [0, 6, 20, 60] {
+            let c = PlanarArmChecker::new(arm.clone(), random_map(&mut rng, obstacles));
+            for _ in 0..3000 {
+                let q: Vec<f64> = (0..3).map(|_| rng.random_range(-180.0..180.0f64)).collect();
+                let fast = c.is_valid(&q);
+                assert_eq!(fast, !traversal_violation(&c, &q), "{q:?} on a map with {obstacles} rectangles");
+                valid += fast as usize;
+                checked += 1;
+            }
+            // Near contact: bisect between a valid and an invalid configuration to 1e-9°.
+            let qs: Vec<Vec<f64>> = (0..400).map(|_| (0..3).map(|_| rng.random_range(-170.0..170.0f64)).collect()).collect();
+            let (ok, bad): (Vec<&Vec<f64>>, Vec<&Vec<f64>>) = qs.iter().partition(|q| c.is_valid(q));
+            for (a, b) in ok.iter().zip(&bad).take(60) {
+                let (mut lo, mut hi) = ((*a).clone(), (*b).clone());
+                for _ in 0..60 {
+                    let mid: Vec<f64> = lo.iter().zip(&hi).map(|(x, y)| 0.5 * (x + y)).collect();
+                    if traversal_violation(&c, &mid) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                assert!(c.is_valid(&lo) && !c.is_valid(&hi), "near contact {lo:?} / {hi:?}");
+            }
+        }
+        assert!(valid > 1000 && valid < checked - 1000, "{valid} of {checked} valid: both verdicts exercised");
+    }
+
+    #[test]
+    fn floor_is_floor_as_i64() {
+        for v in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999,
+            -2.999,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -1e-300,
+            4503599627370497.0,
+            -4503599627370497.0,
+        ] {
+            assert_eq!(floor(v), v.floor() as i64, "{v}");
+        }
     }
 
     #[test]
