@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl fixtures clean
 
 all: smoothing-study
 
@@ -116,6 +116,19 @@ render-scenes: build
 ## CD calls per second, KD-tree against the naive scan.
 bench-cd: build
 	$(BIN) bench cd
+
+## OMPL's RRTConnect and RRT beside ours on the twelve planar maps, measured in one run
+## (src/report/ompl.rs): builds the C++ driver benches/ompl/bench_ompl.cpp against Debian's
+## libompl-dev, installing it when missing, then `reachgrasp bench ompl` writes the problems,
+## runs the driver and our planners, and prints (and writes results/bench/ompl/report.md) the
+## per-map medians, the geometric-mean ratios and each checker's cost per CD call.
+OMPL_DRIVER := results/bench/ompl/bench_ompl
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+bench-ompl: build
+	@dpkg -s libompl-dev >/dev/null 2>&1 || { echo "installing libompl-dev"; $(SUDO) apt-get install -y libompl-dev || { $(SUDO) apt-get update && $(SUDO) apt-get install -y libompl-dev; }; }
+	@mkdir -p results/bench/ompl
+	g++ -O2 -Wall $$(pkg-config --cflags ompl) benches/ompl/bench_ompl.cpp -o $(OMPL_DRIVER) -lompl
+	$(BIN) bench ompl --driver $(OMPL_DRIVER) $(OMPL_FLAGS)
 
 ## Draw every map with the arm at q_init and q_goal.
 render-maps: build

@@ -325,6 +325,28 @@ enum BenchCommand {
         #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
         naive_configs: u64,
     },
+    /// OMPL's RRTConnect and RRT beside ours on the twelve planar maps (`make bench-ompl`
+    /// builds the C++ driver against libompl-dev).
+    Ompl {
+        /// The compiled driver (benches/ompl/bench_ompl.cpp).
+        #[arg(long)]
+        driver: PathBuf,
+        /// Plans per map and planner on each side.
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+        runs: u64,
+        /// Seeded random configurations per map for the checkers' comparison.
+        #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u64).range(1..))]
+        configs: u64,
+        /// Seed of the plans and configurations.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Wall-clock limit per plan, seconds.
+        #[arg(long, default_value_t = 5.0)]
+        time_limit: f64,
+        /// Folder for the problem files and report.md (default: results/bench/ompl).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -437,6 +459,16 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Bench { command: BenchCommand::Cd { scenes, configs, naive_configs } } => {
             print!("{}", report::bench::render_cd(&report::bench::bench_cd(&layout, &scenes, configs as usize, naive_configs as usize)?));
+        }
+        Command::Bench { command: BenchCommand::Ompl { driver, runs, configs, seed, time_limit, out } } => {
+            if !(time_limit.is_finite() && time_limit > 0.0) {
+                return Err(reachgrasp::InputError::flag("--time-limit", format!("must be a positive number of seconds, got {time_limit}")).into());
+            }
+            let out = out.unwrap_or_else(|| layout.results().join("bench/ompl"));
+            let s = report::ompl::OmplBenchSettings { driver, runs: runs as usize, configs: configs as usize, seed, time_limit_s: time_limit, out };
+            let text = report::ompl::render_ompl(&report::ompl::bench_ompl(&layout, &s)?, &s);
+            print!("{text}");
+            reachgrasp::base::write_bytes_atomically(&s.out.join("report.md"), text.as_bytes())?;
         }
         Command::Controller { command: ControllerCommand::Serve { bind, motion_port, state_port, robot, speedup, step, scene, target, seconds } } => {
             let o = reachgrasp::hardware::serve::ServeOptions { bind, motion_port, state_port, robot, speedup, step, scene, target, seconds };

@@ -8,6 +8,7 @@ pub mod bench;
 pub mod figures;
 pub mod kinematics;
 pub mod learn;
+pub mod ompl;
 pub mod render;
 pub mod spec;
 

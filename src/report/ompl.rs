@@ -1,0 +1,394 @@
+//! `reachgrasp bench ompl` (`make bench-ompl`): OMPL's RRTConnect and RRT beside ours on the
+//! smoothing study's twelve planar maps, measured in one run.
+//!
+//! The OMPL side is a small C++ driver (`benches/ompl/bench_ompl.cpp`, built against
+//! Debian's libompl-dev by the Makefile) with our collision model ported line for line: the
+//! same arm, joint ranges, exact grid traversal, link-crossing rule, ε and segment
+//! resolution. This module writes the problems (PBM bitmaps, start and goal, the arm and the
+//! settings), runs the driver, then plans the same problems with our planners in the same
+//! process, one plan at a time on one thread, and sets the two side by side. Both sides
+//! first check the same seeded random configurations: the verdicts must be equal (else the
+//! comparison is refused) and their timing gives each checker's cost per CD call, so a
+//! comparison where the C++ checker is the slower one shows as such.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+use crate::analysis::twosample::median;
+use crate::base::fs::write_bytes_atomically;
+use crate::base::{Error, Layout, Result};
+use crate::collision::{CountingChecker, PlanarArmChecker, ValidityChecker};
+use crate::planner::{self, Algorithm, PlannerSettings, Problem, Status};
+use crate::runner::planar::PlanarStudy;
+use crate::runner::{self, RunOptions};
+use crate::world::bitmap::OccupancyMap;
+
+/// Bench settings.
+#[derive(Debug, Clone)]
+pub struct OmplBenchSettings {
+    /// The compiled driver.
+    pub driver: PathBuf,
+    /// Plans per map and planner on each side.
+    pub runs: usize,
+    /// Random configurations per map for the checker comparison.
+    pub configs: usize,
+    /// Seed of our plans, OMPL's RNG and the configurations.
+    pub seed: u64,
+    /// Wall-clock limit per plan, seconds (both sides; no iteration limit on either).
+    pub time_limit_s: f64,
+    /// Folder for the problem files and the report.
+    pub out: PathBuf,
+}
+
+/// One side's plans of one (map, planner).
+#[derive(Debug, Clone, Default)]
+pub struct Side {
+    /// Plans solved, of `times.len()`.
+    pub solved: usize,
+    /// Planning time per plan, seconds.
+    pub times: Vec<f64>,
+    /// CD calls per plan.
+    pub cd_calls: Vec<f64>,
+}
+
+impl Side {
+    /// Median planning time, seconds.
+    pub fn median_time(&self) -> f64 {
+        median(&self.times)
+    }
+    /// Median CD calls.
+    pub fn median_cd(&self) -> f64 {
+        median(&self.cd_calls)
+    }
+    /// Median planning time per CD call, seconds (the planner's cost at equal CD-call counts).
+    pub fn median_time_per_cd(&self) -> f64 {
+        median(&self.times.iter().zip(&self.cd_calls).map(|(t, c)| t / c.max(1.0)).collect::<Vec<_>>())
+    }
+}
+
+/// One map's comparison.
+#[derive(Debug, Clone)]
+pub struct MapBench {
+    /// Map number.
+    pub map: i64,
+    /// Configurations both checkers judged, and how many verdicts agree.
+    pub configs: usize,
+    /// Verdicts equal on both sides.
+    pub agree: usize,
+    /// Checker cost per call, seconds: OMPL's driver, ours, ours by the exact traversal alone
+    /// (the checker before the clearance walk).
+    pub check_cost: (f64, f64, f64),
+    /// Per planner (rrt-connect, goal-biased-rrt): OMPL's plans, ours.
+    pub planners: Vec<(Algorithm, Side, Side)>,
+}
+
+/// Writes `map` as a binary PBM (P4), the file's first row being y = 0.
+pub fn write_pbm(path: &Path, map: &OccupancyMap) -> Result<()> {
+    let (w, h) = (map.width() as usize, map.height() as usize);
+    let mut bytes = format!("P4\n{w} {h}\n").into_bytes();
+    let row_bytes = w.div_ceil(8);
+    for y in 0..h {
+        let mut row = vec![0u8; row_bytes];
+        for x in 0..w {
+            if map.is_occupied(x as i64, y as i64) {
+                row[x / 8] |= 0x80 >> (x % 8);
+            }
+        }
+        bytes.extend_from_slice(&row);
+    }
+    write_bytes_atomically(path, &bytes)
+}
+
+/// Seeded uniform configurations inside the arm's joint ranges, degrees.
+pub fn random_configs(study: &PlanarStudy, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let b = study.exp.file.world.arm.bounds();
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n).map(|_| b.lo.iter().zip(&b.hi).map(|(l, h)| l + (h - l) * rng.random::<f64>()).collect()).collect()
+}
+
+/// The driver's output: per map the checker line (seconds, verdicts) and the plans.
+#[derive(Debug, Default)]
+pub struct DriverOutput {
+    /// (map, configurations, seconds, verdicts as '0'/'1').
+    pub checks: Vec<(i64, usize, f64, String)>,
+    /// (map, planner, solved, seconds, CD calls).
+    pub plans: Vec<(i64, Algorithm, bool, f64, u64)>,
+}
+
+/// Parses the driver's CSV lines (`check,...` and `plan,...`).
+pub fn parse_driver_output(text: &str) -> std::result::Result<DriverOutput, String> {
+    let mut out = DriverOutput::default();
+    for (i, line) in text.lines().enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = || format!("line {}: cannot read `{}`", i + 1, line.chars().take(80).collect::<String>());
+        match f.first().copied() {
+            Some("check") if f.len() == 5 => {
+                out.checks.push((f[1].parse().map_err(|_| bad())?, f[2].parse().map_err(|_| bad())?, f[3].parse().map_err(|_| bad())?, f[4].to_string()))
+            }
+            Some("plan") if f.len() == 7 => out.plans.push((
+                f[1].parse().map_err(|_| bad())?,
+                Algorithm::from_name(f[2]).ok_or_else(bad)?,
+                f[4] == "1",
+                f[5].parse().map_err(|_| bad())?,
+                f[6].parse().map_err(|_| bad())?,
+            )),
+            Some("") | None => {}
+            _ => return Err(bad()),
+        }
+    }
+    Ok(out)
+}
+
+/// The verdicts as '0'/'1' and the fastest of three passes' seconds (the first warms the
+/// caches, as planning does; the driver times its checker the same way).
+fn verdicts(valid: impl Fn(&[f64]) -> bool, qs: &[Vec<f64>]) -> (String, f64) {
+    let mut v = vec![b'0'; qs.len()];
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        for (out, q) in v.iter_mut().zip(qs) {
+            *out = if valid(q) { b'1' } else { b'0' };
+        }
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    (String::from_utf8_lossy(&v).into_owned(), best)
+}
+
+/// Runs the comparison: problem files, the driver, our plans.
+pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench>> {
+    let exp_path = layout.experiments().join("smoothing-study.toml");
+    let study: PlanarStudy = runner::load(&exp_path, &RunOptions { quiet: true, ..Default::default() })?;
+    let arm = &study.exp.file.world.arm;
+    let ps: &PlannerSettings = &study.exp.file.planner;
+    let settings = PlannerSettings { max_iterations: u64::MAX, time_limit_s: s.time_limit_s, ..ps.clone() };
+    std::fs::create_dir_all(&s.out).map_err(|e| Error::Io { path: s.out.clone(), source: e })?;
+    let mut problem = String::from("# written by `reachgrasp bench ompl`: the smoothing study's arm, settings and maps\n");
+    let _ = writeln!(problem, "base {:?} {:?}", arm.base[0], arm.base[1]);
+    for (l, r) in arm.link_lengths.iter().zip(&arm.joint_ranges_deg) {
+        let _ = writeln!(problem, "link {l:?} {:?} {:?}", r[0], r[1]);
+    }
+    let _ = writeln!(
+        problem,
+        "epsilon {:?}\nresolution {:?}\ngoal_bias {:?}\ntime_limit {:?}",
+        settings.epsilon_deg,
+        settings.resolution(),
+        settings.goal_bias,
+        s.time_limit_s
+    );
+    let mut configs = Vec::new();
+    for (&id, map) in &study.maps {
+        let pbm = s.out.join(format!("map_{id:02}.pbm"));
+        write_pbm(&pbm, &map.grid)?;
+        let qs = random_configs(&study, s.configs, s.seed ^ (id as u64) << 32);
+        let cpath = s.out.join(format!("configs_{id:02}.txt"));
+        let text: String = qs.iter().map(|q| q.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(" ") + "\n").collect();
+        write_bytes_atomically(&cpath, text.as_bytes())?;
+        let join = |q: &[f64]| q.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(" ");
+        let _ = writeln!(problem, "map {id} {} {} {} {}", pbm.display(), cpath.display(), join(&map.spec.q_init_deg), join(&map.spec.q_goal_deg));
+        configs.push((id, qs));
+    }
+    let problem_path = s.out.join("problem.txt");
+    write_bytes_atomically(&problem_path, problem.as_bytes())?;
+
+    // OMPL first, then ours, one after the other on the same machine.
+    let out = std::process::Command::new(&s.driver)
+        .arg(&problem_path)
+        .arg(s.runs.to_string())
+        .arg(s.seed.to_string())
+        .output()
+        .map_err(|e| Error::Io { path: s.driver.clone(), source: e })?;
+    if !out.status.success() {
+        return Err(Error::Failed(format!("{}: {}", s.driver.display(), String::from_utf8_lossy(&out.stderr).trim())));
+    }
+    let driver = parse_driver_output(&String::from_utf8_lossy(&out.stdout)).map_err(|e| Error::Failed(format!("{}: {e}", s.driver.display())))?;
+
+    let mut rows = Vec::new();
+    for (id, qs) in &configs {
+        let checker: &PlanarArmChecker = &study.checkers[id];
+        let (ours, secs) = verdicts(|q| checker.is_valid(q), qs);
+        let (by_traversal, traversal_secs) = verdicts(|q| checker.is_valid_by_traversal(q), qs);
+        if by_traversal != ours {
+            return Err(Error::Failed(format!("map {id}: the clearance walk and the traversal disagree")));
+        }
+        let (n, ompl_secs, theirs) = driver
+            .checks
+            .iter()
+            .find(|c| c.0 == *id)
+            .map(|c| (c.1, c.2, c.3.as_str()))
+            .ok_or_else(|| Error::Failed(format!("{}: no check line for map {id}", s.driver.display())))?;
+        let agree = ours.bytes().zip(theirs.bytes()).filter(|(a, b)| a == b).count();
+        if n != qs.len() || agree != qs.len() {
+            return Err(Error::Failed(format!(
+                "map {id}: the C++ checker agrees with ours on {agree} of {} configurations ({n} checked): not the same collision model",
+                qs.len()
+            )));
+        }
+        let map = &study.maps[id];
+        let problem = Problem { start: map.spec.q_init_deg.clone(), goal: map.spec.q_goal_deg.clone(), bounds: arm.bounds() };
+        let mut planners = Vec::new();
+        for algorithm in [Algorithm::RrtConnect, Algorithm::GoalBiasedRrt] {
+            let mut theirs = Side::default();
+            for p in driver.plans.iter().filter(|p| p.0 == *id && p.1 == algorithm) {
+                theirs.solved += p.2 as usize;
+                theirs.times.push(p.3);
+                theirs.cd_calls.push(p.4 as f64);
+            }
+            let mut ours = Side::default();
+            for run in 0..s.runs {
+                let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + algorithm as u64));
+                let counting = CountingChecker::new(checker);
+                let o = planner::plan_to(algorithm, &problem, &settings, &counting, &mut rng);
+                ours.solved += (o.status == Status::Solved) as usize;
+                ours.times.push(o.stats.planning_time_s);
+                ours.cd_calls.push(o.stats.cd_calls as f64);
+            }
+            planners.push((algorithm, theirs, ours));
+        }
+        rows.push(MapBench {
+            map: *id,
+            configs: qs.len(),
+            agree,
+            check_cost: (ompl_secs / n.max(1) as f64, secs / qs.len().max(1) as f64, traversal_secs / qs.len().max(1) as f64),
+            planners,
+        });
+    }
+    Ok(rows)
+}
+
+fn geo_mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.filter(|x| x.is_finite() && *x > 0.0).fold((0.0, 0usize), |(s, n), x| (s + x.ln(), n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        (s / n as f64).exp()
+    }
+}
+
+/// The CPU's model name and the number of logical CPUs (from /proc/cpuinfo; "unknown" elsewhere).
+pub fn cpu_description() -> String {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = info.lines().find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, m)| m.trim().to_string()));
+    let cpus = info.lines().filter(|l| l.starts_with("processor")).count();
+    format!("{}, {} logical CPUs", model.unwrap_or_else(|| "unknown CPU".into()), cpus)
+}
+
+/// The report: per planner a table of maps, the geometric-mean ratios, the checkers' costs.
+pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
+    let mut out = format!(
+        "OMPL 1.5 (Debian libompl-dev) vs reachgrasp {}, {} plans per map and planner on each side, one at a time on one thread; time limit {} s, no iteration limit; {}\n\n",
+        env!("CARGO_PKG_VERSION"),
+        s.runs,
+        s.time_limit_s,
+        cpu_description()
+    );
+    for (k, algorithm) in [Algorithm::RrtConnect, Algorithm::GoalBiasedRrt].into_iter().enumerate() {
+        let _ = writeln!(out, "{}", if k == 0 { "RRT-Connect (OMPL RRTConnect)" } else { "goal-biased RRT, bias 0.1 (OMPL RRT)" });
+        let _ = writeln!(
+            out,
+            "| map | OMPL median ms | OMPL median CD | OMPL µs/CD | ours median ms | ours median CD | ours µs/CD | time OMPL/ours | per CD OMPL/ours | solved OMPL/ours |"
+        );
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+        let mut ratios = Vec::new();
+        for r in rows {
+            let Some((_, o, u)) = r.planners.iter().find(|p| p.0 == algorithm) else { continue };
+            let (rt, rc) = (o.median_time() / u.median_time(), o.median_time_per_cd() / u.median_time_per_cd());
+            ratios.push((rt, rc));
+            let _ = writeln!(
+                out,
+                "| {} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.2} | {:.2}× | {:.2}× | {}/{} · {}/{} |",
+                r.map,
+                o.median_time() * 1e3,
+                o.median_cd(),
+                o.median_time_per_cd() * 1e6,
+                u.median_time() * 1e3,
+                u.median_cd(),
+                u.median_time_per_cd() * 1e6,
+                rt,
+                rc,
+                o.solved,
+                o.times.len(),
+                u.solved,
+                u.times.len()
+            );
+        }
+        let _ = writeln!(
+            out,
+            "\ngeometric mean over maps: time OMPL/ours {:.2}×, time per CD call OMPL/ours {:.2}×\n",
+            geo_mean(ratios.iter().map(|r| r.0)),
+            geo_mean(ratios.iter().map(|r| r.1))
+        );
+    }
+    let _ = writeln!(out, "Checkers alone, the same {} seeded configurations per map:", rows.first().map_or(0, |r| r.configs));
+    let _ = writeln!(
+        out,
+        "| map | verdicts equal | C++ ns/CD | ours ns/CD | C++/ours | ours, traversal only, ns/CD | clearance walk speed-up |\n|---|---|---|---|---|---|---|"
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "| {} | {}/{} | {:.1} | {:.1} | {:.2}× | {:.1} | {:.2}× |",
+            r.map,
+            r.agree,
+            r.configs,
+            r.check_cost.0 * 1e9,
+            r.check_cost.1 * 1e9,
+            r.check_cost.0 / r.check_cost.1,
+            r.check_cost.2 * 1e9,
+            r.check_cost.2 / r.check_cost.1
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\ngeometric mean C++/ours cost per CD call: {:.2}× (below 1: the C++ checker is the cheaper, so the comparison favours OMPL if anything); clearance walk over the traversal alone: {:.2}×",
+        geo_mean(rows.iter().map(|r| r.check_cost.0 / r.check_cost.1)),
+        geo_mean(rows.iter().map(|r| r.check_cost.2 / r.check_cost.1))
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::bitmap::Rect;
+
+    #[test]
+    fn pbm_rows_start_at_y_zero_and_pack_msb_first() {
+        let mut m = OccupancyMap::empty(10, 3);
+        m.fill_rect(Rect { x0: 0, y0: 0, x1: 1, y1: 1 });
+        m.fill_rect(Rect { x0: 9, y0: 2, x1: 10, y1: 3 });
+        let dir = std::env::temp_dir().join(format!("reachgrasp-pbm-{}", std::process::id()));
+        let p = dir.join("m.pbm");
+        write_pbm(&p, &m).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let header = b"P4\n10 3\n";
+        assert_eq!(&bytes[..header.len()], header);
+        // Two bytes a row: pixel (0, 0) is the first row's top bit, (9, 2) the last row's second byte's bit 6.
+        assert_eq!(&bytes[header.len()..], &[0x80, 0x00, 0x00, 0x00, 0x00, 0x40]);
+    }
+
+    #[test]
+    fn driver_lines_parse_and_bad_ones_are_refused() {
+        let text = "check,6,3,0.5,101\nplan,6,rrt-connect,0,1,0.001,120\nplan,6,goal-biased-rrt,1,0,5.0,9000\n";
+        let d = parse_driver_output(text).unwrap();
+        assert_eq!(d.checks, vec![(6, 3, 0.5, "101".to_string())]);
+        assert_eq!(d.plans.len(), 2);
+        assert_eq!(d.plans[0], (6, Algorithm::RrtConnect, true, 0.001, 120));
+        assert_eq!(d.plans[1].1, Algorithm::GoalBiasedRrt);
+        assert!(!d.plans[1].2);
+        assert!(parse_driver_output("plan,6,prm,0,1,0.1,3\n").unwrap_err().contains("line 1"));
+        assert!(parse_driver_output("check,x,3,0.5,101\n").is_err());
+    }
+
+    #[test]
+    fn time_per_cd_call_and_geometric_mean() {
+        let s = Side { solved: 3, times: vec![1.0, 4.0, 9.0], cd_calls: vec![10.0, 10.0, 10.0] };
+        assert_eq!(s.median_time(), 4.0);
+        assert_eq!(s.median_time_per_cd(), 0.4);
+        assert!((geo_mean([2.0, 8.0].into_iter()) - 4.0).abs() < 1e-12);
+    }
+}
