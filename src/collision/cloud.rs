@@ -141,8 +141,15 @@ impl CloudChecker {
 
     /// The KD-tree and a distance grid with cells of `cell` units over the workspace.
     pub fn with_grid(arm: ArmInScene, points: &[[f64; 3]], cell: f64) -> Self {
-        let grid = (!points.is_empty()).then(|| DistanceGrid::build(points, arm.lo, arm.hi, cell, MAX_GRID_CELLS));
-        Self { grid, ..Self::new(arm, points) }
+        let kd = Self::new(arm, points);
+        // Near the cloud, within the largest clearance any link needs, the cells' bounds are
+        // the exact distances from their centres (the KD-tree's nearest point).
+        // (Which cells are refined only decides speed: every bound stays a lower bound.)
+        let chain = &kd.arm.chain;
+        let band = kd.arm.d_min + chain.file.link_radius.iter().chain(chain.tool_body.iter().map(|t| &t.2)).copied().fold(0.0, f64::max);
+        let exact = |c: &[f64; 3]| kd.tree.nearest_one::<SquaredEuclidean>(c).distance.sqrt();
+        let grid = (!points.is_empty()).then(|| DistanceGrid::build_refined(points, kd.arm.lo, kd.arm.hi, cell, MAX_GRID_CELLS, band, &exact));
+        Self { grid, ..kd }
     }
 
     /// The distance grid, if the checker has one.

@@ -11,7 +11,13 @@
 //! the centre is at least `e·h − √3·h/2` from every cloud point (a point lies within half a
 //! cell diagonal of its cell's centre), and a point x of c at least that less |x − centre|. Points outside the grid are
 //! projected onto it first, which only shortens distances from inside it (projection onto a
-//! box is non-expansive), so the bound stays a lower bound.
+//! box is non-expansive), so the bound stays a lower bound. Near the cloud (within the
+//! largest clearance a link needs), where the bound decides whether the KD-tree is asked,
+//! cells store instead the exact distance from their centre (one nearest-point query per
+//! such cell at build), which gives away only the query point's offset (the distance is
+//! 1-Lipschitz); codes are eighths of a cell there and whole cells farther out.
+
+use rayon::prelude::*;
 
 /// Lower bounds on the distance to a cloud, per cell.
 #[derive(Debug, Clone)]
@@ -19,12 +25,28 @@ pub struct DistanceGrid {
     lo: [f64; 3],
     inv_h: f64,
     dims: [usize; 3],
-    /// Lower bound per cell (x fastest) in steps of `quantum`, rounded down (one byte a cell:
+    /// Lower bound per cell (x fastest) as a code of `levels`, rounded down (one byte a cell:
     /// the grid is read at random, so its size in cache decides the speed).
     bound: Vec<u8>,
-    /// Scene units per step of `bound`.
-    quantum: f64,
+    /// The distance each code stands for: eighths of a cell up to 16 cells, where bounds
+    /// decide verdicts, then whole cells up to 143 (farther cells keep that bound, still a
+    /// lower bound), where they only decide how many sample points are skipped.
+    levels: [f64; 256],
 }
+
+/// The codes of `DistanceGrid::levels` for cell size `h`.
+fn levels(h: f64) -> [f64; 256] {
+    std::array::from_fn(|b| if b < 128 { b as f64 * h / 8.0 } else { 16.0 * h + (b - 128) as f64 * h })
+}
+
+/// The largest code whose level is at most `d` (a lower bound stays one).
+fn encode(levels: &[f64; 256], d: f64) -> u8 {
+    let d = d * (1.0 - 1e-9);
+    levels.partition_point(|&l| l <= d).saturating_sub(1) as u8
+}
+
+/// Most cells whose bound [`DistanceGrid::build_refined`] computes exactly.
+pub const MAX_REFINED: usize = 1 << 20;
 
 /// Empty cells before the transform (any finite value far above a squared distance in cells).
 const FAR: f64 = 1e18;
@@ -68,6 +90,24 @@ impl DistanceGrid {
     /// Builds the grid over the box `[lo, hi]` with cells of size `h` (grown until the grid
     /// has at most `max_cells` cells).
     pub fn build(points: &[[f64; 3]], lo: [f64; 3], hi: [f64; 3], h: f64, max_cells: usize) -> Self {
+        Self::build_refined(points, lo, hi, h, max_cells, 0.0, &|_| 0.0)
+    }
+
+    /// [`Self::build`], with the bound of every cell nearer than `band` + two half diagonals
+    /// to the cloud (the cells whose bound decides whether a point within `band` of it is
+    /// clear) replaced by `exact(centre)`, the true distance from the cell's centre to the
+    /// cloud: the half diagonal the transform's bound gives away is then given away only by
+    /// cells far from the cloud. Skipped when more than [`MAX_REFINED`] cells are in the band
+    /// (the build would take longer than it saves).
+    pub fn build_refined(
+        points: &[[f64; 3]],
+        lo: [f64; 3],
+        hi: [f64; 3],
+        h: f64,
+        max_cells: usize,
+        band: f64,
+        exact: &(dyn Fn(&[f64; 3]) -> f64 + Sync),
+    ) -> Self {
         let mut h = h.max(1e-9);
         let dims_for = |h: f64| -> [usize; 3] { std::array::from_fn(|k| (((hi[k] - lo[k]) / h).ceil() as usize).max(1)) };
         let mut dims = dims_for(h);
@@ -111,10 +151,24 @@ impl DistanceGrid {
         // The cloud point lies within half a cell diagonal of its cell's centre; the query
         // point's own offset from its cell's centre is subtracted at lookup.
         let margin = 3f64.sqrt() * h / 2.0;
-        // Half a cell per step: bounds up to 127 cells; farther cells keep that bound.
-        let quantum = h / 2.0;
-        let bound = g.iter().map(|&e2| ((e2.sqrt() * h - margin).max(0.0) / quantum * (1.0 - 1e-9)).floor().min(255.0) as u8).collect();
-        Self { lo, inv_h: 1.0 / h, dims, bound, quantum }
+        let table = levels(h);
+        let near = band + 2.0 * margin;
+        let refine = band > 0.0 && g.iter().filter(|&&e2| e2.sqrt() * h < near).count() <= MAX_REFINED;
+        let quantise = |d: f64| encode(&table, d.max(0.0));
+        let bound = g
+            .par_iter()
+            .enumerate()
+            .map(|(i, &e2)| {
+                let e = e2.sqrt() * h;
+                if refine && e < near {
+                    let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
+                    quantise(exact(&std::array::from_fn(|k| lo[k] + (c[k] as f64 + 0.5) * h)))
+                } else {
+                    quantise(e - margin)
+                }
+            })
+            .collect();
+        Self { lo, inv_h: 1.0 / h, dims, bound, levels: table }
     }
 
     /// A lower bound on the distance from `p` to the cloud (0 outside the grid).
@@ -133,7 +187,7 @@ impl DistanceGrid {
         }
         // (The offset in cells, scaled back, rounded up a little against rounding.)
         let off = off2.sqrt() * (1.0 + 1e-9) / self.inv_h;
-        (self.bound[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])] as f64 * self.quantum - off).max(0.0)
+        (self.levels[self.bound[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])] as usize] - off).max(0.0)
     }
 
     /// Cell size.
@@ -167,6 +221,16 @@ mod tests {
     }
 
     #[test]
+    fn codes_round_distances_down() {
+        let t = levels(2.0);
+        assert_eq!((t[1], t[127], t[128], t[255]), (0.25, 31.75, 32.0, 286.0));
+        for d in [0.0, 0.2, 0.25, 1.0, 31.9, 32.0, 33.9, 285.9, 286.0, 1e9] {
+            let b = encode(&t, d) as usize;
+            assert!(t[b] <= d && (b == 255 || t[b + 1] > d * (1.0 - 1e-9)), "{d} -> {b}");
+        }
+    }
+
+    #[test]
     fn bounds_never_exceed_true_distances() {
         let mut rng = Pcg64::seed_from_u64(3);
         let nearest = |pts: &[[f64; 3]], q: &[f64; 3]| {
@@ -189,5 +253,25 @@ mod tests {
             assert!(li <= ti && ti - li <= 2.0 * diag, "bound {li}, distance {ti} at {q:?}: within two cell diagonals");
         }
         assert_eq!(go.lower_bound(&[-1.0, 0.0, 0.0]), 0.0);
+        // Refined near the cloud with the exact distances: still bounds, and tighter there.
+        let exact = |c: &[f64; 3]| nearest(&inside, c);
+        let gr = DistanceGrid::build_refined(&inside, [0.0; 3], [100.0, 100.0, 50.0], h, 1 << 20, 6.0, &exact);
+        let (mut gap_plain, mut gap_refined, mut near) = (0.0, 0.0, 0);
+        for _ in 0..20_000 {
+            let q = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)];
+            let (t, lr) = (nearest(&inside, &q), gr.lower_bound(&q));
+            assert!(lr <= t, "refined bound {lr} above the distance {t} at {q:?}");
+            if t < 6.0 {
+                near += 1;
+                gap_plain += t - gi.lower_bound(&q);
+                gap_refined += t - lr;
+            }
+        }
+        assert!(
+            near > 1000 && gap_refined < 0.6 * gap_plain,
+            "{near} points near the cloud: mean gaps {} vs {}",
+            gap_refined / near as f64,
+            gap_plain / near as f64
+        );
     }
 }
