@@ -18,8 +18,9 @@ build:
 test:
 	$(CARGO) test --release --locked
 
-## Criterion benches of the hot paths (checkers, nearest neighbours, RRT-Connect on map 6,
-## triple smoothing); reports under $(CARGO_TARGET_DIR)/criterion/.
+## Criterion benches of the hot paths (the planar, KD-tree and grid checkers, nearest
+## neighbours, RRT-Connect on map 6 and goal-biased RRT on map 7, triple and classical
+## smoothing); reports under $(CARGO_TARGET_DIR)/criterion/.
 bench:
 	$(CARGO) bench --locked --bench pipeline
 

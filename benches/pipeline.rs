@@ -87,24 +87,36 @@ fn planning_and_smoothing(c: &mut Criterion) {
     let checker: &PlanarArmChecker = &study.checkers[&6];
     let problem = map6_problem(&study);
     let settings = &study.exp.file.planner;
-    let mut g = c.benchmark_group("map 6");
-    g.bench_function("rrt-connect plan (seed 1)", |bch| {
+    let mut g = c.benchmark_group("planar");
+    g.bench_function("rrt-connect plan, map 6 (seed 1)", |bch| {
         bch.iter(|| {
             let counting = CountingChecker::new(checker);
             plan_to(Algorithm::RrtConnect, black_box(&problem), settings, &counting, &mut Pcg64::seed_from_u64(1)).stats.cd_calls
+        })
+    });
+    // Map 7 (goal-biased RRT on map 6, the bug trap, takes thousands of iterations).
+    let m7 = &study.maps[&7].spec;
+    let p7 = Problem { start: m7.q_init_deg.clone(), goal: m7.q_goal_deg.clone(), bounds: study.exp.file.world.arm.bounds() };
+    let c7: &PlanarArmChecker = &study.checkers[&7];
+    g.bench_function("goal-biased rrt plan, map 7 (seed 1)", |bch| {
+        bch.iter(|| {
+            let counting = CountingChecker::new(c7);
+            plan_to(Algorithm::GoalBiasedRrt, black_box(&p7), settings, &counting, &mut Pcg64::seed_from_u64(1)).stats.cd_calls
         })
     });
     let counting = CountingChecker::new(checker);
     let raw = plan_to(Algorithm::RrtConnect, &problem, settings, &counting, &mut Pcg64::seed_from_u64(1));
     assert_eq!(raw.status, Status::Solved, "RRT-Connect solves map 6 from seed 1");
     let path = raw.path.expect("a solved plan has a path");
-    g.bench_function("triple smoothing of that path", |bch| {
-        bch.iter(|| {
-            let counting = CountingChecker::new(checker);
-            let mv = MotionValidator::new(&counting, settings.resolution());
-            smooth(Smoother::Triple, black_box(&path), &study.exp.file.smoothing.settings, &mv).cd_calls
-        })
-    });
+    for (name, smoother) in [("triple smoothing of the map-6 path", Smoother::Triple), ("classical smoothing of the map-6 path", Smoother::Classical)] {
+        g.bench_function(name, |bch| {
+            bch.iter(|| {
+                let counting = CountingChecker::new(checker);
+                let mv = MotionValidator::new(&counting, settings.resolution());
+                smooth(smoother, black_box(&path), &study.exp.file.smoothing.settings, &mv).cd_calls
+            })
+        });
+    }
     g.finish();
 }
 
