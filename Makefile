@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check fixtures clean
 
 all: smoothing-study
 
@@ -130,6 +130,12 @@ bench-ompl: build
 	@mkdir -p results/bench/ompl
 	g++ -O2 -Wall $$(pkg-config --cflags ompl) benches/ompl/bench_ompl.cpp -o $(OMPL_DRIVER) -lompl
 	$(BIN) bench ompl --driver $(OMPL_DRIVER) $(OMPL_FLAGS)
+
+## Each study's runs exported as an OMPL benchmark log (reachgrasp export ompl-log) and read
+## back by OMPL's own ompl_benchmark_statistics (Debian's ompl-demos, installed when missing):
+## one database run per row. Needs the three studies' results.
+ompl-log-check: build
+	tests/ompl-log-check.sh
 
 ## Draw every map with the arm at q_init and q_goal.
 render-maps: build

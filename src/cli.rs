@@ -145,6 +145,11 @@ enum Command {
         #[command(subcommand)]
         command: SceneCommand,
     },
+    /// Write results in other tools' formats.
+    Export {
+        #[command(subcommand)]
+        command: ExportCommand,
+    },
     /// Benchmarks: CD calls per second, KD-tree against the naive scan.
     Bench {
         #[command(subcommand)]
@@ -350,6 +355,19 @@ enum BenchCommand {
 }
 
 #[derive(Debug, Subcommand)]
+enum ExportCommand {
+    /// OMPL's benchmark log (read by ompl_benchmark_statistics.py into Planner Arena's
+    /// database): one planner per algorithm × smoother, one run per row.
+    OmplLog {
+        /// A runs table (results/<study>/runs.parquet).
+        runs: PathBuf,
+        /// The log file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
 enum MapsCommand {
     /// Write the twelve maps (PNG + TOML) deterministically from a seed.
     Generate {
@@ -459,6 +477,23 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Bench { command: BenchCommand::Cd { scenes, configs, naive_configs } } => {
             print!("{}", report::bench::render_cd(&report::bench::bench_cd(&layout, &scenes, configs as usize, naive_configs as usize)?));
+        }
+        Command::Export { command: ExportCommand::OmplLog { runs, out } } => {
+            if !runs.exists() {
+                return Err(reachgrasp::InputError::new(&runs, "file", "does not exist").into());
+            }
+            let df =
+                reachgrasp::store::read_parquet(&runs).map_err(|e| reachgrasp::InputError::new(&runs, "file", format!("not a readable Parquet file: {e}")))?;
+            let meta = reachgrasp::store::read_parquet_metadata(&runs)?;
+            let made = std::fs::metadata(&runs).and_then(|m| m.modified()).unwrap_or_else(|_| std::time::SystemTime::now());
+            let ctx = reachgrasp::store::ompl_log::LogContext {
+                hostname: reachgrasp::base::machine::hostname(),
+                cpu: reachgrasp::base::machine::cpu_description(),
+                date: reachgrasp::regress::utc_date(made),
+            };
+            let text = reachgrasp::store::ompl_log::to_ompl_log(&df, &meta, &ctx).map_err(|e| reachgrasp::InputError::new(&runs, "columns", e.to_string()))?;
+            reachgrasp::base::write_bytes_atomically(&out, text.as_bytes())?;
+            println!("wrote {} runs to {}", df.height(), out.display());
         }
         Command::Bench { command: BenchCommand::Ompl { driver, runs, configs, seed, time_limit, out } } => {
             if !(time_limit.is_finite() && time_limit > 0.0) {

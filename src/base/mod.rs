@@ -7,6 +7,7 @@ pub mod error;
 pub mod fs;
 pub mod geometry;
 pub mod layout;
+pub mod machine;
 pub mod path;
 pub mod seed;
 pub mod toml;

@@ -268,14 +268,6 @@ fn geo_mean(v: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// The CPU's model name and the number of logical CPUs (from /proc/cpuinfo; "unknown" elsewhere).
-pub fn cpu_description() -> String {
-    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let model = info.lines().find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, m)| m.trim().to_string()));
-    let cpus = info.lines().filter(|l| l.starts_with("processor")).count();
-    format!("{}, {} logical CPUs", model.unwrap_or_else(|| "unknown CPU".into()), cpus)
-}
-
 /// The report: per planner a table of maps, the geometric-mean ratios, the checkers' costs.
 pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
     let mut out = format!(
@@ -283,7 +275,7 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
         env!("CARGO_PKG_VERSION"),
         s.runs,
         s.time_limit_s,
-        cpu_description()
+        crate::base::machine::cpu_description()
     );
     for (k, algorithm) in [Algorithm::RrtConnect, Algorithm::GoalBiasedRrt].into_iter().enumerate() {
         let _ = writeln!(out, "{}", if k == 0 { "RRT-Connect (OMPL RRTConnect)" } else { "goal-biased RRT, bias 0.1 (OMPL RRT)" });
