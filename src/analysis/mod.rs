@@ -11,6 +11,7 @@ pub mod glmm;
 pub mod lm;
 pub mod shift;
 pub mod tables;
+pub mod thesis;
 pub mod twosample;
 
 pub use design::{Coding, Contrasts, Design};

@@ -18,3 +18,4 @@ mod scenes;
 mod shift_vs_scipy;
 mod stats_vs_r;
 mod sweep;
+mod thesis_tables;

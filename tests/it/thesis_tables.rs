@@ -1,0 +1,86 @@
+//! The thesis's tables as data (experiments/thesis/): every table loads and matches its
+//! index, and the headline figures the analysis specs compare against are the ones the
+//! tables' coefficients give.
+
+use std::path::Path;
+
+use reachgrasp::analysis::thesis::{load_tables, ThesisTable};
+
+fn tables() -> Vec<ThesisTable> {
+    load_tables(&Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/thesis")).expect("the thesis tables load")
+}
+
+fn table(all: &[ThesisTable], n: u32) -> &ThesisTable {
+    all.iter().find(|t| t.entry.number == n).expect("table present")
+}
+
+fn logistic(x: f64) -> f64 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// The `[headlines]` thesis value of `algorithm`'s `field` in an analysis spec.
+fn headline(spec: &str, algorithm: &str, field: &str) -> f64 {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis").join(spec)).unwrap();
+    let v: toml::Table = text.parse().unwrap();
+    let rows = v["headlines"]["thesis"].as_array().unwrap();
+    let row = rows.iter().find(|r| r["algorithm"].as_str() == Some(algorithm)).unwrap();
+    row[field].as_float().unwrap()
+}
+
+#[test]
+fn nineteen_tables_load_with_their_index() {
+    let all = tables();
+    assert_eq!(all.iter().map(|t| t.entry.number).collect::<Vec<_>>(), (1..=19).collect::<Vec<_>>());
+    for t in &all {
+        let w = t.cells[0].len();
+        assert!(t.cells.iter().all(|r| r.len() == w), "table {} has ragged rows", t.entry.number);
+        assert!(["home-env", "smoothing-study", "apple-harvest"].contains(&t.entry.study.as_str()));
+    }
+    // Spot checks against the thesis's pages: Table 4's N and means, Table 16's DH row 3.
+    let t4 = table(&all, 4);
+    assert_eq!(t4.cells[2][1..5], ["Goal-Biased", "220", ".93", ".253"]);
+    assert_eq!(table(&all, 16).row("3").unwrap()[1..4], ["60", "$-\\pi/2$", "0"]);
+}
+
+#[test]
+fn home_headlines_are_what_tables_1_and_2_give() {
+    let all = tables();
+    let (t1, t2) = (table(&all, 1), table(&all, 2));
+    let b0 = t1.coef("Intercept").unwrap().estimate;
+    let gr = t1.coef("Algorithm = GR-RRT").unwrap();
+    assert_eq!((b0, gr.estimate, gr.se, gr.stars), (-5.116, 6.890, Some(0.418), 3));
+    assert!((logistic(b0) - headline("home-env.toml", "ikbirrt", "grasp_success")).abs() < 5e-4);
+    assert!((logistic(b0 + gr.estimate) - headline("home-env.toml", "gr-rrt", "grasp_success")).abs() < 5e-4);
+    // Mean planning time over mug and pan, from the gamma GLM's log-link coefficients.
+    let c = |l: &str| t2.coef(l).unwrap().estimate;
+    let (i, g, p, gp) = (c("Intercept [sec.]"), c("Algorithm = GR-RRT"), c("Object = Pan"), c("[Algorithm = GR-RRT] * [Object=Pan]"));
+    let ik = (i.exp() + (i + p).exp()) / 2.0;
+    let grt = ((i + g).exp() + (i + g + p + gp).exp()) / 2.0;
+    assert!((ik - headline("home-env.toml", "ikbirrt", "planning_time_s")).abs() < 5e-3, "{ik}");
+    assert!((grt - headline("home-env.toml", "gr-rrt", "planning_time_s")).abs() < 5e-3, "{grt}");
+}
+
+#[test]
+fn apple_headlines_are_what_tables_17_and_18_give() {
+    let all = tables();
+    let (t17, t18) = (table(&all, 17), table(&all, 18));
+    let c17 = |l: &str| t17.coef(l).unwrap().estimate;
+    let b0 = c17("Intercept");
+    for (alg, term) in [
+        ("gr-rrt", None),
+        ("ikbirrt-bounded", Some("Algorithm= <i>IKBiRRT</i> _{Bounded}")),
+        ("ikbirrt-bounding", Some("Algorithm= <i>IKBiRRT</i> _{Bounding}")),
+    ] {
+        let p = logistic(b0 + term.map_or(0.0, c17));
+        assert!((p - headline("apple-harvest.toml", alg, "grasp_success")).abs() < 5e-4, "{alg}: {p}");
+    }
+    // Mean over the three reachability levels (level 3, the difficult one, is the reference).
+    let c18 = |l: &str| t18.coef(l).unwrap().estimate;
+    let level = (c18("Intercept [sec.]").exp() / 3.0) * (1.0 + c18("Level=1").exp() + c18("Level=2").exp());
+    for (alg, term) in
+        [("gr-rrt", None), ("ikbirrt-bounded", Some("Algorithm= $IKBiRRT _{Bounded}$")), ("ikbirrt-bounding", Some("Algorithm= $IKBiRRT _{Bounding}$"))]
+    {
+        let t = level * term.map_or(0.0, c18).exp();
+        assert!((t - headline("apple-harvest.toml", alg, "planning_time_s")).abs() < 0.02, "{alg}: {t}");
+    }
+}
