@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings fixtures clean
 
 all: smoothing-study
 
@@ -136,6 +136,11 @@ bench-ompl: build
 ## one database run per row. Needs the three studies' results.
 ompl-log-check: build
 	tests/ompl-log-check.sh
+
+## The thesis's findings (experiments/thesis/findings.toml) judged on the studies' results:
+## writes results/report/findings.md. Needs the studies' results (missing ones: "not run").
+findings: build
+	$(BIN) findings
 
 ## Draw every map with the arm at q_init and q_goal.
 render-maps: build

@@ -145,6 +145,15 @@ enum Command {
         #[command(subcommand)]
         command: SceneCommand,
     },
+    /// The thesis's findings (experiments/thesis/findings.toml) judged on our results.
+    Findings {
+        /// The findings file.
+        #[arg(long)]
+        file: Option<PathBuf>,
+        /// Where to write the Markdown (default: results/report/findings.md).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Write results in other tools' formats.
     Export {
         #[command(subcommand)]
@@ -477,6 +486,14 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Bench { command: BenchCommand::Cd { scenes, configs, naive_configs } } => {
             print!("{}", report::bench::render_cd(&report::bench::bench_cd(&layout, &scenes, configs as usize, naive_configs as usize)?));
+        }
+        Command::Findings { file, out } => {
+            let file = file.unwrap_or_else(|| layout.experiments().join("thesis/findings.toml"));
+            let findings = report::findings::read_findings(&file)?;
+            let text = report::findings::render(&report::findings::judge(&layout, &findings));
+            let out = out.unwrap_or_else(|| layout.results().join("report/findings.md"));
+            reachgrasp::base::write_bytes_atomically(&out, text.as_bytes())?;
+            print!("{text}");
         }
         Command::Export { command: ExportCommand::OmplLog { runs, out } } => {
             if !runs.exists() {

@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod figures;
+pub mod findings;
 pub mod kinematics;
 pub mod learn;
 pub mod ompl;

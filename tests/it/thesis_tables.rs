@@ -84,3 +84,15 @@ fn apple_headlines_are_what_tables_17_and_18_give() {
         assert!((t - headline("apple-harvest.toml", alg, "planning_time_s")).abs() < 0.02, "{alg}: {t}");
     }
 }
+
+#[test]
+fn the_seventeen_findings_read_and_every_check_has_a_rule() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/thesis/findings.toml");
+    let f = reachgrasp::report::findings::read_findings(&path).expect("findings.toml is valid");
+    assert_eq!(f.findings.iter().map(|x| x.id.clone()).collect::<Vec<_>>(), (1..=17).map(|i| format!("F{i}")).collect::<Vec<_>>());
+    assert!(f.findings.iter().all(|x| !x.checks.is_empty()));
+    // With no results at all, every finding is "not run", never a verdict without data.
+    let empty = reachgrasp::Layout::new(std::env::temp_dir().join("reachgrasp-no-results-here"));
+    let judged = reachgrasp::report::findings::judge(&empty, &f);
+    assert!(judged.iter().all(|j| j.verdict == reachgrasp::report::findings::Verdict::NotRun));
+}
