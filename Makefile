@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean
 
 all: smoothing-study
 
@@ -136,6 +136,18 @@ bench-ompl: build
 ## one database run per row. Needs the three studies' results.
 ompl-log-check: build
 	tests/ompl-log-check.sh
+
+## Everything the thesis reports, from one command: every study run (or its results reused
+## when neither the binary nor any file under experiments/ changed; FRESH=1 reruns them all),
+## analysed, its findings judged, and results/report/index.html + report.md written.
+reproduce: build
+	$(BIN) reproduce $(if $(FRESH),--fresh,) $(THREAD_FLAG)
+
+## The report rendered in headless Chromium (Debian's chromium, installed when missing):
+## fails on an image that did not load, a console error or an empty table; saves a
+## full-page screenshot to results/report/screenshot.png.
+report-check:
+	tests/report-check.sh
 
 ## The thesis's findings (experiments/thesis/findings.toml) judged on the studies' results:
 ## writes results/report/findings.md. Needs the studies' results (missing ones: "not run").

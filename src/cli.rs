@@ -145,6 +145,16 @@ enum Command {
         #[command(subcommand)]
         command: SceneCommand,
     },
+    /// Every study run (or reused when nothing changed), analysed and judged: the report
+    /// results/report/index.html and report.md.
+    Reproduce {
+        /// Rerun every study even when its results are current.
+        #[arg(long)]
+        fresh: bool,
+        /// Worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// The thesis's findings (experiments/thesis/findings.toml) judged on our results.
     Findings {
         /// The findings file.
@@ -486,6 +496,10 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Bench { command: BenchCommand::Cd { scenes, configs, naive_configs } } => {
             print!("{}", report::bench::render_cd(&report::bench::bench_cd(&layout, &scenes, configs as usize, naive_configs as usize)?));
+        }
+        Command::Reproduce { fresh, threads } => {
+            let (_, summary) = reachgrasp::reproduce::reproduce(&layout, &reachgrasp::reproduce::ReproduceOptions { fresh, threads })?;
+            print!("{summary}");
         }
         Command::Findings { file, out } => {
             let file = file.unwrap_or_else(|| layout.experiments().join("thesis/findings.toml"));

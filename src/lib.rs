@@ -23,6 +23,7 @@ pub mod planner;
 pub mod plots;
 pub mod regress;
 pub mod report;
+pub mod reproduce;
 pub mod robot;
 pub mod runner;
 pub mod smoothing;

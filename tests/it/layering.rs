@@ -23,6 +23,7 @@ const STAGES: &[&str] = &[
     "report",
     "hardware",
     "regress",
+    "reproduce",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {

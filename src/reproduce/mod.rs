@@ -1,0 +1,348 @@
+//! The top stage. `reachgrasp reproduce` (`make reproduce`): every study run (or its results reused when
+//! neither the binary nor any input file changed since they were made; `--fresh` forces a
+//! rerun), analysed, its findings judged, and one report written: `results/report/report.md`
+//! and a self-contained `results/report/index.html` (figures inline: SVG as markup, PNG as
+//! data URIs; no network, no script) with, per study, the thesis's headline figures beside
+//! ours, each thesis table beside our table of the same number, the figures, then the
+//! findings with their verdicts, the reconstruction choices (docs/RECONSTRUCTION.md) and the
+//! run's provenance.
+
+use std::fmt::Write as _;
+use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use base64::Engine as _;
+
+use crate::analysis::thesis::{load_tables, ThesisTable};
+use crate::base::{write_bytes_atomically, Error, IoContext, Layout, Result};
+use crate::report::findings::{self, Verdict};
+use crate::runner::{OutputOptions, RunOptions};
+use crate::store::Format;
+
+/// The studies, in the thesis's order of presentation in the report.
+pub const STUDIES: [(&str, &str); 4] = [
+    ("smoothing-study", "Preliminary experiment: planning core and smoothing (Appendix I)"),
+    ("home-env", "Home environment (chapter 4)"),
+    ("apple-harvest", "Apple harvest (Appendix II)"),
+    ("hardware", "Hardware stage (chapter 5)"),
+];
+
+/// Options of a reproduction.
+#[derive(Debug, Clone, Default)]
+pub struct ReproduceOptions {
+    /// Rerun every study even when its results are current.
+    pub fresh: bool,
+    /// Worker threads.
+    pub threads: Option<usize>,
+}
+
+/// What happened to one study.
+#[derive(Debug, Clone)]
+pub struct StudyRun {
+    /// Study name.
+    pub study: String,
+    /// Results reused (inputs unchanged) rather than rerun.
+    pub reused: bool,
+    /// Seconds spent (run and analysis).
+    pub seconds: f64,
+    /// Rows in its runs table.
+    pub rows: usize,
+    /// The commit and master seed its results record.
+    pub commit: String,
+    /// Master seed.
+    pub seed: String,
+}
+
+/// A key of everything a study's rows depend on: this binary's bytes and every file under
+/// `experiments/` (paths and contents, in path order).
+pub fn inputs_key(layout: &Layout) -> Result<String> {
+    let mut h = std::hash::DefaultHasher::new();
+    let exe = std::env::current_exe().map_err(|e| Error::Io { path: PathBuf::from("/proc/self/exe"), source: e })?;
+    std::fs::read(&exe).at(&exe)?.hash(&mut h);
+    let mut files = Vec::new();
+    let mut stack = vec![layout.experiments()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).at(&d)?.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    for f in files {
+        f.strip_prefix(layout.root()).unwrap_or(&f).hash(&mut h);
+        std::fs::read(&f).at(&f)?.hash(&mut h);
+    }
+    Ok(format!("{:016x}", h.finish()))
+}
+
+/// Runs (or reuses) every study, judges the findings and writes the report; returns the
+/// report's path and a summary.
+pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, String)> {
+    let key = inputs_key(layout)?;
+    let mut runs = Vec::new();
+    for (study, _) in STUDIES {
+        let exp = layout.experiments().join(format!("{study}.toml"));
+        let dir = layout.study_results(study);
+        let stamp = dir.join(".reproduce-key");
+        let reused = !opts.fresh && layout.study_runs(study).exists() && std::fs::read_to_string(&stamp).is_ok_and(|k| k.trim() == key);
+        let t0 = Instant::now();
+        if !reused {
+            crate::hardware::study::run_experiment(
+                &exp,
+                &RunOptions { threads: opts.threads, repetitions: None, quiet: true },
+                &OutputOptions::new(None, Format::Parquet),
+            )?;
+            write_bytes_atomically(&stamp, key.as_bytes())?;
+        }
+        if study == "hardware" {
+            crate::hardware::report::report(&exp, None)?;
+        } else {
+            crate::report::analyze(layout, study, None, None)?;
+        }
+        let meta = crate::store::read_parquet_metadata(&layout.study_runs(study))?;
+        let rows = meta.get("reachgrasp.design_trials").and_then(|v| v.parse().ok()).unwrap_or(0);
+        let seed = meta
+            .get("reachgrasp.experiment")
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| t.get("study").and_then(|s| s.get("master_seed")).map(|v| v.to_string()))
+            .unwrap_or_default();
+        runs.push(StudyRun {
+            study: study.into(),
+            reused,
+            seconds: t0.elapsed().as_secs_f64(),
+            rows,
+            commit: meta.get("reachgrasp.commit").cloned().unwrap_or_default(),
+            seed,
+        });
+    }
+    let file = findings::read_findings(&layout.experiments().join("thesis/findings.toml"))?;
+    let judged = findings::judge(layout, &file);
+    let tables = load_tables(&layout.experiments().join("thesis"))?;
+    let out = layout.results().join("report");
+    let doc = Document::build(layout, &runs, &judged, &tables)?;
+    write_bytes_atomically(&out.join("findings.md"), findings::render(&judged).as_bytes())?;
+    write_bytes_atomically(&out.join("report.md"), doc.markdown.as_bytes())?;
+    write_bytes_atomically(&out.join("index.html"), doc.html.as_bytes())?;
+    let count = |v: Verdict| judged.iter().filter(|j| j.verdict == v).count();
+    let mut summary = String::new();
+    for r in &runs {
+        let _ = writeln!(summary, "{}: {} rows, {} ({:.1} s)", r.study, r.rows, if r.reused { "reused" } else { "run" }, r.seconds);
+    }
+    let _ = writeln!(
+        summary,
+        "findings: {} reproduced, {} partly, {} not reproduced, {} not run\nwrote {} and {}",
+        count(Verdict::Reproduced),
+        count(Verdict::Partly),
+        count(Verdict::NotReproduced),
+        count(Verdict::NotRun),
+        out.join("report.md").display(),
+        out.join("index.html").display()
+    );
+    Ok((out.join("index.html"), summary))
+}
+
+/// The report in both forms.
+struct Document {
+    markdown: String,
+    html: String,
+}
+
+fn md_to_html(md: &str) -> String {
+    let mut o = pulldown_cmark::Options::empty();
+    o.insert(pulldown_cmark::Options::ENABLE_TABLES);
+    let mut html = String::new();
+    pulldown_cmark::html::push_html(&mut html, pulldown_cmark::Parser::new_ext(md, o));
+    html
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// A thesis table as Markdown (its first row as the header) and as HTML (every row).
+fn thesis_table(t: &ThesisTable) -> (String, String) {
+    let cell = |c: &str| c.replace('|', "\\|");
+    let mut md = String::new();
+    for (i, r) in t.cells.iter().enumerate() {
+        let _ = writeln!(md, "| {} |", r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | "));
+        if i == 0 {
+            let _ = writeln!(md, "|{}", " --- |".repeat(r.len()));
+        }
+    }
+    let mut html = String::from("<table class=\"thesis\">");
+    for (i, r) in t.cells.iter().enumerate() {
+        let tag = if i == 0 { "th" } else { "td" };
+        html += "<tr>";
+        for c in r {
+            let _ = write!(html, "<{tag}>{}</{tag}>", escape(c));
+        }
+        html += "</tr>";
+    }
+    html += "</table>";
+    (md, html)
+}
+
+/// The study's figures: every SVG, and every PNG without an SVG twin.
+fn figures(dir: &Path) -> Vec<PathBuf> {
+    let mut all: Vec<PathBuf> = std::fs::read_dir(dir).map(|d| d.flatten().map(|e| e.path()).collect()).unwrap_or_default();
+    all.sort();
+    all.iter()
+        .filter(|p| match p.extension().and_then(|e| e.to_str()) {
+            Some("svg") => true,
+            Some("png") => !p.with_extension("svg").exists(),
+            _ => false,
+        })
+        .cloned()
+        .collect()
+}
+
+fn inline_figure(p: &Path) -> Result<String> {
+    let name = escape(&p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+    if p.extension().is_some_and(|e| e == "svg") {
+        let text = std::fs::read_to_string(p).at(p)?;
+        let start = text.find("<svg").unwrap_or(0);
+        Ok(format!("<figure>{}<figcaption>{name}</figcaption></figure>", &text[start..]))
+    } else {
+        let b64 = base64::engine::general_purpose::STANDARD.encode(std::fs::read(p).at(p)?);
+        Ok(format!("<figure><img alt=\"{name}\" src=\"data:image/png;base64,{b64}\"><figcaption>{name}</figcaption></figure>"))
+    }
+}
+
+const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1100px;margin:auto;padding:0 1em;line-height:1.4}\
+table{border-collapse:collapse;margin:.5em 0;font-size:.85em}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
+th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
+figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
+.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}\
+@media print{.side{display:block}figure{break-inside:avoid}}";
+
+impl Document {
+    fn build(layout: &Layout, runs: &[StudyRun], judged: &[findings::JudgedFinding], tables: &[ThesisTable]) -> Result<Self> {
+        let mut md = String::from(
+            "# reachgrasp: the thesis reproduced\n\nThesis: *Planning Reach-to-Grasp Motion for a Robotic Arm using Rapid-exploring Random Trees* (M.Sc.).\n\n",
+        );
+        let mut html = format!("<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>reachgrasp: the thesis reproduced</title><style>{STYLE}</style></head><body><h1>reachgrasp: the thesis reproduced</h1><p>Thesis: <em>Planning Reach-to-Grasp Motion for a Robotic Arm using Rapid-exploring Random Trees</em> (M.Sc.).</p>");
+
+        // Findings first: what held.
+        let fmd = findings::render(judged);
+        md += "## Findings\n\n";
+        md += &fmd;
+        html += "<h2>Findings</h2><div class=\"wrap\"><table><tr><th>finding</th><th>claim (thesis)</th><th>verdict</th><th>checks passed</th></tr>";
+        for j in judged {
+            let passed = j.checks.iter().filter(|c| c.verdict == Verdict::Reproduced).count();
+            let _ = write!(
+                html,
+                "<tr><td>{}</td><td>{} ({})</td><td class=\"v-{}\"><b>{}</b></td><td>{}/{}</td></tr>",
+                escape(&j.finding.id),
+                escape(&j.finding.claim),
+                escape(&j.finding.source),
+                j.verdict.name().replace(' ', "-"),
+                j.verdict.name(),
+                passed,
+                j.checks.len()
+            );
+        }
+        html += "</table></div><details><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
+        for j in judged {
+            for c in &j.checks {
+                let ours = c.ours.map(|v| format!("{v:.4}")).unwrap_or_else(|| format!("— ({})", c.note.as_deref().unwrap_or("")));
+                let _ = write!(
+                    html,
+                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"v-{}\">{}</td></tr>",
+                    escape(&j.finding.id),
+                    escape(&c.label),
+                    escape(&ours),
+                    escape(&c.rule),
+                    c.verdict.name().replace(' ', "-"),
+                    c.verdict.name()
+                );
+            }
+        }
+        html += "</table></div></details>";
+
+        for (study, title) in STUDIES {
+            let dir = layout.study_results(study);
+            let _ = write!(md, "\n## {title}\n\n");
+            let _ = write!(html, "<h2>{}</h2>", escape(title));
+            for extra in ["tables/headlines.md", "tables/account.md"] {
+                if let Ok(text) = std::fs::read_to_string(dir.join(extra)) {
+                    md += &text;
+                    md += "\n";
+                    let _ = write!(html, "<div class=\"wrap\">{}</div>", md_to_html(&text));
+                }
+            }
+            for t in tables.iter().filter(|t| t.entry.study == study) {
+                let n = t.entry.number;
+                let (tmd, thtml) = thesis_table(t);
+                let ours = std::fs::read_to_string(dir.join(format!("tables/table_{n}.md"))).unwrap_or_else(|_| "*(no table of ours for this one)*\n".into());
+                let _ = write!(
+                    md,
+                    "\n### Table {n}: {} ({}, text line {})\n\n**Thesis**\n\n{tmd}\n**Ours**\n\n{ours}\n",
+                    t.entry.title, t.entry.section, t.entry.line
+                );
+                let _ = write!(
+                    html,
+                    "<h3>Table {n}: {}</h3><p>{}, thesis text line {}</p><div class=\"side\"><div><h4>Thesis</h4>{thtml}</div><div><h4>Ours</h4>{}</div></div>",
+                    escape(&t.entry.title),
+                    escape(&t.entry.section),
+                    t.entry.line,
+                    md_to_html(&ours)
+                );
+            }
+            let figs = figures(&dir.join("figures"));
+            if !figs.is_empty() {
+                md += "\n### Figures\n\n";
+                html += "<h3>Figures</h3>";
+                for f in figs {
+                    let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                    let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
+                    html += &inline_figure(&f)?;
+                }
+            }
+        }
+
+        let recon = std::fs::read_to_string(layout.at("docs/RECONSTRUCTION.md")).unwrap_or_default();
+        md += "\n## Appendix: what we chose where the thesis is silent\n\n(docs/RECONSTRUCTION.md)\n\n";
+        md += &recon;
+        html += "<h2>Appendix: what we chose where the thesis is silent</h2><p>(docs/RECONSTRUCTION.md)</p>";
+        html += &md_to_html(&recon);
+
+        let mut prov = format!(
+            "\n## Provenance\n\nreachgrasp {} (commit {}), {}, host {}, report written {}\n\n| study | rows | master seed | results from commit | this run | seconds |\n| --- | --- | --- | --- | --- | --- |\n",
+            env!("CARGO_PKG_VERSION"),
+            crate::runner::checkpoint::COMMIT,
+            crate::base::machine::cpu_description(),
+            crate::base::machine::hostname(),
+            crate::regress::utc_date(std::time::SystemTime::now())
+        );
+        for r in runs {
+            let _ = writeln!(prov, "| {} | {} | {} | {} | {} | {:.1} |", r.study, r.rows, r.seed, r.commit, if r.reused { "reused" } else { "run" }, r.seconds);
+        }
+        md += &prov;
+        html += &md_to_html(&prov);
+        html += "</body></html>\n";
+        Ok(Self { markdown: md, html })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::thesis::TableEntry;
+
+    #[test]
+    fn thesis_tables_render_with_their_header_row_and_escaped_cells() {
+        let t = ThesisTable {
+            entry: TableEntry { number: 1, title: "t".into(), section: "s".into(), line: 1, study: "home-env".into(), rows: 2 },
+            cells: vec![vec!["Fixed Effects".into(), "Coef".into()], vec!["a<b".into(), "-5.116 (0.416)***".into()]],
+        };
+        let (md, html) = thesis_table(&t);
+        assert_eq!(md, "| Fixed Effects | Coef |\n| --- | --- |\n| a<b | -5.116 (0.416)*** |\n");
+        assert_eq!(html, "<table class=\"thesis\"><tr><th>Fixed Effects</th><th>Coef</th></tr><tr><td>a&lt;b</td><td>-5.116 (0.416)***</td></tr></table>");
+        assert!(md_to_html(&md).contains("<table>"), "GFM tables are on");
+    }
+}

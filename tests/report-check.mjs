@@ -1,0 +1,34 @@
+// Renders results/report/index.html in headless Chromium (playwright-core driving Debian's
+// chromium) and fails on an image that did not load, a console error or page error, or an
+// empty table; saves a full-page screenshot. Usage: node tests/report-check.mjs <index.html> <screenshot.png>
+import { createRequire } from 'node:module';
+const require = createRequire(process.env.PLAYWRIGHT_DIR + '/');
+const { chromium } = require('playwright-core');
+
+const [page_path, shot] = process.argv.slice(2);
+const browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium', args: ['--no-sandbox'] });
+const problems = [];
+try {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+  page.on('console', (m) => { if (m.type() === 'error') problems.push(`console error: ${m.text()}`); });
+  page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
+  page.on('requestfailed', (r) => problems.push(`request failed: ${r.url().slice(0, 120)}`));
+  await page.goto('file://' + page_path, { waitUntil: 'load', timeout: 120000 });
+  const facts = await page.evaluate(() => ({
+    images: document.images.length,
+    broken: [...document.images].filter((i) => !i.complete || i.naturalWidth === 0).map((i) => i.alt || i.src.slice(0, 60)),
+    svgs: document.querySelectorAll('figure svg').length,
+    tables: document.querySelectorAll('table').length,
+    empty: [...document.querySelectorAll('table')].filter((t) => t.querySelectorAll('td').length === 0).map((t) => (t.closest('div')?.previousElementSibling?.textContent || '').slice(0, 60)),
+    findings: [...document.querySelectorAll('td[class^="v-"]')].length,
+  }));
+  for (const b of facts.broken) problems.push(`image did not load: ${b}`);
+  for (const e of facts.empty) problems.push(`empty table after: ${e}`);
+  if (facts.findings === 0) problems.push('no findings verdicts in the page');
+  await page.screenshot({ path: shot, fullPage: true });
+  console.log(`report-check: ${facts.tables} tables, ${facts.images} images and ${facts.svgs} inline SVG figures, ${facts.findings} verdict cells; screenshot ${shot}`);
+} finally {
+  await browser.close();
+}
+for (const p of problems) console.error(`report-check: ${p}`);
+process.exit(problems.length ? 1 : 0);
