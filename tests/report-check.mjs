@@ -1,6 +1,7 @@
 // Renders results/report/index.html in headless Chromium (playwright-core driving Debian's
 // chromium) and fails on an image that did not load, a console error or page error, or an
-// empty table; saves a full-page screenshot. Usage: node tests/report-check.mjs <index.html> <screenshot.png>
+// empty table, or a page wider than a phone's 390 px; saves a full-page screenshot and a
+// phone-width one. Usage: node tests/report-check.mjs <index.html> <screenshot.png>
 import { createRequire } from 'node:module';
 const require = createRequire(process.env.PLAYWRIGHT_DIR + '/');
 const { chromium } = require('playwright-core');
@@ -26,6 +27,11 @@ try {
   for (const e of facts.empty) problems.push(`empty table after: ${e}`);
   if (facts.findings === 0) problems.push('no findings verdicts in the page');
   await page.screenshot({ path: shot, fullPage: true });
+  // On a phone's width nothing may push the page sideways (wide tables scroll in place).
+  await page.setViewportSize({ width: 390, height: 844 });
+  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+  if (overflow > 1) problems.push(`at 390 px wide the page is ${overflow} px too wide`);
+  await page.screenshot({ path: shot.replace(/\.png$/, '-phone.png') });
   console.log(`report-check: ${facts.tables} tables, ${facts.images} images and ${facts.svgs} inline SVG figures, ${facts.findings} verdict cells; screenshot ${shot}`);
 } finally {
   await browser.close();

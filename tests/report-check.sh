@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `make report-check`: results/report/index.html (make reproduce) rendered in headless
 # Chromium; fails on an image that did not load, a console or page error, a failed request
-# or an empty table, and saves results/report/screenshot.png for a person to look at.
+# or an empty table, or a page wider than a phone's 390 px, and saves
+# results/report/screenshot.png (full page) and screenshot-phone.png for a person to look at.
 # Installs Debian's chromium and playwright-core (npm, into ~/.cache) when missing.
 set -euo pipefail
 page=$PWD/results/report/index.html

@@ -137,8 +137,13 @@ pub struct HeadlineSpec {
     pub title: String,
     /// Where the thesis numbers come from.
     pub source: String,
-    /// The thesis's figures per algorithm.
+    /// The thesis's figures per algorithm (read from `thesis_file` when that is given).
+    #[serde(default)]
     pub thesis: Vec<ThesisHeadline>,
+    /// A file of thesis headline figures (relative to the repository root) whose `[[<study>]]`
+    /// rows are the thesis's figures: `experiments/thesis/headlines.toml`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thesis_file: Option<String>,
 }
 
 /// An analysis spec file.
@@ -188,7 +193,20 @@ impl AnalysisSpec {
     /// Reads a spec file.
     pub fn read(path: &Path) -> Result<Self, InputError> {
         let text = read_input(path, "analysis spec")?;
-        let spec: Self = parse_toml(path, &text)?;
+        let mut spec: Self = parse_toml(path, &text)?;
+        if let Some(h) = spec.headlines.as_mut() {
+            if let Some(rel) = &h.thesis_file {
+                // Specs live in <root>/analysis/.
+                let root = path.parent().and_then(Path::parent).unwrap_or(Path::new("."));
+                let file = root.join(rel);
+                let text = read_input(&file, "thesis headlines")?;
+                let mut all: BTreeMap<String, Vec<ThesisHeadline>> = parse_toml(&file, &text)?;
+                h.thesis = all.remove(&spec.study).ok_or_else(|| InputError::new(&file, &spec.study, "no headline figures for this study"))?;
+            }
+            if h.thesis.is_empty() {
+                return Err(InputError::new(path, "headlines.thesis", "needs the thesis's figures (thesis = [...] or thesis_file)"));
+            }
+        }
         spec.validate(path)?;
         Ok(spec)
     }

@@ -146,6 +146,23 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     Ok((out.join("index.html"), summary))
 }
 
+/// The thesis tables a finding's source names: "Table 4 and Table 10" → [4, 10],
+/// "Tables 8, 9, 14, 15" → [8, 9, 14, 15].
+pub fn tables_in_source(source: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    let mut listing = false;
+    for tok in source.split(|c: char| !c.is_ascii_alphanumeric()).filter(|t| !t.is_empty()) {
+        if tok == "Table" || tok == "Tables" {
+            listing = true;
+        } else if let (true, Ok(n)) = (listing, tok.parse::<u32>()) {
+            out.push(n);
+        } else if tok != "and" {
+            listing = false;
+        }
+    }
+    out
+}
+
 /// The report in both forms.
 struct Document {
     markdown: String,
@@ -214,10 +231,10 @@ fn inline_figure(p: &Path) -> Result<String> {
 }
 
 const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1100px;margin:auto;padding:0 1em;line-height:1.4}\
-table{border-collapse:collapse;margin:.5em 0;font-size:.85em}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
+table{border-collapse:collapse;margin:.5em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}pre,code{white-space:pre-wrap;overflow-wrap:anywhere}p,li,h1,h2,h3,h4,figcaption{overflow-wrap:anywhere}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
 th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
 figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
-.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}\
+span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}\
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
 impl Document {
@@ -279,14 +296,30 @@ impl Document {
                 let n = t.entry.number;
                 let (tmd, thtml) = thesis_table(t);
                 let ours = std::fs::read_to_string(dir.join(format!("tables/table_{n}.md"))).unwrap_or_else(|_| "*(no table of ours for this one)*\n".into());
+                // Where ours and the thesis's say different things: the findings judged on this table.
+                let on: Vec<&findings::JudgedFinding> = judged.iter().filter(|j| tables_in_source(&j.finding.source).contains(&n)).collect();
+                let judged_md: String = if on.is_empty() {
+                    String::new()
+                } else {
+                    format!("Judged by: {}\n\n", on.iter().map(|j| format!("{} ({})", j.finding.id, j.verdict.name())).collect::<Vec<_>>().join(", "))
+                };
+                let judged_html: String = if on.is_empty() {
+                    String::new()
+                } else {
+                    let spans: Vec<String> = on
+                        .iter()
+                        .map(|j| format!("<span class=\"v-{}\">{} {}</span>", j.verdict.name().replace(' ', "-"), escape(&j.finding.id), j.verdict.name()))
+                        .collect();
+                    format!("<p>Judged by: {}</p>", spans.join(" "))
+                };
                 let _ = write!(
                     md,
-                    "\n### Table {n}: {} ({}, text line {})\n\n**Thesis**\n\n{tmd}\n**Ours**\n\n{ours}\n",
+                    "\n### Table {n}: {} ({}, text line {})\n\n{judged_md}**Thesis**\n\n{tmd}\n**Ours**\n\n{ours}\n",
                     t.entry.title, t.entry.section, t.entry.line
                 );
                 let _ = write!(
                     html,
-                    "<h3>Table {n}: {}</h3><p>{}, thesis text line {}</p><div class=\"side\"><div><h4>Thesis</h4>{thtml}</div><div><h4>Ours</h4>{}</div></div>",
+                    "<h3>Table {n}: {}</h3><p>{}, thesis text line {}</p>{judged_html}<div class=\"side\"><div><h4>Thesis</h4>{thtml}</div><div><h4>Ours</h4>{}</div></div>",
                     escape(&t.entry.title),
                     escape(&t.entry.section),
                     t.entry.line,
@@ -344,5 +377,14 @@ mod tests {
         assert_eq!(md, "| Fixed Effects | Coef |\n| --- | --- |\n| a<b | -5.116 (0.416)*** |\n");
         assert_eq!(html, "<table class=\"thesis\"><tr><th>Fixed Effects</th><th>Coef</th></tr><tr><td>a&lt;b</td><td>-5.116 (0.416)***</td></tr></table>");
         assert!(md_to_html(&md).contains("<table>"), "GFM tables are on");
+    }
+
+    #[test]
+    fn sources_name_their_tables() {
+        assert_eq!(tables_in_source("Appendix I, Table 4 and Table 10"), vec![4, 10]);
+        assert_eq!(tables_in_source("Appendix I, Tables 8, 9, 14, 15"), vec![8, 9, 14, 15]);
+        assert_eq!(tables_in_source("chapter 4, §4.6 and Table 1"), vec![1]);
+        assert_eq!(tables_in_source("Appendix I, Tables 11 and 12 (Type III ANOVA)"), vec![11, 12]);
+        assert_eq!(tables_in_source("chapter 5"), Vec::<u32>::new());
     }
 }

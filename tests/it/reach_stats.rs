@@ -109,6 +109,7 @@ fn headline_table_sets_our_rates_beside_the_thesis() {
             ThesisHeadline { algorithm: "gr-rrt".into(), label: "GR-RRT".into(), path_success: 1.0, grasp_success: 0.855, planning_time_s: 1.656 },
             ThesisHeadline { algorithm: "ikbirrt".into(), label: "IKBiRRT".into(), path_success: 1.0, grasp_success: 0.006, planning_time_s: 1.569 },
         ],
+        thesis_file: None,
     };
     let t = headline_table(&f, &h).unwrap();
     assert_eq!(t.rows[0][1..].to_vec(), ["2", "100.0 %", "100.0 %", "50.0 %", "85.5 %", "0.300", "1.656"]);

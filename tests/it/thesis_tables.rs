@@ -18,13 +18,16 @@ fn logistic(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
 
-/// The `[headlines]` thesis value of `algorithm`'s `field` in an analysis spec.
+/// The thesis headline value of `algorithm`'s `field` for a study, as its analysis spec reads it.
 fn headline(spec: &str, algorithm: &str, field: &str) -> f64 {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis").join(spec)).unwrap();
-    let v: toml::Table = text.parse().unwrap();
-    let rows = v["headlines"]["thesis"].as_array().unwrap();
-    let row = rows.iter().find(|r| r["algorithm"].as_str() == Some(algorithm)).unwrap();
-    row[field].as_float().unwrap()
+    let spec = reachgrasp::report::spec::AnalysisSpec::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis").join(spec)).unwrap();
+    let h = spec.headlines.expect("the spec has headlines");
+    let row = h.thesis.iter().find(|r| r.algorithm == algorithm).unwrap();
+    match field {
+        "grasp_success" => row.grasp_success,
+        "planning_time_s" => row.planning_time_s,
+        _ => row.path_success,
+    }
 }
 
 #[test]
