@@ -146,6 +146,63 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     Ok((out.join("index.html"), summary))
 }
 
+/// Points by which a rate of ours may differ from the thesis's before the report marks it
+/// (the findings' tolerance for rates).
+const RATE_POINTS: f64 = 5.0;
+
+/// The headline table (`headlines.csv`: algorithm, plans, then ours and the thesis's path
+/// success, grasp success and planning time) with every rate of ours marked: `same` within
+/// [`RATE_POINTS`] of the thesis's, `diff` beyond (in Markdown, `≠` after the value). Times
+/// are not marked: they compare machines and languages, not methods.
+pub fn headline_tables(csv_text: &str) -> Option<(String, String)> {
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(csv_text.as_bytes());
+    let header: Vec<String> = rdr.headers().ok()?.iter().map(str::to_string).collect();
+    let rows: Vec<Vec<String>> = rdr.records().filter_map(|r| r.ok()).map(|r| r.iter().map(str::to_string).collect()).collect();
+    if header.len() < 6 {
+        return None;
+    }
+    let pct = |c: &str| c.trim().trim_end_matches('%').trim().parse::<f64>().ok();
+    let mut md = format!("| {} |\n|{}\n", header.join(" | "), " --- |".repeat(header.len()));
+    let mut html = String::from("<table class=\"headlines\"><tr>");
+    for h in &header {
+        let _ = write!(html, "<th>{}</th>", escape(h));
+    }
+    html += "</tr>";
+    for r in &rows {
+        html += "<tr>";
+        let mut cells = Vec::new();
+        for (i, c) in r.iter().enumerate() {
+            // Ours in columns 2 and 4, the thesis's beside them.
+            let mark = if i == 2 || i == 4 {
+                match (pct(c), r.get(i + 1).and_then(|t| pct(t))) {
+                    (Some(a), Some(b)) => Some((a - b).abs() <= RATE_POINTS),
+                    _ => None,
+                }
+            } else {
+                None
+            };
+            match mark {
+                Some(true) => {
+                    let _ = write!(html, "<td class=\"same\">{}</td>", escape(c));
+                    cells.push(c.clone());
+                }
+                Some(false) => {
+                    let _ = write!(html, "<td class=\"diff\">{}</td>", escape(c));
+                    cells.push(format!("{c} ≠"));
+                }
+                None => {
+                    let _ = write!(html, "<td>{}</td>", escape(c));
+                    cells.push(c.clone());
+                }
+            }
+        }
+        html += "</tr>";
+        let _ = writeln!(md, "| {} |", cells.join(" | "));
+    }
+    html += "</table>";
+    Some((md, html))
+}
+
 /// The thesis tables a finding's source names: "Table 4 and Table 10" → [4, 10],
 /// "Tables 8, 9, 14, 15" → [8, 9, 14, 15].
 pub fn tables_in_source(source: &str) -> Vec<u32> {
@@ -234,7 +291,7 @@ const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1100px;marg
 table{border-collapse:collapse;margin:.5em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}pre,code{white-space:pre-wrap;overflow-wrap:anywhere}p,li,h1,h2,h3,h4,figcaption{overflow-wrap:anywhere}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
 th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
 figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
-span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}\
+span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
 impl Document {
@@ -285,7 +342,14 @@ impl Document {
             let dir = layout.study_results(study);
             let _ = write!(md, "\n## {title}\n\n");
             let _ = write!(html, "<h2>{}</h2>", escape(title));
-            for extra in ["tables/headlines.md", "tables/account.md"] {
+            if let Some((hmd, hhtml)) = std::fs::read_to_string(dir.join("tables/headlines.csv")).ok().and_then(|t| headline_tables(&t)) {
+                let _ = write!(md, "Ours beside the thesis's headline figures (≠: a rate more than {RATE_POINTS} points from the thesis's):\n\n{hmd}\n");
+                let _ = write!(
+                    html,
+                    "<p>Ours beside the thesis's headline figures (marked: a rate within {RATE_POINTS} points of the thesis's, or beyond):</p><div class=\"wrap\">{hhtml}</div>"
+                );
+            }
+            for extra in ["tables/account.md"] {
                 if let Ok(text) = std::fs::read_to_string(dir.join(extra)) {
                     md += &text;
                     md += "\n";
@@ -377,6 +441,16 @@ mod tests {
         assert_eq!(md, "| Fixed Effects | Coef |\n| --- | --- |\n| a<b | -5.116 (0.416)*** |\n");
         assert_eq!(html, "<table class=\"thesis\"><tr><th>Fixed Effects</th><th>Coef</th></tr><tr><td>a&lt;b</td><td>-5.116 (0.416)***</td></tr></table>");
         assert!(md_to_html(&md).contains("<table>"), "GFM tables are on");
+    }
+
+    #[test]
+    fn headline_rates_are_marked_against_the_thesis() {
+        let csv = "Algorithm,Plans,Path success,Thesis,Grasp success,Thesis,Mean planning time [s],Thesis [s]\nGR-RRT,1200,100.0 %,100.0 %,28.7 %,85.5 %,0.001,1.656\n";
+        let (md, html) = headline_tables(csv).unwrap();
+        assert!(html.contains("<td class=\"same\">100.0 %</td><td>100.0 %</td><td class=\"diff\">28.7 %</td>"), "{html}");
+        assert!(html.contains("<td>0.001</td>"), "times are not marked");
+        assert!(md.contains("| GR-RRT | 1200 | 100.0 % | 100.0 % | 28.7 % ≠ | 85.5 % | 0.001 | 1.656 |"), "{md}");
+        assert_eq!(headline_tables("a,b\n1,2\n"), None);
     }
 
     #[test]
