@@ -142,11 +142,12 @@ impl CloudChecker {
     /// The KD-tree and a distance grid with cells of `cell` units over the workspace.
     pub fn with_grid(arm: ArmInScene, points: &[[f64; 3]], cell: f64) -> Self {
         let kd = Self::new(arm, points);
-        // Near the cloud, within the largest clearance any link needs, the cells' bounds are
-        // the exact distances from their centres (the KD-tree's nearest point).
+        // Near the cloud, between the smallest and the largest clearance a link needs, the
+        // cells' bounds are the exact distances from their centres (the KD-tree's nearest point).
         // (Which cells are refined only decides speed: every bound stays a lower bound.)
         let chain = &kd.arm.chain;
-        let band = kd.arm.d_min + chain.file.link_radius.iter().chain(chain.tool_body.iter().map(|t| &t.2)).copied().fold(0.0, f64::max);
+        let radii = || chain.file.link_radius.iter().chain(chain.tool_body.iter().map(|t| &t.2)).copied();
+        let band = (kd.arm.d_min + radii().fold(f64::INFINITY, f64::min), kd.arm.d_min + radii().fold(0.0, f64::max));
         let exact = |c: &[f64; 3]| kd.tree.nearest_one::<SquaredEuclidean>(c).distance.sqrt();
         let grid = (!points.is_empty()).then(|| DistanceGrid::build_refined(points, kd.arm.lo, kd.arm.hi, cell, MAX_GRID_CELLS, band, &exact));
         Self { grid, ..kd }

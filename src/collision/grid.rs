@@ -90,22 +90,24 @@ impl DistanceGrid {
     /// Builds the grid over the box `[lo, hi]` with cells of size `h` (grown until the grid
     /// has at most `max_cells` cells).
     pub fn build(points: &[[f64; 3]], lo: [f64; 3], hi: [f64; 3], h: f64, max_cells: usize) -> Self {
-        Self::build_refined(points, lo, hi, h, max_cells, 0.0, &|_| 0.0)
+        Self::build_refined(points, lo, hi, h, max_cells, (0.0, 0.0), &|_| 0.0)
     }
 
-    /// [`Self::build`], with the bound of every cell nearer than `band` + two half diagonals
-    /// to the cloud (the cells whose bound decides whether a point within `band` of it is
-    /// clear) replaced by `exact(centre)`, the true distance from the cell's centre to the
-    /// cloud: the half diagonal the transform's bound gives away is then given away only by
-    /// cells far from the cloud. Skipped when more than [`MAX_REFINED`] cells are in the band
-    /// (the build would take longer than it saves).
+    /// [`Self::build`], with the bound of the cells whose bound decides whether a point
+    /// needing a clearance in `band` = (smallest, largest) is clear (those a point of which
+    /// could be farther than the smallest clearance, and nearer to the cloud than the largest
+    /// plus two half diagonals) replaced by `exact(centre)`, the true distance from the cell's
+    /// centre to the cloud: the half diagonal the transform's bound gives away is then given
+    /// away only by cells where it decides nothing. Skipped when the half diagonal is under a
+    /// fifth of the smallest clearance (little to gain: home scenes at 10 mm cells) or more
+    /// than [`MAX_REFINED`] cells are in the band (the build would take longer than it saves).
     pub fn build_refined(
         points: &[[f64; 3]],
         lo: [f64; 3],
         hi: [f64; 3],
         h: f64,
         max_cells: usize,
-        band: f64,
+        band: (f64, f64),
         exact: &(dyn Fn(&[f64; 3]) -> f64 + Sync),
     ) -> Self {
         let mut h = h.max(1e-9);
@@ -152,15 +154,15 @@ impl DistanceGrid {
         // point's own offset from its cell's centre is subtracted at lookup.
         let margin = 3f64.sqrt() * h / 2.0;
         let table = levels(h);
-        let near = band + 2.0 * margin;
-        let refine = band > 0.0 && g.iter().filter(|&&e2| e2.sqrt() * h < near).count() <= MAX_REFINED;
+        let in_band = |e: f64| e + margin > band.0 && e < band.1 + 2.0 * margin;
+        let refine = band.1 > 0.0 && margin >= 0.2 * band.0 && g.iter().filter(|&&e2| in_band(e2.sqrt() * h)).count() <= MAX_REFINED;
         let quantise = |d: f64| encode(&table, d.max(0.0));
         let bound = g
             .par_iter()
             .enumerate()
             .map(|(i, &e2)| {
                 let e = e2.sqrt() * h;
-                if refine && e < near {
+                if refine && in_band(e) {
                     let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
                     quantise(exact(&std::array::from_fn(|k| lo[k] + (c[k] as f64 + 0.5) * h)))
                 } else {
@@ -255,7 +257,7 @@ mod tests {
         assert_eq!(go.lower_bound(&[-1.0, 0.0, 0.0]), 0.0);
         // Refined near the cloud with the exact distances: still bounds, and tighter there.
         let exact = |c: &[f64; 3]| nearest(&inside, c);
-        let gr = DistanceGrid::build_refined(&inside, [0.0; 3], [100.0, 100.0, 50.0], h, 1 << 20, 6.0, &exact);
+        let gr = DistanceGrid::build_refined(&inside, [0.0; 3], [100.0, 100.0, 50.0], h, 1 << 20, (0.0, 6.0), &exact);
         let (mut gap_plain, mut gap_refined, mut near) = (0.0, 0.0, 0);
         for _ in 0..20_000 {
             let q = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)];
