@@ -89,7 +89,11 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
         let exp = layout.experiments().join(format!("{study}.toml"));
         let dir = layout.study_results(study);
         let stamp = dir.join(".reproduce-key");
-        let reused = !opts.fresh && layout.study_runs(study).exists() && std::fs::read_to_string(&stamp).is_ok_and(|k| k.trim() == key);
+        // The stamp names the inputs and the runs file it vouches for (its modification time),
+        // so results rewritten by another command since (another design size, say) are rerun.
+        let runs_path = layout.study_runs(study);
+        let stamp_of = || std::fs::metadata(&runs_path).and_then(|m| m.modified()).ok().map(|t| format!("{key} {t:?}"));
+        let reused = !opts.fresh && stamp_of().is_some_and(|s| std::fs::read_to_string(&stamp).is_ok_and(|k| k.trim() == s));
         let t0 = Instant::now();
         if !reused {
             crate::hardware::study::run_experiment(
@@ -97,7 +101,9 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
                 &RunOptions { threads: opts.threads, repetitions: None, quiet: true },
                 &OutputOptions::new(None, Format::Parquet),
             )?;
-            write_bytes_atomically(&stamp, key.as_bytes())?;
+            if let Some(s) = stamp_of() {
+                write_bytes_atomically(&stamp, s.as_bytes())?;
+            }
         }
         if study == "hardware" {
             crate::hardware::report::report(&exp, None)?;
