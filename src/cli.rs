@@ -510,21 +510,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             print!("{text}");
         }
         Command::Export { command: ExportCommand::OmplLog { runs, out } } => {
-            if !runs.exists() {
-                return Err(reachgrasp::InputError::new(&runs, "file", "does not exist").into());
-            }
-            let df =
-                reachgrasp::store::read_parquet(&runs).map_err(|e| reachgrasp::InputError::new(&runs, "file", format!("not a readable Parquet file: {e}")))?;
-            let meta = reachgrasp::store::read_parquet_metadata(&runs)?;
-            let made = std::fs::metadata(&runs).and_then(|m| m.modified()).unwrap_or_else(|_| std::time::SystemTime::now());
-            let ctx = reachgrasp::store::ompl_log::LogContext {
-                hostname: reachgrasp::base::machine::hostname(),
-                cpu: reachgrasp::base::machine::cpu_description(),
-                date: reachgrasp::regress::utc_date(made),
-            };
-            let text = reachgrasp::store::ompl_log::to_ompl_log(&df, &meta, &ctx).map_err(|e| reachgrasp::InputError::new(&runs, "columns", e.to_string()))?;
-            reachgrasp::base::write_bytes_atomically(&out, text.as_bytes())?;
-            println!("wrote {} runs to {}", df.height(), out.display());
+            println!("wrote {} runs to {}", reachgrasp::store::ompl_log::export(&runs, &out)?, out.display());
         }
         Command::Bench { command: BenchCommand::Ompl { driver, runs, configs, seed, time_limit, out } } => {
             if !(time_limit.is_finite() && time_limit > 0.0) {

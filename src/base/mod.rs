@@ -7,8 +7,8 @@ pub mod error;
 pub mod fs;
 pub mod geometry;
 pub mod layout;
-pub mod machine;
 pub mod path;
+pub mod provenance;
 pub mod seed;
 pub mod toml;
 

@@ -134,24 +134,26 @@ impl PlanarArmChecker {
         // On the stack for arms of up to 16 links: no allocation per CD call.
         let mut stack = [[0.0f64; 2]; 17];
         let mut heap = Vec::new();
-        let pts: &[[f64; 2]] = if q.len() < stack.len() {
-            forward_into(&self.arm, q, &mut stack)
+        let buf: &mut [[f64; 2]] = if self.arm.dof() < stack.len() {
+            &mut stack
         } else {
-            self.arm.forward_into(q, &mut heap);
-            &heap
+            heap.resize(self.arm.dof() + 1, [0.0; 2]);
+            &mut heap
         };
+        let pts = self.arm.forward_into(q, buf);
         if pts.windows(2).any(|w| !self.link_free(w[0], w[1])) {
             return Some("a link touches an obstacle or leaves the map");
         }
-        for i in 0..pts.len() - 1 {
-            for j in i + 2..pts.len() - 1 {
-                if segments_intersect(pts[i], pts[i + 1], pts[j], pts[j + 1]) {
-                    return Some("two non-adjacent links cross");
-                }
-            }
+        if links_cross(pts) {
+            return Some("two non-adjacent links cross");
         }
         None
     }
+}
+
+/// Whether two non-adjacent links of the chain `pts` (base, joints, tip) cross.
+fn links_cross(pts: &[[f64; 2]]) -> bool {
+    (0..pts.len() - 1).any(|i| (i + 2..pts.len() - 1).any(|j| segments_intersect(pts[i], pts[i + 1], pts[j], pts[j + 1])))
 }
 
 impl PlanarArmChecker {
@@ -163,22 +165,8 @@ impl PlanarArmChecker {
             return false;
         }
         let pts = self.arm.forward(q);
-        pts.windows(2).all(|w| segment_free(&self.map, w[0], w[1]))
-            && !(0..pts.len() - 1).any(|i| (i + 2..pts.len() - 1).any(|j| segments_intersect(pts[i], pts[i + 1], pts[j], pts[j + 1])))
+        pts.windows(2).all(|w| segment_free(&self.map, w[0], w[1])) && !links_cross(&pts)
     }
-}
-
-/// [`PlanarArm::forward_into`]'s arithmetic into a fixed buffer; returns the filled prefix.
-fn forward_into<'a>(arm: &PlanarArm, q_deg: &[f64], out: &'a mut [[f64; 2]]) -> &'a [[f64; 2]] {
-    let mut p = arm.base;
-    let mut theta = 0.0f64;
-    out[0] = p;
-    for (i, (len, q)) in arm.link_lengths.iter().zip(q_deg).enumerate() {
-        theta += q.to_radians();
-        p = [p[0] + len * theta.cos(), p[1] + len * theta.sin()];
-        out[i + 1] = p;
-    }
-    &out[..arm.link_lengths.len().min(q_deg.len()) + 1]
 }
 
 impl ValidityChecker for PlanarArmChecker {

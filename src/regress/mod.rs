@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::Frame;
 use crate::base::fs::read_input;
+use crate::base::provenance::{experiment_seed, utc_date};
 use crate::base::toml::parse_toml;
 use crate::base::{write_bytes_atomically, Error, InputError, Result};
 use crate::hardware::study::HardwareStudy;
@@ -298,19 +299,6 @@ pub fn read_baseline(dir: &Path, study: &StudyConfig) -> Result<(Frame, Provenan
     Ok((frame, prov))
 }
 
-/// The master seed an experiment file names.
-fn experiment_seed(path: &Path, source: &str) -> Result<u64, InputError> {
-    #[derive(Deserialize)]
-    struct Head {
-        study: Seed,
-    }
-    #[derive(Deserialize)]
-    struct Seed {
-        master_seed: u64,
-    }
-    Ok(parse_toml::<Head>(path, source)?.study.master_seed)
-}
-
 /// A frame's columns back to polars (numbers as f64, labels as strings), in `names` order.
 fn frame_to_dataframe(f: &Frame, names: &[String]) -> Result<polars::prelude::DataFrame> {
     use polars::prelude::{Column, DataFrame};
@@ -324,21 +312,6 @@ fn frame_to_dataframe(f: &Frame, names: &[String]) -> Result<polars::prelude::Da
         })
         .collect::<Result<_, InputError>>()?;
     Ok(DataFrame::new(f.len(), cols)?)
-}
-
-/// `YYYY-MM-DD` of a time, UTC (the civil-from-days algorithm of H. Hinnant).
-pub fn utc_date(t: std::time::SystemTime) -> String {
-    let days = t.duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() / 86_400) as i64;
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}")
 }
 
 /// What `reachgrasp regress` was asked to do.
@@ -403,14 +376,6 @@ pub fn failure(reports: &[StudyReport]) -> Option<Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn utc_date_of_known_days() {
-        let at = |s: u64| utc_date(std::time::UNIX_EPOCH + std::time::Duration::from_secs(s));
-        assert_eq!(at(0), "1970-01-01");
-        assert_eq!(at(951_782_400), "2000-02-29");
-        assert_eq!(at(1_797_379_200), "2026-12-16");
-    }
 
     #[test]
     fn overrides_parse_toml_values() {

@@ -275,7 +275,7 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
         env!("CARGO_PKG_VERSION"),
         s.runs,
         s.time_limit_s,
-        crate::base::machine::cpu_description()
+        crate::base::provenance::cpu_description()
     );
     for (k, algorithm) in [Algorithm::RrtConnect, Algorithm::GoalBiasedRrt].into_iter().enumerate() {
         let _ = writeln!(out, "{}", if k == 0 { "RRT-Connect (OMPL RRTConnect)" } else { "goal-biased RRT, bias 0.1 (OMPL RRT)" });

@@ -8,13 +8,14 @@
 //! run's provenance.
 
 use std::fmt::Write as _;
-use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use base64::Engine as _;
 
 use crate::analysis::thesis::{load_tables, ThesisTable};
+use crate::base::provenance::experiment_seed;
+use crate::base::seed::fnv1a;
 use crate::base::{write_bytes_atomically, Error, IoContext, Layout, Result};
 use crate::report::findings::{self, Verdict};
 use crate::runner::{OutputOptions, RunOptions};
@@ -57,9 +58,7 @@ pub struct StudyRun {
 /// A key of everything a study's rows depend on: this binary's bytes and every file under
 /// `experiments/` (paths and contents, in path order).
 pub fn inputs_key(layout: &Layout) -> Result<String> {
-    let mut h = std::hash::DefaultHasher::new();
     let exe = std::env::current_exe().map_err(|e| Error::Io { path: PathBuf::from("/proc/self/exe"), source: e })?;
-    std::fs::read(&exe).at(&exe)?.hash(&mut h);
     let mut files = Vec::new();
     let mut stack = vec![layout.experiments()];
     while let Some(d) = stack.pop() {
@@ -73,11 +72,15 @@ pub fn inputs_key(layout: &Layout) -> Result<String> {
         }
     }
     files.sort();
+    // FNV-1a (the seeds' hash) of each file's bytes and of each path, then of those hashes:
+    // the same key from any toolchain.
+    let mut parts = vec![fnv1a(&std::fs::read(&exe).at(&exe)?)];
     for f in files {
-        f.strip_prefix(layout.root()).unwrap_or(&f).hash(&mut h);
-        std::fs::read(&f).at(&f)?.hash(&mut h);
+        parts.push(fnv1a(f.strip_prefix(layout.root()).unwrap_or(&f).to_string_lossy().as_bytes()));
+        parts.push(fnv1a(&std::fs::read(&f).at(&f)?));
     }
-    Ok(format!("{:016x}", h.finish()))
+    let bytes: Vec<u8> = parts.iter().flat_map(|h| h.to_le_bytes()).collect();
+    Ok(format!("{:016x}", fnv1a(&bytes)))
 }
 
 /// Runs (or reuses) every study, judges the findings and writes the report; returns the
@@ -112,11 +115,7 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
         }
         let meta = crate::store::read_parquet_metadata(&layout.study_runs(study))?;
         let rows = meta.get("reachgrasp.design_trials").and_then(|v| v.parse().ok()).unwrap_or(0);
-        let seed = meta
-            .get("reachgrasp.experiment")
-            .and_then(|t| t.parse::<toml::Table>().ok())
-            .and_then(|t| t.get("study").and_then(|s| s.get("master_seed")).map(|v| v.to_string()))
-            .unwrap_or_default();
+        let seed = meta.get("reachgrasp.experiment").and_then(|t| experiment_seed(&exp, t).ok()).map_or_else(String::new, |s| s.to_string());
         runs.push(StudyRun {
             study: study.into(),
             reused,
@@ -418,9 +417,9 @@ impl Document {
             "\n## Provenance\n\nreachgrasp {} (commit {}), {}, host {}, report written {}\n\n| study | rows | master seed | results from commit | this run | seconds |\n| --- | --- | --- | --- | --- | --- |\n",
             env!("CARGO_PKG_VERSION"),
             crate::runner::checkpoint::COMMIT,
-            crate::base::machine::cpu_description(),
-            crate::base::machine::hostname(),
-            crate::regress::utc_date(std::time::SystemTime::now())
+            crate::base::provenance::cpu_description(),
+            crate::base::provenance::hostname(),
+            crate::base::provenance::utc_date(std::time::SystemTime::now())
         );
         for r in runs {
             let _ = writeln!(prov, "| {} | {} | {} | {} | {} | {:.1} |", r.study, r.rows, r.seed, r.commit, if r.reused { "reused" } else { "run" }, r.seconds);

@@ -14,10 +14,12 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::Path;
 
 use polars::prelude::*;
 
-use crate::base::{Error, Result};
+use crate::base::provenance::{cpu_description, experiment_seed, hostname, utc_date};
+use crate::base::{write_bytes_atomically, Error, InputError, Result};
 
 /// The log's preamble facts that are not in the table.
 #[derive(Debug, Clone)]
@@ -40,7 +42,8 @@ const ALIASES: [(&str, &str, &str); 3] = [("planning_time_s", "time", "REAL"), (
 enum Values {
     Bool(Vec<Option<bool>>),
     Int(Vec<Option<i64>>),
-    Text(Vec<Option<u64>>),
+    /// Unsigned integers above i64::MAX, written as text (SQLite would round them to REAL).
+    Unsigned(Vec<Option<u64>>),
     Real(Vec<Option<f64>>),
     /// Index into the enum's names.
     Enum(Vec<Option<usize>>, Vec<String>),
@@ -59,7 +62,7 @@ fn values(c: &Column) -> Result<Values> {
             if v.iter().flatten().all(|x| *x <= i64::MAX as u64) {
                 Values::Int(v.iter().map(|x| x.map(|x| x as i64)).collect())
             } else {
-                Values::Text(v)
+                Values::Unsigned(v)
             }
         }
         d if d.is_integer() => Values::Int(c.cast(&DataType::Int64).map_err(|e| bad(name, e))?.i64().map_err(|e| bad(name, e))?.iter().collect()),
@@ -81,7 +84,7 @@ impl Values {
         match self {
             Values::Bool(_) => "BOOLEAN",
             Values::Int(_) => "INTEGER",
-            Values::Text(_) => "VARCHAR(24)",
+            Values::Unsigned(_) => "VARCHAR(24)",
             Values::Real(_) => "REAL",
             Values::Enum(..) => "ENUM",
         }
@@ -91,7 +94,7 @@ impl Values {
         match self {
             Values::Bool(v) => v[i].map_or(String::new(), |b| (b as u8).to_string()),
             Values::Int(v) => v[i].map_or(String::new(), |x| x.to_string()),
-            Values::Text(v) => v[i].map_or(String::new(), |x| x.to_string()),
+            Values::Unsigned(v) => v[i].map_or(String::new(), |x| x.to_string()),
             Values::Real(v) => v[i].map_or("nan".into(), |x| {
                 if x.is_finite() {
                     format!("{x:?}")
@@ -138,11 +141,7 @@ pub fn to_ompl_log(df: &DataFrame, meta: &BTreeMap<String, String>, ctx: &LogCon
     let settings: serde_json::Value = meta.get("reachgrasp.resolved_settings").and_then(|s| serde_json::from_str(s).ok()).unwrap_or(serde_json::Value::Null);
     let mut common = Vec::new();
     flatten("", &settings, &mut common);
-    let seed = meta
-        .get("reachgrasp.experiment")
-        .and_then(|t| t.parse::<toml::Table>().ok())
-        .and_then(|t| t.get("study").and_then(|s| s.get("master_seed")).and_then(|v| v.as_integer()))
-        .unwrap_or(0);
+    let seed = meta.get("reachgrasp.experiment").and_then(|t| experiment_seed(Path::new("reachgrasp.experiment"), t).ok()).unwrap_or(0);
     let time_limit = settings.pointer("/planner/time_limit_s").and_then(|v| v.as_f64()).unwrap_or(0.0);
     let total: f64 = match df.column("total_time_s").ok().map(values).transpose()? {
         Some(Values::Real(v)) => v.iter().flatten().sum(),
@@ -204,6 +203,22 @@ pub fn to_ompl_log(df: &DataFrame, meta: &BTreeMap<String, String>, ctx: &LogCon
         out += ".\n";
     }
     Ok(out)
+}
+
+/// Writes the runs table at `runs` as an OMPL benchmark log at `out` (host and CPU of this
+/// machine, the table file's modification date); returns the number of runs. A file that
+/// is not a runs table is bad input naming it.
+pub fn export(runs: &Path, out: &Path) -> Result<usize> {
+    if !runs.exists() {
+        return Err(InputError::new(runs, "file", "does not exist").into());
+    }
+    let df = super::read_parquet(runs).map_err(|e| InputError::new(runs, "file", format!("not a readable Parquet file: {e}")))?;
+    let meta = super::read_parquet_metadata(runs)?;
+    let made = std::fs::metadata(runs).and_then(|m| m.modified()).unwrap_or_else(|_| std::time::SystemTime::now());
+    let ctx = LogContext { hostname: hostname(), cpu: cpu_description(), date: utc_date(made) };
+    let text = to_ompl_log(&df, &meta, &ctx).map_err(|e| InputError::new(runs, "columns", e.to_string()))?;
+    write_bytes_atomically(out, text.as_bytes())?;
+    Ok(df.height())
 }
 
 #[cfg(test)]

@@ -32,22 +32,26 @@ impl PlanarArm {
 
     /// Positions of the base, each joint and the tip (dof + 1 points), pixels.
     pub fn forward(&self, q_deg: &[f64]) -> Vec<[f64; 2]> {
-        let mut pts = Vec::with_capacity(self.dof() + 1);
-        self.forward_into(q_deg, &mut pts);
+        let mut pts = vec![[0.0; 2]; self.dof() + 1];
+        let n = self.forward_into(q_deg, &mut pts).len();
+        pts.truncate(n);
         pts
     }
 
-    /// As [`Self::forward`], reusing `pts` to avoid an allocation in the hot loop.
-    pub fn forward_into(&self, q_deg: &[f64], pts: &mut Vec<[f64; 2]>) {
-        pts.clear();
+    /// As [`Self::forward`] into `out` (at least dof + 1 long: a stack buffer in the hot loop);
+    /// returns the filled prefix.
+    pub fn forward_into<'a>(&self, q_deg: &[f64], out: &'a mut [[f64; 2]]) -> &'a [[f64; 2]] {
         let mut p = self.base;
         let mut theta = 0.0f64;
-        pts.push(p);
+        out[0] = p;
+        let mut n = 1;
         for (len, q) in self.link_lengths.iter().zip(q_deg) {
             theta += q.to_radians();
             p = [p[0] + len * theta.cos(), p[1] + len * theta.sin()];
-            pts.push(p);
+            out[n] = p;
+            n += 1;
         }
+        &out[..n]
     }
 }
 
