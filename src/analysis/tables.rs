@@ -32,12 +32,21 @@ pub const STARS_NOTE: &str = "*** p<0.001 ** p<0.01 * p<0.05";
 impl Table {
     /// Markdown with a heading.
     pub fn markdown(&self) -> String {
-        let mut s = format!("### {}\n\n| {} |\n|{}|\n", self.title, self.header.join(" | "), self.header.iter().map(|_| " --- ").collect::<Vec<_>>().join("|"));
-        for r in &self.rows {
-            s += &format!("| {} |\n", r.join(" | "));
-        }
+        let mut s = format!("### {}\n\n{}", self.title, self.markdown_table());
         for n in &self.notes {
             s += &format!("\n{n}\n");
+        }
+        s
+    }
+
+    /// The header and rows alone as a Markdown table, `|` in cells escaped (labels such as
+    /// `IKBiRRT|Bounded` would otherwise split a cell).
+    pub fn markdown_table(&self) -> String {
+        let row = |cells: &[String]| format!("| {} |\n", cells.iter().map(|c| c.replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
+        let mut s = row(&self.header);
+        s += &format!("|{}|\n", self.header.iter().map(|_| " --- ").collect::<Vec<_>>().join("|"));
+        for r in &self.rows {
+            s += &row(r);
         }
         s
     }
@@ -195,4 +204,22 @@ pub fn descriptive_table(name: &str, title: &str, by: &[String], rows: &[(Vec<St
         })
         .collect();
     Table { name: name.into(), title: title.into(), header, rows, notes: vec![] }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn markdown_cells_keep_their_pipes() {
+        let t = Table {
+            name: "t".into(),
+            title: "T".into(),
+            header: vec!["a".into(), "b".into()],
+            rows: vec![vec!["IKBiRRT|Bounded".into(), "7.2 %".into()]],
+            notes: vec!["n".into()],
+        };
+        assert_eq!(t.markdown_table(), "| a | b |\n| --- | --- |\n| IKBiRRT\\|Bounded | 7.2 % |\n");
+        assert_eq!(t.markdown(), "### T\n\n| a | b |\n| --- | --- |\n| IKBiRRT\\|Bounded | 7.2 % |\n\nn\n");
+    }
 }

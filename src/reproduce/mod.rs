@@ -13,6 +13,7 @@ use std::time::Instant;
 
 use base64::Engine as _;
 
+use crate::analysis::tables::Table;
 use crate::analysis::thesis::{load_tables, ThesisTable};
 use crate::base::provenance::experiment_seed;
 use crate::base::seed::fnv1a;
@@ -167,7 +168,7 @@ pub fn headline_tables(csv_text: &str) -> Option<(String, String)> {
         return None;
     }
     let pct = |c: &str| c.trim().trim_end_matches('%').trim().parse::<f64>().ok();
-    let mut md = format!("| {} |\n|{}\n", header.join(" | "), " --- |".repeat(header.len()));
+    let mut md_rows = Vec::new();
     let mut html = String::from("<table class=\"headlines\"><tr>");
     for h in &header {
         let _ = write!(html, "<th>{}</th>", escape(h));
@@ -202,9 +203,10 @@ pub fn headline_tables(csv_text: &str) -> Option<(String, String)> {
             }
         }
         html += "</tr>";
-        let _ = writeln!(md, "| {} |", cells.join(" | "));
+        md_rows.push(cells);
     }
     html += "</table>";
+    let md = Table { name: String::new(), title: String::new(), header, rows: md_rows, notes: Vec::new() }.markdown_table();
     Some((md, html))
 }
 
@@ -245,14 +247,8 @@ fn escape(s: &str) -> String {
 
 /// A thesis table as Markdown (its first row as the header) and as HTML (every row).
 fn thesis_table(t: &ThesisTable) -> (String, String) {
-    let cell = |c: &str| c.replace('|', "\\|");
-    let mut md = String::new();
-    for (i, r) in t.cells.iter().enumerate() {
-        let _ = writeln!(md, "| {} |", r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | "));
-        if i == 0 {
-            let _ = writeln!(md, "|{}", " --- |".repeat(r.len()));
-        }
-    }
+    let header = t.cells.first().cloned().unwrap_or_default();
+    let md = Table { name: String::new(), title: String::new(), header, rows: t.cells.iter().skip(1).cloned().collect(), notes: Vec::new() }.markdown_table();
     let mut html = String::from("<table class=\"thesis\">");
     for (i, r) in t.cells.iter().enumerate() {
         let tag = if i == 0 { "th" } else { "td" };
