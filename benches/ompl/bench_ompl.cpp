@@ -4,7 +4,8 @@
 //   - forward kinematics in degrees, theta += q * (pi / 180), p += len * (cos, sin);
 //   - every pixel a link passes through free and inside the map (Amanatides & Woo traversal),
 //     walked first by the clearance field (Felzenszwalb-Huttenlocher distance transform of the
-//     obstacles and the map's outside, less sqrt(2) + 0.01 px) while it stays 2 px clear;
+//     obstacles and the map's outside, less sqrt(2) + 0.01 px) from both ends while it stays
+//     2 px clear, nearer 2 px at a time by the pixels touched (1e-6 px ties: the traversal);
 //   - no two non-adjacent links crossing (closed segments, touching counts);
 //   - joint ranges as the state space's bounds and checked by the validity checker;
 //   - a motion is valid when its end state is valid and its interior samples i/n,
@@ -172,20 +173,75 @@ struct Checker {
     const Bitmap *map;
     std::vector<float> clearance;
     mutable uint64_t calls = 0;
-    bool link_free(Pt p, Pt q) const {
-        double dx = q.x - p.x, dy = q.y - p.y, len = std::sqrt(dx * dx + dy * dy);
-        if (len > 0.0) {
-            double ux = dx / len, uy = dy / len, t = 0.0;
-            for (;;) {
-                long cx = (long)std::floor(p.x + ux * t), cy = (long)std::floor(p.y + uy * t);
-                if (cx < 0 || cy < 0 || cx >= map->width || cy >= map->height) break;
-                double g = clearance[cy * map->width + cx];
-                if (g < 2.0) break;
-                if (len - t < g) return true;
-                t += g;
+    // Clearance of the pixel holding (x, y), or -1 outside the map.
+    double clearance_at(double x, double y) const {
+        if (!(x >= 0.0 && y >= 0.0)) return -1.0;
+        size_t cx = (size_t)x, cy = (size_t)y;
+        if (cx >= (size_t)map->width || cy >= (size_t)map->height) return -1.0;
+        return clearance[cy * map->width + cx];
+    }
+    // The pixels the piece a-b touches: 0 free (none within TIE occupied), 1 blocked (an
+    // occupied pixel's inside crossed more than TIE from its edges), 2 a tie.
+    int span(Pt pa, Pt pb) const {
+        const double TIE = 1e-6;
+        bool steep = std::fabs(pb.y - pa.y) > std::fabs(pb.x - pa.x);
+        double a0 = steep ? pa.y : pa.x, a1 = steep ? pa.x : pa.y, b0 = steep ? pb.y : pb.x, b1 = steep ? pb.x : pb.y;
+        if (a0 > b0) { std::swap(a0, b0); std::swap(a1, b1); }
+        double du = b0 - a0, slope = du > 0.0 ? (b1 - a1) / du : 0.0;
+        auto v_range = [&](double lo, double hi, double &vlo, double &vhi) {
+            lo = std::max(lo, a0); hi = std::min(hi, b0);
+            if (lo > hi) return false;
+            double v0 = a1 + (lo - a0) * slope, v1 = a1 + (hi - a0) * slope;
+            vlo = std::min(v0, v1); vhi = std::max(v0, v1);
+            return true;
+        };
+        bool tie = false;
+        for (long u = floor_l(a0 - TIE); u <= floor_l(b0 + TIE); ++u) {
+            double vlo, vhi;
+            if (!v_range((double)u - TIE, (double)(u + 1) + TIE, vlo, vhi)) continue;
+            for (long v = floor_l(vlo - TIE); v <= floor_l(vhi + TIE); ++v) {
+                if (!(steep ? map->occupied(v, u) : map->occupied(u, v))) continue;
+                double lo, hi;
+                if (v_range((double)u + TIE, (double)(u + 1) - TIE, lo, hi) && hi > (double)v + TIE && lo < (double)(v + 1) - TIE) return 1;
+                tie = true;
             }
         }
-        return segment_free(*map, p, q);
+        return tie ? 2 : 0;
+    }
+    static long floor_l(double v) { return (long)std::floor(v); }
+    // Walked by clearance from both ends while 2 px clear; nearer, 2 px at a time by the
+    // pixels touched; a tie hands the link to the exact traversal.
+    bool link_free(Pt p, Pt q) const {
+        double dx = q.x - p.x, dy = q.y - p.y, len = std::sqrt(dx * dx + dy * dy);
+        if (len == 0.0) return segment_free(*map, p, q);
+        double ux = dx / len, uy = dy / len, lo = 0.0, hi = len;
+        auto at = [&](double t) { return t == len ? q : Pt{p.x + ux * t, p.y + uy * t}; };
+        for (;;) {
+            Pt a = at(lo), b = at(hi);
+            double ga = clearance_at(a.x, a.y), gb = clearance_at(b.x, b.y);
+            if (ga >= 2.0) {
+                lo += ga;
+            } else {
+                double t1 = hi - lo <= 2.0 ? hi : lo + 2.0;
+                int r = span(a, at(t1));
+                if (r == 1) return false;
+                if (r == 2) return segment_free(*map, p, q);
+                if (t1 == hi) return true;
+                lo = t1;
+            }
+            if (lo > hi) return true;
+            if (gb >= 2.0) {
+                hi -= gb;
+            } else {
+                double t0 = hi - lo <= 2.0 ? lo : hi - 2.0;
+                int r = span(at(t0), b);
+                if (r == 1) return false;
+                if (r == 2) return segment_free(*map, p, q);
+                if (t0 == lo) return true;
+                hi = t0;
+            }
+            if (lo > hi) return true;
+        }
     }
     bool valid(const double *q) const {
         ++calls;

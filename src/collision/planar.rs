@@ -11,18 +11,31 @@
 //! Euclidean distance transform of the obstacles and the map's outside): from a point of
 //! pixel c, every point nearer than c's clearance is at least 0.01 px from any obstacle
 //! pixel, so a link covered by such discs touches no obstacle pixel and the traversal,
-//! which only visits pixels containing a point of the link, would call it free. A link that
-//! comes within 2 px of an obstacle is decided by the exact traversal, whole: the verdict is
-//! the traversal's on every configuration, only faster (test
-//! `clearance_walk_gives_the_traversal_verdict`).
+//! which only visits pixels containing a point of the link, would call it free. Where a link
+//! comes within 2 px of an obstacle, the next 2 px of it are decided by the pixels they touch
+//! (free when no pixel within 1e-6 px is occupied, blocked when an occupied pixel's inside is
+//! crossed more than 1e-6 px from its edges) and the walk goes on; only a touch within
+//! 1e-6 px of an occupied pixel's edge, where the traversal's own tie-breaking decides, hands
+//! the whole link to the exact traversal. The verdict is the traversal's on every
+//! configuration, only faster (test `clearance_walk_gives_the_traversal_verdict`).
 
 use super::grid::dt1d;
 use super::ValidityChecker;
 use crate::base::JointBounds;
 use crate::world::{OccupancyMap, PlanarArm};
 
-/// Clearance below which a link is handed to the exact traversal, pixels.
+/// Clearance below which the walk decides the link by the pixels it touches, pixels.
 const MIN_STEP: f64 = 2.0;
+
+/// Length of link decided at a time by [`span`] where the clearance is below [`MIN_STEP`],
+/// pixels.
+const SPAN: f64 = 2.0;
+
+/// How near an occupied pixel's edge a link may pass before [`span`] leaves the verdict to
+/// the traversal itself, pixels: far above the traversal's rounding (its crossing parameters
+/// are sums of at most a few thousand steps, errors below 1e-11 px on these maps), far below
+/// anything a configuration can be aimed at.
+const TIE: f64 = 1e-6;
 
 /// Collision checker for a [`PlanarArm`] on an [`OccupancyMap`].
 #[derive(Debug, Clone)]
@@ -98,32 +111,70 @@ impl PlanarArmChecker {
         &self.map
     }
 
-    /// [`segment_free`]'s verdict: walked by clearance while the link keeps at least
-    /// [`MIN_STEP`] from obstacles, else the exact traversal of the whole link.
+    /// The clearance of the pixel holding (x, y), or `None` outside the map.
+    #[inline]
+    fn clearance_at(&self, x: f64, y: f64) -> Option<f64> {
+        // Truncation is the floor for the non-negative coordinates inside the map.
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (cx, cy) = (x as usize, y as usize);
+        let (w, h) = (self.map.width() as usize, self.map.height() as usize);
+        (cx < w && cy < h).then(|| self.clearance[cy * w + cx] as f64)
+    }
+
+    /// [`segment_free`]'s verdict. The link is walked by clearance from both ends at once
+    /// (two independent lookups per step) while it keeps at least [`MIN_STEP`] from
+    /// obstacles; where it comes nearer, the next [`SPAN`] px are decided by the pixels they
+    /// touch ([`span`]) and the walk goes on; only a touch within [`TIE`] of an occupied
+    /// pixel's edge hands the whole link to the exact traversal.
     fn link_free(&self, p: [f64; 2], q: [f64; 2]) -> bool {
         let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
         let len = (dx * dx + dy * dy).sqrt();
-        let (w, h) = (self.map.width() as i64, self.map.height() as i64);
-        if len > 0.0 {
-            let (ux, uy) = (dx / len, dy / len);
-            let mut t = 0.0;
-            loop {
-                let (cx, cy) = (floor(p[0] + ux * t), floor(p[1] + uy * t));
-                if cx < 0 || cy < 0 || cx >= w || cy >= h {
-                    break;
+        if len == 0.0 {
+            return segment_free(&self.map, p, q);
+        }
+        let (ux, uy) = (dx / len, dy / len);
+        let at = |t: f64| if t == len { q } else { [p[0] + ux * t, p[1] + uy * t] };
+        let (mut lo, mut hi) = (0.0, len);
+        // [lo, hi], closed: the part of the link (by distance from p) not yet known to be
+        // clear. A disc clears an open interval (its end stays in), a span a closed one.
+        loop {
+            let (a, b) = (at(lo), at(hi));
+            let (ga, gb) = (self.clearance_at(a[0], a[1]), self.clearance_at(b[0], b[1]));
+            // From p's side: every point nearer than g to a is clear.
+            match ga {
+                Some(g) if g >= MIN_STEP => lo += g,
+                _ => {
+                    let t1 = if hi - lo <= SPAN { hi } else { lo + SPAN };
+                    match span(&self.map, a, at(t1)) {
+                        Touch::Free if t1 == hi => return true,
+                        Touch::Free => lo = t1,
+                        Touch::Blocked => return false,
+                        Touch::Tie => return segment_free(&self.map, p, q),
+                    }
                 }
-                let g = self.clearance[(cy * w + cx) as usize] as f64;
-                if g < MIN_STEP {
-                    break;
+            }
+            if lo > hi {
+                return true;
+            }
+            // From q's side, the same.
+            match gb {
+                Some(g) if g >= MIN_STEP => hi -= g,
+                _ => {
+                    let t0 = if hi - lo <= SPAN { lo } else { hi - SPAN };
+                    match span(&self.map, at(t0), b) {
+                        Touch::Free if t0 == lo => return true,
+                        Touch::Free => hi = t0,
+                        Touch::Blocked => return false,
+                        Touch::Tie => return segment_free(&self.map, p, q),
+                    }
                 }
-                // Every point of the rest of the link is nearer than g: clear.
-                if len - t < g {
-                    return true;
-                }
-                t += g;
+            }
+            if lo > hi {
+                return true;
             }
         }
-        segment_free(&self.map, p, q)
     }
 
     /// Why `q` is invalid, or `None` when valid (for error messages and tests).
@@ -189,6 +240,61 @@ fn floor(v: f64) -> i64 {
         i.saturating_sub(1)
     } else {
         i
+    }
+}
+
+/// [`span`]'s answer for a piece of a link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Touch {
+    /// No pixel within [`TIE`] of the piece is occupied (or outside the map).
+    Free,
+    /// The piece crosses the inside of an occupied pixel by more than [`TIE`] from its edges.
+    Blocked,
+    /// Neither: an occupied pixel is touched only within [`TIE`] of its edges.
+    Tie,
+}
+
+/// The pixels the segment a→b touches, decided against the exact traversal's: the traversal
+/// of a link visits only pixels within rounding (≪ [`TIE`]) of the link, so when no pixel
+/// within `TIE` of a piece is occupied, the traversal finds none there; and it visits every
+/// pixel whose inside the link crosses more than `TIE` from the edges, so such an occupied
+/// pixel makes it fail. Scans the pixels column by column along the piece's major axis
+/// (rows for a steep piece).
+fn span(map: &OccupancyMap, a: [f64; 2], b: [f64; 2]) -> Touch {
+    let steep = (b[1] - a[1]).abs() > (b[0] - a[0]).abs();
+    // (u, v): u the major axis; occupancy asked as (x, y).
+    let (a, b) = if steep { ([a[1], a[0]], [b[1], b[0]]) } else { (a, b) };
+    let occupied = |u: i64, v: i64| if steep { map.is_occupied(v, u) } else { map.is_occupied(u, v) };
+    let (a, b) = if a[0] <= b[0] { (a, b) } else { (b, a) };
+    let du = b[0] - a[0];
+    let slope = if du > 0.0 { (b[1] - a[1]) / du } else { 0.0 };
+    // The piece's v over u in [lo, hi] ∩ [a.u, b.u], as (min, max).
+    let v_range = |lo: f64, hi: f64| -> Option<(f64, f64)> {
+        let (lo, hi) = (lo.max(a[0]), hi.min(b[0]));
+        if lo > hi {
+            return None;
+        }
+        let (v0, v1) = (a[1] + (lo - a[0]) * slope, a[1] + (hi - a[0]) * slope);
+        Some((v0.min(v1), v0.max(v1)))
+    };
+    let mut tie = false;
+    for u in floor(a[0] - TIE)..=floor(b[0] + TIE) {
+        let Some((v_lo, v_hi)) = v_range(u as f64 - TIE, (u + 1) as f64 + TIE) else { continue };
+        for v in floor(v_lo - TIE)..=floor(v_hi + TIE) {
+            if !occupied(u, v) {
+                continue;
+            }
+            // Inside the pixel shrunk by TIE on every side?
+            match v_range(u as f64 + TIE, (u + 1) as f64 - TIE) {
+                Some((lo, hi)) if hi > v as f64 + TIE && lo < (v + 1) as f64 - TIE => return Touch::Blocked,
+                _ => tie = true,
+            }
+        }
+    }
+    if tie {
+        Touch::Tie
+    } else {
+        Touch::Free
     }
 }
 
@@ -363,6 +469,40 @@ mod tests {
             }
         }
         assert!(valid > 1000 && valid < checked - 1000, "{valid} of {checked} valid: both verdicts exercised");
+    }
+
+    #[test]
+    fn span_tells_free_blocked_and_ties() {
+        let mut m = OccupancyMap::empty(40, 40);
+        m.fill_rect(Rect { x0: 10, y0: 10, x1: 11, y1: 11 });
+        assert_eq!(span(&m, [5.0, 11.5], [15.0, 11.5]), Touch::Free);
+        assert_eq!(span(&m, [5.0, 10.5], [15.0, 10.5]), Touch::Blocked);
+        assert_eq!(span(&m, [15.0, 10.5], [5.0, 10.5]), Touch::Blocked, "either direction");
+        assert_eq!(span(&m, [10.5, 5.0], [10.5, 15.0]), Touch::Blocked, "steep");
+        // Along the pixel's top and right edges: the traversal's tie-breaking decides.
+        assert_eq!(span(&m, [5.0, 11.0], [15.0, 11.0]), Touch::Tie);
+        assert_eq!(span(&m, [11.0, 5.0], [11.0, 15.0]), Touch::Tie);
+        assert_eq!(span(&m, [10.0, 12.0], [12.0, 10.0]), Touch::Tie, "through the top-right corner");
+        assert_eq!(span(&m, [9.0, 12.0], [12.0, 9.0]), Touch::Blocked, "along the diagonal");
+        // A piece ending short of the pixel, and one ending inside it.
+        assert_eq!(span(&m, [5.0, 10.5], [9.9, 10.5]), Touch::Free);
+        assert_eq!(span(&m, [5.0, 10.5], [10.2, 10.5]), Touch::Blocked);
+        // Outside the map counts as occupied.
+        assert_eq!(span(&m, [38.5, 20.5], [40.5, 20.5]), Touch::Blocked);
+    }
+
+    #[test]
+    fn links_along_pixel_edges_get_the_traversal_verdict() {
+        // A link exactly on the row boundary y = 20 (sin 0 = 0): the traversal visits the row
+        // above (floor 20.0 = 20), so an obstacle row below is not touched and one above is.
+        let arm = PlanarArm { base: [5.0, 20.0], link_lengths: vec![20.0], joint_ranges_deg: vec![[-180.0, 180.0]] };
+        for (rows, valid) in [((19, 20), true), ((20, 21), false)] {
+            let mut m = OccupancyMap::empty(40, 40);
+            m.fill_rect(Rect { x0: 12, y0: rows.0, x1: 16, y1: rows.1 });
+            let c = PlanarArmChecker::new(arm.clone(), m);
+            assert_eq!(c.is_valid_by_traversal(&[0.0]), valid, "rows {rows:?}");
+            assert_eq!(c.is_valid(&[0.0]), valid, "rows {rows:?}");
+        }
     }
 
     #[test]

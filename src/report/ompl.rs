@@ -333,10 +333,15 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
             r.check_cost.2 / r.check_cost.1
         );
     }
+    let cost = geo_mean(rows.iter().map(|r| r.check_cost.0 / r.check_cost.1));
+    let verdict = if cost <= 1.0 {
+        "at most 1: the C++ checker is the cheaper, so the comparison favours OMPL if anything"
+    } else {
+        "above 1: the C++ checker is the dearer per call, which favours ours"
+    };
     let _ = writeln!(
         out,
-        "\ngeometric mean C++/ours cost per CD call: {:.2}× (below 1: the C++ checker is the cheaper, so the comparison favours OMPL if anything); clearance walk over the traversal alone: {:.2}×",
-        geo_mean(rows.iter().map(|r| r.check_cost.0 / r.check_cost.1)),
+        "\ngeometric mean C++/ours cost per CD call: {cost:.2}× ({verdict}); clearance walk over the traversal alone: {:.2}×",
         geo_mean(rows.iter().map(|r| r.check_cost.2 / r.check_cost.1))
     );
     out
