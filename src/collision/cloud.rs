@@ -87,16 +87,19 @@ impl ArmInScene {
             }
             for (a, b, r) in segs.iter() {
                 let n = segment_steps((b - a).norm(), self.spacing);
-                let step = (b - a).norm() / n as f64;
+                // Steps per unit length, shrunk by 1e-12 so that the skip below never passes a
+                // point at or beyond `slack` for a rounding of the product.
+                let per_unit = n as f64 / (b - a).norm() * (1.0 - 1e-12);
                 let mut k = 0;
                 while k <= n {
                     let slack = clear(&segment_point(a, b, k, n), *r);
                     if slack < 0.0 {
                         return false;
                     }
-                    // Sample points strictly closer than `slack` are clear too.
-                    // The largest m with m·step < slack is ⌈slack/step⌉ − 1.
-                    k += 1 + if slack > 0.0 { segment_steps(slack, step) - 1 } else { 0 };
+                    // Sample points strictly closer than `slack` are clear too: the next m
+                    // with m·step < slack, i.e. ⌈slack/step⌉ − 1 (a product, not a division,
+                    // per point).
+                    k += if slack > 0.0 { segment_steps(slack * per_unit, 1.0) } else { 1 };
                 }
             }
             true
