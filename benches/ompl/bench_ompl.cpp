@@ -131,9 +131,16 @@ struct Pt {
     double x, y;
 };
 
+// floor without the libm call plain x86-64 makes of std::floor (as the project's `floor`:
+// truncate, step down for negative non-integers; finite coordinates only).
+static long floor_l(double v) {
+    long i = (long)v;
+    return (double)i > v ? i - 1 : i;
+}
+
 static bool segment_free(const Bitmap &map, Pt p, Pt q) {
-    long x = (long)std::floor(p.x), y = (long)std::floor(p.y);
-    long ex = (long)std::floor(q.x), ey = (long)std::floor(q.y);
+    long x = floor_l(p.x), y = floor_l(p.y);
+    long ex = floor_l(q.x), ey = floor_l(q.y);
     double dx = q.x - p.x, dy = q.y - p.y;
     auto axis = [](double d, double start, long cell, long &s, double &t, double &dt) {
         if (d > 0.0) {
@@ -208,7 +215,6 @@ struct Checker {
         }
         return tie ? 2 : 0;
     }
-    static long floor_l(double v) { return (long)std::floor(v); }
     // Walked by clearance from both ends while 2 px clear; nearer, 2 px at a time by the
     // pixels touched; a tie hands the link to the exact traversal.
     bool link_free(Pt p, Pt q) const {

@@ -182,8 +182,9 @@ impl PlanarArmChecker {
         if !self.bounds.contains(q) {
             return Some("outside the joint ranges");
         }
-        // On the stack for arms of up to 16 links: no allocation per CD call.
-        let mut stack = [[0.0f64; 2]; 17];
+        // On the stack for arms of up to 7 links: no allocation per CD call (and a buffer
+        // small enough to be zeroed inline, not by a call to memset).
+        let mut stack = [[0.0f64; 2]; 8];
         let mut heap = Vec::new();
         let buf: &mut [[f64; 2]] = if self.arm.dof() < stack.len() {
             &mut stack
