@@ -99,8 +99,9 @@ impl DistanceGrid {
     /// plus two half diagonals) replaced by `exact(centre)`, the true distance from the cell's
     /// centre to the cloud: the half diagonal the transform's bound gives away is then given
     /// away only by cells where it decides nothing. Skipped when the half diagonal is under a
-    /// fifth of the smallest clearance (little to gain: home scenes at 10 mm cells) or more
-    /// than [`MAX_REFINED`] cells are in the band (the build would take longer than it saves).
+    /// fifth of the smallest clearance (little to gain for a long build: home scenes at 10 mm
+    /// cells checked 9 % faster for 1 s more per grid) or more than [`MAX_REFINED`] cells are
+    /// in the band (the build would take longer than it saves).
     pub fn build_refined(
         points: &[[f64; 3]],
         lo: [f64; 3],
