@@ -281,17 +281,20 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
         let _ = writeln!(out, "{}", if k == 0 { "RRT-Connect (OMPL RRTConnect)" } else { "goal-biased RRT, bias 0.1 (OMPL RRT)" });
         let _ = writeln!(
             out,
-            "| map | OMPL median ms | OMPL median CD | OMPL µs/CD | ours median ms | ours median CD | ours µs/CD | time OMPL/ours | per CD OMPL/ours | solved OMPL/ours |"
+            "| map | OMPL median ms | OMPL median CD | OMPL µs/CD | ours median ms | ours median CD | ours µs/CD | time OMPL/ours | per CD OMPL/ours | per CD bound | solved OMPL/ours |"
         );
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
         let mut ratios = Vec::new();
         for r in rows {
             let Some((_, o, u)) = r.planners.iter().find(|p| p.0 == algorithm) else { continue };
             let (rt, rc) = (o.median_time() / u.median_time(), o.median_time_per_cd() / u.median_time_per_cd());
-            ratios.push((rt, rc));
+            // The per-CD ratio ours would reach if it did nothing but its CD calls, each at
+            // the C++ checker's cost: with one checker on both sides, no planner beats it.
+            let bound = o.median_time_per_cd() / r.check_cost.0;
+            ratios.push((rt, rc, bound));
             let _ = writeln!(
                 out,
-                "| {} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.2} | {:.2}× | {:.2}× | {}/{} · {}/{} |",
+                "| {} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.2} | {:.2}× | {:.2}× | {:.2}× | {}/{} · {}/{} |",
                 r.map,
                 o.median_time() * 1e3,
                 o.median_cd(),
@@ -301,6 +304,7 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
                 u.median_time_per_cd() * 1e6,
                 rt,
                 rc,
+                bound,
                 o.solved,
                 o.times.len(),
                 u.solved,
@@ -309,9 +313,10 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
         }
         let _ = writeln!(
             out,
-            "\ngeometric mean over maps: time OMPL/ours {:.2}×, time per CD call OMPL/ours {:.2}×\n",
+            "\ngeometric mean over maps: time OMPL/ours {:.2}×, time per CD call OMPL/ours {:.2}× (bound {:.2}×: OMPL's time per CD call over the C++ checker's cost per call, the ratio a planner of ours doing nothing but its CD calls would reach)\n",
             geo_mean(ratios.iter().map(|r| r.0)),
-            geo_mean(ratios.iter().map(|r| r.1))
+            geo_mean(ratios.iter().map(|r| r.1)),
+            geo_mean(ratios.iter().map(|r| r.2))
         );
     }
     let _ = writeln!(out, "Checkers alone, the same {} seeded configurations per map:", rows.first().map_or(0, |r| r.configs));
