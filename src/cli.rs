@@ -516,6 +516,10 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             if !(time_limit.is_finite() && time_limit > 0.0) {
                 return Err(reachgrasp::InputError::flag("--time-limit", format!("must be a positive number of seconds, got {time_limit}")).into());
             }
+            // Before any problem file is written.
+            if !driver.is_file() {
+                return Err(reachgrasp::InputError::flag("--driver", format!("no such file: {} (make bench-ompl builds it)", driver.display())).into());
+            }
             let out = out.unwrap_or_else(|| layout.results().join("bench/ompl"));
             let s = report::ompl::OmplBenchSettings { driver, runs: runs as usize, configs: configs as usize, seed, time_limit_s: time_limit, out };
             let text = report::ompl::render_ompl(&report::ompl::bench_ompl(&layout, &s)?, &s);

@@ -141,6 +141,12 @@ fn bad_flags() {
     assert!(err.contains("xlsx") && err.trim_end().lines().count() == 1, "{err}");
     let (code, _) = run(&["frobnicate"]);
     assert_eq!(code, 2);
+    // bench ompl: a driver that is not there is refused before any problem file is written.
+    let out = dir.path().join("ompl-out");
+    let (code, err) = run(&["bench", "ompl", "--driver", dir.path().join("no-driver").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--driver") && err.trim_end().lines().count() == 1, "{err}");
+    assert!(!out.exists(), "no output left behind");
 }
 
 #[test]
