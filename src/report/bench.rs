@@ -77,9 +77,8 @@ pub fn near_contact(kd: &CloudChecker, qs: &[Vec<f64>], pairs: usize) -> Vec<Vec
 /// caches the naive scan just emptied weigh on a single pass; the naive scan runs once).
 const PASSES: usize = 3;
 
-/// `pass`'s result and its rate in configurations per second: the fastest of `passes` runs
-/// over `configs` configurations.
-fn fastest_of<T>(passes: usize, configs: usize, mut pass: impl FnMut() -> T) -> (T, f64) {
+/// `pass`'s result and the seconds of the fastest of `passes` runs of it (at least one).
+pub(super) fn fastest_of<T>(passes: usize, mut pass: impl FnMut() -> T) -> (T, f64) {
     let t = std::time::Instant::now();
     let out = pass();
     let mut best = t.elapsed().as_secs_f64();
@@ -88,7 +87,7 @@ fn fastest_of<T>(passes: usize, configs: usize, mut pass: impl FnMut() -> T) -> 
         std::hint::black_box(pass());
         best = best.min(t.elapsed().as_secs_f64());
     }
-    (out, configs as f64 / best)
+    (out, best)
 }
 
 /// Measures the scenes (names or files; default orchard and home-1).
@@ -105,13 +104,15 @@ pub fn bench_cd(layout: &Layout, scenes: &[String], configs: usize, naive_config
         let lims = kd.arm.chain.limits();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(CONFIG_SEED);
         let qs: Vec<Vec<f64>> = (0..configs).map(|_| lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect()).collect();
-        let (valid_kd, kd_rate) = fastest_of(PASSES, configs, || qs.iter().filter(|q| kd.is_valid(q)).count());
+        let (valid_kd, kd_secs) = fastest_of(PASSES, || qs.iter().filter(|q| kd.is_valid(q)).count());
+        let kd_rate = configs as f64 / kd_secs;
         let n = naive_configs.min(configs);
         let t1 = std::time::Instant::now();
         let valid_naive = qs[..n].iter().filter(|q| naive.is_valid(q)).count();
         let naive_rate = n as f64 / t1.elapsed().as_secs_f64();
         let agree = qs[..n].iter().filter(|q| kd.is_valid(q) == naive.is_valid(q)).count();
-        let (grid_verdicts, grid_rate) = fastest_of(PASSES, configs, || qs.iter().map(|q| grid.is_valid(q)).collect::<Vec<bool>>());
+        let (grid_verdicts, grid_secs) = fastest_of(PASSES, || qs.iter().map(|q| grid.is_valid(q)).collect::<Vec<bool>>());
+        let grid_rate = configs as f64 / grid_secs;
         let grid_agree_kd = qs.iter().zip(&grid_verdicts).filter(|(q, g)| kd.is_valid(q) == **g).count();
         let grid_agree_naive = qs[..n].iter().zip(&grid_verdicts).filter(|(q, g)| naive.is_valid(q) == **g).count();
         let near = near_contact(&kd, &qs, n / 2);

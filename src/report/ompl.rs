@@ -12,20 +12,19 @@
 //! comparison where the C++ checker is the slower one shows as such.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
+use super::bench::fastest_of;
 use crate::analysis::twosample::median;
 use crate::base::fs::write_bytes_atomically;
 use crate::base::{Error, Layout, Result};
 use crate::collision::{CountingChecker, PlanarArmChecker, ValidityChecker};
-use crate::planner::{self, Algorithm, PlannerSettings, Problem, Status};
+use crate::planner::{self, sample_uniform, Algorithm, PlannerSettings, Problem, Status};
 use crate::runner::planar::PlanarStudy;
 use crate::runner::{self, RunOptions};
-use crate::world::bitmap::OccupancyMap;
 
 /// Bench settings.
 #[derive(Debug, Clone)]
@@ -86,28 +85,17 @@ pub struct MapBench {
     pub planners: Vec<(Algorithm, Side, Side)>,
 }
 
-/// Writes `map` as a binary PBM (P4), the file's first row being y = 0.
-pub fn write_pbm(path: &Path, map: &OccupancyMap) -> Result<()> {
-    let (w, h) = (map.width() as usize, map.height() as usize);
-    let mut bytes = format!("P4\n{w} {h}\n").into_bytes();
-    let row_bytes = w.div_ceil(8);
-    for y in 0..h {
-        let mut row = vec![0u8; row_bytes];
-        for x in 0..w {
-            if map.is_occupied(x as i64, y as i64) {
-                row[x / 8] |= 0x80 >> (x % 8);
-            }
-        }
-        bytes.extend_from_slice(&row);
-    }
-    write_bytes_atomically(path, &bytes)
-}
-
 /// Seeded uniform configurations inside the arm's joint ranges, degrees.
 pub fn random_configs(study: &PlanarStudy, n: usize, seed: u64) -> Vec<Vec<f64>> {
     let b = study.exp.file.world.arm.bounds();
     let mut rng = Pcg64::seed_from_u64(seed);
-    (0..n).map(|_| b.lo.iter().zip(&b.hi).map(|(l, h)| l + (h - l) * rng.random::<f64>()).collect()).collect()
+    (0..n)
+        .map(|_| {
+            let mut q = Vec::with_capacity(b.lo.len());
+            sample_uniform(&b, &mut rng, &mut q);
+            q
+        })
+        .collect()
 }
 
 /// The driver's output: per map the checker line (seconds, verdicts) and the plans.
@@ -146,16 +134,7 @@ pub fn parse_driver_output(text: &str) -> std::result::Result<DriverOutput, Stri
 /// The verdicts as '0'/'1' and the fastest of three passes' seconds (the first warms the
 /// caches, as planning does; the driver times its checker the same way).
 fn verdicts(valid: impl Fn(&[f64]) -> bool, qs: &[Vec<f64>]) -> (String, f64) {
-    let mut v = vec![b'0'; qs.len()];
-    let mut best = f64::INFINITY;
-    for _ in 0..3 {
-        let t0 = Instant::now();
-        for (out, q) in v.iter_mut().zip(qs) {
-            *out = if valid(q) { b'1' } else { b'0' };
-        }
-        best = best.min(t0.elapsed().as_secs_f64());
-    }
-    (String::from_utf8_lossy(&v).into_owned(), best)
+    fastest_of(3, || qs.iter().map(|q| if valid(q) { '1' } else { '0' }).collect())
 }
 
 /// Runs the comparison: problem files, the driver, our plans.
@@ -182,7 +161,7 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
     let mut configs = Vec::new();
     for (&id, map) in &study.maps {
         let pbm = s.out.join(format!("map_{id:02}.pbm"));
-        write_pbm(&pbm, &map.grid)?;
+        write_bytes_atomically(&pbm, &map.grid.to_pbm_bytes())?;
         let qs = random_configs(&study, s.configs, s.seed ^ (id as u64) << 32);
         let cpath = s.out.join(format!("configs_{id:02}.txt"));
         let text: String = qs.iter().map(|q| q.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(" ") + "\n").collect();
@@ -355,23 +334,6 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::bitmap::Rect;
-
-    #[test]
-    fn pbm_rows_start_at_y_zero_and_pack_msb_first() {
-        let mut m = OccupancyMap::empty(10, 3);
-        m.fill_rect(Rect { x0: 0, y0: 0, x1: 1, y1: 1 });
-        m.fill_rect(Rect { x0: 9, y0: 2, x1: 10, y1: 3 });
-        let dir = std::env::temp_dir().join(format!("reachgrasp-pbm-{}", std::process::id()));
-        let p = dir.join("m.pbm");
-        write_pbm(&p, &m).unwrap();
-        let bytes = std::fs::read(&p).unwrap();
-        let _ = std::fs::remove_dir_all(&dir);
-        let header = b"P4\n10 3\n";
-        assert_eq!(&bytes[..header.len()], header);
-        // Two bytes a row: pixel (0, 0) is the first row's top bit, (9, 2) the last row's second byte's bit 6.
-        assert_eq!(&bytes[header.len()..], &[0x80, 0x00, 0x00, 0x00, 0x00, 0x40]);
-    }
 
     #[test]
     fn driver_lines_parse_and_bad_ones_are_refused() {

@@ -84,6 +84,24 @@ impl OccupancyMap {
         Ok(map)
     }
 
+    /// Encodes the map as a binary PBM (P4, bits packed most significant first), the file's
+    /// first row being y = 0: the format the OMPL driver of `bench ompl` reads.
+    pub fn to_pbm_bytes(&self) -> Vec<u8> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut bytes = format!("P4\n{w} {h}\n").into_bytes();
+        let row_bytes = w.div_ceil(8);
+        for y in 0..h {
+            let mut row = vec![0u8; row_bytes];
+            for x in 0..w {
+                if self.is_occupied(x as i64, y as i64) {
+                    row[x / 8] |= 0x80 >> (x % 8);
+                }
+            }
+            bytes.extend_from_slice(&row);
+        }
+        bytes
+    }
+
     /// Encodes the map as an 8-bit grayscale PNG (black obstacles on white, top row first).
     pub fn to_png_bytes(&self) -> Vec<u8> {
         let mut img = image::GrayImage::new(self.width, self.height);
@@ -107,6 +125,18 @@ impl OccupancyMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pbm_rows_start_at_y_zero_and_pack_msb_first() {
+        let mut m = OccupancyMap::empty(10, 3);
+        m.fill_rect(Rect { x0: 0, y0: 0, x1: 1, y1: 1 });
+        m.fill_rect(Rect { x0: 9, y0: 2, x1: 10, y1: 3 });
+        let bytes = m.to_pbm_bytes();
+        let header = b"P4\n10 3\n";
+        assert_eq!(&bytes[..header.len()], header);
+        // Two bytes a row: pixel (0, 0) is the first row's top bit, (9, 2) the last row's second byte's bit 6.
+        assert_eq!(&bytes[header.len()..], &[0x80, 0x00, 0x00, 0x00, 0x00, 0x40]);
+    }
 
     #[test]
     fn png_round_trip_keeps_orientation() {
