@@ -225,28 +225,24 @@ struct Checker {
         for (;;) {
             Pt a = at(lo), b = at(hi);
             double ga = clearance_at(a.x, a.y), gb = clearance_at(b.x, b.y);
-            if (ga >= 2.0) {
-                lo += ga;
-            } else {
-                double t1 = hi - lo <= 2.0 ? hi : lo + 2.0;
-                int r = span(a, at(t1));
-                if (r == 1) return false;
-                if (r == 2) return segment_free(*map, p, q);
-                if (t1 == hi) return true;
-                lo = t1;
+            // From p's side, then from q's.
+            for (int side = 0; side < 2; ++side) {
+                bool from_p = side == 0;
+                Pt end = from_p ? a : b;
+                double g = from_p ? ga : gb, near = from_p ? lo : hi, far = from_p ? hi : lo, next;
+                if (g >= 2.0) {
+                    next = from_p ? near + g : near - g;
+                } else {
+                    double t = hi - lo <= 2.0 ? far : (from_p ? near + 2.0 : near - 2.0);
+                    int r = span(end, at(t));
+                    if (r == 1) return false;
+                    if (r == 2) return segment_free(*map, p, q);
+                    if (t == far) return true;
+                    next = t;
+                }
+                (from_p ? lo : hi) = next;
+                if (lo > hi) return true;
             }
-            if (lo > hi) return true;
-            if (gb >= 2.0) {
-                hi -= gb;
-            } else {
-                double t0 = hi - lo <= 2.0 ? lo : hi - 2.0;
-                int r = span(at(t0), b);
-                if (r == 1) return false;
-                if (r == 2) return segment_free(*map, p, q);
-                if (t0 == lo) return true;
-                hi = t0;
-            }
-            if (lo > hi) return true;
         }
     }
     bool valid(const double *q) const {

@@ -141,38 +141,44 @@ impl PlanarArmChecker {
         // clear. A disc clears an open interval (its end stays in), a span a closed one.
         loop {
             let (a, b) = (at(lo), at(hi));
+            // Both lookups first: they are independent, so their latencies overlap.
             let (ga, gb) = (self.clearance_at(a[0], a[1]), self.clearance_at(b[0], b[1]));
-            // From p's side: every point nearer than g to a is clear.
-            match ga {
-                Some(g) if g >= MIN_STEP => lo += g,
-                _ => {
-                    let t1 = if hi - lo <= SPAN { hi } else { lo + SPAN };
-                    match span(&self.map, a, at(t1)) {
-                        Touch::Free if t1 == hi => return true,
-                        Touch::Free => lo = t1,
-                        Touch::Blocked => return false,
-                        Touch::Tie => return segment_free(&self.map, p, q),
+            // From p's side, then from q's.
+            for (end, g, from_p) in [(a, ga, true), (b, gb, false)] {
+                let (near, far) = if from_p { (lo, hi) } else { (hi, lo) };
+                let next = match g {
+                    // Every point nearer than g to the end is clear.
+                    Some(g) if g >= MIN_STEP => {
+                        if from_p {
+                            near + g
+                        } else {
+                            near - g
+                        }
                     }
-                }
-            }
-            if lo > hi {
-                return true;
-            }
-            // From q's side, the same.
-            match gb {
-                Some(g) if g >= MIN_STEP => hi -= g,
-                _ => {
-                    let t0 = if hi - lo <= SPAN { lo } else { hi - SPAN };
-                    match span(&self.map, at(t0), b) {
-                        Touch::Free if t0 == lo => return true,
-                        Touch::Free => hi = t0,
-                        Touch::Blocked => return false,
-                        Touch::Tie => return segment_free(&self.map, p, q),
+                    _ => {
+                        let t = if hi - lo <= SPAN {
+                            far
+                        } else if from_p {
+                            near + SPAN
+                        } else {
+                            near - SPAN
+                        };
+                        match span(&self.map, end, at(t)) {
+                            Touch::Free if t == far => return true,
+                            Touch::Free => t,
+                            Touch::Blocked => return false,
+                            Touch::Tie => return segment_free(&self.map, p, q),
+                        }
                     }
+                };
+                if from_p {
+                    lo = next;
+                } else {
+                    hi = next;
                 }
-            }
-            if lo > hi {
-                return true;
+                if lo > hi {
+                    return true;
+                }
             }
         }
     }
