@@ -1,12 +1,13 @@
 //! Full-covariance Gaussian mixture models by expectation–maximisation, with scikit-learn's
-//! `GaussianMixture` semantics (reference/algorithms.md): k-means initialisation, covariance
+//! `GaussianMixture` semantics (sklearn/mixture/_gaussian_mixture.py and _base.py): k-means initialisation, covariance
 //! regularisation `reg_covar` added to every diagonal, convergence when the mean
 //! log-likelihood per sample changes by less than `tol`, max-shifted log-sum-exp in the
 //! E-step, several seeded restarts keeping the best likelihood. The number of components is
 //! chosen by BIC = −2 log L + p ln n, p = K·d(d+1)/2 + K·d + (K − 1) (thesis §2.7.2).
 //!
 //! Written here rather than taken from linfa-clustering: its GMM has no BIC or score, no
-//! max-shifted log-sum-exp, and its `n_runs` does not re-initialise (reference/algorithms.md).
+//! max-shifted log-sum-exp, and its `n_runs` does not re-initialise (read in linfa-clustering's
+//! gaussian_mixture source).
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use rand::Rng;

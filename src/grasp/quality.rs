@@ -4,7 +4,8 @@
 //! and stability (distance from the centre of mass to the grasp line, normalised by the
 //! finger width).
 //!
-//! The thesis does not publish its grade. Ours (reference/algorithms.md):
+//! The thesis does not publish its grade (Eizicovits & Berman 2014 give no weights). Ours
+//! (force closure: Nguyen 1988, IJRR 7(3); stability distance: Kamon, Flash & Edelman 1996):
 //! G = 0 for an invalid pose or α = max(α1, α2) ≥ φ; otherwise
 //! G = w·(cos α − cos φ)/(1 − cos φ) + (1 − w)·(1 − min(SD / SD_max, 1)), w = 0.5: the first
 //! term is the share of the friction cone's cosine margin left (1 for a force along the
@@ -17,7 +18,7 @@
 //! on the TCP's closing line (a pad that touches only with an edge closes on nothing), so SD
 //! is the distance from the centre of mass to that line and grows with the TCP's offset along
 //! the approach axis as much as across it (an apple held near the fingertips or the palm
-//! grades lower, as the thesis's Bounded/Bounding rates imply; reference/algorithms.md).
+//! grades lower, as the thesis's Bounded/Bounding rates imply; docs/RECONSTRUCTION.md).
 //!
 //! TCP frame: x is the closing axis (the fingers sit at ±x), z the approach direction, the TCP
 //! at the centre of the open pads.

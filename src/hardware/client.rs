@@ -2,7 +2,7 @@
 //! (a real Motoman through MotoROS, or [`super::server`]): connect both ports, check
 //! readiness, start trajectory mode, stream a time-parameterised path (resending on BUSY),
 //! watch the state stream until the motion ends, stop. The sequence is ROS-Industrial's
-//! `joint_trajectory_streamer` (reference/motoros.md).
+//! `joint_trajectory_streamer` (docs/PROTOCOL.md).
 //!
 //! Waiting goes through a [`Clock`]: [`WallClock`] sleeps; [`StepClock`] advances a stepped
 //! simulated controller instead, so a study's executions are fast and reproducible.
@@ -182,6 +182,10 @@ fn read_state(mut s: TcpStream, tx: mpsc::Sender<(JointFeedback, RobotStatus)>) 
     }
 }
 
+/// How near the last point the feedback must be for a motion to count as ended, radians
+/// (0.05°; a settled servo is within a few pulses, a few thousandths of a degree).
+pub const ARRIVED_RAD: f64 = 0.05 * std::f64::consts::PI / 180.0;
+
 impl<C: Clock> MotoClient<C> {
     /// Connects to the motion and state ports.
     pub fn connect(motion: SocketAddr, state: SocketAddr, clock: C) -> Result<Self, ClientError> {
@@ -260,11 +264,12 @@ impl<C: Clock> MotoClient<C> {
         let mut busy = 0;
         let refused = |at: i32, r: &MotionReply| Outcome::Rejected { at, result: r.result, subcode: r.subcode };
         let mut outcome = None;
-        for cmd in [command::CHECK_MOTION_READY, command::START_TRAJ_MODE] {
-            let r = self.command(cmd)?;
+        // As the ROS-Industrial driver does: trajectory mode is started when the controller
+        // is not ready for points already (CHECK_MOTION_READY answers FALSE until it is).
+        if self.command(command::CHECK_MOTION_READY)?.result != result::TRUE {
+            let r = self.command(command::START_TRAJ_MODE)?;
             if r.result != result::SUCCESS {
-                outcome = Some(refused(-cmd, &r));
-                break;
+                outcome = Some(refused(-command::START_TRAJ_MODE, &r));
             }
         }
         if outcome.is_none() {
@@ -298,7 +303,10 @@ impl<C: Clock> MotoClient<C> {
                     outcome = Some(Outcome::Alarm { code: st.error_code });
                     break;
                 }
-                if st.in_motion == 0 {
+                // At rest at the last point: in_motion alone could come from a state sent
+                // before the last points were queued (a real-time clock, a slow reader).
+                let at_goal = points.last().is_none_or(|g| (0..SLOTS).all(|j| (fb.pos[j] - g.pos[j]).abs() as f64 <= ARRIVED_RAD));
+                if st.in_motion == 0 && at_goal {
                     outcome = Some(Outcome::Completed);
                     break;
                 }

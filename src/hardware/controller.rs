@@ -235,7 +235,9 @@ impl Controller {
         let alarmed = self.alarm.is_some();
         RobotStatus {
             drives_powered: b(self.servos_on),
-            e_stopped: b(alarmed),
+            // An alarm is not an emergency stop (MotoROS: e_stopped is the e-stop signal,
+            // in_error the alarm); the simulator has no e-stop button.
+            e_stopped: 0,
             error_code: self.alarm.as_ref().map_or(0, |a| a.code),
             in_error: b(alarmed),
             in_motion: b(self.in_motion()),
@@ -264,27 +266,37 @@ impl Controller {
         self.last_point = None;
     }
 
-    /// Handles a MOTO_MOTION_CTRL request.
+    /// Handles a MOTO_MOTION_CTRL request, as MotoROS's `Ros_MotionServer_MotionCtrlProcess`
+    /// (MotionServer.c) does: the command decides, not the group. Controller-wide commands
+    /// ignore the group (clients send −1 for them) and every reply echoes the request's
+    /// group, sequence and command; only CHECK_QUEUE_CNT reads the group. Results are TRUE
+    /// / FALSE (0 / 2) for the two queries, SUCCESS / FAILURE / NOT_READY for the rest.
     pub fn handle_ctrl(&mut self, c: &MotionCtrl) -> MotionReply {
-        if c.group != 0 {
-            return Self::reply(c, result::INVALID, subcode::GROUPNO);
-        }
         match c.command {
-            command::CHECK_MOTION_READY => match self.alarm {
-                // Ready to start trajectory mode: no alarm (servo power and the mode itself
-                // are what START_TRAJ_MODE provides).
-                Some(_) => Self::reply(c, result::FAILURE, subcode::NOT_READY_ALARM),
-                None => Self::reply(c, result::SUCCESS, subcode::NONE),
+            // TRUE only when a trajectory point would be accepted now (servos on, trajectory
+            // mode started, no alarm); FALSE with the reason otherwise.
+            command::CHECK_MOTION_READY => match self.not_ready() {
+                None => Self::reply(c, result::TRUE, subcode::NONE),
+                Some(sub) => Self::reply(c, result::FALSE, sub),
             },
-            command::CHECK_QUEUE_CNT => Self::reply(c, result::SUCCESS, self.queue.len() as i32),
+            // TRUE with the count in the subcode; FAILURE with −1 for a group that is not ours.
+            command::CHECK_QUEUE_CNT => {
+                if c.group == 0 {
+                    Self::reply(c, result::TRUE, self.queue.len() as i32)
+                } else {
+                    Self::reply(c, result::FAILURE, -1)
+                }
+            }
             command::STOP_MOTION => {
                 self.clear_motion();
                 self.hold_here();
                 Self::reply(c, result::SUCCESS, subcode::NONE)
             }
             command::START_SERVOS => {
+                // Servo power cannot come on while an alarm is active (mpSetServoPower
+                // fails, MotoROS answers FAILURE).
                 if self.alarm.is_some() {
-                    return Self::reply(c, result::NOT_READY, subcode::NOT_READY_ALARM);
+                    return Self::reply(c, result::FAILURE, subcode::NONE);
                 }
                 self.servos_on = true;
                 Self::reply(c, result::SUCCESS, subcode::NONE)
@@ -301,15 +313,23 @@ impl Controller {
                 Self::reply(c, result::SUCCESS, subcode::NONE)
             }
             command::START_TRAJ_MODE => {
-                if self.alarm.is_some() {
-                    return Self::reply(c, result::NOT_READY, subcode::NOT_READY_ALARM);
+                // MotoROS's Ros_MotionServer_StartTrajMode: already ready is success; an
+                // alarm is reset remotely (mpResetAlarm), servo power switched on, leftover
+                // queue data cleared and the INIT_ROS job started.
+                if self.not_ready().is_none() {
+                    return Self::reply(c, result::SUCCESS, subcode::NONE);
                 }
+                self.alarm = None;
                 self.servos_on = true;
                 self.traj_mode = true;
-                self.last_point = None;
+                self.clear_motion();
                 Self::reply(c, result::SUCCESS, subcode::NONE)
             }
             command::STOP_TRAJ_MODE | command::DISCONNECT => {
+                // Ros_MotionServer_StopTrajMode refuses while increments are still queued.
+                if !self.queue.is_empty() || self.pending.is_some() {
+                    return Self::reply(c, result::FAILURE, subcode::NONE);
+                }
                 self.end_trajectory_mode();
                 Self::reply(c, result::SUCCESS, subcode::NONE)
             }

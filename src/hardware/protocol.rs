@@ -1,4 +1,4 @@
-//! The MotoROS simple_message subset (reference/motoros.md): framing, the five message types
+//! The MotoROS simple_message subset (docs/PROTOCOL.md): framing, the five message types
 //! a Motoman controller and a ROS-Industrial client exchange, commands, results and subcodes.
 //!
 //! A frame is `int32 length` (header + body bytes) then the header `msg_type, comm_type,
@@ -16,6 +16,9 @@ pub const MAX_FRAME: usize = 1024;
 
 /// Message type ids.
 pub mod msg {
+    /// PING (client → controller, motion port): a header without a body, answered by the same
+    /// header as a SERVICE_REPLY.
+    pub const PING: i32 = 1;
     /// ROBOT_STATUS (controller → client, state port).
     pub const ROBOT_STATUS: i32 = 13;
     /// JOINT_TRAJ_PT_FULL (client → controller, motion port).
@@ -74,12 +77,16 @@ pub mod command {
 
 /// MOTO_MOTION_REPLY results.
 pub mod result {
-    /// Success / true.
+    /// Success.
     pub const SUCCESS: i32 = 0;
+    /// True (the answer to CHECK_MOTION_READY and CHECK_QUEUE_CNT; the same code as SUCCESS).
+    pub const TRUE: i32 = 0;
     /// Busy: resend later.
     pub const BUSY: i32 = 1;
-    /// Failure / false.
+    /// Failure.
     pub const FAILURE: i32 = 2;
+    /// False (the same code as FAILURE).
+    pub const FALSE: i32 = 2;
     /// Invalid request (subcode says why).
     pub const INVALID: i32 = 3;
     /// Alarm.
@@ -417,6 +424,14 @@ impl Message {
             _ => Self::MotionReply(MotionReply { group: r.i(), sequence: r.i(), command: r.i(), result: r.i(), subcode: r.i(), data: r.fs() }),
         })
     }
+}
+
+/// MotoROS's answer to a PING (`Ros_MotionServer_SimpleMsgProcess`): a header-only frame,
+/// SERVICE_REPLY, reply code SUCCESS.
+pub fn ping_reply() -> Vec<u8> {
+    let mut w = Writer(Vec::with_capacity(4 + HEADER_BYTES));
+    w.i(HEADER_BYTES as i32).i(msg::PING).i(comm::SERVICE_REPLY).i(reply::SUCCESS);
+    w.0
 }
 
 /// A raw frame: its header and body bytes.

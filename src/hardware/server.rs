@@ -20,7 +20,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::controller::Controller;
-use super::protocol::{comm, command, result, subcode, DecodeError, FrameReader, Message, MotionReply, SLOTS};
+use super::protocol::{comm, command, msg, ping_reply, result, subcode, DecodeError, FrameReader, Message, MotionReply, SLOTS};
 
 /// How simulated time passes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,11 +83,18 @@ impl Shared {
     fn tick(&self) -> bool {
         let out = lock(&self.ctrl).tick();
         let Some((fb, st)) = out else { return false };
-        let mut bytes = Message::Feedback(fb).encode();
-        bytes.extend(Message::RobotStatus(st).encode());
-        lock(&self.state_clients).retain_mut(|s| s.write_all(&bytes).is_ok());
+        // One message per write, as MotoROS's state task sends each with its own mpSend
+        // (StateServer.c, Ros_StateServer_SendMsgToAllClient): a client that parses one
+        // message per recv gets whole messages (the sockets are TCP_NODELAY).
+        let frames = [Message::Feedback(fb).encode(), Message::RobotStatus(st).encode()];
+        lock(&self.state_clients).retain_mut(|s| write_each(s, &frames));
         true
     }
+}
+
+/// Writes each frame with a write of its own; false when the peer is gone.
+fn write_each(w: &mut impl Write, frames: &[Vec<u8>]) -> bool {
+    frames.iter().all(|f| w.write_all(f).is_ok() && w.flush().is_ok())
 }
 
 /// A running simulated controller.
@@ -299,14 +306,23 @@ fn serve_motion(sh: &Shared, mut s: TcpStream) {
             if frame.header.comm_type == comm::SERVICE_REPLY {
                 continue;
             }
+            if frame.header.msg_type == msg::PING && frame.body.is_empty() {
+                if s.write_all(&ping_reply()).is_err() {
+                    break 'conn;
+                }
+                continue;
+            }
             let (reply, disconnect) = match Message::decode(frame.header.msg_type, &frame.body) {
                 Ok(m) => {
-                    let bye = matches!(&m, Message::MotionCtrl(c) if c.command == command::DISCONNECT && c.group == 0);
-                    (lock(&sh.ctrl).handle(&m), bye)
+                    let r = lock(&sh.ctrl).handle(&m);
+                    // MotoROS closes after a DISCONNECT it could honour (whatever the group).
+                    let bye = matches!(&m, Message::MotionCtrl(c) if c.command == command::DISCONNECT) && r.result == result::SUCCESS;
+                    (r, bye)
                 }
                 Err(DecodeError::UnknownType(t)) => (refusal(t, subcode::MSGTYPE), false),
                 Err(DecodeError::Size { msg_type, .. }) => (refusal(msg_type, subcode::MSGSIZE), false),
             };
+            // One reply per write (its own mpSend in MotoROS).
             if s.write_all(&Message::MotionReply(reply).encode()).is_err() {
                 break 'conn;
             }
@@ -320,4 +336,32 @@ fn serve_motion(sh: &Shared, mut s: TcpStream) {
     // Free for the next client before this one sees the close.
     sh.motion_busy.store(false, Ordering::SeqCst);
     let _ = s.shutdown(std::net::Shutdown::Both);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records the bytes of every write call.
+    struct Writes(Vec<Vec<u8>>);
+
+    impl Write for Writes {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.push(buf.to_vec());
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn state_messages_go_out_one_per_write() {
+        use super::super::protocol::{JointFeedback, RobotStatus};
+        let frames = [Message::Feedback(JointFeedback::default()).encode(), Message::RobotStatus(RobotStatus::default()).encode()];
+        let mut w = Writes(Vec::new());
+        assert!(write_each(&mut w, &frames));
+        assert_eq!(w.0.iter().map(Vec::len).collect::<Vec<_>>(), [148, 44], "JOINT_FEEDBACK, then ROBOT_STATUS, each its own write");
+        assert_eq!(w.0, frames);
+    }
 }

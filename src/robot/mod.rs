@@ -68,7 +68,7 @@ pub struct RobotFile {
 }
 
 /// `[controller]` of a robot file: what the arm's controller does between the trajectory
-/// points a client sends (reference/motoros.md).
+/// points a client sends (docs/PROTOCOL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerParams {
@@ -91,7 +91,7 @@ pub struct ControllerParams {
 
 impl Default for ControllerParams {
     fn default() -> Self {
-        // MA1440 pulses (reference/motoros.md); DX100's 4 ms interpolation; a 40 1/s position
+        // MA1440 pulses (docs/PROTOCOL.md); DX100's 4 ms interpolation; a 40 1/s position
         // loop (docs/RECONSTRUCTION.md).
         Self {
             pulses_per_degree: vec![1435.350459, 1300.317471, 1422.222174, 969.9555508, 980.2392898, 454.754161],
@@ -233,7 +233,8 @@ impl SerialChain {
     pub fn by_name(layout: &Layout, name: &str) -> Result<Self, InputError> {
         let p = layout.robot(name);
         if !p.exists() {
-            return Err(InputError::new(&p, "robot", format!("unknown robot `{name}` (no such file)")));
+            let known = Layout::names_in(&layout.experiments().join("robots"));
+            return Err(InputError::new(&p, "robot", format!("unknown robot `{name}` (known: {})", known.join(", "))));
         }
         Self::load(&p)
     }

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""An independent MotoROS simple_message client, written only from
-../shared/reference/motoros.md (framing, message layouts, commands, result codes and the
-ROS-I client sequence), sharing no code with reachgrasp. It drives a controller through a
+"""An independent MotoROS simple_message client, written only from the protocol's description
+(docs/PROTOCOL.md: framing, message layouts, commands, result codes and the ROS-I client
+sequence, themselves read off MotoROS's MotionServer.c), sharing no code with reachgrasp. It drives a controller through a
 trajectory and through bad frames and prints each reply next to what the document says.
 
     reachgrasp controller serve --speedup 10 &
@@ -20,7 +20,7 @@ HOST = sys.argv[1] if len(sys.argv) > 1 else "127.0.0.1"
 MOTION = int(sys.argv[2]) if len(sys.argv) > 2 else 50240
 STATE = int(sys.argv[3]) if len(sys.argv) > 3 else 50241
 
-# Types, comm types, commands, results, subcodes (motoros.md "Messages").
+# Types, comm types, commands, results, subcodes (PROTOCOL.md "Messages").
 ROBOT_STATUS, TRAJ_PT_FULL, FEEDBACK, MOTION_CTRL, MOTION_REPLY = 13, 14, 15, 2001, 2002
 TOPIC, REQUEST, REPLY = 1, 2, 3
 CHECK_MOTION_READY, CHECK_QUEUE_CNT, STOP_MOTION = 200101, 200102, 200111
@@ -108,10 +108,12 @@ m = connect(MOTION)
 fb, status = state_pair(st)
 check("ROBOT_STATUS mode PLAY, no alarm", (status[5], status[2]), (2, 0))
 start = list(fb[3:9])
-r = reply(m.sendall(ctrl(1, CHECK_MOTION_READY)) or m)
-check("CHECK_MOTION_READY echoes sequence and command", (r[1], r[2], r[3]), (1, CHECK_MOTION_READY, SUCCESS))
-r = reply(m.sendall(ctrl(2, START_TRAJ_MODE)) or m)
-check("START_TRAJ_MODE", r[3], SUCCESS)
+r = reply(m.sendall(ctrl(1, CHECK_MOTION_READY, group=-1)) or m)
+check("CHECK_MOTION_READY (group -1) echoes group, sequence, command; FALSE / servo off", tuple(r[:5]), (-1, 1, CHECK_MOTION_READY, FAILURE, 5006))
+r = reply(m.sendall(ctrl(2, START_TRAJ_MODE, group=-1)) or m)
+check("START_TRAJ_MODE (group -1)", r[3], SUCCESS)
+r = reply(m.sendall(ctrl(3, CHECK_MOTION_READY, group=-1)) or m)
+check("then CHECK_MOTION_READY -> TRUE", r[3], SUCCESS)
 
 # Bad requests first (the robot at rest).
 m.sendall(frame(77, REQUEST, b"\0" * 8))
@@ -189,7 +191,7 @@ m.sendall(struct.pack("<i", -8))
 check("negative length closes the connection", m.recv(1), b"")
 time.sleep(0.1)
 m = connect(MOTION)
-r = reply(m.sendall(ctrl(8, CHECK_MOTION_READY)) or m)
+r = reply(m.sendall(ctrl(8, CHECK_QUEUE_CNT)) or m)
 check("served after the bad frame", r[3], SUCCESS)
 print(f"{len(failures)} failures; {busy} BUSY replies answered by resending")
 sys.exit(1 if failures else 0)

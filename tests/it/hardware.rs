@@ -97,13 +97,22 @@ fn trajectory_points_are_checked_in_motoros_order() {
     assert_eq!(code(&c.handle_point(&point(3, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::SEQUENCE), "a skipped number");
     assert_eq!(code(&c.handle_point(&point(2, 2.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::INVALID, subcode::DATA_TIME), "time running backwards");
     assert_eq!(code(&c.handle_point(&point(2, 3.0, &[20.0, 5.0, 0.0, 0.0, 0.0, 0.0]))), (result::SUCCESS, 0));
-    // Commands: the queue count, an unknown command, a bad group.
+    // Commands: the queue count, an unknown command. Controller-wide commands do not look
+    // at the group (clients send −1) and echo it; only the queue count needs a real group.
     let q = c.handle_ctrl(&ctrl_msg(command::CHECK_QUEUE_CNT, 7));
-    assert_eq!((q.result, q.subcode, q.sequence, q.command), (result::SUCCESS, c.queue_len() as i32, 7, command::CHECK_QUEUE_CNT));
+    assert_eq!((q.result, q.subcode, q.sequence, q.command), (result::TRUE, c.queue_len() as i32, 7, command::CHECK_QUEUE_CNT));
     assert_eq!(code(&c.handle_ctrl(&ctrl_msg(123, 8))), (result::INVALID, subcode::COMMAND));
     let mut g = ctrl_msg(command::CHECK_MOTION_READY, 9);
+    g.group = -1;
+    let r = c.handle_ctrl(&g);
+    assert_eq!((r.group, r.sequence, r.command, r.result, r.subcode), (-1, 9, command::CHECK_MOTION_READY, result::TRUE, 0));
+    g.command = command::CHECK_QUEUE_CNT;
     g.group = 2;
-    assert_eq!(code(&c.handle_ctrl(&g)), (result::INVALID, subcode::GROUPNO));
+    let r = c.handle_ctrl(&g);
+    assert_eq!((r.group, r.result, r.subcode), (2, result::FAILURE, -1));
+    // STOP_TRAJ_MODE is refused while increments are queued (MotoROS: FAILURE).
+    assert!(c.queue_len() > 0);
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::STOP_TRAJ_MODE, 9))), (result::FAILURE, 0));
     // STOP_MOTION empties the queue; a new trajectory must start at point 0 again.
     assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::STOP_MOTION, 10))), (result::SUCCESS, 0));
     assert_eq!(c.queue_len(), 0);
@@ -169,17 +178,31 @@ fn a_contact_raises_an_alarm_that_stops_the_arm_until_reset() {
         c.tick();
     }
     let st = c.status();
-    assert_eq!((st.in_error, st.e_stopped, st.error_code, st.drives_powered, st.in_motion, st.motion_possible), (1, 1, 4011, 0, 0, 0));
+    assert_eq!((st.in_error, st.e_stopped, st.error_code, st.drives_powered, st.in_motion, st.motion_possible), (1, 0, 4011, 0, 0, 0));
     let a = c.alarm().unwrap().clone();
     assert!(a.q_deg[0] > 10.0 && a.q_deg[0] < 11.0, "stopped where it touched: {}", a.q_deg[0]);
     assert_eq!(c.executed()[0].to_degrees(), a.q_deg[0], "and stays there");
     assert_eq!(c.records().last().unwrap().alarm.as_ref().map(|x| x.code), Some(4011));
     assert_eq!(code(&c.handle_point(&point(0, 0.0, &a.q_deg))), (result::NOT_READY, subcode::NOT_READY_ALARM));
-    assert_eq!(c.handle_ctrl(&ctrl_msg(command::CHECK_MOTION_READY, 2)).result, result::FAILURE);
-    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 3))), (result::NOT_READY, subcode::NOT_READY_ALARM));
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::CHECK_MOTION_READY, 2))), (result::FALSE, subcode::NOT_READY_ALARM));
+    // Servo power cannot come on under an alarm; RESET_ALARM clears it (servos stay off).
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::START_SERVOS, 3))), (result::FAILURE, 0));
     assert_eq!(c.handle_ctrl(&ctrl_msg(command::RESET_ALARM, 4)).result, result::SUCCESS);
-    assert_eq!(c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 5)).result, result::SUCCESS);
-    assert_eq!(c.status().error_code, 0);
+    let st = c.status();
+    assert_eq!((st.in_error, st.error_code, st.drives_powered, st.motion_possible), (0, 0, 0, 0));
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::CHECK_MOTION_READY, 5))), (result::FALSE, subcode::NOT_READY_SERVO_OFF));
+    // START_TRAJ_MODE resets an alarm itself and switches servo power on, as MotoROS does.
+    let mut c = Controller::new(&up6(), &[0.0; 6], Some(Box::new(Wall(10f64.to_radians()))));
+    c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 1));
+    c.handle_point(&point(0, 0.0, &[0.0; 6]));
+    c.handle_point(&point(1, 2.0, &[40.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    for _ in 0..600 {
+        c.tick();
+    }
+    assert_eq!(c.status().error_code, 4011);
+    assert_eq!(code(&c.handle_ctrl(&ctrl_msg(command::START_TRAJ_MODE, 6))), (result::SUCCESS, 0));
+    let st = c.status();
+    assert_eq!((st.in_error, st.error_code, st.drives_powered, st.motion_possible), (0, 0, 1, 1));
 }
 
 fn stepped() -> Arc<Server> {
@@ -226,6 +249,150 @@ fn a_trajectory_runs_end_to_end_over_loopback_on_both_clocks() {
     c3.close().unwrap();
     assert_eq!(ex3.outcome, Outcome::Completed);
     assert!((ex3.final_position[0].to_degrees() - 35.0).abs() < 0.01);
+}
+
+/// A minimal MotoROS client of the kind small third-party libraries are: frames packed by
+/// hand, group −1 on every controller-wide command, and one message per `recv` (a reply
+/// must come whole in one read; the state thread parses the first message of each read and
+/// dies on a fragment).
+mod naive {
+    use std::io::{Read, Write};
+    use std::net::TcpStream;
+    use std::sync::mpsc;
+
+    pub fn ctrl(group: i32, sequence: i32, cmd: i32) -> Vec<u8> {
+        let mut v = Vec::new();
+        for x in [64, 2001, 2, 0, group, sequence, cmd] {
+            v.extend_from_slice(&x.to_le_bytes());
+        }
+        v.extend_from_slice(&[0u8; 40]);
+        v
+    }
+
+    pub fn point(sequence: i32, time: f32, pos: &[f32], vel: &[f32]) -> Vec<u8> {
+        let mut v = Vec::new();
+        for x in [148, 14, 2, 0, 0, sequence, 7] {
+            v.extend_from_slice(&x.to_le_bytes());
+        }
+        v.extend_from_slice(&time.to_le_bytes());
+        for slots in [pos, vel, &[]] {
+            for k in 0..10 {
+                v.extend_from_slice(&slots.get(k).copied().unwrap_or(0.0).to_le_bytes());
+            }
+        }
+        v
+    }
+
+    fn word(b: &[u8], k: usize) -> i32 {
+        i32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap())
+    }
+
+    /// Sends a request and reads its reply with one `recv`: (group, sequence, command, result,
+    /// subcode). Panics unless that read holds exactly one MOTO_MOTION_REPLY.
+    pub fn request(s: &mut TcpStream, bytes: &[u8]) -> (i32, i32, i32, i32, i32) {
+        s.write_all(bytes).unwrap();
+        let mut buf = [0u8; 1024];
+        let n = s.read(&mut buf).unwrap();
+        assert_eq!(n, 76, "one whole reply per recv, got {n} bytes");
+        assert_eq!((word(&buf, 0), word(&buf, 1), word(&buf, 2)), (72, 2002, 3));
+        (word(&buf, 4), word(&buf, 5), word(&buf, 6), word(&buf, 7), word(&buf, 8))
+    }
+
+    /// The state thread: each read's first message, sent to `tx` as (type, bytes read,
+    /// JOINT_FEEDBACK positions). Ends with Err on a read that does not begin with a whole
+    /// message.
+    pub fn state(mut s: TcpStream, tx: mpsc::Sender<(i32, usize, [f32; 6])>) -> Result<usize, String> {
+        let mut buf = [0u8; 1024];
+        let mut reads = 0;
+        loop {
+            let n = s.read(&mut buf).map_err(|e| e.to_string())?;
+            if n == 0 {
+                return Ok(reads);
+            }
+            reads += 1;
+            if n < 4 || n < 4 + word(&buf, 0) as usize {
+                return Err(format!("a fragment: {n} bytes"));
+            }
+            let t = word(&buf, 1);
+            let pos: [f32; 6] = match t {
+                15 => std::array::from_fn(|j| f32::from_le_bytes(buf[28 + 4 * j..32 + 4 * j].try_into().unwrap())),
+                13 => [0.0; 6],
+                t => return Err(format!("unexpected type {t}")),
+            };
+            if tx.send((t, n, pos)).is_err() {
+                return Ok(reads);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_third_party_client_with_group_minus_one_and_one_message_per_recv_runs_a_trajectory() {
+    let arm = up6();
+    let server = stepped();
+    let st = TcpStream::connect(server.state_addr()).unwrap();
+    assert!(server.wait_for_state_clients(1, Duration::from_secs(5)));
+    let (tx, rx) = std::sync::mpsc::channel();
+    let state = std::thread::spawn(move || naive::state(st, tx));
+    let mut m = connect(&server);
+    // Controller-wide commands with group −1: answered, the group echoed.
+    assert_eq!(
+        naive::request(&mut m, &naive::ctrl(-1, 1, command::CHECK_MOTION_READY)),
+        (-1, 1, command::CHECK_MOTION_READY, result::FALSE, subcode::NOT_READY_SERVO_OFF)
+    );
+    assert_eq!(naive::request(&mut m, &naive::ctrl(-1, 2, command::START_TRAJ_MODE)), (-1, 2, command::START_TRAJ_MODE, result::SUCCESS, 0));
+    assert_eq!(naive::request(&mut m, &naive::ctrl(-1, 3, command::CHECK_MOTION_READY)).3, result::TRUE);
+    // A 3-point trajectory (group 0, as points must name their group).
+    let pts = time_parameterize(&path(), &arm.file.max_speed_deg_s, 0.5, Profile::StopAtVertices, 0.04);
+    for p in &pts {
+        let bytes = naive::point(p.sequence, p.time, &p.pos[..6], &p.vel[..6]);
+        loop {
+            let r = naive::request(&mut m, &bytes);
+            assert_eq!((r.1, r.2), (p.sequence, msg::JOINT_TRAJ_PT_FULL));
+            if r.3 == result::BUSY {
+                server.advance(0.1);
+                continue;
+            }
+            assert_eq!(r.3, result::SUCCESS, "point {}: {r:?}", p.sequence);
+            break;
+        }
+    }
+    // Watch the feedback until the arm is within 0.05° of the last point on every axis.
+    let goal: Vec<f64> = path()[2].clone();
+    let mut arrived = None;
+    for k in 0..4000 {
+        server.advance_to_feedback();
+        // This period's JOINT_FEEDBACK (148 bytes) and ROBOT_STATUS (44), read in one recv or
+        // two, each read beginning with a whole message; all of it read before time moves on.
+        let mut pos = None;
+        let mut bytes = 0;
+        while bytes < 192 {
+            let (t, n, p) = rx.recv_timeout(Duration::from_secs(5)).expect("the state thread reads every message");
+            assert!(matches!((t, n, bytes), (15, 148 | 192, 0) | (13, 44, 148)), "type {t}, {n} bytes read after {bytes}");
+            if t == 15 {
+                pos = Some(p);
+            }
+            bytes += n;
+        }
+        let pos = pos.unwrap();
+        let err = (0..6).map(|j| (pos[j] as f64).to_degrees() - goal[j]).fold(0.0f64, |a, e| a.max(e.abs()));
+        if err <= 0.05 {
+            arrived = Some((k, err));
+            break;
+        }
+    }
+    let (periods, err) = arrived.expect("the arm arrives");
+    assert!(periods as f64 * 0.025 >= pts[2].time as f64 - 0.05, "not before the trajectory's end: {periods} periods, {err}°");
+    // Out of trajectory mode and away, still with group −1.
+    assert_eq!(naive::request(&mut m, &naive::ctrl(-1, 4, command::STOP_TRAJ_MODE)), (-1, 4, command::STOP_TRAJ_MODE, result::SUCCESS, 0));
+    assert_eq!(naive::request(&mut m, &naive::ctrl(-1, 5, command::DISCONNECT)).3, result::SUCCESS);
+    let mut buf = [0u8; 8];
+    assert_eq!(m.read(&mut buf).unwrap_or(0), 0, "the controller closes after DISCONNECT");
+    drop(rx);
+    // Shutting the controller down closes the state connection: the thread ends.
+    drop(server);
+    let reads = state.join().unwrap().expect("the state thread never saw a fragment");
+    assert!(reads > 10, "{reads}");
 }
 
 /// Sends raw bytes and reads one reply (None: the controller closed the connection).
@@ -284,7 +451,8 @@ fn frame(len: i32, msg_type: i32, comm_type: i32, body: &[u8]) -> Vec<u8> {
 #[test]
 fn the_controller_survives_bad_frames_and_bad_clients() {
     let server = stepped();
-    let ready_req = Message::MotionCtrl(ctrl_msg(command::CHECK_MOTION_READY, 41)).encode();
+    // A request that succeeds in any state: the queue count.
+    let ready_req = Message::MotionCtrl(ctrl_msg(command::CHECK_QUEUE_CNT, 41)).encode();
     // Unknown type: INVALID/3003 echoing the type, with group and sequence −1.
     let mut s = connect(&server);
     let r = exchange(&mut s, &frame(12 + 8, 99, comm::SERVICE_REQUEST, &[0; 8])).unwrap();
@@ -360,7 +528,7 @@ fn the_controller_serve_command_answers_and_quits_in_step_mode() {
     let mut m = TcpStream::connect(addr("motion")).unwrap();
     m.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let r = exchange(&mut m, &Message::MotionCtrl(ctrl_msg(command::CHECK_MOTION_READY, 3)).encode()).unwrap();
-    assert_eq!((r.sequence, r.result), (3, result::SUCCESS));
+    assert_eq!((r.sequence, r.result, r.subcode), (3, result::FALSE, subcode::NOT_READY_SERVO_OFF), "not ready before START_TRAJ_MODE");
     let mut stdin = child.stdin.take().unwrap();
     writeln!(stdin, "step 0.1").unwrap();
     writeln!(stdin, "quit").unwrap();
