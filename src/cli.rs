@@ -14,6 +14,10 @@ use reachgrasp::{report, Layout};
 #[derive(Debug, Parser)]
 #[command(name = "reachgrasp", version, about, long_about = None)]
 pub struct Cli {
+    /// The reachgrasp tree to work in (default: the nearest folder at or above the working
+    /// directory that holds experiments/; or the REACHGRASP_ROOT environment variable).
+    #[arg(long, global = true, value_name = "DIR")]
+    root: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -124,15 +128,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run a study's analysis spec (analysis/<study>.toml): tables to results/<study>/tables/.
+    /// Run a study's analysis spec (analysis/<study>.toml): tables to results/<study>/tables/,
+    /// figures to results/<study>/figures/.
     Analyze {
         /// Study name (or a spec file path ending in .toml).
         study: String,
-        /// Data file (default: the spec's, else results/<study>/runs.parquet).
+        /// Data file (default: the spec's, else results/<study>/runs.parquet, or runs.csv
+        /// when the run wrote CSV); the paths file is read from beside it.
         #[arg(long)]
         data: Option<PathBuf>,
-        /// Output folder (default: results/<study>/tables).
-        #[arg(long)]
+        /// Output folder: tables go to DIR/tables/, figures to DIR/figures/ (default:
+        /// results/<study>).
+        #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
     /// Inspect a robot: forward and inverse kinematics.
@@ -169,7 +176,8 @@ enum Command {
         #[command(subcommand)]
         command: ExportCommand,
     },
-    /// Benchmarks: CD calls per second, KD-tree against the naive scan.
+    /// Benchmarks: CD calls per second of the distance grid, the KD-tree and the naive scan
+    /// (`bench cd`), and OMPL's planners beside ours (`bench ompl`).
     Bench {
         #[command(subcommand)]
         command: BenchCommand,
@@ -221,15 +229,15 @@ enum Command {
         /// Both error rates: false alarms over many seeds, and every perturbation caught.
         #[arg(long)]
         selftest: bool,
-        /// The configuration.
-        #[arg(long, default_value = reachgrasp::regress::CONFIG)]
-        config: PathBuf,
-        /// The perturbations file.
-        #[arg(long, default_value = reachgrasp::regress::selftest::PERTURBATIONS)]
-        perturbations: PathBuf,
-        /// Folder of the reports.
-        #[arg(long, default_value = "results/regress")]
-        out: PathBuf,
+        /// The configuration (default: tests/baselines/regress.toml of the tree).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The perturbations file (default: tests/baselines/perturbations.toml of the tree).
+        #[arg(long)]
+        perturbations: Option<PathBuf>,
+        /// Folder of the reports (default: results/regress of the tree).
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Worker threads (default: one per core). Results do not depend on it.
         #[arg(long)]
         threads: Option<usize>,
@@ -309,9 +317,10 @@ enum ControllerCommand {
 enum HardwareCommand {
     /// The account table and the figures of a hardware study's rows.
     Report {
-        /// The experiment file the rows came from.
-        #[arg(long, default_value = "experiments/hardware.toml")]
-        experiment: PathBuf,
+        /// The experiment file the rows came from (default: experiments/hardware.toml of the
+        /// tree).
+        #[arg(long)]
+        experiment: Option<PathBuf>,
         /// The results folder (default: results/<study>/).
         #[arg(long)]
         results: Option<PathBuf>,
@@ -338,7 +347,8 @@ enum SceneCommand {
 
 #[derive(Debug, Subcommand)]
 enum BenchCommand {
-    /// CD calls per second on random configurations: KD-tree against the naive scan.
+    /// CD calls per second on random configurations: the distance grid (the checker the
+    /// studies use), the KD-tree alone and the naive scan, with their verdicts compared.
     Cd {
         /// Scene files or names (default: orchard and home-1).
         scenes: Vec<String>,
@@ -426,9 +436,7 @@ pub fn main_exit_code(args: Vec<String>) -> i32 {
                 let _ = e.print();
                 return 0;
             }
-            let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
-            eprintln!("<command line>: {first} (see `reachgrasp --help`)");
+            eprintln!("{}", one_line(&e.render().to_string()));
             return 2;
         }
     };
@@ -445,8 +453,38 @@ pub fn main_exit_code(args: Vec<String>) -> i32 {
     }
 }
 
+/// clap's whole message on one line: what is wrong, its tips ("a similar argument exists",
+/// the missing argument's name), the usage of the command at hand, and a pointer to that
+/// command's help (`reachgrasp run --help`, not the top level's).
+pub fn one_line(rendered: &str) -> String {
+    let mut parts = Vec::new();
+    let mut usage = None;
+    for line in rendered.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if line.starts_with("For more information") {
+            continue;
+        }
+        if let Some(u) = line.strip_prefix("Usage: ") {
+            usage = Some(u.to_string());
+        }
+        parts.push(line.trim_start_matches("error: ").to_string());
+    }
+    let mut text = String::new();
+    for p in parts {
+        if !text.is_empty() {
+            text.push_str(if text.ends_with(':') { " " } else { "; " });
+        }
+        text.push_str(&p);
+    }
+    // The command at hand: the usage line's words before its first argument.
+    let command: Vec<&str> = usage.as_deref().unwrap_or("reachgrasp").split_whitespace().take_while(|w| !w.starts_with(['[', '<', '-'])).collect();
+    format!("<command line>: {text} (see `{} --help`)", command.join(" "))
+}
+
 fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
-    let layout = Layout::default();
+    let root = cli.root.clone();
+    // Found only by the commands that read the tree (fit, compare, merge, summary and export
+    // work on the files they are given, from anywhere).
+    let tree = || Layout::discover(root.as_deref());
     match cli.command {
         Command::Run { experiment, threads, out, repetitions, format, quiet, resume, restart, shard, checkpoint_every } => {
             use reachgrasp::runner::checkpoint::ResumeMode;
@@ -469,10 +507,14 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Merge { dirs, out } => print!("{}", runner::merge(&dirs, &out)?),
         Command::Maps { command: MapsCommand::Generate { seed, experiment, out, only } } => {
-            let exp = experiment.unwrap_or_else(|| layout.default_experiment());
+            let exp = match experiment {
+                Some(e) => e,
+                None => tree()?.default_experiment(),
+            };
             runner::map_generation::generate_maps(seed, &exp, out, &only)?.iter().for_each(|l| println!("{l}"));
         }
         Command::Maps { command: MapsCommand::Render { maps, experiment, out } } => {
+            let layout = tree()?;
             let exp = experiment.unwrap_or_else(|| layout.default_experiment());
             let out = out.unwrap_or_else(|| layout.map_renders());
             report::render::render_maps(&exp, &maps, &out)?.iter().for_each(|p| println!("wrote {}", p.display()));
@@ -487,21 +529,29 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
                 print!("{}", fit::render(&report));
             }
         }
-        Command::Analyze { study, data, out } => print!("{}", report::analyze(&layout, &study, data, out)?),
-        Command::Robot { command: RobotCommand::Fk { robot, q } } => report::kinematics::forward_kinematics(&layout, &robot, &q)?.print(),
-        Command::Robot { command: RobotCommand::Ik { robot, pose } } => report::kinematics::inverse_kinematics(&layout, &robot, &pose)?.print(),
-        Command::Learn { object, force } => print!("{}", report::learn::learn_object(&layout, &object, force)?),
+        Command::Analyze { study, data, out } => {
+            // A spec given by path needs no tree (its data and output may be anywhere).
+            let layout = match tree() {
+                Err(_) if study.ends_with(".toml") => Layout::default(),
+                other => other?,
+            };
+            print!("{}", report::analyze(&layout, &study, data, out)?)
+        }
+        Command::Robot { command: RobotCommand::Fk { robot, q } } => report::kinematics::forward_kinematics(&tree()?, &robot, &q)?.print(),
+        Command::Robot { command: RobotCommand::Ik { robot, pose } } => report::kinematics::inverse_kinematics(&tree()?, &robot, &pose)?.print(),
+        Command::Learn { object, force } => print!("{}", report::learn::learn_object(&tree()?, &object, force)?),
         Command::Scene { command: SceneCommand::Render { scene, config, target, out } } => {
-            println!("wrote {}", report::render::render_scene_file(&layout, &scene, &config, target.as_deref(), out)?.display());
+            println!("wrote {}", report::render::render_scene_file(&tree()?, &scene, &config, target.as_deref(), out)?.display());
         }
         Command::Bench { command: BenchCommand::Cd { scenes, configs, naive_configs } } => {
-            print!("{}", report::bench::render_cd(&report::bench::bench_cd(&layout, &scenes, configs as usize, naive_configs as usize)?));
+            print!("{}", report::bench::render_cd(&report::bench::bench_cd(&tree()?, &scenes, configs as usize, naive_configs as usize)?));
         }
         Command::Reproduce { fresh, threads } => {
-            let (_, summary) = reachgrasp::reproduce::reproduce(&layout, &reachgrasp::reproduce::ReproduceOptions { fresh, threads })?;
+            let (_, summary) = reachgrasp::reproduce::reproduce(&tree()?, &reachgrasp::reproduce::ReproduceOptions { fresh, threads })?;
             print!("{summary}");
         }
         Command::Findings { file, out } => {
+            let layout = tree()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("thesis/findings.toml"));
             let findings = report::findings::read_findings(&file)?;
             let text = report::findings::render(&report::findings::judge(&layout, &findings));
@@ -520,6 +570,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             if !driver.is_file() {
                 return Err(reachgrasp::InputError::flag("--driver", format!("no such file: {} (make bench-ompl builds it)", driver.display())).into());
             }
+            let layout = tree()?;
             let out = out.unwrap_or_else(|| layout.results().join("bench/ompl"));
             let s = report::ompl::OmplBenchSettings { driver, runs: runs as usize, configs: configs as usize, seed, time_limit_s: time_limit, out };
             let text = report::ompl::render_ompl(&report::ompl::bench_ompl(&layout, &s)?, &s);
@@ -528,9 +579,13 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Controller { command: ControllerCommand::Serve { bind, motion_port, state_port, robot, speedup, step, scene, target, seconds } } => {
             let o = reachgrasp::hardware::serve::ServeOptions { bind, motion_port, state_port, robot, speedup, step, scene, target, seconds };
-            eprint!("{}", reachgrasp::hardware::serve::serve(&layout, &o)?);
+            eprint!("{}", reachgrasp::hardware::serve::serve(&tree()?, &o)?);
         }
         Command::Hardware { command: HardwareCommand::Report { experiment, results } } => {
+            let experiment = match experiment {
+                Some(e) => e,
+                None => tree()?.experiments().join("hardware.toml"),
+            };
             print!("{}", reachgrasp::hardware::report::report(&experiment, results)?);
         }
         Command::Summary { runs } => print!("{}", reachgrasp::hardware::study::summarize_file(&runs)?),
@@ -538,6 +593,10 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             use reachgrasp::regress;
             let run = RunOptions { threads, repetitions: None, quiet };
             run.validate()?;
+            let layout = tree()?;
+            let config = config.unwrap_or_else(|| layout.at(regress::CONFIG));
+            let perturbations = perturbations.unwrap_or_else(|| layout.at(regress::selftest::PERTURBATIONS));
+            let out = out.unwrap_or_else(|| layout.results().join("regress"));
             if update_baseline {
                 for p in regress::update_baselines(layout.root(), &config, &studies, &run)? {
                     let file = regress::baseline_path(config.parent().unwrap_or(std::path::Path::new(".")), &p.study);
@@ -585,4 +644,24 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn clap_messages_become_one_line_with_their_tips_and_the_subcommands_help() {
+        let rendered = "error: unexpected argument '--thread' found\n\n  tip: a similar argument exists: '--threads'\n\nUsage: reachgrasp run --threads <THREADS> <EXPERIMENT>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            one_line(rendered),
+            "<command line>: unexpected argument '--thread' found; tip: a similar argument exists: '--threads'; Usage: reachgrasp run --threads <THREADS> <EXPERIMENT> (see `reachgrasp run --help`)"
+        );
+        let missing = "error: the following required arguments were not provided:\n  <EXPERIMENT>\n\nUsage: reachgrasp run <EXPERIMENT>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            one_line(missing),
+            "<command line>: the following required arguments were not provided: <EXPERIMENT>; Usage: reachgrasp run <EXPERIMENT> (see `reachgrasp run --help`)"
+        );
+        assert_eq!(one_line("error: bad\n"), "<command line>: bad (see `reachgrasp --help`)");
+    }
 }

@@ -4,6 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
+use super::InputError;
+
+/// The environment variable that names the tree commands work in ([`Layout::discover`]).
+pub const ROOT_VAR: &str = "REACHGRASP_ROOT";
+
 /// The environment variable that moves the grasp-model cache ([`Layout::model_cache`]).
 pub const MODEL_CACHE_VAR: &str = "REACHGRASP_MODEL_CACHE";
 
@@ -34,6 +39,51 @@ impl Layout {
             Some(p) if dir.file_name().is_some_and(|n| n == "experiments") => Self::new(if p.as_os_str().is_empty() { Path::new(".") } else { p }),
             _ => Self::default(),
         }
+    }
+
+    /// The tree the command line works in: `explicit` (a `--root` flag, else the
+    /// [`ROOT_VAR`] environment variable) when given, else the nearest folder at or above the
+    /// working directory that holds `experiments/` (so commands work from any subfolder of a
+    /// clone). The root is written relative (`.`, `..`, `../..`) when it is found by walking
+    /// up, so the paths commands print stay short.
+    pub fn discover(explicit: Option<&Path>) -> Result<Self, InputError> {
+        let from_env = std::env::var_os(ROOT_VAR).filter(|v| !v.is_empty()).map(PathBuf::from);
+        if let Some(root) = explicit.map(Path::to_path_buf).or(from_env) {
+            let what = if explicit.is_some() { "--root" } else { ROOT_VAR };
+            if !root.join("experiments").is_dir() {
+                return Err(InputError::new(&root, what, "holds no experiments/ folder (not a reachgrasp tree)"));
+            }
+            return Ok(Self::new(root));
+        }
+        let cwd = std::env::current_dir().map_err(|e| InputError::new(".", "working directory", e.to_string()))?;
+        let mut rel = PathBuf::from(".");
+        for (up, dir) in cwd.ancestors().enumerate() {
+            if dir.join("experiments").is_dir() {
+                return Ok(Self::new(rel));
+            }
+            rel = if up == 0 { PathBuf::from("..") } else { rel.join("..") };
+        }
+        Err(InputError::new(
+            &cwd,
+            "working directory",
+            format!("no reachgrasp tree here or above (a folder holding experiments/); run from a clone, or name one with --root or {ROOT_VAR}"),
+        ))
+    }
+
+    /// The names of the `.toml` files in `dir` (sorted), for "known: ..." in error messages.
+    pub fn names_in(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .map(|rd| {
+                rd.filter_map(|e| e.ok())
+                    .filter_map(|e| {
+                        let p = e.path();
+                        (p.extension().is_some_and(|x| x == "toml")).then(|| p.file_stem().map(|s| s.to_string_lossy().into_owned())).flatten()
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        names.sort();
+        names
     }
 
     /// The root.
@@ -164,5 +214,15 @@ mod tests {
         assert_eq!(l.scene("my/own.toml"), Path::new("my/own.toml"));
         assert_eq!(l.grasp_model("mug"), Path::new("/r/results/grasp-models/mug.json"));
         assert_eq!(Layout::default().study_runs("s"), Path::new("results/s/runs.parquet"));
+    }
+
+    #[test]
+    fn an_explicit_root_must_be_a_tree() {
+        let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+        assert_eq!(Layout::discover(Some(here)).unwrap().root(), here);
+        let e = Layout::discover(Some(&here.join("src"))).unwrap_err();
+        assert_eq!(e.field, "--root");
+        assert!(e.message.contains("experiments/"), "{e}");
+        assert!(Layout::names_in(&here.join("experiments/robots")).contains(&"up6".to_string()));
     }
 }

@@ -20,6 +20,16 @@ pub use layout::Layout;
 
 pub use toml::parse_toml;
 
+/// `n` and the noun, singular for one: `plural(1, "grasp region")` is "1 grasp region",
+/// `plural(3, "grasp region")` "3 grasp regions".
+pub fn plural(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 /// Implements `FromStr` for enums through their serde names, so the command line accepts
 /// exactly what the files do and the names live in one place (the `#[serde(rename…)]`):
 /// `from_str_by_serde!(Format, Family);`. The error lists the known names.
@@ -34,4 +44,14 @@ macro_rules! from_str_by_serde {
             }
         }
     )+};
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn one_noun_is_singular() {
+        assert_eq!(super::plural(1, "grasp region"), "1 grasp region");
+        assert_eq!(super::plural(0, "smoother"), "0 smoothers");
+        assert_eq!(super::plural(96, "GMM component"), "96 GMM components");
+    }
 }

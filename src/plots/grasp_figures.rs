@@ -223,7 +223,12 @@ pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: 
     let boxes = model.regions.iter().enumerate().map(|(i, r)| (r.obb.clone(), PALETTE[i % PALETTE.len()])).collect();
     write3(
         &dir.join(format!("{object}_regions")),
-        &Scene3 { title: format!("{object}: successful TCP positions and {} grasp regions", model.regions.len()), unit, points: pts, boxes },
+        &Scene3 {
+            title: format!("{object}: successful TCP positions and {}", crate::base::plural(model.regions.len(), "grasp region")),
+            unit,
+            points: pts,
+            boxes,
+        },
     )?;
     let t = format!("{object}: GMM components, 95 % ellipses (position x-y, orientation roll-pitch)");
     produce_atomically(&dir.join(format!("{object}_gmm.png")), |p| {

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use nalgebra::Vector3;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::charts::{ensure_font, PALETTE};
@@ -48,10 +49,26 @@ pub fn oblique_view(p: &Vector3<f64>, yaw_deg: f64, pitch_deg: f64) -> (f64, f64
     (x, p.z * pitch.cos() + y * pitch.sin())
 }
 
+/// Obstacle points a PNG panel draws at most; an SVG (one element per point) draws fewer.
+const PNG_POINTS: usize = 40_000;
+const SVG_POINTS: usize = 4_000;
+
 /// Writes the four-view PNG.
 pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(out, (1600, 1400)).into_drawing_area();
+    draw_scene(&BitMapBackend::new(out, (1600, 1400)).into_drawing_area(), v, PNG_POINTS)
+}
+
+/// Writes the four-view SVG (the cloud subsampled to a few thousand points per panel).
+pub fn render_scene_svg(v: &SceneView, out: &Path) -> crate::base::Result<()> {
+    ensure_font();
+    draw_scene(&SVGBackend::new(out, (1600, 1400)).into_drawing_area(), v, SVG_POINTS)
+}
+
+fn draw_scene<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, v: &SceneView, max_points: usize) -> crate::base::Result<()>
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(&v.title, ("sans-serif", 30)).map_err(err)?;
     let panels = root.split_evenly((2, 2));
@@ -67,7 +84,7 @@ pub fn render_scene(v: &SceneView, out: &Path) -> crate::base::Result<()> {
         ("side view (y-z)", "y", "z", Box::new(|p: &Vector3<f64>| (p.y, p.z))),
         ("oblique view", "", "", Box::new(oblique)),
     ];
-    let step = (v.obstacles.len() / 40_000).max(1);
+    let step = (v.obstacles.len() / max_points).max(1);
     for (panel, (name, xl, yl, proj)) in panels.iter().zip(views.iter()) {
         let pts: Vec<(f64, f64)> = corners.iter().map(proj).collect();
         let (mut x0, mut x1, mut y0, mut y1) = pts
@@ -137,6 +154,27 @@ pub struct Solution {
 pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], target: &[[f64; 3]], out: &Path) -> crate::base::Result<()> {
     ensure_font();
     let root = BitMapBackend::new(out, (1800, 650 * sols.len().max(1) as u32)).into_drawing_area();
+    draw_solutions(&root, title, sols, obstacles, target, PNG_POINTS * 3 / 4)
+}
+
+/// [`render_solutions`] as SVG.
+pub fn render_solutions_svg(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], target: &[[f64; 3]], out: &Path) -> crate::base::Result<()> {
+    ensure_font();
+    let root = SVGBackend::new(out, (1800, 650 * sols.len().max(1) as u32)).into_drawing_area();
+    draw_solutions(&root, title, sols, obstacles, target, SVG_POINTS)
+}
+
+fn draw_solutions<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    sols: &[Solution],
+    obstacles: &[[f64; 3]],
+    target: &[[f64; 3]],
+    max_points: usize,
+) -> crate::base::Result<()>
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 28)).map_err(err)?;
     let rows = root.split_evenly((sols.len().max(1), 3));
@@ -179,7 +217,7 @@ pub fn render_solutions(title: &str, sols: &[Solution], obstacles: &[[f64; 3]], 
             .build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1.max(y0 + 1.0))
             .map_err(err)?;
         chart.configure_mesh().disable_x_axis().disable_y_axis().light_line_style(WHITE).draw().map_err(err)?;
-        let step = (obstacles.len() / 30_000).max(1);
+        let step = (obstacles.len() / max_points).max(1);
         chart.draw_series(obstacles.iter().step_by(step).map(|p| Pixel::new(oblique(&Vector3::from(*p)), RGBColor(40, 110, 40).mix(0.5)))).map_err(err)?;
         chart.draw_series(target.iter().map(|p| Circle::new(oblique(&Vector3::from(*p)), 1, RED.filled()))).map_err(err)?;
         chart.draw_series(std::iter::once(PathElement::new(sol.tcp.iter().map(oblique).collect::<Vec<_>>(), PALETTE[1].stroke_width(3)))).map_err(err)?;

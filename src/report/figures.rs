@@ -209,7 +209,7 @@ fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<C
     })
 }
 
-fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path) -> Result<CSpaceChart> {
+fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path) -> Result<CSpaceChart> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let map = spec.map.ok_or_else(|| InputError::new(spec_path, field("map"), "is required for kind = \"cspace\""))?;
     let exp_path = PathBuf::from(spec.experiment.clone().ok_or_else(|| InputError::new(spec_path, field("experiment"), "is required for kind = \"cspace\""))?);
@@ -239,7 +239,7 @@ fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &P
         }
     }
     let names: Vec<String> = sorted_levels(algo_of.values().cloned());
-    let by_trial = read_paths(study_dir, &algo_of.keys().copied().collect(), &which)?;
+    let by_trial = read_paths(paths_file, &algo_of.keys().copied().collect(), &which)?;
     let paths: Vec<(usize, Vec<[f64; 3]>)> = by_trial
         .into_iter()
         .map(|(t, v)| {
@@ -290,10 +290,10 @@ fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxCha
     })
 }
 
-/// Joint paths of `trials` (path kind `which`) from the study's paths.parquet, in vertex order.
-fn read_paths(study_dir: &Path, trials: &BTreeSet<u64>, which: &str) -> Result<BTreeMap<u64, Vec<Vec<f64>>>> {
-    let paths_file = study_dir.join("paths.parquet");
-    let pf = Frame::read(&paths_file, None)?;
+/// Joint paths of `trials` (path kind `which`) from the study's paths file (paths.parquet,
+/// or paths.csv beside a CSV run), in vertex order.
+fn read_paths(paths_file: &Path, trials: &BTreeSet<u64>, which: &str) -> Result<BTreeMap<u64, Vec<Vec<f64>>>> {
+    let pf = Frame::read(paths_file, None)?;
     let pt = pf.num("trial")?;
     let kind = pf.col("path")?;
     let mut qs: Vec<&Vec<Option<f64>>> = Vec::new();
@@ -351,7 +351,7 @@ fn reach_trials(f: &Frame, scene: &str, target: &str) -> Result<Vec<(u64, String
     Ok(out)
 }
 
-fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> Result<()> {
+fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, out: &Path) -> Result<()> {
     let (fs, scene, target) = scene_of(spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
@@ -363,7 +363,7 @@ fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path,
             chosen.insert(*t, ni);
         }
     }
-    let paths = read_paths(study_dir, &chosen.keys().copied().collect(), &which)?;
+    let paths = read_paths(paths_file, &chosen.keys().copied().collect(), &which)?;
     let traces: Vec<(usize, Vec<nalgebra::Vector3<f64>>)> = paths.iter().map(|(t, q)| (chosen[t], fs.chain.tcp_trace(q, 2.0))).collect();
     let (file, clouds) = (&fs.scene.file, &fs.scene.clouds);
     let view = scene_render::SceneView {
@@ -377,10 +377,11 @@ fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path,
         paths: traces,
         series_names: names,
     };
-    crate::base::fs::produce_atomically(&out.with_extension("png"), |p| scene_render::render_scene(&view, p))
+    crate::base::fs::produce_atomically(&out.with_extension("png"), |p| scene_render::render_scene(&view, p))?;
+    crate::base::fs::produce_atomically(&out.with_extension("svg"), |p| scene_render::render_scene_svg(&view, p))
 }
 
-fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, out: &Path) -> Result<()> {
+fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, out: &Path) -> Result<()> {
     let (fs, scene, target) = scene_of(spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
@@ -390,7 +391,7 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
     let hi = scored.iter().max_by(|a, b| a.1.total_cmp(&b.1));
     let lo = scored.iter().filter(|s| s.1 > 0.0).min_by(|a, b| a.1.total_cmp(&b.1)).or_else(|| scored.iter().min_by(|a, b| a.1.total_cmp(&b.1)));
     let picks: Vec<&(u64, f64, f64)> = [hi, lo].into_iter().flatten().collect();
-    let paths = read_paths(study_dir, &picks.iter().map(|p| p.0).collect(), &which)?;
+    let paths = read_paths(paths_file, &picks.iter().map(|p| p.0).collect(), &which)?;
     let sols: Vec<scene_render::Solution> = picks
         .iter()
         .filter_map(|p| {
@@ -407,9 +408,9 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, study_dir: &Path, o
         return Err(InputError::new(spec_path, format!("figures[{}]", spec.figure), format!("no solved path in scene `{scene}` for target `{target}`")).into());
     }
     let title = format!("Fig. {} - {}", spec.figure, spec.title);
-    crate::base::fs::produce_atomically(&out.with_extension("png"), |p| {
-        scene_render::render_solutions(&title, &sols, &fs.scene.clouds.obstacles, &fs.scene.clouds.targets[fs.target], p)
-    })
+    let (obstacles, targets) = (&fs.scene.clouds.obstacles, &fs.scene.clouds.targets[fs.target]);
+    crate::base::fs::produce_atomically(&out.with_extension("png"), |p| scene_render::render_solutions(&title, &sols, obstacles, targets, p))?;
+    crate::base::fs::produce_atomically(&out.with_extension("svg"), |p| scene_render::render_solutions_svg(&title, &sols, obstacles, targets, p))
 }
 
 /// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
@@ -420,7 +421,7 @@ pub fn draw_all(
     base: &Frame,
     all: &Frame,
     models: &[ModelRecord],
-    study_dir: &Path,
+    paths_file: &Path,
     out: &Path,
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out).map_err(|e| InputError::new(out, "output", format!("cannot write here: {e}")))?;
@@ -432,10 +433,10 @@ pub fn draw_all(
         match s.kind {
             FigureKind::Means => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
             FigureKind::Emm => charts::write_categorical(&stem, &emm_chart(models, s, spec_path)?)?,
-            FigureKind::Cspace => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, study_dir)?)?,
+            FigureKind::Cspace => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, paths_file)?)?,
             FigureKind::Boxplot => charts::write_boxes(&stem, &box_chart(&f, s, spec_path)?)?,
-            FigureKind::ScenePaths => scene_paths(&f, s, spec_path, study_dir, &stem)?,
-            FigureKind::Solutions => solutions(&f, s, spec_path, study_dir, &stem)?,
+            FigureKind::ScenePaths => scene_paths(&f, s, spec_path, paths_file, &stem)?,
+            FigureKind::Solutions => solutions(&f, s, spec_path, paths_file, &stem)?,
         }
         written.push(stem);
     }

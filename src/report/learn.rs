@@ -34,17 +34,19 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
         grasp_figures::write_all(&fig_dir, name, &obj.file.unit, &model, &map, &cloud)?;
     }
     let comps: Vec<usize> = model.regions.iter().map(|r| r.gmm.weights.len()).collect();
-    let range = match (comps.iter().min(), comps.iter().max()) {
-        (Some(a), Some(b)) => format!("{a}–{b}"),
-        _ => "-".to_string(),
+    let components = match (comps.iter().min(), comps.iter().max()) {
+        (Some(a), Some(b)) if comps.len() == 1 => format!("{} in it", crate::base::plural(*a.max(b), "GMM component")),
+        (Some(a), Some(b)) if a == b => format!("{} in each", crate::base::plural(*a, "GMM component")),
+        (Some(a), Some(b)) => format!("GMM components per region {a}–{b}"),
+        _ => "no GMM components".to_string(),
     };
     out += &format!(
-        "{name}: map {} poses, {} successful ({:.1} %); {} grasp regions; GMM components per region {range}; {} WGRs ({:.1} s)\n",
+        "{name}: map {} poses, {} successful ({:.1} %); {}; {components}; {} ({:.1} s)\n",
         model.map_size,
         model.map_successes,
         100.0 * model.map_successes as f64 / model.map_size.max(1) as f64,
-        model.regions.len(),
-        model.wgrs.len(),
+        crate::base::plural(model.regions.len(), "grasp region"),
+        crate::base::plural(model.wgrs.len(), "WGR"),
         started.elapsed().as_secs_f64()
     );
     let total: f64 = model.regions.iter().map(|r| r.weight()).sum();

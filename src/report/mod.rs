@@ -48,12 +48,16 @@ impl std::fmt::Display for AnalysisReport {
 
 /// Runs a study's analysis spec (`analysis/<study>.toml`, or a spec file path): the spec's
 /// filters once, then descriptives, tests and models → Markdown and CSV tables plus
-/// `models.json` in `out` (default `results/<study>/tables/`), the figures beside them, and
-/// the headline table.
+/// `models.json` in `out/tables/` and the figures in `out/figures/` (`out` defaults to
+/// `results/<study>/`), and the headline table. The rows are read in the format the run
+/// wrote (`runs.parquet`, else `runs.csv`, with the paths file beside them). Everything is
+/// written into a staging folder first and moved into place only when all of it was made,
+/// so bad input leaves nothing behind.
 pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<PathBuf>) -> Result<AnalysisReport> {
     let spec_path = layout.analysis_spec(study);
     if !spec_path.exists() {
-        return Err(InputError::new(&spec_path, "file", format!("no analysis spec for study `{study}`")).into());
+        let known = Layout::names_in(&layout.at("analysis"));
+        return Err(InputError::new(&spec_path, "file", format!("no analysis spec for study `{study}` (known: {})", known.join(", "))).into());
     }
     let spec = AnalysisSpec::read(&spec_path)?;
     let data = data.unwrap_or_else(|| spec.data_path(layout));
@@ -68,23 +72,56 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
         }
         None => None,
     };
-    let dir = out.unwrap_or_else(|| layout.study_results(&spec.study).join("tables"));
-    let mut all = format!("# {} — tables\n\nData: `{}` ({} rows).\n\n", spec.study, data.display(), frame.len());
-    for t in &result.tables {
-        write_bytes_atomically(&dir.join(format!("{}.md", t.name)), t.markdown().as_bytes())?;
-        write_bytes_atomically(&dir.join(format!("{}.csv", t.name)), t.csv().as_bytes())?;
-        all += &t.markdown();
-        all += "\n";
-    }
-    write_bytes_atomically(&dir.join("tables.md"), all.as_bytes())?;
-    write_bytes_atomically(&dir.join("models.json"), serde_json::to_string_pretty(&result.models)?.as_bytes())?;
-    let figures = if spec.figures.is_empty() {
-        None
-    } else {
-        let study_dir = data.parent().map(Path::to_path_buf).unwrap_or_default();
-        let fig_dir = dir.parent().map(|p| p.join("figures")).unwrap_or_else(|| PathBuf::from("figures"));
-        let figs = figures::draw_all(&spec.figures, &spec_path, &base, &frame, &result.models, &study_dir, &fig_dir)?;
-        Some((figs.len(), fig_dir))
+    let dir = out.unwrap_or_else(|| layout.study_results(&spec.study));
+    let created = !dir.exists();
+    let staging = dir.join(format!(".analyze-partial-{}", std::process::id()));
+    let made = (|| -> Result<Option<usize>> {
+        let tables = staging.join("tables");
+        let mut all = format!("# {} — tables\n\nData: `{}` ({} rows).\n\n", spec.study, data.display(), frame.len());
+        for t in &result.tables {
+            write_bytes_atomically(&tables.join(format!("{}.md", t.name)), t.markdown().as_bytes())?;
+            write_bytes_atomically(&tables.join(format!("{}.csv", t.name)), t.csv().as_bytes())?;
+            all += &t.markdown();
+            all += "\n";
+        }
+        write_bytes_atomically(&tables.join("tables.md"), all.as_bytes())?;
+        write_bytes_atomically(&tables.join("models.json"), serde_json::to_string_pretty(&result.models)?.as_bytes())?;
+        if spec.figures.is_empty() {
+            return Ok(None);
+        }
+        let ext = data.extension().and_then(|e| e.to_str()).filter(|e| *e == "csv").unwrap_or("parquet");
+        let paths_file = data.with_file_name(format!("paths.{ext}"));
+        let figs = figures::draw_all(&spec.figures, &spec_path, &base, &frame, &result.models, &paths_file, &staging.join("figures"))?;
+        Ok(Some(figs.len()))
+    })();
+    let moved = made.and_then(|n| {
+        for sub in ["tables", "figures"] {
+            move_files(&staging.join(sub), &dir.join(sub))?;
+        }
+        Ok(n)
+    });
+    let _ = std::fs::remove_dir_all(&staging);
+    let n_figures = match moved {
+        Ok(n) => n,
+        Err(e) => {
+            if created {
+                let _ = std::fs::remove_dir_all(&dir);
+            }
+            return Err(e);
+        }
     };
-    Ok(AnalysisReport { tables: result.tables.len(), tables_dir: dir, figures, headline })
+    let figures = n_figures.map(|n| (n, dir.join("figures")));
+    Ok(AnalysisReport { tables: result.tables.len(), tables_dir: dir.join("tables"), figures, headline })
+}
+
+/// Moves every file of `from` (when it exists) into `to`, replacing files of the same name.
+fn move_files(from: &Path, to: &Path) -> Result<()> {
+    use crate::base::IoContext;
+    let Ok(entries) = std::fs::read_dir(from) else { return Ok(()) };
+    std::fs::create_dir_all(to).map_err(|e| InputError::new(to, "output", format!("cannot write here: {e}")))?;
+    for e in entries {
+        let e = e.at(from)?;
+        std::fs::rename(e.path(), to.join(e.file_name())).at(to)?;
+    }
+    Ok(())
 }

@@ -235,7 +235,16 @@ impl AnalysisSpec {
 
     /// The data path (default `results/<study>/runs.parquet`).
     pub fn data_path(&self, layout: &Layout) -> PathBuf {
-        self.data.as_ref().map(|d| layout.at(d)).unwrap_or_else(|| layout.study_runs(&self.study))
+        self.data.as_ref().map(|d| layout.at(d)).unwrap_or_else(|| {
+            // A run written with `--format csv` has runs.csv instead.
+            let parquet = layout.study_runs(&self.study);
+            let csv = parquet.with_extension("csv");
+            if !parquet.exists() && csv.exists() {
+                csv
+            } else {
+                parquet
+            }
+        })
     }
 
     fn coding(&self) -> Coding {
@@ -416,6 +425,7 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
     let alg = f.col("algorithm")?;
     let (ok, grasp, time) = (f.num("success")?, f.num("grasp_success")?, f.num("planning_time_s")?);
     let mut rows = Vec::new();
+    let mut reference: Option<(f64, f64)> = None;
     for t in &h.thesis {
         let idx: Vec<usize> = (0..f.len()).filter(|&i| alg.label(i).as_deref() == Some(t.algorithm.as_str())).collect();
         let mean = |v: &[Option<f64>]| {
@@ -426,6 +436,10 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
                 xs.iter().sum::<f64>() / xs.len() as f64
             }
         };
+        let (ours_s, thesis_s) = (mean(time), t.planning_time_s);
+        // Times compare machines (thesis: MATLAB on an i7-3770K); the ratio to the first
+        // algorithm's compares the algorithms, on each side.
+        let (r_ours, r_thesis) = *reference.get_or_insert((ours_s, thesis_s));
         rows.push(vec![
             format!("{} ({})", t.label, t.algorithm),
             idx.len().to_string(),
@@ -433,20 +447,46 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
             format!("{:.1} %", 100.0 * t.path_success),
             format!("{:.1} %", 100.0 * mean(grasp)),
             format!("{:.1} %", 100.0 * t.grasp_success),
-            format!("{:.3}", mean(time)),
-            format!("{:.3}", t.planning_time_s),
+            significant(1e3 * ours_s),
+            significant(1e3 * thesis_s),
+            format!("{:.2}", ours_s / r_ours),
+            format!("{:.2}", thesis_s / r_thesis),
         ]);
     }
+    let first = h.thesis.first().map(|t| t.label.clone()).unwrap_or_default();
     Ok(Table {
         name: "headlines".into(),
         title: h.title.clone(),
-        header: ["Algorithm", "Plans", "Path success", "Thesis", "Grasp success", "Thesis", "Mean planning time [s]", "Thesis [s]"].map(String::from).to_vec(),
+        header: vec![
+            "Algorithm".into(),
+            "Plans".into(),
+            "Path success".into(),
+            "Thesis".into(),
+            "Grasp success".into(),
+            "Thesis".into(),
+            "Mean planning time [ms]".into(),
+            "Thesis [ms]".into(),
+            format!("Time / {first}'s"),
+            "Thesis".into(),
+        ],
         rows,
         notes: vec![
             format!("Thesis values: {}", h.source),
-            "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); compare ratios between algorithms.".into(),
+            "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); the time ratios between algorithms are.".into(),
         ],
     })
+}
+
+/// Three significant figures (no value prints as 0.000): 1656, 15.7, 0.482, 0.00123.
+pub fn significant(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
 }
 
 fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {

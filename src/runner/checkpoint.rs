@@ -89,6 +89,46 @@ pub struct Fingerprint {
     pub design_trials: usize,
     /// The shard, if one.
     pub shard: Option<Shard>,
+    /// Every setting, flattened to `dotted.key → value`: the experiment file's own keys
+    /// (`planner.epsilon_deg`, `blocks[0].factors.map`) and the resolved settings under
+    /// `resolved.`, so a refusal can name what changed (absent in older manifests).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub settings: BTreeMap<String, String>,
+}
+
+/// `v` flattened into `out` as `prefix.key → value`; tables recurse, arrays of tables are
+/// indexed (`blocks[0]`), any other value is printed as it reads (TOML or JSON).
+fn flatten_toml(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
+    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    match v {
+        toml::Value::Table(t) => t.iter().for_each(|(k, v)| flatten_toml(&key(k), v, out)),
+        toml::Value::Array(a) if !a.is_empty() && a.iter().all(|x| x.is_table()) => {
+            a.iter().enumerate().for_each(|(i, x)| flatten_toml(&format!("{prefix}[{i}]"), x, out));
+        }
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
+    }
+}
+
+fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, String>) {
+    match v {
+        serde_json::Value::Object(m) => m.iter().for_each(|(k, v)| flatten_json(&format!("{prefix}.{k}"), v, out)),
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
+    }
+}
+
+/// The settings of `a` and `b` that differ, as `key: A then, B now` (the experiment's own
+/// keys first; resolved ones only when no key of the file changed).
+fn changed_settings(a: &BTreeMap<String, String>, b: &BTreeMap<String, String>) -> Vec<String> {
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    let show = |v: Option<&String>| v.cloned().unwrap_or_else(|| "(unset)".into());
+    let diff: Vec<&String> = keys.into_iter().filter(|k| a.get(*k) != b.get(*k)).collect();
+    let (file, resolved): (Vec<&String>, Vec<&String>) = diff.into_iter().partition(|k| !k.starts_with("resolved."));
+    let pick = if file.is_empty() { resolved } else { file };
+    pick.into_iter().map(|k| format!("{k}: {} then, {} now", show(a.get(k)), show(b.get(k)))).collect()
 }
 
 impl Fingerprint {
@@ -96,6 +136,13 @@ impl Fingerprint {
     pub fn of(meta: &BTreeMap<String, String>, design_trials: usize, shard: Option<Shard>) -> Self {
         let get = |k: &str| meta.get(k).cloned().unwrap_or_default();
         let text = get("reachgrasp.experiment") + "\u{0}" + &get("reachgrasp.resolved_settings");
+        let mut settings = BTreeMap::new();
+        if let Ok(v) = get("reachgrasp.experiment").parse::<toml::Value>() {
+            flatten_toml("", &v, &mut settings);
+        }
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&get("reachgrasp.resolved_settings")) {
+            flatten_json("resolved", &v, &mut settings);
+        }
         Self {
             study: get("reachgrasp.study"),
             kind: get("reachgrasp.kind"),
@@ -104,18 +151,31 @@ impl Fingerprint {
             commit: get("reachgrasp.commit"),
             design_trials,
             shard,
+            settings,
         }
     }
 
     /// The first field in which `self` and `other` differ, if any.
     pub fn difference(&self, other: &Self) -> Option<String> {
-        let pairs = [
-            ("study", &self.study, &other.study),
-            ("kind", &self.kind, &other.kind),
-            ("experiment (text or resolved settings)", &self.experiment_hash, &other.experiment_hash),
-            ("version", &self.version, &other.version),
-            ("commit", &self.commit, &other.commit),
-        ];
+        let pairs = [("study", &self.study, &other.study), ("kind", &self.kind, &other.kind)];
+        for (what, a, b) in pairs {
+            if a != b {
+                return Some(format!("{what}: `{a}` then, `{b}` now"));
+            }
+        }
+        if self.experiment_hash != other.experiment_hash {
+            // Named by key when both sides kept their settings; the same settings under
+            // another text (a comment, the layout) are the same run.
+            if self.settings.is_empty() || other.settings.is_empty() {
+                return Some(format!("experiment (text or resolved settings): `{}` then, `{}` now", self.experiment_hash, other.experiment_hash));
+            }
+            let changed = changed_settings(&self.settings, &other.settings);
+            if !changed.is_empty() {
+                let more = if changed.len() > 6 { format!("; and {} more", changed.len() - 6) } else { String::new() };
+                return Some(format!("{}{more}", changed[..changed.len().min(6)].join("; ")));
+            }
+        }
+        let pairs = [("version", &self.version, &other.version), ("commit", &self.commit, &other.commit)];
         for (what, a, b) in pairs {
             if a != b {
                 return Some(format!("{what}: `{a}` then, `{b}` now"));

@@ -50,6 +50,10 @@ pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Res
     std::fs::create_dir_all(results).map_err(|e| InputError::new(results, "output", format!("cannot write here: {e}")))?;
     let results = abs(results);
     let dir: PathBuf = results.join("slurm");
+    // The jobs run the binary that wrote them, pinned: a copy beside the job files named by
+    // its commit and content, so a later build (in this clone or another sharing the build
+    // folder) cannot change what a queued task runs.
+    let exe = pin_binary(&exe, &dir)?;
     let n = o.shards;
     let mut head = format!("#!/bin/bash\n#SBATCH --cpus-per-task={}\n", o.cpus_per_task);
     if let Some(p) = &o.partition {
@@ -60,8 +64,13 @@ pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Res
     }
     let shard_dir = |k: &str| results.join(format!("shard-{k}-of-{n}"));
     let task_out = format!("{}/\"shard-$SLURM_ARRAY_TASK_ID-of-{n}\"", quote(&results));
+    let guard = format!(
+        "[ -x {0} ] || {{ echo \"reachgrasp: the pinned binary {1} is missing; write the jobs again with reachgrasp slurm\" >&2; exit 2; }}\n",
+        quote(&exe),
+        exe.display().to_string().replace('"', "")
+    );
     let array = format!(
-        "{head}#SBATCH --job-name={study}-shards\n#SBATCH --array=1-{n}\n#SBATCH --output={}/shard-%a.log\nset -euo pipefail\n\
+        "{head}#SBATCH --job-name={study}-shards\n#SBATCH --array=1-{n}\n#SBATCH --output={}/shard-%a.log\nset -euo pipefail\n{guard}\
          # Task k runs shard k/{n}; rerunning a task resumes its partial results.\n\
          exec {} run {} --quiet --threads {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --out {}\n",
         dir.display(),
@@ -72,7 +81,7 @@ pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Res
     );
     let shards: Vec<String> = (1..=n).map(|k| quote(&shard_dir(&k.to_string()))).collect();
     let merge = format!(
-        "{head}#SBATCH --job-name={study}-merge\n#SBATCH --output={}/merge.log\nset -euo pipefail\nexec {} merge {} --out {}\n",
+        "{head}#SBATCH --job-name={study}-merge\n#SBATCH --output={}/merge.log\nset -euo pipefail\n{guard}exec {} merge {} --out {}\n",
         dir.display(),
         quote(&exe),
         shards.join(" "),
@@ -95,4 +104,22 @@ pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Res
         out += &format!("submitted array job {a} ({n} tasks) and merge job {m}\n");
     }
     Ok(out)
+}
+
+/// Copies `exe` to `dir/reachgrasp-<commit>-<content hash>` (atomically; kept when already
+/// there) and returns the copy's path.
+fn pin_binary(exe: &Path, dir: &Path) -> Result<PathBuf> {
+    use crate::base::IoContext;
+    let bytes = std::fs::read(exe).at(exe)?;
+    let commit: String = super::checkpoint::COMMIT.chars().take(12).collect();
+    let pinned = dir.join(format!("reachgrasp-{commit}-{:016x}", crate::base::seed::fnv1a(&bytes)));
+    if !pinned.exists() {
+        write_bytes_atomically(&pinned, &bytes)?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&pinned, std::fs::Permissions::from_mode(0o755)).at(&pinned)?;
+        }
+    }
+    Ok(pinned)
 }

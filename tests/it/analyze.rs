@@ -68,12 +68,16 @@ fn analyze_writes_tables_models_and_figures() {
     runner::write_results(&res, reachgrasp::store::Format::Parquet, &sweep, &runner::metadata(&exp, &opts), 3).unwrap();
     let spec = dir.path().join("tiny-study.toml");
     std::fs::write(&spec, SPEC.replace("EXPERIMENT", study.to_str().unwrap())).unwrap();
-    let out = dir.path().join("results/tables");
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
-        .args(["analyze", spec.to_str().unwrap(), "--data", res.join("runs.parquet").to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["analyze", spec.to_str().unwrap(), "--data", res.join("runs.parquet").to_str().unwrap(), "--out", res.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // --out DIR: tables in DIR/tables, figures in DIR/figures, and nothing else left there.
+    let out = res.join("tables");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains(&format!("to {}", out.display())) && stdout.contains(&format!("to {}", res.join("figures").display())), "{stdout}");
+    assert!(!std::fs::read_dir(&res).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().starts_with(".analyze")), "no staging folder left");
     // Table 4: both planners solve every tiny run; 2 maps × 4 reps × 2 smoothers = 16 rows each.
     let t4 = std::fs::read_to_string(out.join("table_4.csv")).unwrap();
     assert!(t4.contains("goal-biased-rrt,1.000,16,0.000") && t4.contains("rrt-connect,1.000,16,0.000"), "{t4}");
@@ -103,6 +107,34 @@ fn analyze_writes_tables_models_and_figures() {
         assert!(coloured > 1000, "{f} has drawn series ({coloured} coloured pixels)");
         assert!(std::fs::read_to_string(figs.join(format!("{f}.svg"))).unwrap().contains("<svg"));
     }
+}
+
+#[test]
+fn analyze_reads_a_csv_run_and_writes_nothing_on_bad_input() {
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 2);
+    std::fs::create_dir_all(dir.path().join("experiments")).unwrap();
+    let res = dir.path().join("results/tiny-study");
+    let bin = || Command::new(env!("CARGO_BIN_EXE_reachgrasp"));
+    let o = bin().args(["run", study.to_str().unwrap(), "--quiet", "--format", "csv", "--out", res.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(res.join("runs.csv").exists() && res.join("paths.csv").exists() && !res.join("runs.parquet").exists());
+    let spec = dir.path().join("tiny-study.toml");
+    std::fs::write(&spec, SPEC.replace("EXPERIMENT", study.to_str().unwrap())).unwrap();
+    // No --data: the study's runs are found in the format the run wrote; the C-space figure
+    // reads paths.csv beside them.
+    let o = bin().args(["--root", dir.path().to_str().unwrap(), "analyze", spec.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(res.join("tables/table_4.csv").exists() && res.join("figures/fig_40.svg").exists());
+    // Bad input found only when the figures are drawn (the paths file gone): exit 2, one
+    // line, and no tables or figures written.
+    std::fs::remove_file(res.join("paths.csv")).unwrap();
+    let out = dir.path().join("fresh-out");
+    let o = bin().args(["analyze", spec.to_str().unwrap(), "--data", res.join("runs.csv").to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("paths.csv") && e.trim_end().lines().count() == 1, "{e}");
+    assert!(!out.exists(), "nothing written: {:?}", std::fs::read_dir(&out).map(|d| d.count()));
 }
 
 #[test]

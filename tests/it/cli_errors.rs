@@ -164,3 +164,112 @@ fn an_unusable_output_folder_is_bad_input_named_before_the_sweep() {
     assert!(err.contains("taken") && err.contains("output"), "{err}");
     assert!(String::from_utf8_lossy(&o.stdout).is_empty(), "nothing ran");
 }
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run_in(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(dir).env_remove("REACHGRASP_ROOT").args(args).output().unwrap()
+}
+
+#[test]
+fn commands_work_from_a_subfolder_and_say_so_outside_any_tree() {
+    // From docs/: the tree is found by walking up.
+    let o = run_in(&root().join("docs"), &["robot", "fk", "up6", "0", "0", "0", "0", "0", "0"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let from_root = run_in(root(), &["robot", "fk", "up6", "0", "0", "0", "0", "0", "0"]);
+    assert_eq!(o.stdout, from_root.stdout);
+    let o = run_in(&root().join("src/hardware"), &["robot", "ik", "up6", "1000", "0", "1000", "180", "0", "0"]);
+    assert!(o.status.success() && !o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Outside any tree: one line saying so, exit 2.
+    let dir = common::tempdir();
+    let o = run_in(dir.path(), &["robot", "fk", "up6", "0", "0", "0", "0", "0", "0"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(e.contains("no reachgrasp tree") && e.contains("--root"), "{e}");
+    // --root names one; a folder that is not a tree is refused by name.
+    let o = run_in(dir.path(), &["--root", root().to_str().unwrap(), "robot", "fk", "up6", "0", "0", "0", "0", "0", "0"]);
+    assert_eq!(o.stdout, from_root.stdout);
+    let o = run_in(dir.path(), &["--root", dir.path().to_str().unwrap(), "findings"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("--root") && e.contains("experiments/"), "{e}");
+    // Unknown names list the known ones.
+    let o = run_in(root(), &["robot", "fk", "up7", "0"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("unknown robot `up7`") && e.contains("up6") && e.contains("orchard-arm"), "{e}");
+    let o = run_in(root(), &["analyze", "smoothing-stdy"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("smoothing-study") && e.contains("home-env"), "{e}");
+}
+
+#[test]
+fn clap_messages_keep_their_tips_on_one_line() {
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 1);
+    // A missing argument is named, and the pointer is the subcommand's help.
+    let (code, err) = run(&["run"]);
+    assert_eq!(code, 2);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("<EXPERIMENT>") && err.contains("reachgrasp run --help"), "{err}");
+    // A misspelt flag keeps clap's tip.
+    let (code, err) = run(&["run", study.to_str().unwrap(), "--thread", "2"]);
+    assert_eq!(code, 2);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("--thread") && err.contains("a similar argument exists") && err.contains("--threads"), "{err}");
+    // A misspelt command keeps "did you mean".
+    let (code, err) = run(&["analyse", "home-env"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("analyze") && err.trim_end().lines().count() == 1, "{err}");
+}
+
+#[test]
+fn findings_twice_on_the_same_rows_give_the_same_verdicts() {
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 5);
+    let thesis = dir.path().join("experiments/thesis");
+    std::fs::create_dir_all(&thesis).unwrap();
+    let o = run_in(dir.path(), &["run", study.to_str().unwrap(), "--quiet", "--out", dir.path().join("results/s").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(
+        thesis.join("findings.toml"),
+        r#"[[findings]]
+id = "F1"
+claim = "RRT-Connect plans faster"
+source = "Table 7"
+[[findings.checks]]
+label = "planning time goal-biased / RRT-Connect"
+kind = "ratio"
+study = "s"
+column = "planning_time_s"
+numerator = { algorithm = "goal-biased-rrt" }
+denominator = { algorithm = "rrt-connect" }
+thesis = 4.41
+rel_tolerance = 0.5
+partly = [1.0, 1e9]
+[[findings.checks]]
+label = "success rate"
+kind = "mean"
+study = "s"
+column = "success"
+thesis = 1.0
+tolerance = 0.01
+"#,
+    )
+    .unwrap();
+    let judge = || {
+        let o = run_in(dir.path(), &["findings"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let (a, b) = (judge(), judge());
+    assert_eq!(a, b, "the same rows, the same verdicts and intervals");
+    assert!(a.contains("F1 (timing)") && a.contains("(timing)") && a.contains("bootstrap"), "{a}");
+    let ratio_line = a.lines().find(|l| l.contains("goal-biased / RRT-Connect")).unwrap();
+    assert!(ratio_line.contains('[') && ratio_line.contains(']'), "the interval is shown: {ratio_line}");
+    assert!(dir.path().join("results/report/findings.md").exists());
+}

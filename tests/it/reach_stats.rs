@@ -112,8 +112,13 @@ fn headline_table_sets_our_rates_beside_the_thesis() {
         thesis_file: None,
     };
     let t = headline_table(&f, &h).unwrap();
-    assert_eq!(t.rows[0][1..].to_vec(), ["2", "100.0 %", "100.0 %", "50.0 %", "85.5 %", "0.300", "1.656"]);
-    assert_eq!(t.rows[1][1..].to_vec(), ["2", "50.0 %", "100.0 %", "0.0 %", "0.6 %", "1.500", "1.569"]);
+    // Times in milliseconds (three significant figures), then each algorithm's time over the
+    // first one's, ours and the thesis's.
+    assert_eq!(t.rows[0][1..].to_vec(), ["2", "100.0 %", "100.0 %", "50.0 %", "85.5 %", "300", "1656", "1.00", "1.00"]);
+    assert_eq!(t.rows[1][1..].to_vec(), ["2", "50.0 %", "100.0 %", "0.0 %", "0.6 %", "1500", "1569", "5.00", "0.95"]);
+    assert_eq!(t.header[8], "Time / GR-RRT's");
+    use reachgrasp::report::spec::significant;
+    assert_eq!([significant(0.482), significant(0.00123), significant(15.66), significant(0.0)], ["0.482", "0.00123", "15.7", "0"]);
 }
 
 #[test]

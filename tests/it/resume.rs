@@ -67,7 +67,8 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_rows_of_an_uninterrupted_run() {
     let o = run(&changed, &out, &["--resume"]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("another run") && e.contains("experiment") && e.contains("--restart"), "{e}");
+    assert!(e.contains("another run") && e.contains("--restart"), "{e}");
+    assert!(e.contains("study.master_seed: 42 then, 43 now"), "names the setting that changed: {e}");
     // The same experiment resumes, says what it found, and writes the uninterrupted rows.
     let o = run(&exp, &out, &["--resume", "--threads", "2"]);
     let e = String::from_utf8_lossy(&o.stderr);
@@ -151,6 +152,20 @@ fn the_slurm_command_writes_an_array_and_a_dependent_merge() {
     }
     let merge = std::fs::read_to_string(out.join("slurm/merge.sbatch")).unwrap();
     assert!(merge.contains(" merge ") && merge.contains("shard-1-of-3") && merge.contains("shard-3-of-3"), "{merge}");
+    // Both jobs run a pinned copy of the binary that wrote them, kept beside them.
+    let pinned: Vec<_> = std::fs::read_dir(out.join("slurm"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("reachgrasp-"))
+        .collect();
+    assert_eq!(pinned.len(), 1, "{pinned:?}");
+    let name = pinned[0].file_name().unwrap().to_string_lossy().into_owned();
+    assert!(array.contains(&name) && merge.contains(&name), "{array}");
+    assert_eq!(std::fs::read(&pinned[0]).unwrap(), std::fs::read(env!("CARGO_BIN_EXE_reachgrasp")).unwrap());
+    // Task 1 of the array, run as Slurm would (bash with the task id set): its shard.
+    let task = Command::new("bash").arg(out.join("slurm/array.sbatch")).env("SLURM_ARRAY_TASK_ID", "1").output().unwrap();
+    assert!(task.status.success(), "{}", String::from_utf8_lossy(&task.stderr));
+    assert!(out.join("shard-1-of-3/runs.parquet").exists());
     // What the array task runs, run by hand, then the merge: the unsharded rows.
     for k in 1..=3 {
         let o = run(&exp, &out.join(format!("shard-{k}-of-3")), &["--shard", &format!("{k}/3")]);
@@ -163,4 +178,10 @@ fn the_slurm_command_writes_an_array_and_a_dependent_merge() {
     assert_eq!(rows(&out), rows(&full));
     let o = bin().arg("slurm").arg(&exp).args(["--shards", "0"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
+    // A job whose pinned binary is gone refuses to run, saying so.
+    std::fs::remove_file(&pinned[0]).unwrap();
+    let task = Command::new("bash").arg(out.join("slurm/array.sbatch")).env("SLURM_ARRAY_TASK_ID", "2").output().unwrap();
+    let e = String::from_utf8_lossy(&task.stderr);
+    assert_eq!(task.status.code(), Some(2), "{e}");
+    assert!(e.contains("pinned binary") && e.contains("missing"), "{e}");
 }
