@@ -5,6 +5,20 @@
 //! written beside it; a finding is reproduced when every check passes, partly when some pass
 //! or fall in their `partly` range, not reproduced when none does, not run when its results
 //! are missing.
+//!
+//! Checks that read wall-clock columns (planning, smoothing and total time, or a model of
+//! one) are *timing* checks: their numbers change from run to run of the same commit and
+//! seed, so a point estimate would give verdicts that flip. A timing check of a mean or a
+//! ratio is judged by its 95 % bootstrap interval over trials (seeded, so the same rows give
+//! the same interval): reproduced when the interval reaches the thesis's band, partly when
+//! it reaches the `partly` range. A timing model term is judged by its p-value against
+//! [`TIMING_P_BAND`], since such p-values move across 0.05 between runs of the same commit
+//! (measured in four runs: the smoother term of Table 15 at 0.002–0.026, home-env's object
+//! term at 0.003–0.025, Table 14's smoother term at 0.14–0.97): a claim of significance is
+//! reproduced at p < 0.0005, partly up to 0.5, not reproduced above; a claim of no
+//! significance is reproduced at p ≥ 0.05, partly down to 0.0005, not reproduced below. (The sweep runs trials in an interleaved order, `runner::execution_order`, so a
+//! machine that is busier for a while slows every algorithm alike; in design order the same
+//! p-values ranged over 0.004–0.97.)
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -101,6 +115,9 @@ pub struct Check {
     pub at_most: Option<f64>,
     /// Otherwise partly when ours lies in [lo, hi].
     pub partly: Option<[f64; 2]>,
+    /// Whether it reads wall-clock times (default: detected from the column, or from the
+    /// model's response in the study's analysis spec).
+    pub timing: Option<bool>,
 }
 
 /// A check's or a finding's verdict.
@@ -133,8 +150,15 @@ impl Verdict {
 pub struct Judged {
     /// The check's label.
     pub label: String,
-    /// Our value (None: not run).
+    /// Our value (None: not run): the statistic, or for a `term` check its p-value.
     pub ours: Option<f64>,
+    /// Our value as the reports print it, with what it is (`p = 0.003: significant`, an
+    /// interval).
+    pub shown: String,
+    /// The 95 % bootstrap interval a timing check is judged by.
+    pub interval: Option<(f64, f64)>,
+    /// Whether it reads wall-clock times.
+    pub timing: bool,
     /// The rule in words.
     pub rule: String,
     /// Its verdict.
@@ -153,6 +177,28 @@ pub struct JudgedFinding {
     /// Its verdict.
     pub verdict: Verdict,
 }
+
+impl JudgedFinding {
+    /// Whether any of its checks reads wall-clock times.
+    pub fn timing(&self) -> bool {
+        self.checks.iter().any(|c| c.timing)
+    }
+
+    /// Its id as reports print it: `F2 (timing)` for a finding with timing checks.
+    pub fn display_id(&self) -> String {
+        if self.timing() {
+            format!("{} (timing)", self.finding.id)
+        } else {
+            self.finding.id.clone()
+        }
+    }
+}
+
+/// What a timing check's verdict rests on, for the note under the findings.
+pub const TIMING_NOTE: &str = "(timing): the finding reads wall-clock times, which differ from run to run of the same commit and seed. Its means and ratios are judged by their 95 % bootstrap interval over trials (reproduced when the interval reaches the thesis's band, partly when it reaches the partly range), its model terms by the p-value: a claim of significance needs p < 0.0005 (partly up to 0.5), a claim of none holds at p >= 0.05 (partly down to 0.0005). Trials run in an interleaved order, so a machine busier for a while slows every algorithm alike.";
+
+/// Resamples in a timing check's bootstrap.
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 
 /// Reads and checks a findings file: every check has the fields its kind needs and a rule.
 pub fn read_findings(path: &Path) -> Result<FindingsFile> {
@@ -213,13 +259,67 @@ fn rows(f: &Frame, filter: &BTreeMap<String, toml::Value>) -> std::result::Resul
     Ok(keep)
 }
 
-fn mean_of(f: &Frame, column: &str, idx: &[usize]) -> std::result::Result<f64, String> {
+fn values(f: &Frame, column: &str, idx: &[usize]) -> std::result::Result<Vec<f64>, String> {
     let v = f.num(column).map_err(|_| format!("no numeric column `{column}`"))?;
     let xs: Vec<f64> = idx.iter().filter_map(|&i| v[i]).collect();
     if xs.is_empty() {
         return Err("no matching rows".into());
     }
-    Ok(xs.iter().sum::<f64>() / xs.len() as f64)
+    Ok(xs)
+}
+
+fn mean(xs: &[f64]) -> f64 {
+    xs.iter().sum::<f64>() / xs.len() as f64
+}
+
+/// The 95 % percentile bootstrap interval of `stat` (a function of the samples' means) over
+/// resamples of each sample (drawn independently, with replacement, each its own size),
+/// seeded by `seed`.
+pub fn bootstrap_interval(samples: &[&[f64]], seed: u64, stat: impl Fn(&[f64]) -> f64) -> (f64, f64) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut stats: Vec<f64> = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
+    let mut means = vec![0.0; samples.len()];
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        for (m, xs) in means.iter_mut().zip(samples) {
+            let n = xs.len();
+            *m = (0..n).map(|_| xs[rng.random_range(0..n)]).sum::<f64>() / n as f64;
+        }
+        let v = stat(&means);
+        if v.is_finite() {
+            stats.push(v);
+        }
+    }
+    if stats.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (stats.len() - 1) as f64).round() as usize).min(stats.len() - 1)];
+    (at(0.025), at(0.975))
+}
+
+/// One computed check: the statistic, its bootstrap interval (timing checks), a term's
+/// p-value.
+#[derive(Debug, Clone, PartialEq)]
+struct Computed {
+    value: f64,
+    interval: Option<(f64, f64)>,
+    p_value: Option<f64>,
+}
+
+impl Computed {
+    fn of(value: f64) -> Self {
+        Self { value, interval: None, p_value: None }
+    }
+}
+
+/// The check's value from the means of its row groups (a mean, a ratio, an odds ratio).
+fn from_means(kind: Kind, m: &[f64]) -> f64 {
+    match kind {
+        Kind::Ratio => m[0] / m[1],
+        Kind::OddsRatio => (m[0] / (1.0 - m[0])) / (m[1] / (1.0 - m[1])),
+        _ => m[0],
+    }
 }
 
 /// Results a judge reads, loaded once per study.
@@ -230,6 +330,29 @@ struct Sources<'a> {
 }
 
 impl Sources<'_> {
+    /// The response of model `table` in the study's analysis spec (`planning_time_s` of
+    /// `planning_time_s ~ algorithm * object`), if the spec says.
+    fn model_response(&self, study: &str, table: &str) -> Option<String> {
+        let text = std::fs::read_to_string(self.layout.analysis_spec(study)).ok()?;
+        let spec: toml::Value = toml::from_str(&text).ok()?;
+        let m = spec.get("models")?.as_array()?.iter().find(|m| m.get("table").and_then(|t| t.as_str()) == Some(table))?;
+        let formula = m.get("formula")?.as_str()?;
+        Some(formula.split('~').next()?.trim().to_string())
+    }
+
+    /// Whether `c` reads wall-clock times: its `timing` flag, else its column or its
+    /// model's response is one of the timing columns.
+    fn is_timing(&self, c: &Check) -> bool {
+        let timing = |col: &str| crate::store::compare::TIMING_COLUMNS.contains(&col);
+        c.timing.unwrap_or_else(|| match c.kind {
+            Kind::Term => match (c.study.as_deref(), c.table.as_deref()) {
+                (Some(st), Some(t)) => self.model_response(st, t).is_some_and(|r| timing(&r)),
+                _ => false,
+            },
+            _ => c.column.as_deref().is_some_and(timing),
+        })
+    }
+
     fn frame(&mut self, study: &str) -> std::result::Result<&Frame, String> {
         let path = self.layout.study_runs(study);
         self.frames
@@ -272,18 +395,24 @@ fn term_p(models: &serde_json::Value, table: &str, stage: &str, term: &str) -> s
         .ok_or_else(|| format!("no term `{term}` in model {table}"))
 }
 
-fn compute(c: &Check, src: &mut Sources) -> std::result::Result<f64, String> {
+fn compute(c: &Check, src: &mut Sources, timing: bool) -> std::result::Result<Computed, String> {
     let study = c.study.as_deref().unwrap_or("");
     let column = c.column.as_deref().unwrap_or("");
+    let seed = crate::base::seed::fnv1a(c.label.as_bytes());
     match c.kind {
-        Kind::Mean => {
+        Kind::Mean | Kind::Ratio | Kind::OddsRatio => {
             let f = src.frame(study)?;
-            mean_of(f, column, &rows(f, &c.filter)?)
-        }
-        Kind::Ratio | Kind::OddsRatio => {
-            let f = src.frame(study)?;
-            let (a, b) = (mean_of(f, column, &rows(f, &c.numerator)?)?, mean_of(f, column, &rows(f, &c.denominator)?)?);
-            Ok(if c.kind == Kind::Ratio { a / b } else { (a / (1.0 - a)) / (b / (1.0 - b)) })
+            let groups: Vec<Vec<f64>> = if c.kind == Kind::Mean {
+                vec![values(f, column, &rows(f, &c.filter)?)?]
+            } else {
+                vec![values(f, column, &rows(f, &c.numerator)?)?, values(f, column, &rows(f, &c.denominator)?)?]
+            };
+            let value = from_means(c.kind, &groups.iter().map(|g| mean(g)).collect::<Vec<_>>());
+            let interval = timing.then(|| {
+                let refs: Vec<&[f64]> = groups.iter().map(Vec::as_slice).collect();
+                bootstrap_interval(&refs, seed, |m| from_means(c.kind, m))
+            });
+            Ok(Computed { value, interval, p_value: None })
         }
         Kind::Share | Kind::All => {
             let f = src.frame(study)?;
@@ -294,24 +423,24 @@ fn compute(c: &Check, src: &mut Sources) -> std::result::Result<f64, String> {
             let col: &Col = f.col(column).map_err(|_| format!("no column `{column}`"))?;
             let want = label_of(c.equals.as_ref().ok_or("no value")?);
             let hits = idx.iter().filter(|&&i| col.label(i).is_some_and(|l| want.contains(&l))).count();
-            Ok(if c.kind == Kind::Share { hits as f64 / idx.len() as f64 } else { (hits == idx.len()) as u8 as f64 })
+            Ok(Computed::of(if c.kind == Kind::Share { hits as f64 / idx.len() as f64 } else { (hits == idx.len()) as u8 as f64 }))
         }
         Kind::Term => {
             let p = term_p(src.models(study)?, c.table.as_deref().unwrap_or(""), c.stage.as_deref().unwrap_or("final"), c.term.as_deref().unwrap_or(""))?;
-            Ok((p < 0.05) as u8 as f64)
+            Ok(Computed { value: (p < 0.05) as u8 as f64, interval: None, p_value: Some(p) })
         }
         Kind::Model => {
             let object = c.object.as_deref().unwrap_or("");
             let path = src.layout.grasp_model(object);
             let m: crate::grasp::model::GraspModel =
                 std::fs::read_to_string(&path).ok().and_then(|t| serde_json::from_str(&t).ok()).ok_or_else(|| format!("{} missing", path.display()))?;
-            Ok(match c.field.as_deref() {
+            Ok(Computed::of(match c.field.as_deref() {
                 Some("map_size") => m.map_size as f64,
                 Some("map_successes") => m.map_successes as f64,
                 Some("regions") => m.regions.len() as f64,
                 Some("wgrs") => m.wgrs.len() as f64,
                 _ => m.regions.iter().map(|r| r.gmm.weights.len()).sum::<usize>() as f64,
-            })
+            }))
         }
     }
 }
@@ -360,6 +489,84 @@ pub fn judge_value(c: &Check, v: f64) -> Verdict {
     }
 }
 
+/// The band of values that pass `c`'s rule, and its `partly` range.
+fn bands(c: &Check) -> ((f64, f64), Option<(f64, f64)>) {
+    let pass = match (c.tolerance, c.rel_tolerance, c.at_least, c.at_most, c.thesis) {
+        (Some(tol), _, _, _, Some(t)) => (t - tol - 1e-12, t + tol + 1e-12),
+        (_, Some(r), _, _, Some(t)) => (t - r * t.abs() - 1e-12, t + r * t.abs() + 1e-12),
+        (_, _, Some(lo), _, _) => (lo, f64::INFINITY),
+        (_, _, _, Some(hi), _) => (f64::NEG_INFINITY, hi),
+        _ => (f64::NAN, f64::NAN),
+    };
+    (pass, c.partly.map(|[lo, hi]| (lo, hi)))
+}
+
+/// The verdict of a timing check with interval `[lo, hi]`: reproduced when the interval
+/// reaches the pass band, partly when it reaches the partly range.
+pub fn judge_interval(c: &Check, lo: f64, hi: f64) -> Verdict {
+    let meets = |(a, b): (f64, f64)| lo <= b && hi >= a;
+    let (pass, partly) = bands(c);
+    if meets(pass) {
+        Verdict::Reproduced
+    } else if partly.is_some_and(meets) {
+        Verdict::Partly
+    } else {
+        Verdict::NotReproduced
+    }
+}
+
+/// The p-values a timing model term is judged by: below the first, strong evidence of an
+/// effect; above the second, none (a hundredth of 0.05 and ten times it).
+pub const TIMING_P_BAND: (f64, f64) = (0.0005, 0.5);
+
+/// The verdict of a timing term check with p-value `p`. A claim of significance is
+/// reproduced on strong evidence (p < 0.0005), partly up to p = 0.5, not reproduced above; a
+/// claim of no significance is reproduced without evidence of an effect at 5 %, partly down
+/// to p = 0.0005, not reproduced on strong evidence. A run of the same commit can then move
+/// such a p-value by a factor of ten without changing the verdict, unless it crosses a line
+/// that far from the usual 0.05.
+pub fn judge_timing_term(c: &Check, p: f64) -> Verdict {
+    let (strong, none) = TIMING_P_BAND;
+    match c.thesis {
+        Some(t) if t >= 0.5 => {
+            if p < strong {
+                Verdict::Reproduced
+            } else if p <= none {
+                Verdict::Partly
+            } else {
+                Verdict::NotReproduced
+            }
+        }
+        Some(_) => {
+            if p < strong {
+                Verdict::NotReproduced
+            } else if p < 0.05 {
+                Verdict::Partly
+            } else {
+                Verdict::Reproduced
+            }
+        }
+        None => judge_value(c, (p < 0.05) as u8 as f64),
+    }
+}
+
+/// How a judged value reads: `p = 0.003: significant`, `7.30 [5.12, 9.81]`, `0.855`.
+fn shown(c: &Computed) -> String {
+    match (c.p_value, c.interval) {
+        (Some(p), _) => format!("p = {}: {}", fmt_p(p), if p < 0.05 { "significant" } else { "not significant" }),
+        (None, Some((lo, hi))) => format!("{} [{}, {}]", fmt_value(c.value), fmt_value(lo), fmt_value(hi)),
+        _ => fmt_value(c.value),
+    }
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 0.001 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
 /// A finding's verdict from its checks'.
 pub fn combine(v: &[Verdict]) -> Verdict {
     let judged: Vec<Verdict> = v.iter().copied().filter(|v| *v != Verdict::NotRun).collect();
@@ -380,45 +587,75 @@ pub fn judge(layout: &Layout, file: &FindingsFile) -> Vec<JudgedFinding> {
     file.findings
         .iter()
         .map(|fd| {
-            let checks: Vec<Judged> = fd
-                .checks
-                .iter()
-                .map(|c| match compute(c, &mut src) {
-                    Ok(v) if v.is_finite() => Judged { label: c.label.clone(), ours: Some(v), rule: rule_text(c), verdict: judge_value(c, v), note: None },
-                    Ok(v) => {
-                        Judged { label: c.label.clone(), ours: None, rule: rule_text(c), verdict: Verdict::NotRun, note: Some(format!("not a number ({v})")) }
-                    }
-                    Err(why) => Judged { label: c.label.clone(), ours: None, rule: rule_text(c), verdict: Verdict::NotRun, note: Some(why) },
-                })
-                .collect();
+            let checks: Vec<Judged> = fd.checks.iter().map(|c| judge_check(c, &mut src)).collect();
             let verdict = combine(&checks.iter().map(|c| c.verdict).collect::<Vec<_>>());
             JudgedFinding { finding: fd.clone(), checks, verdict }
         })
         .collect()
 }
 
-/// The findings as Markdown: a summary table, then every check.
-pub fn render(judged: &[JudgedFinding]) -> String {
-    let mut s = String::from("| finding | claim (thesis) | verdict | checks passed |\n|---|---|---|---|\n");
-    for j in judged {
-        let passed = j.checks.iter().filter(|c| c.verdict == Verdict::Reproduced).count();
-        s += &format!("| {} | {} ({}) | **{}** | {}/{} |\n", j.finding.id, j.finding.claim, j.finding.source, j.verdict.name(), passed, j.checks.len());
+fn judge_check(c: &Check, src: &mut Sources) -> Judged {
+    let timing = src.is_timing(c);
+    let base =
+        Judged { label: c.label.clone(), ours: None, shown: String::new(), interval: None, timing, rule: rule_text(c), verdict: Verdict::NotRun, note: None };
+    let not_run = |note: String| Judged { shown: format!("— ({note})"), note: Some(note), ..base.clone() };
+    match compute(c, src, timing) {
+        Ok(v) if v.value.is_finite() => {
+            let verdict = match (timing, v.p_value, v.interval) {
+                (true, Some(p), _) => judge_timing_term(c, p),
+                (true, None, Some((lo, hi))) if lo.is_finite() && hi.is_finite() => judge_interval(c, lo, hi),
+                _ => judge_value(c, v.value),
+            };
+            Judged { ours: Some(v.p_value.unwrap_or(v.value)), shown: shown(&v), interval: v.interval, verdict, ..base.clone() }
+        }
+        Ok(v) => not_run(format!("not a number ({})", v.value)),
+        Err(why) => not_run(why),
     }
+}
+
+/// The findings as Markdown: a summary table, then every check (cells escaped by the one
+/// table renderer, so `IKBiRRT|Bounded` stays one cell).
+pub fn render(judged: &[JudgedFinding]) -> String {
+    use crate::analysis::tables::Table;
+    let table = |header: &[&str], rows: Vec<Vec<String>>| {
+        Table { name: String::new(), title: String::new(), header: header.iter().map(|h| h.to_string()).collect(), rows, notes: Vec::new() }.markdown_table()
+    };
+    let summary: Vec<Vec<String>> = judged
+        .iter()
+        .map(|j| {
+            let passed = j.checks.iter().filter(|c| c.verdict == Verdict::Reproduced).count();
+            vec![
+                j.display_id(),
+                format!("{} ({})", j.finding.claim, j.finding.source),
+                format!("**{}**", j.verdict.name()),
+                format!("{passed}/{}", j.checks.len()),
+            ]
+        })
+        .collect();
+    let mut s = table(&["finding", "claim (thesis)", "verdict", "checks passed"], summary);
     let count = |v: Verdict| judged.iter().filter(|j| j.verdict == v).count();
     s += &format!(
-        "\n{} findings: {} reproduced, {} partly, {} not reproduced, {} not run.\n\n| finding | check | ours | rule | verdict |\n|---|---|---|---|---|\n",
+        "\n{} findings: {} reproduced, {} partly, {} not reproduced, {} not run.\n",
         judged.len(),
         count(Verdict::Reproduced),
         count(Verdict::Partly),
         count(Verdict::NotReproduced),
         count(Verdict::NotRun)
     );
-    for j in judged {
-        for c in &j.checks {
-            let ours = c.ours.map(fmt_value).unwrap_or_else(|| format!("— ({})", c.note.as_deref().unwrap_or("")));
-            s += &format!("| {} | {} | {} | {} | {} |\n", j.finding.id, c.label, ours, c.rule, c.verdict.name());
-        }
+    if judged.iter().any(JudgedFinding::timing) {
+        s += &format!("\n{TIMING_NOTE}\n");
     }
+    let every: Vec<Vec<String>> = judged
+        .iter()
+        .flat_map(|j| {
+            j.checks.iter().map(move |c| {
+                let label = if c.timing { format!("{} (timing)", c.label) } else { c.label.clone() };
+                vec![j.finding.id.clone(), label, c.shown.clone(), c.rule.clone(), c.verdict.name().to_string()]
+            })
+        })
+        .collect();
+    s += "\n";
+    s += &table(&["finding", "check", "ours", "rule", "verdict"], every);
     s
 }
 
@@ -464,17 +701,99 @@ mod tests {
         let layout = Layout::new(&dir);
         let mut src = Sources { layout: &layout, frames: BTreeMap::from([("s".to_string(), Ok(f))]), models: BTreeMap::new() };
         let mean = check("label = 'x'\nkind = 'mean'\nstudy = 's'\ncolumn = 'ok'\nwhere = { algorithm = 'b' }\nthesis = 0.5\ntolerance = 0.0");
-        assert_eq!(compute(&mean, &mut src), Ok(0.5));
+        assert_eq!(compute(&mean, &mut src, false).map(|c| c.value), Ok(0.5));
         let ratio = check("label = 'x'\nkind = 'ratio'\nstudy = 's'\ncolumn = 'ok'\nnumerator = { algorithm = 'a' }\ndenominator = { algorithm = 'b', level = [1, 2] }\nthesis = 2.0\ntolerance = 0.0");
-        assert_eq!(compute(&ratio, &mut src), Ok(2.0));
+        assert_eq!(compute(&ratio, &mut src, false).map(|c| c.value), Ok(2.0));
         let all = check("label = 'x'\nkind = 'all'\nstudy = 's'\ncolumn = 'ok'\nwhere = { level = 1 }\nequals = true\nthesis = 1.0\ntolerance = 0.0");
-        assert_eq!(compute(&all, &mut src), Ok(1.0));
+        assert_eq!(compute(&all, &mut src, false).map(|c| c.value), Ok(1.0));
         let share = check("label = 'x'\nkind = 'share'\nstudy = 's'\ncolumn = 'algorithm'\nequals = 'a'\nat_least = 0.5");
-        assert_eq!(compute(&share, &mut src), Ok(0.5));
+        assert_eq!(compute(&share, &mut src, false).map(|c| c.value), Ok(0.5));
         let missing = check("label = 'x'\nkind = 'mean'\nstudy = 'other'\ncolumn = 'ok'\nthesis = 1.0\ntolerance = 0.0");
-        assert!(compute(&missing, &mut src).unwrap_err().contains("missing"));
+        assert!(compute(&missing, &mut src, false).unwrap_err().contains("missing"));
         let bad = check("label = 'x'\nkind = 'mean'\nstudy = 's'\ncolumn = 'ok'\nwhere = { nope = 1 }\nthesis = 1.0\ntolerance = 0.0");
-        assert_eq!(compute(&bad, &mut src), Err("no column `nope`".to_string()));
+        assert_eq!(compute(&bad, &mut src, false), Err("no column `nope`".to_string()));
+    }
+
+    /// Planning times of two algorithms whose ratio of means is about 4: `noise` scales a
+    /// few trials (a preempted plan) as another run of the same commit would.
+    fn timing_frame(dir: &Path, noise: f64) -> Frame {
+        let mut f = Frame::new(&dir.join("results/s/runs.parquet"));
+        let mut alg = Vec::new();
+        let mut t = Vec::new();
+        for i in 0..100 {
+            let wobble = if i % 17 == 0 { noise } else { 1.0 };
+            alg.push(Some("slow".to_string()));
+            t.push(Some(4e-4 * (1.0 + 0.5 * ((i * 7 % 11) as f64 / 11.0)) * wobble));
+            alg.push(Some("fast".to_string()));
+            t.push(Some(1e-4 * (1.0 + 0.5 * ((i * 5 % 13) as f64 / 13.0))));
+        }
+        f.insert("algorithm", Col::Str(alg));
+        f.insert("planning_time_s", Col::Num(t));
+        f
+    }
+
+    #[test]
+    fn timing_checks_are_judged_by_their_bootstrap_interval_so_run_to_run_noise_keeps_the_verdict() {
+        let dir = std::env::temp_dir().join("reachgrasp-findings-timing");
+        let layout = Layout::new(&dir);
+        let c = check("label = 't'\nkind = 'ratio'\nstudy = 's'\ncolumn = 'planning_time_s'\nnumerator = { algorithm = 'slow' }\ndenominator = { algorithm = 'fast' }\nthesis = 6.2\nrel_tolerance = 0.3\npartly = [1.0, 1e9]");
+        let judged = |noise: f64| {
+            let mut src = Sources { layout: &layout, frames: BTreeMap::from([("s".to_string(), Ok(timing_frame(&dir, noise)))]), models: BTreeMap::new() };
+            assert!(src.is_timing(&c), "a planning-time column is timing");
+            (compute(&c, &mut src, false).unwrap().value, judge_check(&c, &mut src))
+        };
+        // Two runs: the same few trials preempted, 2× slower in the first, 8× in the second.
+        // The point estimates fall on either side of the band's lower edge (4.34), the
+        // intervals both reach it.
+        let (quiet, a) = judged(2.0);
+        let (noisy, b) = judged(8.0);
+        assert!(quiet < 4.34 && noisy > 4.34, "{quiet} {noisy}");
+        let c0 = check("label = 't'\nkind = 'ratio'\nstudy = 's'\ncolumn = 'planning_time_s'\nnumerator = { algorithm = 'slow' }\ndenominator = { algorithm = 'fast' }\nthesis = 6.2\nrel_tolerance = 0.3\npartly = [1.0, 1e9]");
+        assert_eq!((judge_value(&c0, quiet), judge_value(&c0, noisy)), (Verdict::Partly, Verdict::Reproduced), "point estimates flip");
+        assert_eq!((a.verdict, b.verdict), (Verdict::Reproduced, Verdict::Reproduced), "{} / {}", a.shown, b.shown);
+        let (lo, hi) = a.interval.unwrap();
+        assert!(lo < quiet && quiet < hi && hi >= 4.34, "{lo} {quiet} {hi}");
+        assert!(a.shown.contains('[') && a.timing);
+        // The same rows, judged again: the same interval to the bit.
+        assert_eq!(judged(2.0).1.interval, a.interval);
+        // A timing term: borderline p-values are partly, clear ones decide.
+        let term = check("label = 'x'\nkind = 'term'\nstudy = 's'\ntable = '2'\nterm = 'algorithm'\nthesis = 0.0\ntolerance = 0.0");
+        assert_eq!(judge_timing_term(&term, 0.9), Verdict::Reproduced);
+        assert_eq!(judge_timing_term(&term, 0.07), Verdict::Reproduced);
+        assert_eq!(judge_timing_term(&term, 0.04), Verdict::Partly);
+        assert_eq!(judge_timing_term(&term, 1e-4), Verdict::NotReproduced);
+        let sig = check("label = 'x'\nkind = 'term'\nstudy = 's'\ntable = '2'\nterm = 'algorithm'\nthesis = 1.0\ntolerance = 0.0");
+        assert_eq!(judge_timing_term(&sig, 1e-5), Verdict::Reproduced);
+        assert_eq!(judge_timing_term(&sig, 0.002), Verdict::Partly);
+        assert_eq!(judge_timing_term(&sig, 0.3), Verdict::Partly);
+        assert_eq!(judge_timing_term(&sig, 0.7), Verdict::NotReproduced);
+        assert_eq!(shown(&Computed { value: 1.0, interval: None, p_value: Some(0.003) }), "p = 0.003: significant");
+    }
+
+    #[test]
+    fn findings_tables_escape_bars_in_cells() {
+        let c = check("label = 'IKBiRRT|Bounded / GR-RRT'\nkind = 'mean'\nstudy = 's'\ncolumn = 'c'\nthesis = 1.0\ntolerance = 0.1");
+        let f = Finding { id: "F14".into(), claim: "IKBiRRT|Bounded no different".into(), source: "Table 18".into(), checks: vec![c.clone()] };
+        let j = JudgedFinding {
+            finding: f,
+            checks: vec![Judged {
+                label: c.label.clone(),
+                ours: Some(1.0),
+                shown: "1".into(),
+                interval: None,
+                timing: false,
+                rule: rule_text(&c),
+                verdict: Verdict::Reproduced,
+                note: None,
+            }],
+            verdict: Verdict::Reproduced,
+        };
+        let md = render(&[j]);
+        assert!(md.contains("IKBiRRT\\|Bounded no different"), "{md}");
+        for line in md.lines().filter(|l| l.starts_with('|')) {
+            let cells = line.replace("\\|", "").matches('|').count();
+            assert!(cells == 5 || cells == 6, "{line}");
+        }
     }
 
     #[test]

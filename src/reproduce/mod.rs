@@ -267,10 +267,15 @@ fn figures(dir: &Path) -> Vec<PathBuf> {
     let mut all: Vec<PathBuf> = std::fs::read_dir(dir).map(|d| d.flatten().map(|e| e.path()).collect()).unwrap_or_default();
     all.sort();
     all.iter()
-        .filter(|p| match p.extension().and_then(|e| e.to_str()) {
-            Some("svg") => true,
-            Some("png") => !p.with_extension("svg").exists(),
-            _ => false,
+        // Each figure once: the SVG where there is one, unless its PNG is the smaller file
+        // (a scene's point cloud), so the page stays light.
+        .filter(|p| {
+            let size = |q: &Path| std::fs::metadata(q).map(|m| m.len()).ok();
+            match p.extension().and_then(|e| e.to_str()) {
+                Some("svg") => size(&p.with_extension("png")).is_none_or(|png| size(p).is_some_and(|svg| svg <= png)),
+                Some("png") => size(&p.with_extension("svg")).is_none_or(|svg| size(p).is_some_and(|png| png < svg)),
+                _ => false,
+            }
         })
         .cloned()
         .collect()
@@ -312,7 +317,7 @@ impl Document {
             let _ = write!(
                 html,
                 "<tr><td>{}</td><td>{} ({})</td><td class=\"v-{}\"><b>{}</b></td><td>{}/{}</td></tr>",
-                escape(&j.finding.id),
+                escape(&j.display_id()),
                 escape(&j.finding.claim),
                 escape(&j.finding.source),
                 j.verdict.name().replace(' ', "-"),
@@ -321,16 +326,20 @@ impl Document {
                 j.checks.len()
             );
         }
-        html += "</table></div><details><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
+        html += "</table></div>";
+        if judged.iter().any(findings::JudgedFinding::timing) {
+            let _ = write!(html, "<p>{}</p>", escape(findings::TIMING_NOTE));
+        }
+        html += "<details><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
         for j in judged {
             for c in &j.checks {
-                let ours = c.ours.map(|v| format!("{v:.4}")).unwrap_or_else(|| format!("— ({})", c.note.as_deref().unwrap_or("")));
+                let ours = &c.shown;
                 let _ = write!(
                     html,
                     "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"v-{}\">{}</td></tr>",
                     escape(&j.finding.id),
-                    escape(&c.label),
-                    escape(&ours),
+                    escape(&if c.timing { format!("{} (timing)", c.label) } else { c.label.clone() }),
+                    escape(ours),
                     escape(&c.rule),
                     c.verdict.name().replace(' ', "-"),
                     c.verdict.name()

@@ -254,24 +254,40 @@ fn run_trials<S: Study>(
     let progress = Progress::new(&study.experiment().file.study.name, (done + trials.len()) as u64, opts.quiet);
     progress.advance(done as u64);
     let failed: std::sync::Mutex<Option<Error>> = std::sync::Mutex::new(None);
-    let results: Vec<TrialOutput<S::Columns>> = pool.install(|| {
-        trials
+    let order = execution_order(trials.len(), &study.experiment().file.study.name);
+    let mut results: Vec<(usize, TrialOutput<S::Columns>)> = pool.install(|| {
+        order
             .par_iter()
-            .map(|t| {
-                let r = study.run_trial(t);
+            .map(|&i| {
+                let r = study.run_trial(trials[i]);
                 if let Err(e) = on_done(&r) {
                     failed.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
                 }
                 progress.inc();
-                r
+                (i, r)
             })
             .collect()
     });
     progress.finish();
+    results.sort_unstable_by_key(|(i, _)| *i);
     match failed.into_inner().unwrap_or_else(|p| p.into_inner()) {
         Some(e) => Err(e),
-        None => Ok(results),
+        None => Ok(results.into_iter().map(|(_, r)| r).collect()),
     }
+}
+
+/// The order trials are run in: a fixed pseudo-random permutation of the design (seeded by
+/// the study's name, so every run of a study uses the same one). Rows do not depend on it;
+/// wall-clock columns do: run in design order, all of one algorithm's trials would share one
+/// stretch of the run, and a machine that is busier for part of it (a shared 2-core machine
+/// often is) would shift that algorithm's times against another's. Interleaved, every level
+/// of every factor sees the same mix of the machine's moods.
+pub fn execution_order(n: usize, study: &str) -> Vec<usize> {
+    use rand::seq::SliceRandom;
+    use rand::SeedableRng;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(&mut rand_pcg::Pcg64::seed_from_u64(crate::base::seed::fnv1a(study.as_bytes())));
+    order
 }
 
 fn assemble<K>(outputs: Vec<TrialOutput<K>>, started: std::time::Instant) -> Sweep<K> {
@@ -472,8 +488,9 @@ pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) ->
 pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
     let exp = study.experiment();
     if !opts.quiet {
-        let per = if exp.smoother_is_factor() { "one smoother each".to_string() } else { format!("{} smoothers each", exp.smoothers.len()) };
-        eprintln!("{}: {} trials, {per}", exp.file.study.name, study.trials().len());
+        let per =
+            if exp.smoother_is_factor() { "one smoother each".to_string() } else { format!("{} each", crate::base::plural(exp.smoothers.len(), "smoother")) };
+        eprintln!("{}: {}, {per}", exp.file.study.name, crate::base::plural(study.trials().len(), "trial"));
     }
     let dir = output.out.clone().unwrap_or_else(|| {
         let d = exp.layout.study_results(&exp.file.study.name);

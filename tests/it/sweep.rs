@@ -137,3 +137,26 @@ fn binary_runs_a_small_experiment_and_writes_readable_output() {
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("goal-biased-rrt"));
 }
+
+#[test]
+fn trials_run_in_a_fixed_interleaved_order_and_rows_come_back_in_design_order() {
+    let order = runner::execution_order(480, "smoothing-study");
+    assert_eq!(order, runner::execution_order(480, "smoothing-study"), "the same order every run");
+    let mut sorted = order.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, (0..480).collect::<Vec<_>>(), "a permutation");
+    // Interleaved: the first tenth of the run holds trials from all over the design (here the
+    // 480 trials are 2 planners × 2 smoothers in blocks of 120), not one block.
+    let blocks: std::collections::BTreeSet<usize> = order[..48].iter().map(|i| i / 120).collect();
+    assert_eq!(blocks.len(), 4, "{blocks:?}");
+    assert_ne!(order, runner::execution_order(480, "home-env"));
+    // The sweep's rows are in design order whatever the execution order.
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 3);
+    let exp: PlanarStudy = runner::load(&study, &opts(2)).unwrap();
+    let sweep = runner::sweep(&exp, &opts(2)).unwrap();
+    let trials: Vec<u64> = sweep.rows.iter().map(|r| r.core.trial).collect();
+    let mut sorted = trials.clone();
+    sorted.sort_unstable();
+    assert_eq!(trials, sorted);
+}
