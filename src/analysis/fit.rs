@@ -230,6 +230,47 @@ pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitRe
     })
 }
 
+/// Fits `req` (a binomial model) by Firth's penalised likelihood ([`super::firth`]) on its
+/// fixed effects: what a separated logistic model has in place of estimates (the random
+/// intercept of a mixed model is dropped: logistf has none). Term tests are penalised
+/// likelihood-ratio tests; `method` is `firth`.
+pub fn fit_firth(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitReport> {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let (formula, design) = prepare_frame(frame, req, req.contrasts, "formula")?;
+    if req.family != Family::Binomial {
+        return Err(InputError::new("<command line>", "family", "Firth's penalised likelihood is for the binomial family").into());
+    }
+    let fixed = Formula { random_intercept: None, ..formula.clone() };
+    let failed = |source| crate::base::Error::Fit { model: fixed.to_r(), source };
+    let f = super::firth::fit(&design.x, &design.y, &design.names).map_err(failed)?;
+    let mut term_tests = Vec::new();
+    for (name, cols) in design.terms.iter().filter(|(n, _)| n != "(Intercept)") {
+        let cols: Vec<usize> = cols.clone().collect();
+        let (chi, p) = super::firth::lr_test(&design.x, &design.y, f.penalised_log_likelihood, &cols).map_err(failed)?;
+        let df = cols.len();
+        let p = if p.is_finite() { p } else { ChiSquared::new(df as f64).expect("df > 0").sf(chi) };
+        term_tests.push(TermTest { term: name.clone(), chi_sq: chi, df, p_value: p });
+    }
+    let k = f.coefficients.len() as f64;
+    Ok(FitReport {
+        term_tests,
+        formula: fixed.to_r(),
+        family: Family::Binomial,
+        link: Link::Logit,
+        n: design.y.len(),
+        coefficients: f.coefficients,
+        dispersion: 1.0,
+        deviance: -2.0 * f.log_likelihood,
+        log_likelihood: f.log_likelihood,
+        aic: -2.0 * f.log_likelihood + 2.0 * k,
+        bic: None,
+        random_effects: None,
+        method: Some("firth".into()),
+        n_agq: None,
+        anova_type3: None,
+    })
+}
+
 /// Significance stars as the thesis prints them.
 pub fn stars(p: f64) -> &'static str {
     if p < 0.001 {

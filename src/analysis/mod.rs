@@ -3,6 +3,7 @@
 //! Appendix I, validated against R (tests/fixtures/stats/).
 
 pub mod design;
+pub mod firth;
 pub mod fit;
 pub mod formula;
 pub mod frame;

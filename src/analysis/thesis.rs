@@ -67,8 +67,9 @@ impl Coef {
     }
 }
 
-/// A printed number: `.93`, `-0.068`, `[0.006]` (brackets dropped), `433.3%` (as printed,
-/// in percent), `74.618 ***` (stars dropped); `None` for text.
+/// A printed number: `.93`, `-0.068`, `[0.006]` (brackets dropped), `433.3%` (the printed
+/// number, 433.3, never divided by 100: Table 1's "percentages" are multipliers, an erratum
+/// in `errata.toml`), `74.618 ***` (stars dropped); `None` for text.
 pub fn number(cell: &str) -> Option<f64> {
     let t = cell.trim().trim_start_matches('[').trim_end_matches(|c: char| c == ']' || c == '*' || c == '%' || c.is_whitespace());
     let t = t.trim_end_matches(']');
@@ -85,6 +86,39 @@ impl ThesisTable {
     pub fn coef(&self, label: &str) -> Option<Coef> {
         self.row(label).and_then(|r| r.get(1)).and_then(|c| Coef::parse(c))
     }
+}
+
+/// An erratum of the thesis (`experiments/thesis/errata.toml`): a printed table that
+/// contradicts itself or the text.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Erratum {
+    /// The table.
+    pub table: u32,
+    /// Its caption's line in the thesis text.
+    pub line: u32,
+    /// What is printed.
+    pub printed: String,
+    /// How to read it.
+    pub reading: String,
+    /// Why.
+    pub evidence: String,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ErrataFile {
+    errata: Vec<Erratum>,
+}
+
+/// The errata of `dir` (`experiments/thesis/errata.toml`; none when the file is absent).
+pub fn load_errata(dir: &Path) -> Result<Vec<Erratum>> {
+    let path = dir.join("errata.toml");
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| InputError::new(&path, "file", e.to_string()))?;
+    Ok(crate::base::parse_toml::<ErrataFile>(&path, &text)?.errata)
 }
 
 /// Loads every table of `dir` (`experiments/thesis`), checking each against its index entry.

@@ -53,6 +53,14 @@ pub struct TwoSampleSpec {
     pub filters: Vec<String>,
 }
 
+/// How a separated binomial model is fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SeparationRule {
+    /// Firth's penalised likelihood.
+    Firth,
+}
+
 /// A model (GLM, GLMM, or a Type III ANOVA/ANCOVA).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -77,6 +85,11 @@ pub struct ModelSpec {
     /// Drop non-significant highest-order terms (Wald p > 0.05), keeping marginality.
     #[serde(default)]
     pub eliminate: bool,
+    /// What a binomial model does when the data are separated and its estimates do not
+    /// exist: `firth` refits it by Firth's penalised likelihood (fixed effects only); by
+    /// default the separation is recorded as the result.
+    #[serde(default)]
+    pub separation: Option<SeparationRule>,
     /// Test the `(1 | g)` random intercept first (likelihood ratio against the GLM,
     /// boundary-corrected) and drop it when not significant (p > 0.05).
     #[serde(default)]
@@ -340,9 +353,18 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                         t.p_value
                     )
                 });
+                let mut firth = false;
                 loop {
                     req.formula = formula.to_r();
-                    let rep = match fit_frame(&f, &req) {
+                    let fitted = if firth { crate::analysis::fit::fit_firth(&f, &req) } else { fit_frame(&f, &req) };
+                    let fitted = match fitted {
+                        Err(Error::Fit { source: FitError::Separation, .. }) if m.separation == Some(SeparationRule::Firth) => {
+                            firth = true;
+                            crate::analysis::fit::fit_firth(&f, &req)
+                        }
+                        other => other,
+                    };
+                    let rep = match fitted {
                         Ok(r) => r,
                         // Separation or non-convergence: a result, recorded, not an abort.
                         Err(Error::Fit { source: e @ (FitError::Separation | FitError::NotConverged(_)), .. }) => {
@@ -374,6 +396,9 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                     };
                     let ratio = rep.link != Link::Identity;
                     let mut notes = vec![format!("Model: {}; n = {}; AIC {:.3}", rep.formula, rep.n, rep.aic)];
+                    if firth {
+                        notes.push(format!("Perfect separation of `{}`: fitted by Firth's penalised likelihood (fixed effects only, the random intercept dropped; p-values from penalised likelihood-ratio tests, intervals Wald's).", m.formula));
+                    }
                     notes.extend(test_note.clone());
                     if let Some(re) = &rep.random_effects {
                         for r in re {

@@ -99,3 +99,49 @@ fn the_seventeen_findings_read_and_every_check_has_a_rule() {
     let judged = reachgrasp::report::findings::judge(&empty, &f);
     assert!(judged.iter().all(|j| j.verdict == reachgrasp::report::findings::Verdict::NotRun));
 }
+
+#[test]
+fn the_errata_hold_on_the_printed_numbers() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/thesis");
+    let errata = reachgrasp::analysis::thesis::load_errata(&dir).unwrap();
+    assert_eq!(errata.iter().map(|e| e.table).collect::<Vec<_>>(), [13, 6, 1, 19]);
+    let all = tables();
+    // Table 13: swapping the interaction rows reproduces Table 7's Bi-Directional means;
+    // as printed they do not.
+    let (t7, t13) = (table(&all, 7), table(&all, 13));
+    let c = |l: &str| t13.coef(l).unwrap().estimate;
+    let (b0, l2, l3, bi) = (c("Intercept [sec.]"), c("Level = 2"), c("Level = 3"), c("Algorithm = Bi-Directional"));
+    let (i2, i3) = (c("[Level = 2] * [Algorithm = GR-RRT]"), c("[Level = 3] * [Algorithm = GR-RRT]"));
+    let mean = |r: usize| reachgrasp::analysis::thesis::number(&t7.cells[r][2]).unwrap();
+    assert!(((b0 + l2 + bi + i3).exp() - mean(5)).abs() < 0.002, "level 2 with level 3's row");
+    assert!(((b0 + l3 + bi + i2).exp() - mean(7)).abs() < 0.002, "level 3 with level 2's row");
+    assert!(((b0 + l2 + bi + i2).exp() - mean(5)).abs() > 0.5, "as printed, level 2 is off");
+    assert!(((b0 + bi).exp() - mean(3)).abs() < 0.002 && ((b0 + l3).exp() - mean(6)).abs() < 0.05);
+    // Table 6: the Bi-Directional + Triple block's Total exceeds each of its level means.
+    let t6 = table(&all, 6);
+    let block: Vec<f64> = t6
+        .cells
+        .iter()
+        .skip_while(|r| !r[0].contains("Bi-Directional RRT + Triple"))
+        .take(4)
+        .map(|r| reachgrasp::analysis::thesis::number(&r[2]).unwrap())
+        .collect();
+    assert!(block[3] > block[0] && block[3] > block[1] && block[3] > block[2], "{block:?}");
+    // Table 1: exp(6.890) and its CI are the printed numbers, as multipliers (read as printed).
+    let t1 = table(&all, 1);
+    let row = t1.row("Algorithm = GR-RRT").unwrap();
+    let printed: Vec<f64> = row[2..5].iter().map(|c| reachgrasp::analysis::thesis::number(c).unwrap()).collect();
+    let (b, se) = (6.890f64, 0.418);
+    assert!(
+        (b.exp() - printed[1]).abs() / printed[1] < 0.002
+            && ((b - 1.96 * se).exp() - printed[0]).abs() < 0.5
+            && ((b + 1.96 * se).exp() - printed[2]).abs() < 3.0
+    );
+    // Table 19: the Bounded row's lower bound should be exp(0.040 - 1.96 · 0.048), not 97.74 %.
+    let t19 = table(&all, 19);
+    let bounded = t19.cells.iter().find(|r| r[0].contains("Bounded") && !r[0].contains("Level")).unwrap();
+    let printed_lo = reachgrasp::analysis::thesis::number(&bounded[2]).unwrap() / 100.0;
+    let printed_hi = reachgrasp::analysis::thesis::number(&bounded[4]).unwrap() / 100.0;
+    assert!(((0.040f64 + 1.96 * 0.048).exp() - printed_hi).abs() < 0.002, "the upper bound is right");
+    assert!(((0.040f64 - 1.96 * 0.048).exp() - 0.947).abs() < 0.001 && (printed_lo - 0.947).abs() > 0.02, "the lower bound is not");
+}
