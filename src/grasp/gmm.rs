@@ -27,11 +27,15 @@ pub struct GmmSettings {
     pub max_iter: usize,
     /// Seeded restarts per K.
     pub n_init: usize,
+    /// Added to each covariance's diagonal per dimension besides `reg_covar` (a lattice's
+    /// cell variance; empty: none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub variance_floor: Vec<f64>,
 }
 
 impl Default for GmmSettings {
     fn default() -> Self {
-        Self { tol: 1e-3, reg_covar: 1e-6, max_iter: 100, n_init: 3 }
+        Self { tol: 1e-3, reg_covar: 1e-6, max_iter: 100, n_init: 3, variance_floor: Vec::new() }
     }
 }
 
@@ -350,7 +354,7 @@ const LANES: usize = 4;
 type Fitted = (f64, Vec<f64>, Vec<f64>);
 
 /// M-step from responsibilities `resp` (n × K, column-major: column c is component c's).
-fn m_step(pts: &Points, resp: &[f64], k: usize, reg: f64) -> Gmm {
+fn m_step(pts: &Points, resp: &[f64], k: usize, reg: f64, floor: &[f64]) -> Gmm {
     let (n, d) = (pts.n, pts.d);
     let pairs: Vec<(usize, usize)> = (0..d).flat_map(|b| (b..d).map(move |a| (a, b))).collect();
     let chunks: Vec<usize> = (0..k).step_by(LANES).collect();
@@ -401,7 +405,13 @@ fn m_step(pts: &Points, resp: &[f64], k: usize, reg: f64) -> Gmm {
                 .map(|l| {
                     let mut full = vec![0.0; d * d];
                     for (acc, &(a, b)) in cov.iter().zip(&pairs) {
-                        let v = if a == b { acc[l] / nk[l] + reg } else { acc[l] / nk[l] };
+                        let v = if a != b {
+                            acc[l] / nk[l]
+                        } else if floor.is_empty() {
+                            acc[l] / nk[l] + reg
+                        } else {
+                            acc[l] / nk[l] + reg + floor[a]
+                        };
                         full[a * d + b] = v;
                         full[b * d + a] = v;
                     }
@@ -440,7 +450,7 @@ fn fit_points<R: Rng>(pts: &Points, k: usize, settings: &GmmSettings, rng: &mut 
         for (i, &l) in labels.iter().enumerate() {
             resp[l * n + i] = 1.0;
         }
-        let mut g = m_step(pts, &resp, k, settings.reg_covar);
+        let mut g = m_step(pts, &resp, k, settings.reg_covar, &settings.variance_floor);
         let mut prev = f64::NEG_INFINITY;
         let mut ll = f64::NEG_INFINITY;
         for _ in 0..settings.max_iter {
@@ -464,7 +474,7 @@ fn fit_points<R: Rng>(pts: &Points, k: usize, settings: &GmmSettings, rng: &mut 
             }
             let total: f64 = norms.iter().fold(0.0, |a, b| a + b);
             ll = total;
-            g = m_step(pts, &resp, k, settings.reg_covar);
+            g = m_step(pts, &resp, k, settings.reg_covar, &settings.variance_floor);
             if (total / n as f64 - prev).abs() < settings.tol {
                 break;
             }

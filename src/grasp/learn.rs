@@ -188,6 +188,17 @@ impl Default for LearnSettings {
 /// Builds the grasp model of `obj` from its map.
 pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: String) -> GraspModel {
     let ok: Vec<&MapRow> = map.iter().filter(|r| r.grade >= s.success_grade).collect();
+    // A lattice's poses stand for cells: its cell variance as a floor under every component.
+    let mut s = s.clone();
+    if obj.file.map_dequantise && obj.file.map == super::object::MapKind::Lattice {
+        let dir_step2 = 4.0 * std::f64::consts::PI / obj.file.map_directions.max(1) as f64;
+        let pos2 = obj.file.map_spacing * obj.file.map_spacing;
+        s.gmm.variance_floor = vec![pos2 / 12.0, pos2 / 12.0, pos2 / 12.0, dir_step2 / 12.0, dir_step2 / 12.0, dir_step2 / 12.0];
+    }
+    if let Some([lo, hi]) = obj.file.gmm_components {
+        s.components = (lo.max(1)..=hi).collect();
+    }
+    let s = &s;
     let pos: Vec<Vector3<f64>> = ok.iter().map(|r| Vector3::new(r.x, r.y, r.z)).collect();
     let mut rng = Pcg64::seed_from_u64(s.seed);
     // Each TCP position stands for a cell of the map's grid.
@@ -225,8 +236,8 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
                     hi[k] = hi[k].max(m[k]);
                 }
             }
-            let pad = 3.0 * s.gmm.reg_covar.sqrt();
             for k in 0..6 {
+                let pad = 3.0 * (s.gmm.reg_covar + s.gmm.variance_floor.get(k).copied().unwrap_or(0.0)).sqrt();
                 lo[k] -= pad;
                 hi[k] += pad;
             }

@@ -147,6 +147,14 @@ pub fn chart_origin(angles: &[f64]) -> f64 {
 }
 
 impl GraspRegion {
+    /// The number of components BIC chose, or None when its minimum lies at the largest K
+    /// offered (the curve still falling there: no estimate, only a bound).
+    pub fn components_estimate(&self) -> Option<usize> {
+        let k = self.gmm.weights.len();
+        let largest = self.bic.iter().map(|(k, _)| *k).max().unwrap_or(k);
+        (self.bic.len() < 2 || k < largest).then_some(k)
+    }
+
     /// Sum of the six bound widths: the region's weight.
     pub fn weight(&self) -> f64 {
         self.lo.iter().zip(&self.hi).map(|(l, h)| h - l).sum()

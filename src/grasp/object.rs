@@ -114,6 +114,16 @@ pub struct ObjectFile {
     /// from the midpoint of the contacts (positive: deeper, the palm nearer the object).
     #[serde(default = "default_depths")]
     pub map_depths: Vec<f64>,
+    /// A `lattice` map's poses stand for cells of the lattice: the mixtures are fitted with a
+    /// variance floor of Δ²/12 per dimension (a uniform spread over the cell: the map spacing
+    /// for positions, the approach directions' spacing √(4π/N) for angles), so components
+    /// cannot collapse onto lattice planes.
+    #[serde(default)]
+    pub map_dequantise: bool,
+    /// Numbers of mixture components tried, every K of [lo, hi] (default: the learning
+    /// settings' list).
+    #[serde(default)]
+    pub gmm_components: Option<[usize; 2]>,
 }
 
 fn default_depths() -> Vec<f64> {

@@ -103,6 +103,43 @@ where
     Ok(())
 }
 
+/// Every region's BIC curve (K against BIC, relative to the curve's own minimum so regions of
+/// different sizes share the axis), its minimum marked; a minimum at the largest K offered is
+/// drawn hollow (no estimate).
+fn draw_bic<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, model: &GraspModel) -> crate::base::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let curves: Vec<Vec<(f64, f64)>> = model
+        .regions
+        .iter()
+        .map(|r| {
+            let min = r.bic.iter().map(|(_, b)| *b).fold(f64::INFINITY, f64::min);
+            r.bic.iter().map(|(k, b)| (*k as f64, b - min)).collect()
+        })
+        .collect();
+    let kmax = curves.iter().flatten().map(|p| p.0).fold(1.0, f64::max);
+    let ymax = curves.iter().flatten().map(|p| p.1).fold(1.0, f64::max);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..kmax + 1.0, (0.5f64..ymax * 1.5).log_scale())
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("components K").y_desc("BIC − its minimum (+1, log scale)").label_style(("sans-serif", 14)).draw().map_err(err)?;
+    for (i, (c, r)) in curves.iter().zip(&model.regions).enumerate() {
+        let colour = PALETTE[i % PALETTE.len()];
+        chart.draw_series(LineSeries::new(c.iter().map(|p| (p.0, p.1 + 1.0)), colour.stroke_width(2))).map_err(err)?;
+        let k = r.gmm.weights.len() as f64;
+        let style = if r.components_estimate().is_some() { colour.filled() } else { colour.stroke_width(2) };
+        chart.draw_series(std::iter::once(Circle::new((k, 1.0), 7, style))).map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 fn write3(stem: &Path, s: &Scene3) -> crate::base::Result<()> {
     produce_atomically(&stem.with_extension("png"), |p| draw3(&BitMapBackend::new(p, (1000, 900)).into_drawing_area(), s))?;
     produce_atomically(&stem.with_extension("svg"), |p| draw3(&SVGBackend::new(p, (1000, 900)).into_drawing_area(), s))?;
@@ -183,8 +220,8 @@ where
 }
 
 /// The stems [`write_all`] writes for `object` (each as `.png` and `.svg`).
-pub fn stems(object: &str) -> [String; 4] {
-    ["map", "regions", "gmm", "wgr"].map(|k| format!("{object}_{k}"))
+pub fn stems(object: &str) -> [String; 5] {
+    ["map", "regions", "gmm", "bic", "wgr"].map(|k| format!("{object}_{k}"))
 }
 
 /// Whether every figure of `object` in `dir` exists and is no older than `source` (the model
@@ -197,7 +234,7 @@ pub fn up_to_date(dir: &Path, object: &str, source: &Path) -> bool {
         .all(|f| std::fs::metadata(&f).and_then(|m| m.modified()).is_ok_and(|t| t >= made))
 }
 
-/// Writes `<object>_map`, `<object>_regions`, `<object>_gmm` and `<object>_wgr` (PNG + SVG)
+/// Writes `<object>_map`, `<object>_regions`, `<object>_gmm`, `<object>_bic` and `<object>_wgr` (PNG + SVG)
 /// into `dir`.
 pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: &[MapRow], cloud: &[Vector3<f64>]) -> crate::base::Result<()> {
     ensure_font();
@@ -235,6 +272,9 @@ pub fn write_all(dir: &Path, object: &str, unit: &str, model: &GraspModel, map: 
         draw_ellipses(&BitMapBackend::new(p, (1600, 800)).into_drawing_area(), &t, model, &ok, unit)
     })?;
     produce_atomically(&dir.join(format!("{object}_gmm.svg")), |p| draw_ellipses(&SVGBackend::new(p, (1600, 800)).into_drawing_area(), &t, model, &ok, unit))?;
+    let t = format!("{object}: BIC of the mixtures by number of components, per grasp region (minimum marked)");
+    produce_atomically(&dir.join(format!("{object}_bic.png")), |p| draw_bic(&BitMapBackend::new(p, (1100, 700)).into_drawing_area(), &t, model))?;
+    produce_atomically(&dir.join(format!("{object}_bic.svg")), |p| draw_bic(&SVGBackend::new(p, (1100, 700)).into_drawing_area(), &t, model))?;
     let boxes = model.wgrs.iter().enumerate().map(|(i, w)| (w.frame.clone(), PALETTE[i % PALETTE.len()])).collect();
     write3(&dir.join(format!("{object}_wgr")), &Scene3 { title: format!("{object}: {} shape-based WGRs", model.wgrs.len()), unit, points: cloud_pts, boxes })?;
     Ok(())

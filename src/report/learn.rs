@@ -51,11 +51,16 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
     );
     let total: f64 = model.regions.iter().map(|r| r.weight()).sum();
     for (i, (r, ok)) in model.regions.iter().zip(region_success(&obj, &model, DRAWS_PER_REGION, DIAGNOSTIC_SEED)).enumerate() {
+        let ks = r.bic.iter().map(|(k, _)| *k);
+        let (k_lo, k_hi) = (ks.clone().min().unwrap_or(1), ks.max().unwrap_or(1));
+        let comps = match r.components_estimate() {
+            Some(k) => format!("{k:>2} components (BIC minimum over K = {k_lo}..{k_hi})"),
+            None => format!("no estimate of its components (BIC still falling at the largest K offered, {k_hi}; {} kept)", r.gmm.weights.len()),
+        };
         out += &format!(
-            "  region {:>2}: {:>6} poses, {:>2} components, drawn {:>5.1} % of the time, {:>5.1} % of its draws succeed\n",
+            "  region {:>2}: {:>6} poses, {comps}, drawn {:>5.1} % of the time, {:>5.1} % of its draws succeed\n",
             i + 1,
             r.n_poses,
-            r.gmm.weights.len(),
             100.0 * r.weight() / total,
             100.0 * ok
         );
