@@ -48,6 +48,11 @@ pub struct Finding {
     pub source: String,
     /// What judges it.
     pub checks: Vec<Check>,
+    /// Why it is not (fully) reproduced, with the evidence (the sensitivity table, a thesis
+    /// inconsistency, a reconstruction choice); shown under the verdicts when the verdict is
+    /// not `reproduced`.
+    #[serde(default)]
+    pub why: Option<String>,
 }
 
 /// What a check computes.
@@ -68,6 +73,16 @@ pub enum Kind {
     Term,
     /// A grasp model's count.
     Model,
+    /// A fitted model's coefficient, or the sum of several (`terms`), optionally transformed
+    /// (`exp`: a ratio; `logistic`: a probability), with its 95 % interval where it is one
+    /// term.
+    Coef,
+    /// The ratio of two estimated marginal means of a model (numerator / denominator cells;
+    /// several cells on a side are summed), with a delta-method interval.
+    EmmRatio,
+    /// Whether a ratio (as `ratio`) grows along the levels of `by`: the share of bootstrap
+    /// resamples of the trials in which it increases from each level to the next.
+    RatioTrend,
 }
 
 /// One check and its rule.
@@ -113,11 +128,33 @@ pub struct Check {
     pub at_least: Option<f64>,
     /// Pass when ours ≤ this.
     pub at_most: Option<f64>,
+    /// Pass when ours lies in [lo, hi] (an interval the thesis gives, e.g. its 95 % CI).
+    pub within: Option<[f64; 2]>,
+    /// Pass when |ln ours − ln thesis| ≤ this (the thesis's own standard error on a log
+    /// scale: odds ratios).
+    pub log_tolerance: Option<f64>,
     /// Otherwise partly when ours lies in [lo, hi].
     pub partly: Option<[f64; 2]>,
+    /// `coef`: the model's terms whose coefficients are summed.
+    #[serde(default)]
+    pub terms: Vec<String>,
+    /// `coef`: `exp` or `logistic` (default: the coefficient itself).
+    pub transform: Option<String>,
+    /// `ratio_trend`: the column whose levels the ratio should grow along.
+    pub by: Option<String>,
+    /// Shown beside the finding's other checks, not counted in its verdict (context, such as
+    /// CD calls beside a planning time).
+    #[serde(default = "yes")]
+    pub judged: bool,
+    /// Where the thesis says it (its text line or table), for the record.
+    pub cites: Option<String>,
     /// Whether it reads wall-clock times (default: detected from the column, or from the
     /// model's response in the study's analysis spec).
     pub timing: Option<bool>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// A check's or a finding's verdict.
@@ -131,6 +168,8 @@ pub enum Verdict {
     NotReproduced,
     /// No results to judge.
     NotRun,
+    /// Shown for context, not judged (`judged = false`).
+    Context,
 }
 
 impl Verdict {
@@ -141,6 +180,7 @@ impl Verdict {
             Verdict::Partly => "partly",
             Verdict::NotReproduced => "not reproduced",
             Verdict::NotRun => "not run",
+            Verdict::Context => "context",
         }
     }
 }
@@ -227,10 +267,28 @@ pub fn read_findings(path: &Path) -> Result<FindingsFile> {
                     need(c.equals.is_some(), "equals")?;
                 }
                 Kind::Mean => need(c.study.is_some() && c.column.is_some(), "column")?,
+                Kind::Coef => {
+                    need(c.study.is_some() && c.table.is_some(), "table")?;
+                    need(!c.terms.is_empty(), "terms")?;
+                    need(c.transform.as_deref().is_none_or(|t| ["exp", "logistic"].contains(&t)), "transform")?;
+                }
+                Kind::EmmRatio => {
+                    need(c.study.is_some() && c.table.is_some(), "table")?;
+                    need(!c.numerator.is_empty() && !c.denominator.is_empty(), "numerator")?;
+                }
+                Kind::RatioTrend => {
+                    need(c.study.is_some() && c.column.is_some(), "column")?;
+                    need(!c.numerator.is_empty() && !c.denominator.is_empty(), "numerator")?;
+                    need(c.by.is_some(), "by")?;
+                }
             }
-            let rules = [c.tolerance.is_some() || c.rel_tolerance.is_some(), c.at_least.is_some(), c.at_most.is_some()];
-            need(rules.iter().filter(|r| **r).count() == 1, "tolerance")?;
-            need(c.at_least.is_some() || c.at_most.is_some() || c.thesis.is_some(), "thesis")?;
+            let rules =
+                [c.tolerance.is_some() || c.rel_tolerance.is_some(), c.at_least.is_some(), c.at_most.is_some(), c.within.is_some(), c.log_tolerance.is_some()];
+            if c.judged {
+                need(rules.iter().filter(|r| **r).count() == 1, "tolerance")?;
+                need(c.at_least.is_some() || c.at_most.is_some() || c.within.is_some() || c.thesis.is_some(), "thesis")?;
+            }
+            need(c.log_tolerance.is_none() || c.thesis.is_some_and(|t| t > 0.0), "thesis")?;
         }
     }
     Ok(f)
@@ -246,6 +304,23 @@ fn label_of(v: &toml::Value) -> Vec<String> {
         toml::Value::Array(a) => a.iter().flat_map(label_of).collect(),
         other => vec![other.to_string()],
     }
+}
+
+/// Rows of `f` matching `filter` (as [`rows`]).
+fn rows_matching(f: &Frame, filter: &BTreeMap<String, toml::Value>) -> std::result::Result<Vec<usize>, String> {
+    rows(f, filter)
+}
+
+/// The model record of `table` at `stage` in models.json.
+fn model_record<'a>(models: &'a serde_json::Value, table: &str, stage: &str) -> std::result::Result<&'a serde_json::Value, String> {
+    let m = models
+        .as_array()
+        .and_then(|ms| ms.iter().rev().find(|m| m["table"].as_str() == Some(table) && m["stage"].as_str() == Some(stage)))
+        .ok_or_else(|| format!("no model {table} at stage {stage}"))?;
+    if let Some(e) = m["error"].as_str() {
+        return Err(format!("model {table} was not fitted: {e}"));
+    }
+    Ok(m)
 }
 
 /// Rows of `f` matching every `column = value` of `filter`; an unknown column is a note.
@@ -298,6 +373,23 @@ pub fn bootstrap_interval(samples: &[&[f64]], seed: u64, stat: impl Fn(&[f64]) -
     (at(0.025), at(0.975))
 }
 
+/// The share of bootstrap resamples (as [`bootstrap_interval`]) in which `holds` is true of
+/// the samples' means.
+pub fn bootstrap_share(samples: &[&[f64]], seed: u64, holds: impl Fn(&[f64]) -> bool) -> f64 {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut means = vec![0.0; samples.len()];
+    let mut yes = 0usize;
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        for (m, xs) in means.iter_mut().zip(samples) {
+            let n = xs.len();
+            *m = (0..n).map(|_| xs[rng.random_range(0..n)]).sum::<f64>() / n as f64;
+        }
+        yes += holds(&means) as usize;
+    }
+    yes as f64 / BOOTSTRAP_RESAMPLES as f64
+}
+
 /// One computed check: the statistic, its bootstrap interval (timing checks), a term's
 /// p-value.
 #[derive(Debug, Clone, PartialEq)]
@@ -345,7 +437,7 @@ impl Sources<'_> {
     fn is_timing(&self, c: &Check) -> bool {
         let timing = |col: &str| crate::store::compare::TIMING_COLUMNS.contains(&col);
         c.timing.unwrap_or_else(|| match c.kind {
-            Kind::Term => match (c.study.as_deref(), c.table.as_deref()) {
+            Kind::Term | Kind::Coef | Kind::EmmRatio => match (c.study.as_deref(), c.table.as_deref()) {
                 (Some(st), Some(t)) => self.model_response(st, t).is_some_and(|r| timing(&r)),
                 _ => false,
             },
@@ -402,11 +494,22 @@ fn compute(c: &Check, src: &mut Sources, timing: bool) -> std::result::Result<Co
     match c.kind {
         Kind::Mean | Kind::Ratio | Kind::OddsRatio => {
             let f = src.frame(study)?;
-            let groups: Vec<Vec<f64>> = if c.kind == Kind::Mean {
-                vec![values(f, column, &rows(f, &c.filter)?)?]
-            } else {
-                vec![values(f, column, &rows(f, &c.numerator)?)?, values(f, column, &rows(f, &c.denominator)?)?]
+            // With `equals`, the values are 1 where the column has that value, else 0 (a share).
+            let vals = |idx: &[usize]| -> std::result::Result<Vec<f64>, String> {
+                match &c.equals {
+                    Some(eq) => {
+                        let col: &Col = f.col(column).map_err(|_| format!("no column `{column}`"))?;
+                        let want = label_of(eq);
+                        if idx.is_empty() {
+                            return Err("no matching rows".into());
+                        }
+                        Ok(idx.iter().map(|&i| col.label(i).is_some_and(|l| want.contains(&l)) as u8 as f64).collect())
+                    }
+                    None => values(f, column, idx),
+                }
             };
+            let groups: Vec<Vec<f64>> =
+                if c.kind == Kind::Mean { vec![vals(&rows(f, &c.filter)?)?] } else { vec![vals(&rows(f, &c.numerator)?)?, vals(&rows(f, &c.denominator)?)?] };
             let value = from_means(c.kind, &groups.iter().map(|g| mean(g)).collect::<Vec<_>>());
             let interval = timing.then(|| {
                 let refs: Vec<&[f64]> = groups.iter().map(Vec::as_slice).collect();
@@ -429,6 +532,83 @@ fn compute(c: &Check, src: &mut Sources, timing: bool) -> std::result::Result<Co
             let p = term_p(src.models(study)?, c.table.as_deref().unwrap_or(""), c.stage.as_deref().unwrap_or("final"), c.term.as_deref().unwrap_or(""))?;
             Ok(Computed { value: (p < 0.05) as u8 as f64, interval: None, p_value: Some(p) })
         }
+        Kind::Coef => {
+            let m = model_record(src.models(study)?, c.table.as_deref().unwrap_or(""), c.stage.as_deref().unwrap_or("final"))?;
+            let coefs = m["report"]["coefficients"].as_array().ok_or("the model has no coefficients")?;
+            let find = |t: &str| {
+                coefs.iter().find(|x| x["term"].as_str() == Some(t)).ok_or_else(|| format!("no term `{t}` in model {}", c.table.as_deref().unwrap_or("")))
+            };
+            let mut sum = 0.0;
+            for t in &c.terms {
+                sum += find(t)?["estimate"].as_f64().ok_or("no estimate")?;
+            }
+            let interval = if c.terms.len() == 1 {
+                let x = find(&c.terms[0])?;
+                x["ci_low"].as_f64().zip(x["ci_high"].as_f64())
+            } else {
+                None
+            };
+            let f = |v: f64| match c.transform.as_deref() {
+                Some("exp") => v.exp(),
+                Some("logistic") => 1.0 / (1.0 + (-v).exp()),
+                _ => v,
+            };
+            Ok(Computed { value: f(sum), interval: interval.map(|(a, b)| (f(a), f(b))), p_value: None })
+        }
+        Kind::EmmRatio => {
+            let m = model_record(src.models(study)?, c.table.as_deref().unwrap_or(""), c.stage.as_deref().unwrap_or("anova"))?;
+            let emm = m["emm"].as_array().ok_or("the model has no marginal means")?;
+            let side = |want: &BTreeMap<String, toml::Value>| -> std::result::Result<(f64, f64), String> {
+                let cells: Vec<&serde_json::Value> = emm
+                    .iter()
+                    .filter(|e| {
+                        let cell: BTreeMap<String, String> = e["cell"]
+                            .as_array()
+                            .into_iter()
+                            .flatten()
+                            .filter_map(|kv| Some((kv[0].as_str()?.to_string(), kv[1].as_str()?.to_string())))
+                            .collect();
+                        want.iter().all(|(k, v)| cell.get(k).is_some_and(|x| label_of(v).contains(x)))
+                    })
+                    .collect();
+                if cells.is_empty() {
+                    return Err("no matching marginal means".into());
+                }
+                let mean: f64 = cells.iter().filter_map(|e| e["mean"].as_f64()).sum();
+                let var: f64 = cells.iter().filter_map(|e| e["std_error"].as_f64()).map(|s| s * s).sum();
+                Ok((mean, var.sqrt()))
+            };
+            let ((a, sa), (b, sb)) = (side(&c.numerator)?, side(&c.denominator)?);
+            let r = a / b;
+            // Delta method, the two sides taken as independent.
+            let se = r * ((sa / a).powi(2) + (sb / b).powi(2)).sqrt();
+            Ok(Computed { value: r, interval: Some((r - 1.96 * se, r + 1.96 * se)), p_value: None })
+        }
+        Kind::RatioTrend => {
+            let f = src.frame(study)?;
+            let by = c.by.as_deref().unwrap_or("");
+            let col = f.col(by).map_err(|_| format!("no column `{by}`"))?;
+            let mut levels: Vec<String> = (0..f.len()).filter_map(|i| col.label(i)).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+            levels.sort_by(|a, b| match (a.parse::<f64>(), b.parse::<f64>()) {
+                (Ok(x), Ok(y)) => x.total_cmp(&y),
+                _ => a.cmp(b),
+            });
+            let mut groups: Vec<Vec<f64>> = Vec::new();
+            for l in &levels {
+                for side in [&c.numerator, &c.denominator] {
+                    let mut w = side.clone();
+                    w.insert(by.to_string(), toml::Value::String(l.clone()));
+                    groups.push(values(f, column, &rows_matching(f, &w)?)?);
+                }
+            }
+            let increasing = |m: &[f64]| {
+                let r: Vec<f64> = m.chunks(2).map(|p| p[0] / p[1]).collect();
+                r.windows(2).all(|w| w[1] > w[0])
+            };
+            let refs: Vec<&[f64]> = groups.iter().map(Vec::as_slice).collect();
+            let share = bootstrap_share(&refs, seed, increasing);
+            Ok(Computed::of(share))
+        }
         Kind::Model => {
             let object = c.object.as_deref().unwrap_or("");
             let path = src.layout.grasp_model(object);
@@ -439,7 +619,13 @@ fn compute(c: &Check, src: &mut Sources, timing: bool) -> std::result::Result<Co
                 Some("map_successes") => m.map_successes as f64,
                 Some("regions") => m.regions.len() as f64,
                 Some("wgrs") => m.wgrs.len() as f64,
-                _ => m.regions.iter().map(|r| r.gmm.weights.len()).sum::<usize>() as f64,
+                _ => {
+                    // A mixture whose BIC minimum lies at the largest K offered has no estimate.
+                    if let Some(r) = m.regions.iter().find(|r| r.components_estimate().is_none()) {
+                        return Err(format!("no estimate: BIC still falling at the largest K offered ({} components kept)", r.gmm.weights.len()));
+                    }
+                    m.regions.iter().map(|r| r.gmm.weights.len()).sum::<usize>() as f64
+                }
             }))
         }
     }
@@ -453,7 +639,13 @@ pub fn rule_text(c: &Check) -> String {
         (_, Some(r), _, _) => format!("thesis {t} ± {:.0} %", r * 100.0),
         (_, _, Some(lo), _) => format!("≥ {}", fmt_value(lo)),
         (_, _, _, Some(hi)) => format!("≤ {}", fmt_value(hi)),
-        _ => String::new(),
+        _ => match (c.within, c.log_tolerance) {
+            (Some([lo, hi]), _) if c.thesis.is_some() => format!("thesis {t}, within [{}, {}]", fmt_value(lo), fmt_value(hi)),
+            (Some([lo, hi]), _) => format!("within [{}, {}]", fmt_value(lo), fmt_value(hi)),
+            (_, Some(l)) => format!("thesis {t}, ln ± {}", fmt_value(l)),
+            _ if !c.judged => "context (not judged)".to_string(),
+            _ => String::new(),
+        },
     };
     if let Some([lo, hi]) = c.partly {
         s += &format!("; partly in [{}, {}]", fmt_value(lo), if hi >= 1e9 { "∞".into() } else { fmt_value(hi) });
@@ -473,13 +665,8 @@ fn fmt_value(x: f64) -> String {
 
 /// The verdict of value `v` under `c`'s rule.
 pub fn judge_value(c: &Check, v: f64) -> Verdict {
-    let pass = match (c.tolerance, c.rel_tolerance, c.at_least, c.at_most, c.thesis) {
-        (Some(tol), _, _, _, Some(t)) => (v - t).abs() <= tol + 1e-12,
-        (_, Some(r), _, _, Some(t)) => (v - t).abs() <= r * t.abs() + 1e-12,
-        (_, _, Some(lo), _, _) => v >= lo,
-        (_, _, _, Some(hi), _) => v <= hi,
-        _ => false,
-    };
+    let ((lo, hi), _) = bands(c);
+    let pass = v >= lo && v <= hi;
     if pass {
         Verdict::Reproduced
     } else if c.partly.is_some_and(|[lo, hi]| v >= lo && v <= hi) {
@@ -496,7 +683,11 @@ fn bands(c: &Check) -> ((f64, f64), Option<(f64, f64)>) {
         (_, Some(r), _, _, Some(t)) => (t - r * t.abs() - 1e-12, t + r * t.abs() + 1e-12),
         (_, _, Some(lo), _, _) => (lo, f64::INFINITY),
         (_, _, _, Some(hi), _) => (f64::NEG_INFINITY, hi),
-        _ => (f64::NAN, f64::NAN),
+        _ => match (c.within, c.log_tolerance, c.thesis) {
+            (Some([lo, hi]), _, _) => (lo - 1e-12, hi + 1e-12),
+            (_, Some(l), Some(t)) => (t * (-l).exp(), t * l.exp()),
+            _ => (f64::NAN, f64::NAN),
+        },
     };
     (pass, c.partly.map(|[lo, hi]| (lo, hi)))
 }
@@ -569,7 +760,7 @@ fn fmt_p(p: f64) -> String {
 
 /// A finding's verdict from its checks'.
 pub fn combine(v: &[Verdict]) -> Verdict {
-    let judged: Vec<Verdict> = v.iter().copied().filter(|v| *v != Verdict::NotRun).collect();
+    let judged: Vec<Verdict> = v.iter().copied().filter(|v| !matches!(v, Verdict::NotRun | Verdict::Context)).collect();
     if judged.is_empty() {
         Verdict::NotRun
     } else if judged.iter().all(|v| *v == Verdict::Reproduced) {
@@ -601,9 +792,10 @@ fn judge_check(c: &Check, src: &mut Sources) -> Judged {
     let not_run = |note: String| Judged { shown: format!("— ({note})"), note: Some(note), ..base.clone() };
     match compute(c, src, timing) {
         Ok(v) if v.value.is_finite() => {
-            let verdict = match (timing, v.p_value, v.interval) {
-                (true, Some(p), _) => judge_timing_term(c, p),
-                (true, None, Some((lo, hi))) if lo.is_finite() && hi.is_finite() => judge_interval(c, lo, hi),
+            let verdict = match (c.judged, timing, v.p_value, v.interval) {
+                (false, ..) => Verdict::Context,
+                (_, true, Some(p), _) => judge_timing_term(c, p),
+                (_, true, None, Some((lo, hi))) if lo.is_finite() && hi.is_finite() => judge_interval(c, lo, hi),
                 _ => judge_value(c, v.value),
             };
             Judged { ours: Some(v.p_value.unwrap_or(v.value)), shown: shown(&v), interval: v.interval, verdict, ..base.clone() }
@@ -611,6 +803,15 @@ fn judge_check(c: &Check, src: &mut Sources) -> Judged {
         Ok(v) => not_run(format!("not a number ({})", v.value)),
         Err(why) => not_run(why),
     }
+}
+
+/// The explanation of every finding judged other than reproduced that has one: (id, why).
+pub fn whys(judged: &[JudgedFinding]) -> Vec<(String, String)> {
+    judged
+        .iter()
+        .filter(|j| !matches!(j.verdict, Verdict::Reproduced))
+        .filter_map(|j| j.finding.why.as_ref().map(|w| (j.finding.id.clone(), w.clone())))
+        .collect()
 }
 
 /// The findings as Markdown: a summary table, then every check (cells escaped by the one
@@ -628,7 +829,7 @@ pub fn render(judged: &[JudgedFinding]) -> String {
                 j.display_id(),
                 format!("{} ({})", j.finding.claim, j.finding.source),
                 format!("**{}**", j.verdict.name()),
-                format!("{passed}/{}", j.checks.len()),
+                format!("{passed}/{}", j.checks.iter().filter(|c| c.verdict != Verdict::Context).count()),
             ]
         })
         .collect();
@@ -644,6 +845,13 @@ pub fn render(judged: &[JudgedFinding]) -> String {
     );
     if judged.iter().any(JudgedFinding::timing) {
         s += &format!("\n{TIMING_NOTE}\n");
+    }
+    let whys = whys(judged);
+    if !whys.is_empty() {
+        s += "\nWhy a finding is not (fully) reproduced:\n\n";
+        for (id, why) in &whys {
+            s += &format!("- **{id}** ({}): {why}\n", judged.iter().find(|j| &j.finding.id == id).map_or("", |j| j.verdict.name()));
+        }
     }
     let every: Vec<Vec<String>> = judged
         .iter()
@@ -771,9 +979,65 @@ mod tests {
     }
 
     #[test]
+    fn model_coefficients_marginal_means_trends_and_interval_rules() {
+        let dir = std::env::temp_dir().join("reachgrasp-findings-kinds");
+        let layout = Layout::new(&dir);
+        let models = serde_json::json!([
+            {"table": "1", "stage": "final", "error": null, "report": {"coefficients": [
+                {"term": "(Intercept)", "estimate": -5.0, "ci_low": -6.0, "ci_high": -4.0},
+                {"term": "g", "estimate": 7.0, "ci_low": 6.0, "ci_high": 8.0}]}},
+            {"table": "9", "stage": "anova", "error": null, "emm": [
+                {"cell": [["smoother", "classical"], ["level", "1"]], "mean": 1.04, "std_error": 0.0},
+                {"cell": [["smoother", "triple"], ["level", "1"]], "mean": 1.0, "std_error": 0.0}]}
+        ]);
+        let mut f = Frame::new(&dir.join("results/s/runs.parquet"));
+        let (mut alg, mut lvl, mut t) = (Vec::new(), Vec::new(), Vec::new());
+        for l in 1..=3 {
+            for i in 0..40 {
+                for (a, base) in [("slow", 2.0 * l as f64), ("fast", 1.0)] {
+                    alg.push(Some(a.to_string()));
+                    lvl.push(Some(l as f64));
+                    t.push(Some(base * (1.0 + 0.1 * ((i * 7 % 5) as f64))));
+                }
+            }
+        }
+        f.insert("algorithm", Col::Str(alg));
+        f.insert("level", Col::Num(lvl));
+        f.insert("t", Col::Num(t));
+        let mut src = Sources { layout: &layout, frames: BTreeMap::from([("s".to_string(), Ok(f))]), models: BTreeMap::from([("s".to_string(), Ok(models))]) };
+        // logistic(b0 + b1) and exp(b1) with its interval.
+        let p = check(
+            "label = 'p'\nkind = 'coef'\nstudy = 's'\ntable = '1'\nterms = ['(Intercept)', 'g']\ntransform = 'logistic'\nthesis = 0.88\ntolerance = 0.01",
+        );
+        let v = compute(&p, &mut src, false).unwrap();
+        assert!((v.value - 1.0 / (1.0 + (-2.0f64).exp())).abs() < 1e-12 && v.interval.is_none());
+        let e = check("label = 'e'\nkind = 'coef'\nstudy = 's'\ntable = '1'\nterms = ['g']\ntransform = 'exp'\nthesis = 1000.0\nwithin = [500.0, 2000.0]");
+        let v = compute(&e, &mut src, false).unwrap();
+        assert!((v.value - 7f64.exp()).abs() < 1e-9 && (v.interval.unwrap().0 - 6f64.exp()).abs() < 1e-9);
+        assert_eq!(judge_value(&e, v.value), Verdict::Reproduced, "exp(7) = 1097 within [500, 2000]");
+        assert_eq!(judge_value(&e, 2500.0), Verdict::NotReproduced);
+        // The ratio of two marginal means.
+        let m = check("label = 'm'\nkind = 'emm_ratio'\nstudy = 's'\ntable = '9'\nnumerator = { smoother = 'classical', level = 1 }\ndenominator = { smoother = 'triple', level = 1 }\nthesis = 1.04\ntolerance = 0.03");
+        assert!((compute(&m, &mut src, false).unwrap().value - 1.04).abs() < 1e-12);
+        // A ratio growing along the levels (2, 4, 6 here): in every resample.
+        let r = check("label = 'r'\nkind = 'ratio_trend'\nstudy = 's'\ncolumn = 't'\nby = 'level'\nnumerator = { algorithm = 'slow' }\ndenominator = { algorithm = 'fast' }\nat_least = 0.95");
+        assert_eq!(compute(&r, &mut src, false).unwrap().value, 1.0);
+        // A log-scale tolerance: 93.6 · e^±0.392.
+        let o = check("label = 'o'\nkind = 'mean'\nstudy = 's'\ncolumn = 't'\nthesis = 93.6\nlog_tolerance = 0.392");
+        assert_eq!(
+            (judge_value(&o, 130.0), judge_value(&o, 150.0), judge_value(&o, 64.0), judge_value(&o, 60.0)),
+            (Verdict::Reproduced, Verdict::NotReproduced, Verdict::Reproduced, Verdict::NotReproduced)
+        );
+        // Context checks are shown, not counted.
+        let c = check("label = 'c'\nkind = 'mean'\nstudy = 's'\ncolumn = 't'\njudged = false");
+        assert_eq!(judge_check(&c, &mut src).verdict, Verdict::Context);
+        assert_eq!(combine(&[Verdict::Reproduced, Verdict::Context]), Verdict::Reproduced);
+    }
+
+    #[test]
     fn findings_tables_escape_bars_in_cells() {
         let c = check("label = 'IKBiRRT|Bounded / GR-RRT'\nkind = 'mean'\nstudy = 's'\ncolumn = 'c'\nthesis = 1.0\ntolerance = 0.1");
-        let f = Finding { id: "F14".into(), claim: "IKBiRRT|Bounded no different".into(), source: "Table 18".into(), checks: vec![c.clone()] };
+        let f = Finding { id: "F14".into(), claim: "IKBiRRT|Bounded no different".into(), source: "Table 18".into(), checks: vec![c.clone()], why: None };
         let j = JudgedFinding {
             finding: f,
             checks: vec![Judged {
@@ -788,12 +1052,18 @@ mod tests {
             }],
             verdict: Verdict::Reproduced,
         };
+        let mut partly = j.clone();
         let md = render(&[j]);
         assert!(md.contains("IKBiRRT\\|Bounded no different"), "{md}");
         for line in md.lines().filter(|l| l.starts_with('|')) {
             let cells = line.replace("\\|", "").matches('|').count();
             assert!(cells == 5 || cells == 6, "{line}");
         }
+        // A reason is shown only where the verdict is not `reproduced`.
+        partly.finding.why = Some("the sensitivity table: k".into());
+        assert!(!render(std::slice::from_ref(&partly)).contains("Why a finding"));
+        partly.verdict = Verdict::Partly;
+        assert!(render(&[partly]).contains("- **F14** (partly): the sensitivity table: k"));
     }
 
     #[test]
