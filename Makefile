@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -153,6 +153,21 @@ report-check:
 ## writes results/report/findings.md. Needs the studies' results (missing ones: "not run").
 findings: build
 	$(BIN) findings
+
+## Which findings depend on what the thesis left open: each choice of experiments/sensitivity.toml
+## at the ends of its range, the studies it affects rerun (reduced) and judged (about 15 min;
+## results/sensitivity/, shown by make reproduce).
+sensitivity: build
+	$(BIN) sensitivity $(THREAD_FLAG)
+
+## The recorded calibration searches (experiments/calibration/; results/calibration/<name>/);
+## WRITE=1 puts the chosen values into the data files.
+calibrate-home: build
+	$(BIN) calibrate home $(if $(WRITE),--write,) $(THREAD_FLAG)
+calibrate-grasp: build
+	$(BIN) calibrate grasp $(if $(WRITE),--write,)
+calibrate-smoothing: build
+	$(BIN) calibrate smoothing $(if $(WRITE),--write,) $(THREAD_FLAG)
 
 ## Draw every map with the arm at q_init and q_goal.
 render-maps: build

@@ -245,6 +245,24 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Calibration searches for what the thesis left open, scored on named targets only
+    /// (files under experiments/calibration/; results under results/calibration/<name>/).
+    Calibrate {
+        #[command(subcommand)]
+        command: CalibrateCommand,
+    },
+    /// Every finding's verdict with each unpublished choice of experiments/sensitivity.toml
+    /// at the ends of its range (results/sensitivity/; about 15 minutes).
+    Sensitivity {
+        /// The sensitivity file (default: experiments/sensitivity.toml).
+        file: Option<PathBuf>,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Compare two Parquet result files column by column (wall-clock columns aside); exit 1
     /// when they differ.
     Compare {
@@ -252,6 +270,52 @@ enum Command {
         before: PathBuf,
         /// The file to check.
         after: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum CalibrateCommand {
+    /// k of triple smoothing, from a sweep of its smoothing CD calls and kept vertices
+    /// against classical smoothing.
+    Smoothing {
+        /// The sweep file (default: experiments/calibration/triple-k.toml).
+        file: Option<PathBuf>,
+        /// Write the chosen k into the experiment files the sweep names.
+        #[arg(long)]
+        write: bool,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// One grasp parameter of the home objects (the pads' friction), swept so uniform WGR
+    /// draws succeed as the thesis's IKBiRRT does (Table 1), region draws above their floors.
+    Grasp {
+        /// The sweep file (default: experiments/calibration/home-grasp.toml).
+        file: Option<PathBuf>,
+        /// Write the chosen value into the object files.
+        #[arg(long)]
+        write: bool,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The home compositions and the arm's initial configuration, searched so the home study
+    /// meets the thesis's line-of-sight rate and ND (§4.6).
+    Home {
+        /// The search file (default: experiments/calibration/home-difficulty.toml).
+        file: Option<PathBuf>,
+        /// Write the chosen compositions into experiments/scenes/.
+        #[arg(long)]
+        write: bool,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
@@ -634,6 +698,36 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             if let Some(e) = regress::failure(&reports) {
                 return Err(e);
             }
+        }
+        Command::Calibrate { command: CalibrateCommand::Smoothing { file, write, threads, quiet } } => {
+            let layout = tree()?;
+            let run = RunOptions { threads, repetitions: None, quiet };
+            run.validate()?;
+            let file = file.unwrap_or_else(|| layout.experiments().join("calibration/triple-k.toml"));
+            let (_, _, report) = reachgrasp::calibrate::smoothing::run(&layout, &file, write, &run)?;
+            print!("{report}");
+        }
+        Command::Calibrate { command: CalibrateCommand::Grasp { file, write, quiet } } => {
+            let layout = tree()?;
+            let file = file.unwrap_or_else(|| layout.experiments().join("calibration/home-grasp.toml"));
+            let (_, _, report) = reachgrasp::calibrate::grasp::run(&layout, &file, write, quiet)?;
+            print!("{report}");
+        }
+        Command::Calibrate { command: CalibrateCommand::Home { file, write, threads, quiet } } => {
+            let layout = tree()?;
+            let run = RunOptions { threads, repetitions: None, quiet };
+            run.validate()?;
+            let file = file.unwrap_or_else(|| layout.experiments().join("calibration/home-difficulty.toml"));
+            let (_, report) = reachgrasp::calibrate::home::run(&layout, &file, write, &run)?;
+            print!("{report}");
+        }
+        Command::Sensitivity { file, threads, quiet } => {
+            let layout = tree()?;
+            let run = RunOptions { threads, repetitions: None, quiet };
+            run.validate()?;
+            let file = file.unwrap_or_else(|| layout.experiments().join("sensitivity.toml"));
+            let (_, table) = reachgrasp::calibrate::sensitivity::run(&layout, &file, &run)?;
+            print!("{table}");
         }
         Command::Compare { before, after } => {
             let c = reachgrasp::store::compare::compare_files(&before, &after)?;

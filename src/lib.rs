@@ -10,11 +10,13 @@
 //! GLMMs, ANOVA, tests) → [`plots`] (charts) → [`report`] (analysis specs → tables and
 //! figures, learning and benchmark reports) → [`hardware`] (the simulated UP6 controller,
 //! its MotoROS client, and the hardware study kind) → [`regress`] (the regression check on
-//! metric distributions over every kind). The binary (`main.rs`, `cli.rs`) is a thin
+//! metric distributions over every kind) → [`calibrate`] (recorded searches for what the
+//! thesis left open) → [`reproduce`] (every study, judged, in one report). The binary (`main.rs`, `cli.rs`) is a thin
 //! CLI over it.
 
 pub mod analysis;
 pub mod base;
+pub mod calibrate;
 pub mod collision;
 pub mod grasp;
 pub mod hardware;

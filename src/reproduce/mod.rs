@@ -14,7 +14,7 @@ use std::time::Instant;
 use base64::Engine as _;
 
 use crate::analysis::tables::Table;
-use crate::analysis::thesis::{load_tables, ThesisTable};
+use crate::analysis::thesis::{load_errata, load_tables, Erratum, ThesisTable};
 use crate::base::provenance::experiment_seed;
 use crate::base::seed::fnv1a;
 use crate::base::{write_bytes_atomically, Error, IoContext, Layout, Result};
@@ -129,8 +129,9 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     let file = findings::read_findings(&layout.experiments().join("thesis/findings.toml"))?;
     let judged = findings::judge(layout, &file);
     let tables = load_tables(&layout.experiments().join("thesis"))?;
+    let errata = load_errata(&layout.experiments().join("thesis"))?;
     let out = layout.results().join("report");
-    let doc = Document::build(layout, &runs, &judged, &tables)?;
+    let doc = Document::build(layout, &runs, &judged, &tables, &errata)?;
     write_bytes_atomically(&out.join("findings.md"), findings::render(&judged).as_bytes())?;
     write_bytes_atomically(&out.join("report.md"), doc.markdown.as_bytes())?;
     write_bytes_atomically(&out.join("index.html"), doc.html.as_bytes())?;
@@ -297,11 +298,11 @@ const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1100px;marg
 table{border-collapse:collapse;margin:.5em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}pre,code{white-space:pre-wrap;overflow-wrap:anywhere}p,li,h1,h2,h3,h4,figcaption{overflow-wrap:anywhere}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
 th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
 figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
-span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
+span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}p.erratum{background:#fdf1dc;padding:.3em .5em;border-left:3px solid #d9a030}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
 impl Document {
-    fn build(layout: &Layout, runs: &[StudyRun], judged: &[findings::JudgedFinding], tables: &[ThesisTable]) -> Result<Self> {
+    fn build(layout: &Layout, runs: &[StudyRun], judged: &[findings::JudgedFinding], tables: &[ThesisTable], errata: &[Erratum]) -> Result<Self> {
         let mut md = String::from(
             "# reachgrasp: the thesis reproduced\n\nThesis: *Planning Reach-to-Grasp Motion for a Robotic Arm using Rapid-exploring Random Trees* (M.Sc.).\n\n",
         );
@@ -323,12 +324,20 @@ impl Document {
                 j.verdict.name().replace(' ', "-"),
                 j.verdict.name(),
                 passed,
-                j.checks.len()
+                j.checks.iter().filter(|c| c.verdict != Verdict::Context).count()
             );
         }
         html += "</table></div>";
         if judged.iter().any(findings::JudgedFinding::timing) {
             let _ = write!(html, "<p>{}</p>", escape(findings::TIMING_NOTE));
+        }
+        let whys = findings::whys(judged);
+        if !whys.is_empty() {
+            html += "<p>Why a finding is not (fully) reproduced:</p><ul>";
+            for (id, why) in &whys {
+                let _ = write!(html, "<li><b>{}</b>: {}</li>", escape(id), escape(why));
+            }
+            html += "</ul>";
         }
         html += "<details><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
         for j in judged {
@@ -386,14 +395,29 @@ impl Document {
                         .collect();
                     format!("<p>Judged by: {}</p>", spans.join(" "))
                 };
+                // Errata of the thesis beside the table they concern.
+                let mine: Vec<&Erratum> = errata.iter().filter(|e| e.table == n).collect();
+                let errata_md: String =
+                    mine.iter().map(|e| format!("> **Erratum of the thesis** (printed: {}): {}. {}\n\n", e.printed, e.reading, e.evidence)).collect();
+                let errata_html: String = mine
+                    .iter()
+                    .map(|e| {
+                        format!(
+                            "<p class=\"erratum\"><b>Erratum of the thesis</b> (printed: {}): {}. {}</p>",
+                            escape(&e.printed),
+                            escape(&e.reading),
+                            escape(&e.evidence)
+                        )
+                    })
+                    .collect();
                 let _ = write!(
                     md,
-                    "\n### Table {n}: {} ({}, text line {})\n\n{judged_md}**Thesis**\n\n{tmd}\n**Ours**\n\n{ours}\n",
+                    "\n### Table {n}: {} ({}, text line {})\n\n{judged_md}{errata_md}**Thesis**\n\n{tmd}\n**Ours**\n\n{ours}\n",
                     t.entry.title, t.entry.section, t.entry.line
                 );
                 let _ = write!(
                     html,
-                    "<h3>Table {n}: {}</h3><p>{}, thesis text line {}</p>{judged_html}<div class=\"side\"><div><h4>Thesis</h4>{thtml}</div><div><h4>Ours</h4>{}</div></div>",
+                    "<h3>Table {n}: {}</h3><p>{}, thesis text line {}</p>{judged_html}{errata_html}<div class=\"side\"><div><h4>Thesis</h4>{thtml}</div><div><h4>Ours</h4>{}</div></div>",
                     escape(&t.entry.title),
                     escape(&t.entry.section),
                     t.entry.line,
@@ -409,6 +433,24 @@ impl Document {
                     let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
                     html += &inline_figure(&f)?;
                 }
+            }
+        }
+
+        // Which findings depend on what the thesis left open (make sensitivity), when run.
+        md += "\n## Sensitivity: which findings depend on the reconstruction's choices\n\n";
+        html += "<h2>Sensitivity: which findings depend on the reconstruction's choices</h2>";
+        match crate::calibrate::sensitivity::section(layout) {
+            Some((table, fig)) => {
+                md += &table;
+                md += "\n![sensitivity](../sensitivity/sensitivity.svg)\n";
+                html += &md_to_html(&table);
+                if fig.exists() {
+                    html += &inline_figure(&fig)?;
+                }
+            }
+            None => {
+                md += "*Not run: `make sensitivity` reruns the studies with each unpublished choice at the ends of its range (about 15 minutes) and this section shows the verdicts.*\n";
+                html += "<p><em>Not run: <code>make sensitivity</code> reruns the studies with each unpublished choice at the ends of its range (about 15 minutes) and this section shows the verdicts.</em></p>";
             }
         }
 

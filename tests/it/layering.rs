@@ -23,6 +23,7 @@ const STAGES: &[&str] = &[
     "report",
     "hardware",
     "regress",
+    "calibrate",
     "reproduce",
 ];
 
