@@ -208,6 +208,14 @@ pub fn run(layout: &Layout, path: &Path, opts: &RunOptions) -> Result<(Sensitivi
     for c in &file.choices {
         let mut levels = Vec::new();
         for (level, v) in [("low", &c.low), ("high", &c.high)] {
+            let affected = |i: usize| reads[i].iter().any(|s| c.studies.contains(s) || (s == "learn" && c.files.iter().any(|f| f.starts_with("objects/"))));
+            if v == &c.chosen {
+                // An end of the range that is the chosen value (k = 3 is the sweep's smallest):
+                // the chosen tree's verdicts, not a second run of the same tree.
+                levels.push((0..base.len()).map(|i| affected(i).then_some(base[i].verdict)).collect::<Verdicts>());
+                note(&format!("{} = {v}: the chosen value", c.name));
+                continue;
+            }
             let tree = make_tree(&format!("{}-{level}", slug(&c.name)))?;
             for f in &c.files {
                 let at = tree.experiments().join(f);
@@ -226,7 +234,6 @@ pub fn run(layout: &Layout, path: &Path, opts: &RunOptions) -> Result<(Sensitivi
             }
             let judged = judge_tree(&tree, &file, &c.studies, opts, &mut failed)?;
             failures.extend(failed.drain(..).map(|f| format!("{} {level}: {f}", c.name)));
-            let affected = |i: usize| reads[i].iter().any(|s| c.studies.contains(s) || (s == "learn" && c.files.iter().any(|f| f.starts_with("objects/"))));
             levels.push((0..judged.len()).map(|i| affected(i).then_some(judged[i].verdict)).collect::<Verdicts>());
             note(&format!("{} = {v} judged", c.name));
         }
