@@ -135,14 +135,15 @@ fn maximise(x: &DMatrix<f64>, y: &DVector<f64>, fixed: &[usize]) -> Result<(Stat
 pub fn lr_test(x: &DMatrix<f64>, y: &DVector<f64>, full_pll: f64, cols: &[usize]) -> Result<(f64, f64), FitError> {
     let (restricted, _) = maximise(x, y, cols)?;
     let chi = (2.0 * (full_pll - restricted.pll)).max(0.0);
-    let p = ChiSquared::new(cols.len() as f64).expect("df > 0").sf(chi);
+    // No column held at 0 restricts nothing: p = 1 (and χ²₀ has no distribution to ask).
+    let p = ChiSquared::new(cols.len() as f64).map_or(1.0, |d| d.sf(chi));
     Ok((chi, p))
 }
 
 /// Fits `y ~ x` (0/1 responses; `names` the columns of `x`).
 pub fn fit(x: &DMatrix<f64>, y: &DVector<f64>, names: &[String]) -> Result<FirthFit, FitError> {
     let (s, iterations) = maximise(x, y, &[])?;
-    let z = Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(0.975);
+    let z = Normal::standard().inverse_cdf(0.975);
     let mut coefficients = Vec::with_capacity(names.len());
     for (j, name) in names.iter().enumerate() {
         let se = s.info_inv[(j, j)].sqrt();

@@ -247,9 +247,7 @@ pub fn fit_firth(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitRe
     for (name, cols) in design.terms.iter().filter(|(n, _)| n != "(Intercept)") {
         let cols: Vec<usize> = cols.clone().collect();
         let (chi, p) = super::firth::lr_test(&design.x, &design.y, f.penalised_log_likelihood, &cols).map_err(failed)?;
-        let df = cols.len();
-        let p = if p.is_finite() { p } else { ChiSquared::new(df as f64).expect("df > 0").sf(chi) };
-        term_tests.push(TermTest { term: name.clone(), chi_sq: chi, df, p_value: p });
+        term_tests.push(TermTest { term: name.clone(), chi_sq: chi, df: cols.len(), p_value: p });
     }
     let k = f.coefficients.len() as f64;
     Ok(FitReport {
