@@ -235,7 +235,6 @@ pub fn fit_frame(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitRe
 /// intercept of a mixed model is dropped: logistf has none). Term tests are penalised
 /// likelihood-ratio tests; `method` is `firth`.
 pub fn fit_firth(frame: &Frame, req: &ModelRequest) -> crate::base::Result<FitReport> {
-    use statrs::distribution::{ChiSquared, ContinuousCDF};
     let (formula, design) = prepare_frame(frame, req, req.contrasts, "formula")?;
     if req.family != Family::Binomial {
         return Err(InputError::new("<command line>", "family", "Firth's penalised likelihood is for the binomial family").into());
