@@ -16,7 +16,7 @@ build:
 
 ## The tests (the same command CI runs through .ci/run).
 test:
-	$(CARGO) test --release --locked
+	$(CARGO) test --release --locked --workspace
 
 ## Criterion benches of the hot paths (the planar, KD-tree and grid checkers, nearest
 ## neighbours, RRT-Connect on map 6 and goal-biased RRT on map 7, triple and classical

@@ -18,8 +18,8 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::base::{parse_toml, write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
-use crate::grasp::cache::load_or_learn_with;
 use crate::grasp::learn::{sampler_success, LearnSettings};
+use crate::store::models::load_or_learn_with;
 
 /// The search file.
 #[derive(Debug, Clone, Deserialize)]

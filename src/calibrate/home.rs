@@ -699,7 +699,7 @@ fn home_study(search: &HomeSearch, names: &[String], scenes_dir: &Path, reps: u3
 
 fn write_scene(path: &Path, header: &str, s: &SceneFile) -> Result<()> {
     let body = toml::to_string(s).map_err(|e| Error::Failed(format!("cannot write scene {}: {e}", s.name)))?;
-    write_bytes_atomically(path, format!("{header}{body}").as_bytes())
+    Ok(write_bytes_atomically(path, format!("{header}{body}").as_bytes())?)
 }
 
 /// Runs the search at `path`; with `write`, puts the chosen compositions into

@@ -123,7 +123,7 @@ fn set_key(path: &Path, key: &str, value: &toml::Value) -> Result<()> {
     }
     t.insert(parts[parts.len() - 1].to_string(), value.clone());
     let body = toml::to_string(&doc).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))?;
-    write_bytes_atomically(path, body.as_bytes())
+    Ok(write_bytes_atomically(path, body.as_bytes())?)
 }
 
 /// Runs and analyses `studies` in the tree `layout`, at the file's repetitions; then judges

@@ -360,7 +360,7 @@ pub fn check(o: &CheckOptions) -> Result<Vec<StudyReport>> {
 /// Writes `<out>/<study>.md` and `<out>/<study>.json`.
 pub fn write_report(out: &Path, r: &StudyReport) -> Result<()> {
     write_bytes_atomically(&out.join(format!("{}.md", r.study)), r.markdown().as_bytes())?;
-    write_bytes_atomically(&out.join(format!("{}.json", r.study)), (serde_json::to_string_pretty(r)? + "\n").as_bytes())
+    Ok(write_bytes_atomically(&out.join(format!("{}.json", r.study)), (serde_json::to_string_pretty(r)? + "\n").as_bytes())?)
 }
 
 /// The failure of a check that found shifts: one line naming every shifted metric and cell.

@@ -2,9 +2,9 @@
 //! figures, and the diagnostics that say how good each sampler's goals are.
 
 use crate::base::{Layout, Result};
-use crate::grasp::cache::{load_or_learn, Learned};
 use crate::grasp::learn::{region_success, sampler_success};
 use crate::plots::grasp_figures;
+use crate::store::models::{load_or_learn, Learned};
 
 /// Seeded draws per grasp region in the per-region success share.
 pub const DRAWS_PER_REGION: usize = 500;

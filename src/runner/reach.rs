@@ -4,7 +4,7 @@
 //! The experiment file (`world.kind = "reach-to-grasp"`) crosses `algorithm` (`gr-rrt`,
 //! `ikbirrt` = every shape WGR by volume, `ikbirrt-<wgr>` = one named WGR such as the apple's
 //! `bounding` or `bounded`) × `scene` (files under `world.scenes_dir`) × `target` (target
-//! names inside the scenes). Grasp models come from [`crate::grasp::cache::load_or_learn_with`].
+//! names inside the scenes). Grasp models come from [`crate::store::models::load_or_learn_with`].
 //! Each trial plans once; each smoother gives one row whose grade is evaluated on the path's
 //! final TCP pose.
 
@@ -24,12 +24,12 @@ use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
 use crate::collision::{CountingChecker, ValidityChecker};
-use crate::grasp::cache::{load_or_learn_with, Learned};
 use crate::grasp::learn::LearnSettings;
 use crate::grasp::quality::{evaluate, GraspVerdict};
 use crate::planner::{self, PoseGoalSampler, Query, ReachAlgorithm};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
+use crate::store::models::{load_or_learn_with, Learned};
 use crate::store::{ReachColumns, ReachRow};
 
 /// `[world]` of a reach-to-grasp study.

@@ -4,6 +4,7 @@
 //! complete, so a crash or a bad-input exit never leaves a partial file behind.
 
 pub mod compare;
+pub mod models;
 pub mod ompl_log;
 pub mod rows;
 pub mod schema;

@@ -133,7 +133,16 @@ macro_rules! row_schema {
             }
         }
 
-        impl $crate::store::schema::Columns for $name {
+        $crate::row_columns! { for $name { $( $f : $t ),* } }
+    };
+}
+
+/// Implements [`Columns`] for a row struct declared elsewhere (the planning core's
+/// `grasp::model::MapRow`, which cannot depend on polars): its fields, in column order.
+#[macro_export]
+macro_rules! row_columns {
+    (for $ty:path { $( $f:ident : $t:ty ),* $(,)? }) => {
+        impl $crate::store::schema::Columns for $ty {
             fn names() -> Vec<&'static str> {
                 vec![$(stringify!($f)),*]
             }
@@ -172,4 +181,9 @@ macro_rules! row_schema {
             }
         }
     };
+}
+
+/// Rows of any [`Columns`] group → a DataFrame with one typed column per field.
+pub fn to_frame<C: Columns>(rows: &[C]) -> PolarsResult<DataFrame> {
+    DataFrame::new(rows.len(), C::columns(rows.iter()))
 }

@@ -1,15 +1,20 @@
 //! The source tree is layered: stage folders import only the stages before them, and no two
-//! files import each other through any chain. Reads `src/**/*.rs`, collects every
-//! `crate::…` and `super::…` path outside comments, resolves it to the file of the module it
-//! names, and checks for cycles between files and between stage folders.
+//! files import each other through any chain. Reads the workspace's two crates (the planning
+//! core, `crates/reachgrasp-core/src/**/*.rs`, whose stages the harness re-exports under the
+//! same paths, and the harness, `src/**/*.rs`), collects every `crate::…`,
+//! `reachgrasp_core::…` and `super::…` path outside comments, resolves it to the file of the
+//! module it names, and checks for cycles between files and between stage folders.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The stage folders, bottom first: a folder may import only folders listed before it.
+/// The planning core's stage folders, bottom first (the crate `reachgrasp-core`).
+const CORE_STAGES: &[&str] = &["base", "world", "robot", "collision", "grasp", "planner", "smoothing", "metrics"];
+
+/// The stage folders, bottom first: a folder may import only folders listed before it. The
+/// core's come first; the harness's `error` (the core's errors plus its own) is its lowest.
 const STAGES: &[&str] = &[
     "base",
-    "store",
     "world",
     "robot",
     "collision",
@@ -17,6 +22,8 @@ const STAGES: &[&str] = &[
     "planner",
     "smoothing",
     "metrics",
+    "error",
+    "store",
     "runner",
     "analysis",
     "plots",
@@ -25,6 +32,7 @@ const STAGES: &[&str] = &[
     "regress",
     "calibrate",
     "reproduce",
+    "kinds",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -110,26 +118,43 @@ struct Graph {
     edges: BTreeMap<String, BTreeSet<String>>,
 }
 
+/// The roots of the two crates, relative to the harness's manifest.
+const ROOTS: &[&str] = &["crates/reachgrasp-core/src", "src"];
+
+/// Files outside the layering: the crates' roots and the binary.
+fn outside(rel: &str) -> bool {
+    rel == "main.rs" || rel == "cli.rs" || rel == "lib.rs" || rel.starts_with("cli/")
+}
+
 fn graph() -> Graph {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut paths = Vec::new();
-    rust_files(&src, &mut paths);
-    let rel = |p: &Path| p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/");
-    let files: BTreeMap<Vec<String>, String> = paths.iter().map(|p| (module_of(&rel(p)), rel(p))).filter(|(_, r)| r != "main.rs" && r != "cli.rs").collect();
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // (absolute path, path relative to its crate's src/); the stage names of the two crates
+    // do not overlap, so one module namespace holds both.
+    let mut paths: Vec<(PathBuf, String)> = Vec::new();
+    for root in ROOTS {
+        let src = manifest.join(root);
+        let mut found = Vec::new();
+        rust_files(&src, &mut found);
+        paths.extend(found.into_iter().map(|p| {
+            let r = p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/");
+            (p, r)
+        }));
+    }
+    let files: BTreeMap<Vec<String>, String> = paths.iter().filter(|(_, r)| !outside(r)).map(|(_, r)| (module_of(r), r.clone())).collect();
     let resolve = |path: &[String]| (1..=path.len()).rev().find_map(|n| files.get(&path[..n]).cloned());
     let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for p in &paths {
-        let r = rel(p);
-        if r == "main.rs" || r == "cli.rs" {
+    for (p, r) in &paths {
+        if outside(r) {
             continue;
         }
         let code = strip_comments(&std::fs::read_to_string(p).unwrap());
         // Unit tests may reach anywhere; they are not part of the layering.
         let code = code.split("#[cfg(test)]").next().unwrap_or("").to_string();
-        let me = module_of(&r);
-        let parent: Vec<String> = if r.ends_with("mod.rs") || r == "lib.rs" { me.clone() } else { me[..me.len().saturating_sub(1)].to_vec() };
+        let me = module_of(r);
+        let parent: Vec<String> = if r.ends_with("mod.rs") { me.clone() } else { me[..me.len().saturating_sub(1)].to_vec() };
         let parent_of_parent: Vec<String> = parent[..parent.len().saturating_sub(1)].to_vec();
         let mut targets: Vec<Vec<String>> = paths_after(&code, "crate::");
+        targets.extend(paths_after(&code, "reachgrasp_core::"));
         for p in paths_after(&code, "super::") {
             // `super::` in a mod.rs names the parent folder's module.
             let base = if r.ends_with("mod.rs") { parent_of_parent.clone() } else { parent.clone() };
@@ -137,7 +162,7 @@ fn graph() -> Graph {
         }
         for t in targets {
             if let Some(f) = resolve(&t) {
-                if f != r && f != "lib.rs" {
+                if &f != r {
                     edges.entry(r.clone()).or_default().insert(f);
                 }
             }
@@ -210,7 +235,7 @@ fn stage_folders_import_only_earlier_stages() {
     for (a, bs) in &g.edges {
         for b in bs {
             let (fa, fb) = (folder(a), folder(b));
-            if fa == fb || fa == "lib" {
+            if fa == fb {
                 continue;
             }
             assert!(rank(fa).is_some() && rank(fb).is_some(), "{a} -> {b}: every folder is a listed stage");
@@ -222,4 +247,28 @@ fn stage_folders_import_only_earlier_stages() {
     }
     assert_eq!(find_cycle(&folders), None);
     assert!(upward.is_empty(), "imports of a later stage: {upward:?}");
+}
+
+#[test]
+fn the_core_crate_holds_exactly_the_core_stages() {
+    let core = Path::new(env!("CARGO_MANIFEST_DIR")).join(ROOTS[0]);
+    let mut dirs: Vec<String> = std::fs::read_dir(&core)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    dirs.sort();
+    let mut want: Vec<String> = CORE_STAGES.iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(dirs, want);
+    // No harness stage folder shadows a core one (the harness re-exports the core's stages).
+    for s in CORE_STAGES {
+        assert!(!Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(s).exists(), "src/{s} would shadow the core's {s}");
+    }
+    // The core's manifest names neither the table nor the plotting stack.
+    let manifest = std::fs::read_to_string(core.parent().unwrap().join("Cargo.toml")).unwrap();
+    for dep in ["polars", "plotters", "csv", "clap"] {
+        assert!(!manifest.lines().any(|l| l.trim_start().starts_with(dep)), "reachgrasp-core depends on {dep}");
+    }
 }

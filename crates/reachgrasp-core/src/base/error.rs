@@ -1,4 +1,4 @@
-//! The library's typed errors. [`InputError`] is bad input (a file, a flag or a value) and
+//! The planning core's typed errors (the harness adds its table, CSV, plot and fit failures). [`InputError`] is bad input (a file, a flag or a value) and
 //! names the file and the field at fault; [`Error`] is everything a library call can fail
 //! with, one variant per kind of failure, so callers match on variants, never on text.
 //!
@@ -31,31 +31,6 @@ impl InputError {
     }
 }
 
-/// Why a statistical fit produced no estimates.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FitError {
-    /// Some fitted probabilities are numerically 0 or 1: the data are (quasi-)separated.
-    #[error("perfect separation: fitted probabilities numerically 0 or 1; the estimates do not exist")]
-    Separation,
-    /// IRLS did not converge.
-    #[error("IRLS did not converge in {0} iterations")]
-    NotConverged(usize),
-    /// XᵀWX is singular.
-    #[error("the design matrix is rank deficient (collinear or empty columns: {0})")]
-    RankDeficient(String),
-    /// A mixed model was asked for without a `(1 | group)` term, or for the gaussian family.
-    #[error("a mixed model needs a `(1 | group)` term and the binomial or gamma family")]
-    NoGroups,
-    /// Too few rows for the parameters.
-    #[error("{n} rows cannot estimate {p} coefficients")]
-    TooFewRows {
-        /// Rows.
-        n: usize,
-        /// Coefficients.
-        p: usize,
-    },
-}
-
 /// Everything a library call can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -71,27 +46,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// Building, writing or reading a columnar table failed.
-    #[error("parquet: {0}")]
-    Parquet(#[from] polars::error::PolarsError),
-    /// Writing or reading CSV failed.
-    #[error("csv: {0}")]
-    Csv(#[from] csv::Error),
     /// Serialising JSON failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),
-    /// Drawing a figure failed (what the plotting backend said).
-    #[error("drawing failed: {0}")]
-    Plot(String),
-    /// A model could not be fitted (separation, non-convergence, rank deficiency).
-    #[error("{model}: {source}")]
-    Fit {
-        /// The model (its name or formula).
-        model: String,
-        /// Why.
-        #[source]
-        source: FitError,
-    },
     /// A computation of the pipeline gave up (a grasp model with no successful pose, a map
     /// generator with no acceptable candidate): the input is well formed but yields nothing.
     #[error("{0}")]

@@ -1,12 +1,16 @@
-//! The grasp-model cache: a model is learned once per input (object and gripper files,
+//! The grasp-model cache (the core learns models; the harness keeps them on disk): a model is learned once per input (object and gripper files,
 //! learning settings, crate version, [`ALGORITHM_REVISION`]) and kept under
 //! `results/grasp-models/`, its graspability map under `results/grasp-maps/`.
 
 use crate::base::{write_bytes_atomically, Layout, Result};
+use crate::grasp::learn::{graspability_map, learn, LearnSettings};
+use crate::grasp::model::{GraspModel, MapRow, ALGORITHM_REVISION};
+use crate::grasp::object::GraspObject;
+use crate::store::schema::{to_frame, Columns};
 
-use super::learn::{graspability_map, learn, LearnSettings};
-use super::model::{GraspModel, MapRow, ALGORITHM_REVISION};
-use super::object::GraspObject;
+crate::row_columns! {
+    for MapRow { x: f64, y: f64, z: f64, roll: f64, pitch: f64, yaw: f64, grade: f64, success: bool, verdict: String }
+}
 
 /// A grasp model with its map, from the cache or freshly learned.
 pub struct Learned {
@@ -48,7 +52,7 @@ pub fn load_or_learn_with(layout: &Layout, name: &str, settings: &LearnSettings,
         if !need_map {
             return Ok(Learned { object, model: m, map: Vec::new(), cached: true });
         }
-        if let Ok(map) = crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_dataframe(&df)?)) {
+        if let Ok(map) = crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_frame(&df)?)) {
             return Ok(Learned { object, model: m, map, cached: true });
         }
     }
@@ -58,7 +62,7 @@ pub fn load_or_learn_with(layout: &Layout, name: &str, settings: &LearnSettings,
     let reusable = !force
         && crate::store::read_parquet_metadata(&map_path)
             .is_ok_and(|m| m.get("reachgrasp.object") == Some(&object.source) && m.get("reachgrasp.map_key") == Some(&map_key));
-    let map = match reusable.then(|| crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_dataframe(&df)?))) {
+    let map = match reusable.then(|| crate::store::read_parquet(&map_path).and_then(|df| Ok(MapRow::from_frame(&df)?))) {
         Some(Ok(map)) => map,
         _ => {
             let map = graspability_map(&object);
@@ -67,7 +71,7 @@ pub fn load_or_learn_with(layout: &Layout, name: &str, settings: &LearnSettings,
                 ("reachgrasp.object".to_string(), object.source.clone()),
                 ("reachgrasp.map_key".to_string(), map_key),
             ]);
-            crate::store::write_parquet(&map_path, &mut MapRow::to_dataframe(&map)?, &meta)?;
+            crate::store::write_parquet(&map_path, &mut to_frame(&map)?, &meta)?;
             map
         }
     };

@@ -218,7 +218,8 @@ mod tests {
 
     #[test]
     fn an_explicit_root_must_be_a_tree() {
-        let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+        // The repository's tree: two folders above this crate's manifest.
+        let here = &Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         assert_eq!(Layout::discover(Some(here)).unwrap().root(), here);
         let e = Layout::discover(Some(&here.join("src"))).unwrap_err();
         assert_eq!(e.field, "--root");

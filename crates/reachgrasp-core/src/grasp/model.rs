@@ -12,28 +12,28 @@ use super::mvbb::Obb;
 /// Bumped whenever grading, map or learning code changes, so cached models are rebuilt.
 pub const ALGORITHM_REVISION: u32 = 10;
 
-crate::row_schema! {
-    /// One graded TCP pose of a graspability map (object frame).
-    pub struct MapRow {
-        /// TCP x.
-        pub x: f64,
-        /// TCP y.
-        pub y: f64,
-        /// TCP z.
-        pub z: f64,
-        /// Roll (about fixed x), radians.
-        pub roll: f64,
-        /// Pitch (about fixed y), radians.
-        pub pitch: f64,
-        /// Yaw (about fixed z), radians.
-        pub yaw: f64,
-        /// Grade in [0, 1].
-        pub grade: f64,
-        /// Grade ≥ 0.7.
-        pub success: bool,
-        /// `graded`, `penetration`, `empty`, `no_force_closure`.
-        pub verdict: String,
-    }
+/// One graded TCP pose of a graspability map (object frame). The harness stores maps as
+/// Parquet (its columns are declared beside the cache, `reachgrasp::store::models`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapRow {
+    /// TCP x.
+    pub x: f64,
+    /// TCP y.
+    pub y: f64,
+    /// TCP z.
+    pub z: f64,
+    /// Roll (about fixed x), radians.
+    pub roll: f64,
+    /// Pitch (about fixed y), radians.
+    pub pitch: f64,
+    /// Yaw (about fixed z), radians.
+    pub yaw: f64,
+    /// Grade in [0, 1].
+    pub grade: f64,
+    /// Grade ≥ 0.7.
+    pub success: bool,
+    /// `graded`, `penetration`, `empty`, `no_force_closure`.
+    pub verdict: String,
 }
 
 /// A grasp region: its box of TCP positions, 6D bounds and mixture.

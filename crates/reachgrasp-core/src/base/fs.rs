@@ -15,10 +15,11 @@ fn unusable(dir: &Path, e: std::io::Error) -> Error {
 
 /// Makes `path` atomically: `make` fills a temporary path in the same folder (with the same
 /// extension, for writers that pick a format by it), which is renamed over `path` only when
-/// `make` succeeds, and removed otherwise.
-pub fn produce_atomically(path: &Path, make: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+/// `make` succeeds, and removed otherwise. Generic over the error so that a caller's own
+/// error type (the harness's, with its table and plot failures) passes through unchanged.
+pub fn produce_atomically<E: From<Error>>(path: &Path, make: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| unusable(dir, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| E::from(unusable(dir, e)))?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
     // Unique per process and call, so two writers of one file (threads of one process
@@ -27,7 +28,7 @@ pub fn produce_atomically(path: &Path, make: impl FnOnce(&Path) -> Result<()>) -
     let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}-{n}{ext}", std::process::id()));
     match make(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, path).at(path),
+        Ok(()) => Ok(std::fs::rename(&tmp, path).at(path)?),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
             Err(e)
@@ -36,14 +37,14 @@ pub fn produce_atomically(path: &Path, make: impl FnOnce(&Path) -> Result<()>) -
 }
 
 /// Writes `path` atomically through a buffered writer, flushed and synced before the rename.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
+pub fn write_atomically<E: From<Error>>(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<(), E>) -> Result<(), E> {
     produce_atomically(path, |tmp| {
         let dir = tmp.parent().unwrap_or(Path::new("."));
-        let f = File::create(tmp).map_err(|e| unusable(dir, e))?;
+        let f = File::create(tmp).map_err(|e| E::from(unusable(dir, e)))?;
         let mut w = BufWriter::new(f);
         write(&mut w)?;
         w.flush().at(tmp)?;
-        w.get_ref().sync_all().at(tmp)
+        Ok(w.get_ref().sync_all().at(tmp)?)
     })
 }
 

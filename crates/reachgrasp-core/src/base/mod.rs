@@ -13,7 +13,7 @@ pub mod seed;
 pub mod toml;
 
 pub use bounds::JointBounds;
-pub use error::{Error, FitError, InputError, IoContext, Result};
+pub use error::{Error, InputError, IoContext, Result};
 pub use fs::{write_atomically, write_bytes_atomically};
 pub use geometry::{euclidean, segment_distance};
 pub use layout::Layout;

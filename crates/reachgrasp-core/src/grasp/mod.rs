@@ -1,10 +1,9 @@
 //! Grasp knowledge (thesis §2.6–2.8, §3.2, Appendix III): object models and grippers
 //! (`object`), the FCA/SD grasp grade (`quality`), graspability maps, grasp regions and the
-//! shape-based WGRs (`learn`, stored as a `model`, kept by the `cache`), minimum-volume boxes and their fit-and-split
+//! shape-based WGRs (`learn`, stored as a `model`, kept on disk by the harness, `reachgrasp::store::models`), minimum-volume boxes and their fit-and-split
 //! decomposition (`mvbb`), EM/BIC Gaussian mixtures with truncated sampling (`gmm`), and the
 //! goal samplers of GR-RRT and IKBiRRT (`sampler`).
 
-pub mod cache;
 pub mod gmm;
 pub mod learn;
 pub mod model;
