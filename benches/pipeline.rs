@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use reachgrasp::collision::cloud::CloudChecker;
 use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
-use reachgrasp::planner::{plan_to, Algorithm, KiddoNn, LinearNn, NearestNeighbors, Problem, Status};
+use reachgrasp::planner::{plan_to, GoalBiasedRrt, KiddoNn, LinearNn, NearestNeighbors, OwnSettings, Problem, RrtConnect, RrtSettings, Status};
 use reachgrasp::runner::planar::PlanarStudy;
 use reachgrasp::runner::scene::PlanningScene;
 use reachgrasp::runner::{self, RunOptions};
@@ -89,23 +89,17 @@ fn planning_and_smoothing(c: &mut Criterion) {
     let settings = &study.exp.file.planner;
     let mut g = c.benchmark_group("planar");
     g.bench_function("rrt-connect plan, map 6 (seed 1)", |bch| {
-        bch.iter(|| {
-            let counting = CountingChecker::new(checker);
-            plan_to(Algorithm::RrtConnect, black_box(&problem), settings, &counting, &mut Pcg64::seed_from_u64(1)).stats.cd_calls
-        })
+        bch.iter(|| plan_to(&RrtConnect, black_box(&problem), settings, checker, &mut Pcg64::seed_from_u64(1)).stats.cd_calls)
     });
     // Map 7 (goal-biased RRT on map 6, the bug trap, takes thousands of iterations).
     let m7 = &study.maps[&7].spec;
     let p7 = Problem { start: m7.q_init_deg.clone(), goal: m7.q_goal_deg.clone(), bounds: study.exp.file.world.arm.bounds() };
     let c7: &PlanarArmChecker = &study.checkers[&7];
+    let gbrrt = GoalBiasedRrt(RrtSettings::from_table(&settings.own).expect("the study's goal bias"));
     g.bench_function("goal-biased rrt plan, map 7 (seed 1)", |bch| {
-        bch.iter(|| {
-            let counting = CountingChecker::new(c7);
-            plan_to(Algorithm::GoalBiasedRrt, black_box(&p7), settings, &counting, &mut Pcg64::seed_from_u64(1)).stats.cd_calls
-        })
+        bch.iter(|| plan_to(&gbrrt, black_box(&p7), settings, c7, &mut Pcg64::seed_from_u64(1)).stats.cd_calls)
     });
-    let counting = CountingChecker::new(checker);
-    let raw = plan_to(Algorithm::RrtConnect, &problem, settings, &counting, &mut Pcg64::seed_from_u64(1));
+    let raw = plan_to(&RrtConnect, &problem, settings, checker, &mut Pcg64::seed_from_u64(1));
     assert_eq!(raw.status, Status::Solved, "RRT-Connect solves map 6 from seed 1");
     let path = raw.path.expect("a solved plan has a path");
     for (name, smoother) in [("triple smoothing of the map-6 path", Smoother::Triple), ("classical smoothing of the map-6 path", Smoother::Classical)] {

@@ -563,7 +563,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
                 ResumeMode::Auto
             };
             let output = OutputOptions { out, format, resume, shard, checkpoint_every };
-            print!("{}", reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet }, &output)?);
+            print!("{}", reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet, ..Default::default() }, &output)?);
         }
         Command::Slurm { experiment, shards, partition, time, cpus_per_task, out, submit } => {
             let o = reachgrasp::runner::slurm::SlurmOptions { shards, partition, time, cpus_per_task, submit };
@@ -655,7 +655,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         Command::Summary { runs } => print!("{}", reachgrasp::hardware::study::summarize_file(&runs)?),
         Command::Regress { update_baseline, studies, seed, set, perturb, selftest, config, perturbations, out, threads, quiet } => {
             use reachgrasp::regress;
-            let run = RunOptions { threads, repetitions: None, quiet };
+            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
             run.validate()?;
             let layout = tree()?;
             let config = config.unwrap_or_else(|| layout.at(regress::CONFIG));
@@ -701,7 +701,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Calibrate { command: CalibrateCommand::Smoothing { file, write, threads, quiet } } => {
             let layout = tree()?;
-            let run = RunOptions { threads, repetitions: None, quiet };
+            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
             run.validate()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("calibration/triple-k.toml"));
             let (_, _, report) = reachgrasp::calibrate::smoothing::run(&layout, &file, write, &run)?;
@@ -715,7 +715,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Calibrate { command: CalibrateCommand::Home { file, write, threads, quiet } } => {
             let layout = tree()?;
-            let run = RunOptions { threads, repetitions: None, quiet };
+            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
             run.validate()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("calibration/home-difficulty.toml"));
             let (_, report) = reachgrasp::calibrate::home::run(&layout, &file, write, &run)?;
@@ -723,7 +723,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Sensitivity { file, threads, quiet } => {
             let layout = tree()?;
-            let run = RunOptions { threads, repetitions: None, quiet };
+            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
             run.validate()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("sensitivity.toml"));
             let (_, table) = reachgrasp::calibrate::sensitivity::run(&layout, &file, &run)?;

@@ -308,7 +308,7 @@ impl Study for HardwareStudy {
         if grasp.final_approach {
             return Err(InputError::new(&exp.path, "grasp.final_approach", "a hardware study sets the approach per trial with the `approach` factor").into());
         }
-        let mut res = ReachResources::new(grasp);
+        let mut res = ReachResources::new(&exp, grasp, opts)?;
         let (mut checkers, mut worlds) = (BTreeMap::new(), BTreeMap::new());
         let mut trials = Vec::with_capacity(design.len());
         // The hardware factors first: a bad level is reported before any model is learned.

@@ -21,8 +21,41 @@ use super::bench::fastest_of;
 use crate::analysis::twosample::median;
 use crate::base::fs::write_bytes_atomically;
 use crate::base::{Error, Layout, Result};
-use crate::collision::{CountingChecker, PlanarArmChecker, ValidityChecker};
-use crate::planner::{self, sample_uniform, Algorithm, PlannerSettings, Problem, Status};
+use crate::collision::{PlanarArmChecker, ValidityChecker};
+use crate::planner::{self, sample_uniform, GoalBiasedRrt, OwnSettings, Planner, PlannerSettings, Problem, RrtConnect, RrtSettings, Status};
+
+/// The two planners OMPL and we both have (OMPL's RRTConnect and RRT), as the driver's lines
+/// name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algorithm {
+    /// RRT-Connect.
+    RrtConnect,
+    /// Goal-biased RRT.
+    GoalBiasedRrt,
+}
+
+impl Algorithm {
+    /// The registry's (and the driver's) name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::RrtConnect => "rrt-connect",
+            Self::GoalBiasedRrt => "goal-biased-rrt",
+        }
+    }
+
+    /// The planner of a driver line's name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Self::RrtConnect, Self::GoalBiasedRrt].into_iter().find(|a| a.name() == s)
+    }
+
+    /// Our planner, with the study's settings.
+    fn planner(self, rrt: &RrtSettings) -> Box<dyn Planner> {
+        match self {
+            Self::RrtConnect => Box::new(RrtConnect),
+            Self::GoalBiasedRrt => Box::new(GoalBiasedRrt(rrt.clone())),
+        }
+    }
+}
 use crate::runner::planar::PlanarStudy;
 use crate::runner::{self, RunOptions};
 
@@ -144,6 +177,7 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
     let arm = &study.exp.file.world.arm;
     let ps: &PlannerSettings = &study.exp.file.planner;
     let settings = PlannerSettings { max_iterations: u64::MAX, time_limit_s: s.time_limit_s, ..ps.clone() };
+    let rrt = RrtSettings::from_table(&settings.own).map_err(|(k, m)| crate::base::InputError::new(&exp_path, format!("planner.{k}"), m))?;
     std::fs::create_dir_all(&s.out).map_err(|e| Error::Io { path: s.out.clone(), source: e })?;
     let mut problem = String::from("# written by `reachgrasp bench ompl`: the smoothing study's arm, settings and maps\n");
     let _ = writeln!(problem, "base {:?} {:?}", arm.base[0], arm.base[1]);
@@ -155,7 +189,7 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
         "epsilon {:?}\nresolution {:?}\ngoal_bias {:?}\ntime_limit {:?}",
         settings.epsilon_deg,
         settings.resolution(),
-        settings.goal_bias,
+        rrt.goal_bias,
         s.time_limit_s
     );
     let mut configs = Vec::new();
@@ -217,10 +251,10 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
                 theirs.cd_calls.push(p.4 as f64);
             }
             let mut ours = Side::default();
+            let ours_planner = algorithm.planner(&rrt);
             for run in 0..s.runs {
                 let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + algorithm as u64));
-                let counting = CountingChecker::new(checker);
-                let o = planner::plan_to(algorithm, &problem, &settings, &counting, &mut rng);
+                let o = planner::plan_to(ours_planner.as_ref(), &problem, &settings, checker, &mut rng);
                 ours.solved += (o.status == Status::Solved) as usize;
                 ours.times.push(o.stats.planning_time_s);
                 ours.cd_calls.push(o.stats.cd_calls as f64);

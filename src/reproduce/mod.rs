@@ -102,7 +102,7 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
         if !reused {
             crate::hardware::study::run_experiment(
                 &exp,
-                &RunOptions { threads: opts.threads, repetitions: None, quiet: true },
+                &RunOptions { threads: opts.threads, repetitions: None, quiet: true, ..Default::default() },
                 &OutputOptions::new(None, Format::Parquet),
             )?;
             if let Some(s) = stamp_of() {

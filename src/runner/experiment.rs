@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::base::fs::read_input;
 use crate::base::seed::trial_seed;
 use crate::base::{parse_toml, InputError, Layout};
-use crate::planner::PlannerSettings;
+use crate::planner::{GoalKind, Planner, PlannerSettings, Registry};
 use crate::smoothing::{Smoother, SmoothingSettings};
 
 /// The study kinds an experiment file can name in `world.kind`.
@@ -252,17 +252,10 @@ pub fn read_as<W: DeserializeOwned>(path: &Path, kind: WorldKind, factors: &'sta
     Experiment::parse(path, source, factors)
 }
 
-/// Validates planner settings: every step, limit and probability finite and in range.
+/// Validates the shared planner settings (steps and limits; each planner checks its own keys
+/// when a study resolves it, [`Experiment::planner`]).
 pub fn validate_planner(path: &Path, p: &PlannerSettings) -> Result<(), InputError> {
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    check(pos(p.epsilon_deg), path, "planner.epsilon_deg", || format!("must be a positive number of degrees, got {}", p.epsilon_deg))?;
-    if let Some(r) = p.resolution_deg {
-        check(pos(r), path, "planner.resolution_deg", || format!("must be a positive number of degrees, got {r}"))?;
-    }
-    check((0.0..=1.0).contains(&p.goal_bias), path, "planner.goal_bias", || format!("must lie in [0, 1], got {}", p.goal_bias))?;
-    check(p.p_sample > 0.0 && p.p_sample <= 1.0, path, "planner.p_sample", || format!("must lie in (0, 1], got {}", p.p_sample))?;
-    check(p.max_iterations > 0, path, "planner.max_iterations", || "must be at least 1".into())?;
-    check(pos(p.time_limit_s), path, "planner.time_limit_s", || format!("must be a positive number of seconds, got {}", p.time_limit_s))
+    p.validate(path)
 }
 
 fn factor_levels(path: &Path, field: &str, f: Factor, v: &toml::Value) -> Result<Vec<String>, InputError> {
@@ -398,6 +391,35 @@ impl<W: DeserializeOwned> Experiment<W> {
 /// A `[grasp]` table in a study whose kind has no grasps is an error, not ignored.
 pub fn check_no_grasp<W>(exp: &Experiment<W>) -> Result<(), InputError> {
     check(exp.file.grasp.is_none(), &exp.path, "grasp", || "applies to reach-to-grasp studies only".into())
+}
+
+/// The planners of a study, resolved once per name through a registry.
+pub struct PlannerCache {
+    kind: GoalKind,
+    by_name: BTreeMap<String, std::sync::Arc<dyn Planner>>,
+}
+
+impl PlannerCache {
+    /// Checks `exp`'s `[planner]` keys against `registry` (each key read by a registered
+    /// planner, each value valid) for a study that offers `kind` goals.
+    pub fn new<W>(exp: &Experiment<W>, registry: &Registry, kind: GoalKind) -> Result<Self, InputError> {
+        registry.check_settings(&exp.file.planner.own).map_err(|(k, m)| InputError::new(&exp.path, format!("planner.{k}"), m))?;
+        Ok(Self { kind, by_name: BTreeMap::new() })
+    }
+
+    /// The planner design point `p` names at its `algorithm` level (the kind's first factor).
+    pub fn get<W>(&mut self, exp: &Experiment<W>, registry: &Registry, p: &DesignPoint) -> Result<std::sync::Arc<dyn Planner>, InputError> {
+        let name = &p.levels[0].0;
+        if let Some(found) = self.by_name.get(name) {
+            return Ok(found.clone());
+        }
+        let planner: std::sync::Arc<dyn Planner> = registry
+            .resolve(name, self.kind, &exp.file.planner.own)
+            .map_err(|e| InputError::new(&exp.path, format!("blocks[{}].factors.algorithm", p.block), registry.describe(&e, self.kind)))?
+            .into();
+        self.by_name.insert(name.clone(), planner.clone());
+        Ok(planner)
+    }
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use crate::base::seed::trial_seed;
 use crate::base::{euclidean, write_bytes_atomically, Error, InputError, Result};
 use crate::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
-use crate::planner::{self, Algorithm, PlannerSettings, Problem, Status};
+use crate::planner::{self, GoalBiasedRrt, OwnSettings, Planner, PlannerSettings, Problem, RrtConnect, RrtSettings, Status};
 use crate::world::bitmap::{OccupancyMap, Rect};
 use crate::world::map_file::{DensityLevel, MapFile};
 use crate::world::PlanarArm;
@@ -113,13 +113,12 @@ fn random_valid(checker: &PlanarArmChecker, rng: &mut Pcg64) -> Option<Vec<f64>>
 
 /// Median CD calls of `algorithm` over the proof seeds, or `None` when a run failed
 /// (only a failure of RRT-Connect rejects a map).
-fn proof_runs(checker: &PlanarArmChecker, problem: &Problem, settings: &PlannerSettings, algorithm: Algorithm, seed: u64) -> (Vec<u64>, usize) {
+fn proof_runs(checker: &PlanarArmChecker, problem: &Problem, settings: &PlannerSettings, algorithm: &dyn Planner, seed: u64) -> (Vec<u64>, usize) {
     let results: Vec<(Status, u64)> = (0..PROOF_SEEDS)
         .into_par_iter()
         .map(|k| {
             let mut rng = Pcg64::seed_from_u64(trial_seed(seed, &format!("proof={k}")));
-            let c = CountingChecker::new(checker);
-            let o = planner::plan_to(algorithm, problem, settings, &c, &mut rng);
+            let o = planner::plan_to(algorithm, problem, settings, checker, &mut rng);
             (o.status, o.stats.cd_calls)
         })
         .collect();
@@ -233,7 +232,7 @@ pub fn generate_map(seed: u64, id: i64, arm: &PlanarArm, settings: &PlannerSetti
                 continue;
             };
             let problem = Problem { start: q_init.clone(), goal: q_goal.clone(), bounds: arm.bounds() };
-            let (cds, fails) = proof_runs(&checker, &problem, &p, Algorithm::RrtConnect, trial_seed(seed, &format!("map={id};proof;pair={pair}")));
+            let (cds, fails) = proof_runs(&checker, &problem, &p, &RrtConnect, trial_seed(seed, &format!("map={id};proof;pair={pair}")));
             if fails == 0 && best.as_ref().is_none_or(|b| median(&cds) > median(&b.2)) {
                 best = Some((q_init, q_goal, cds));
             }
@@ -260,7 +259,13 @@ pub fn generate_map(seed: u64, id: i64, arm: &PlanarArm, settings: &PlannerSetti
         }
         let mut gb = proof.clone();
         gb.max_iterations = BUG_TRAP_ITERATIONS;
-        let (cd_gb, gb_fails) = proof_runs(&checker, &problem, &gb, Algorithm::GoalBiasedRrt, trial_seed(seed, &format!("map={id};trap")));
+        let (cd_gb, gb_fails) = proof_runs(
+            &checker,
+            &problem,
+            &gb,
+            &GoalBiasedRrt(RrtSettings::from_table(&gb.own).unwrap_or_default()),
+            trial_seed(seed, &format!("map={id};trap")),
+        );
         let ratio = median(&cd_gb) as f64 / median(&cd_connect).max(1) as f64;
         spec.note = format!(
             "bug trap: goal inside a cup open towards +y; over {PROOF_SEEDS} seeds RRT-Connect median {} CD calls (all solved), goal-biased RRT median {} ({gb_fails} failed at {} iterations), ratio {ratio:.1}",
@@ -286,6 +291,8 @@ pub fn generate_map(seed: u64, id: i64, arm: &PlanarArm, settings: &PlannerSetti
 /// as PNG + TOML into `out` (default the experiment's maps folder); returns one line per map.
 pub fn generate_maps(seed: u64, exp_path: &Path, out: Option<PathBuf>, only: &[i64]) -> Result<Vec<String>> {
     let exp = super::planar::read_planar(exp_path)?;
+    // The proofs run the thesis's planners: their settings must be valid ones.
+    crate::planner::Registry::builtin().check_settings(&exp.file.planner.own).map_err(|(k, m)| InputError::new(exp_path, format!("planner.{k}"), m))?;
     let world = &exp.file.world;
     let dir = out.unwrap_or_else(|| super::planar::maps_dir(exp_path, world));
     let ids: Vec<i64> = if only.is_empty() { (1..=12).collect() } else { only.to_vec() };

@@ -76,6 +76,9 @@ pub struct RunOptions {
     pub repetitions: Option<u32>,
     /// Suppress progress output.
     pub quiet: bool,
+    /// The planners experiment files can name (the thesis's four by default; add one's own
+    /// with [`crate::planner::Registry::register`]).
+    pub planners: std::sync::Arc<crate::planner::Registry>,
 }
 
 impl RunOptions {

@@ -12,11 +12,12 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
+use super::experiment::PlannerCache;
 use super::experiment::{check_no_grasp, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::{InputError, Result};
-use crate::collision::{CountingChecker, PlanarArmChecker};
-use crate::planner::{self, Algorithm, Problem};
+use crate::collision::PlanarArmChecker;
+use crate::planner::{self, GoalKind, Planner, Problem};
 use crate::store::{PlanarColumns, RunRow};
 use crate::world::map_file::LoadedMap;
 use crate::world::{MapFile, PlanarArm};
@@ -34,10 +35,10 @@ pub struct PlanarWorld {
 }
 
 /// A planar trial's levels.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone)]
 pub struct PlanarLevels {
     /// Planner.
-    pub algorithm: Algorithm,
+    pub algorithm: Arc<dyn Planner>,
     /// Map number.
     pub map: i64,
 }
@@ -128,18 +129,16 @@ impl Study for PlanarStudy {
     const KIND: WorldKind = WorldKind::PlanarArm;
     const FACTORS: &'static [Factor] = &[Factor { name: "algorithm", values: FactorValues::Names }, Factor { name: "map", values: FactorValues::Numbers }];
 
-    fn resolve(exp: Experiment<PlanarWorld>, design: Vec<DesignPoint>, _opts: &RunOptions) -> Result<Self> {
+    fn resolve(exp: Experiment<PlanarWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {
         let path = exp.path.clone();
         check_no_grasp(&exp)?;
         validate_arm(&path, &exp.file.world.arm)?;
         let dir = maps_dir(&path, &exp.file.world);
         let (mut maps, mut checkers) = (BTreeMap::new(), BTreeMap::new());
         let mut trials = Vec::with_capacity(design.len());
+        let mut planners = PlannerCache::new(&exp, &opts.planners, GoalKind::Config)?;
         for p in &design {
-            let field = format!("blocks[{}].factors.algorithm", p.block);
-            let a = &p.levels[0].0;
-            let algorithm = Algorithm::from_name(a)
-                .ok_or_else(|| InputError::new(&path, &field, format!("unknown algorithm `{a}` (known: goal-biased-rrt, rrt-connect)")))?;
+            let algorithm = planners.get(&exp, &opts.planners, p)?;
             let map: i64 = p.levels[1].0.parse().map_err(|_| InputError::new(&path, format!("blocks[{}].factors.map", p.block), "expected map numbers"))?;
             if let std::collections::btree_map::Entry::Vacant(slot) = maps.entry(map) {
                 let mp = map_path(&dir, map);
@@ -164,16 +163,16 @@ impl Study for PlanarStudy {
     }
 
     fn run_trial(&self, trial: &Trial<PlanarLevels>) -> TrialOutput<PlanarColumns> {
-        let PlanarLevels { algorithm, map: id } = trial.levels;
+        let PlanarLevels { algorithm, map: id } = &trial.levels;
+        let id = *id;
         let map = &self.maps[&id];
         let checker: &PlanarArmChecker = &self.checkers[&id];
         let problem = Problem { start: map.spec.q_init_deg.clone(), goal: map.spec.q_goal_deg.clone(), bounds: self.exp.file.world.arm.bounds() };
         let mut rng = Pcg64::seed_from_u64(trial.seed);
-        let counting = CountingChecker::new(checker);
-        let outcome = planner::plan_to(algorithm, &problem, &self.exp.file.planner, &counting, &mut rng);
+        let outcome = planner::plan_to(algorithm.as_ref(), &problem, &self.exp.file.planner, checker, &mut rng);
         let level = map.spec.level;
         let identity = Identity {
-            algorithm: algorithm.name().to_string(),
+            algorithm: algorithm.name(),
             environment: format!("map-{id:02}"),
             environment_id: id,
             level: level.number(),

@@ -17,16 +17,18 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, Trial, WorldKind};
+use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, PlannerCache, Trial, WorldKind};
 use super::scene::PlanningScene;
 use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
-use crate::collision::{CountingChecker, ValidityChecker};
+use crate::collision::ValidityChecker;
 use crate::grasp::learn::LearnSettings;
+use crate::grasp::model::GraspModel;
 use crate::grasp::quality::{evaluate, GraspVerdict};
-use crate::planner::{self, PoseGoalSampler, Query, ReachAlgorithm};
+use crate::grasp::sampler::PoseSource;
+use crate::planner::{self, Goal, GoalKind, Planner, PoseGoalSampler, Request};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
 use crate::store::models::{load_or_learn_with, Learned};
@@ -61,16 +63,37 @@ pub struct LoadedScene {
 }
 
 /// A reach trial's levels.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct ReachLevels {
-    /// Planner.
-    pub algorithm: ReachAlgorithm,
+    /// Planner (a goal-region planner with a pose source).
+    pub algorithm: Arc<dyn Planner>,
     /// Scene name and number in the block (from 1).
     pub scene: (String, i64),
     /// Target index in the scene.
     pub target: usize,
     /// The target's grasp model.
     pub object: String,
+}
+
+impl std::fmt::Debug for ReachLevels {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReachLevels")
+            .field("algorithm", &self.algorithm.name())
+            .field("scene", &self.scene)
+            .field("target", &self.target)
+            .field("object", &self.object)
+            .finish()
+    }
+}
+
+impl ReachLevels {
+    /// The trial's pose source over `model` (its planner's, checked when resolved).
+    pub fn pose_source<'m>(&self, model: &'m GraspModel) -> Box<dyn PoseSource + 'm> {
+        match self.algorithm.pose_source() {
+            Some(k) => k.source(model),
+            None => Box::new(crate::grasp::sampler::WgrDraws(&[])),
+        }
+    }
 }
 
 /// The scenes, grasp models and IK solvers a set of reach trials needs, loaded once each as
@@ -85,6 +108,8 @@ pub struct ReachResources {
     pub models: BTreeMap<String, Learned>,
     /// IK per (scene, object): the scene's arm carrying the object's gripper as its tool.
     pub solvers: BTreeMap<(String, String), IkSolver>,
+    /// The planners, once per name (set by [`Self::planners_for`]).
+    planners: PlannerCache,
 }
 
 /// What one reach plan produced: the planner's outcome and the row's reach columns.
@@ -98,9 +123,11 @@ pub struct ReachPlan {
 }
 
 impl ReachResources {
-    /// Empty resources for a study's `[grasp]` settings.
-    pub fn new(grasp: GraspSection) -> Self {
-        Self { grasp, scenes: BTreeMap::new(), models: BTreeMap::new(), solvers: BTreeMap::new() }
+    /// Empty resources for a study's `[grasp]` settings, its `[planner]` keys checked against
+    /// the registry of `opts`.
+    pub fn new<W>(exp: &Experiment<W>, grasp: GraspSection, opts: &RunOptions) -> Result<Self> {
+        let planners = PlannerCache::new(exp, &opts.planners, GoalKind::Region)?;
+        Ok(Self { grasp, scenes: BTreeMap::new(), models: BTreeMap::new(), solvers: BTreeMap::new(), planners })
     }
 
     /// Resolves the (algorithm, scene, target) levels of design point `p` (its first three
@@ -110,8 +137,13 @@ impl ReachResources {
         let bad = |field: &str, msg: String| -> crate::base::Error { InputError::new(&path, field, msg).into() };
         let f = |k: &str| format!("blocks[{}].{k}", p.block);
         let (a, (scene, scene_pos), target) = (&p.levels[0].0, &p.levels[1], &p.levels[2].0);
-        let algorithm =
-            ReachAlgorithm::from_name(a).ok_or_else(|| bad(&f("factors.algorithm"), format!("unknown algorithm `{a}` (known: {})", ReachAlgorithm::KNOWN)))?;
+        let algorithm = self.planners.get(exp, &opts.planners, p)?;
+        if algorithm.pose_source().is_none() {
+            return Err(bad(
+                &f("factors.algorithm"),
+                format!("`{a}` draws no goal poses from a grasp model; a reach-to-grasp study needs a planner with a pose source"),
+            ));
+        }
         if !self.scenes.contains_key(scene) {
             let sp = exp.path.parent().unwrap_or(Path::new(".")).join(scenes_dir).join(format!("{scene}.toml"));
             let ls = load_scene(&exp.layout, &exp.path, &sp, &self.grasp, &f("factors.scene"))?;
@@ -136,11 +168,8 @@ impl ReachResources {
             self.models.insert(obj.clone(), load_or_learn_with(&exp.layout, &obj, &settings, false, false)?);
         }
         let learned = &self.models[&obj];
-        if let Some(w) = algorithm.wgr() {
-            if !learned.model.wgrs.iter().any(|g| g.name == w) {
-                let names: Vec<&str> = learned.model.wgrs.iter().map(|g| g.name.as_str()).collect();
-                return Err(bad(&f("factors.algorithm"), format!("`ikbirrt-{w}`: object `{obj}` has no WGR `{w}` (has: {})", names.join(", "))));
-            }
+        if let Some(source) = algorithm.pose_source() {
+            source.check(&learned.model).map_err(|m| bad(&f("factors.algorithm"), format!("`{a}`: object `{obj}` {m}")))?;
         }
         let key = (scene.clone(), obj.clone());
         if let std::collections::btree_map::Entry::Vacant(slot) = self.solvers.entry(key) {
@@ -195,11 +224,11 @@ impl ReachResources {
         let target = &scene.file.targets[t.target];
         let learned = &self.models[&t.object];
         let object_pose = target.object_pose();
-        let mut sampler = PoseGoalSampler { source: t.algorithm.goal_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach };
+        let mut sampler = PoseGoalSampler { source: t.pose_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach };
         let mut rng = Pcg64::seed_from_u64(seed);
         let start = &scene.file.q_init_deg;
-        let planned =
-            planner::plan(Query::Sampled { start, bounds: &loaded.bounds, sampler: &mut sampler }, planner_settings, &CountingChecker::new(checker), &mut rng);
+        let request = Request { start, bounds: &loaded.bounds, goal: Goal::Region(&mut sampler) };
+        let planned = planner::plan(t.algorithm.as_ref(), request, planner_settings, checker, &mut rng);
         let p = &planned.outcome;
         let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
             let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
@@ -303,7 +332,7 @@ impl Study for ReachStudy {
     ];
 
     fn resolve(exp: Experiment<ReachWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {
-        let mut res = ReachResources::new(exp.file.grasp.clone().unwrap_or_default());
+        let mut res = ReachResources::new(&exp, exp.file.grasp.clone().unwrap_or_default(), opts)?;
         let mut trials = Vec::with_capacity(design.len());
         for p in &design {
             let levels = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;

@@ -61,7 +61,7 @@ experiment = "EXPERIMENT"
 fn analyze_writes_tables_models_and_figures() {
     let dir = common::tempdir();
     let study = common::small_study(dir.path(), 4);
-    let opts = RunOptions { threads: Some(2), repetitions: None, quiet: true };
+    let opts = RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() };
     let exp: PlanarStudy = runner::load(&study, &opts).unwrap();
     let sweep = runner::sweep(&exp, &opts).unwrap();
     let res = dir.path().join("results");
@@ -141,7 +141,7 @@ fn analyze_reads_a_csv_run_and_writes_nothing_on_bad_input() {
 fn analyze_rejects_bad_specs() {
     let dir = common::tempdir();
     let study = common::small_study(dir.path(), 1);
-    let opts = RunOptions { threads: Some(1), repetitions: None, quiet: true };
+    let opts = RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() };
     let exp: PlanarStudy = runner::load(&study, &opts).unwrap();
     let sweep = runner::sweep(&exp, &opts).unwrap();
     let res = dir.path().join("results");

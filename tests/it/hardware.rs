@@ -603,8 +603,8 @@ fn hardware_rows_record_executions_and_do_not_depend_on_threads() {
     let dir = common::tempdir();
     let p = mini(dir.path());
     let study: HardwareStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
-    let one = runner::sweep(&study, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
-    let two = runner::sweep(&study, &RunOptions { threads: Some(2), repetitions: None, quiet: true }).unwrap();
+    let one = runner::sweep(&study, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let two = runner::sweep(&study, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let strip = |r: &reachgrasp::store::HardwareRow| {
         let mut r = r.clone();
         r.core.planning_time_s = 0.0;

@@ -7,9 +7,9 @@ use std::process::Command;
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use reachgrasp::collision::{CountingChecker, PlanarArmChecker};
+use reachgrasp::collision::PlanarArmChecker;
 use reachgrasp::planner::plan_to;
-use reachgrasp::planner::{Algorithm, Problem, Status};
+use reachgrasp::planner::{GoalBiasedRrt, OwnSettings, Planner, Problem, RrtConnect, RrtSettings, Status};
 use reachgrasp::runner::map_generation::generate_map;
 use reachgrasp::runner::planar::PlanarStudy;
 use reachgrasp::runner::{self, RunOptions};
@@ -57,12 +57,11 @@ fn map_six_traps_the_goal_biased_rrt_but_not_rrt_connect() {
     let checker: &PlanarArmChecker = &study.checkers[&6];
     let exp = &study.exp;
     let problem = Problem { start: m.spec.q_init_deg.clone(), goal: m.spec.q_goal_deg.clone(), bounds: exp.file.world.arm.bounds() };
-    let median_cd = |alg: Algorithm| {
+    let median_cd = |alg: &dyn Planner| {
         let mut cds: Vec<u64> = (0..9)
             .map(|s| {
-                let c = CountingChecker::new(checker);
-                let o = plan_to(alg, &problem, &exp.file.planner, &c, &mut Pcg64::seed_from_u64(1000 + s));
-                if alg == Algorithm::RrtConnect {
+                let o = plan_to(alg, &problem, &exp.file.planner, checker, &mut Pcg64::seed_from_u64(1000 + s));
+                if alg.name() == "rrt-connect" {
                     assert_eq!(o.status, Status::Solved);
                 }
                 o.stats.cd_calls
@@ -71,7 +70,8 @@ fn map_six_traps_the_goal_biased_rrt_but_not_rrt_connect() {
         cds.sort_unstable();
         cds[cds.len() / 2]
     };
-    let (gb, rc) = (median_cd(Algorithm::GoalBiasedRrt), median_cd(Algorithm::RrtConnect));
+    let gbrrt = GoalBiasedRrt(RrtSettings::from_table(&exp.file.planner.own).unwrap());
+    let (gb, rc) = (median_cd(&gbrrt), median_cd(&RrtConnect));
     assert!(gb >= 5 * rc, "goal-biased median {gb} CD calls vs RRT-Connect {rc}");
 }
 

@@ -5,8 +5,7 @@ use crate::common;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use reachgrasp::collision::{CountingChecker, MotionValidator, PlanarArmChecker, ValidityChecker};
-use reachgrasp::planner::plan_to as plan;
-use reachgrasp::planner::{Algorithm, PlannerSettings, Problem, Status};
+use reachgrasp::planner::{GoalBiasedRrt, Planner, PlannerSettings, Problem, RrtConnect, Status};
 use reachgrasp::world::{OccupancyMap, PlanarArm};
 
 fn arm() -> PlanarArm {
@@ -21,12 +20,34 @@ fn problem() -> Problem {
     Problem { start: vec![180.0, 0.0, 0.0], goal: vec![0.0, 0.0, 0.0], bounds: arm().bounds() }
 }
 
-fn success_rate(map: &OccupancyMap, alg: Algorithm, seeds: u64) -> (u64, Vec<u64>) {
+/// Goal-biased RRT and RRT-Connect, with their default settings.
+fn all() -> [Box<dyn Planner>; 2] {
+    [Box::new(GoalBiasedRrt::default()), Box::new(RrtConnect)]
+}
+
+/// Counts the checks `plan` makes through it, independently of the planner's own counter.
+struct Counted<'a>(&'a PlanarArmChecker, std::sync::atomic::AtomicU64);
+
+impl ValidityChecker for Counted<'_> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.0.is_valid(q)
+    }
+}
+
+fn plan(alg: &dyn Planner, problem: &Problem, settings: &PlannerSettings, checker: &dyn ValidityChecker, rng: &mut Pcg64) -> reachgrasp::planner::PlanOutcome {
+    reachgrasp::planner::plan_to(alg, problem, settings, checker, rng)
+}
+
+fn success_rate(map: &OccupancyMap, alg: &dyn Planner, seeds: u64) -> (u64, Vec<u64>) {
     let checker = PlanarArmChecker::new(arm(), map.clone());
     let mut cds = Vec::new();
     let mut ok = 0;
     for s in 0..seeds {
-        let c = CountingChecker::new(&checker);
+        let c = Counted(&checker, Default::default());
         let o = plan(alg, &problem(), &settings(), &c, &mut Pcg64::seed_from_u64(s));
         if o.status == Status::Solved {
             ok += 1;
@@ -41,7 +62,7 @@ fn success_rate(map: &OccupancyMap, alg: Algorithm, seeds: u64) -> (u64, Vec<u64
                 assert!(reachgrasp::collision::euclidean(w[0], w[1]) <= 10.0 + 1e-9);
             }
         }
-        assert_eq!(o.stats.cd_calls, c.calls(), "all CD calls go through the one counter");
+        assert_eq!(o.stats.cd_calls, c.1.into_inner(), "all CD calls go through the one counter");
         cds.push(o.stats.cd_calls);
     }
     (ok, cds)
@@ -50,9 +71,9 @@ fn success_rate(map: &OccupancyMap, alg: Algorithm, seeds: u64) -> (u64, Vec<u64
 #[test]
 fn both_planners_succeed_on_an_empty_map() {
     let m = OccupancyMap::empty(200, 200);
-    for alg in Algorithm::ALL {
-        let (ok, _) = success_rate(&m, alg, 10);
-        assert_eq!(ok, 10, "{alg:?}");
+    for alg in all() {
+        let (ok, _) = success_rate(&m, alg.as_ref(), 10);
+        assert_eq!(ok, 10, "{}", alg.name());
     }
 }
 
@@ -64,17 +85,17 @@ fn both_planners_pass_through_a_gap_in_a_wall() {
     let c = CountingChecker::new(&checker);
     assert!(!MotionValidator::new(&c, 1.0).check_motion(&problem().start, &problem().goal));
     assert!(checker.is_valid(&problem().start) && checker.is_valid(&problem().goal));
-    for alg in Algorithm::ALL {
-        let (ok, _) = success_rate(&m, alg, 10);
-        assert_eq!(ok, 10, "{alg:?}");
+    for alg in all() {
+        let (ok, _) = success_rate(&m, alg.as_ref(), 10);
+        assert_eq!(ok, 10, "{}", alg.name());
     }
 }
 
 #[test]
 fn rrt_connect_needs_fewer_cd_calls_than_goal_biased_through_the_gap() {
     let m = common::wall_with_gap(70, 130);
-    let (_, gb) = success_rate(&m, Algorithm::GoalBiasedRrt, 10);
-    let (_, rc) = success_rate(&m, Algorithm::RrtConnect, 10);
+    let (_, gb) = success_rate(&m, &GoalBiasedRrt::default(), 10);
+    let (_, rc) = success_rate(&m, &RrtConnect, 10);
     let (sg, sr): (u64, u64) = (gb.iter().sum(), rc.iter().sum());
     assert!(sr < sg, "RRT-Connect {sr} vs goal-biased {sg} CD calls over 10 seeds");
 }
@@ -83,17 +104,16 @@ fn rrt_connect_needs_fewer_cd_calls_than_goal_biased_through_the_gap() {
 fn same_seed_same_path_bit_for_bit() {
     let m = common::wall_with_gap(70, 130);
     let checker = PlanarArmChecker::new(arm(), m);
-    for alg in Algorithm::ALL {
+    for alg in all() {
         let run = || {
-            let c = CountingChecker::new(&checker);
-            let o = plan(alg, &problem(), &settings(), &c, &mut Pcg64::seed_from_u64(99));
+            let o = plan(alg.as_ref(), &problem(), &settings(), &checker, &mut Pcg64::seed_from_u64(99));
             (o.path.unwrap(), o.stats.iterations, o.stats.cd_calls)
         };
         let (a, b) = (run(), run());
         assert_eq!(a.1, b.1);
         assert_eq!(a.2, b.2);
         let bits = |p: &reachgrasp::planner::Path| p.as_flat().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&a.0), bits(&b.0), "{alg:?}");
+        assert_eq!(bits(&a.0), bits(&b.0), "{}", alg.name());
     }
 }
 
@@ -102,12 +122,12 @@ fn invalid_endpoints_and_trivial_problems_are_statuses() {
     let mut m = OccupancyMap::empty(200, 200);
     m.fill_rect(reachgrasp::world::bitmap::Rect { x0: 150, y0: 90, x1: 160, y1: 110 });
     let checker = PlanarArmChecker::new(arm(), m);
-    let c = CountingChecker::new(&checker);
-    let o = plan(Algorithm::RrtConnect, &problem(), &settings(), &c, &mut Pcg64::seed_from_u64(1));
+    let c = &checker;
+    let o = plan(&RrtConnect, &problem(), &settings(), c, &mut Pcg64::seed_from_u64(1));
     assert_eq!(o.status, Status::InvalidGoal);
     assert!(o.path.is_none());
     let same = Problem { goal: problem().start.clone(), ..problem() };
-    let o = plan(Algorithm::GoalBiasedRrt, &same, &settings(), &c, &mut Pcg64::seed_from_u64(1));
+    let o = plan(&GoalBiasedRrt::default(), &same, &settings(), c, &mut Pcg64::seed_from_u64(1));
     assert_eq!(o.status, Status::Solved);
     assert_eq!(o.path.unwrap().len(), 1);
     // A goal in another C-space component (the arm stands in a corridor it cannot leave)
@@ -118,11 +138,10 @@ fn invalid_endpoints_and_trivial_problems_are_statuses() {
     let checker = PlanarArmChecker::new(arm(), corridor);
     let trapped = Problem { goal: vec![90.0, 0.0, 0.0], ..problem() };
     assert!(checker.is_valid(&trapped.goal) && checker.is_valid(&trapped.start));
-    for alg in Algorithm::ALL {
-        let c = CountingChecker::new(&checker);
+    for alg in all() {
         let s = PlannerSettings { max_iterations: 300, ..settings() };
-        let o = plan(alg, &trapped, &s, &c, &mut Pcg64::seed_from_u64(1));
-        assert_eq!(o.status, Status::IterationLimit, "{alg:?}");
+        let o = plan(alg.as_ref(), &trapped, &s, &checker, &mut Pcg64::seed_from_u64(1));
+        assert_eq!(o.status, Status::IterationLimit, "{}", alg.name());
         assert_eq!(o.stats.iterations, 300);
         assert!(o.path.is_none());
     }

@@ -8,9 +8,9 @@ use std::process::Command;
 use rand::{Rng, RngCore, SeedableRng};
 use rand_pcg::Pcg64;
 use reachgrasp::base::JointBounds;
-use reachgrasp::collision::{CountingChecker, ValidityChecker};
-use reachgrasp::planner::goal_regions::{self, GoalSampler};
-use reachgrasp::planner::{KiddoNn, PlannerSettings, Status};
+use reachgrasp::collision::ValidityChecker;
+use reachgrasp::planner::goal_regions::{GoalRegionPlanner, GoalRegionSettings, GoalSampler};
+use reachgrasp::planner::{Goal, Planned, PlannerSettings, Request, Status};
 use reachgrasp::runner::reach::ReachStudy;
 use reachgrasp::runner::{self, RunOptions};
 use reachgrasp::Layout;
@@ -46,13 +46,21 @@ fn bounds() -> JointBounds {
     JointBounds { lo: vec![0.0, 0.0], hi: vec![100.0, 100.0] }
 }
 
+/// The goal-region engine from (10, 10) to `sampler`'s goals, through the one `plan` wrapper
+/// (the KD-tree of dimension 2).
+fn engine(settings: &PlannerSettings, p_sample: f64, sampler: &mut dyn GoalSampler, seed: u64) -> Planned {
+    let planner = GoalRegionPlanner { name: "engine".into(), settings: GoalRegionSettings { p_sample }, poses: None };
+    let b = bounds();
+    let request = Request { start: &[10.0, 10.0], bounds: &b, goal: Goal::Region(sampler) };
+    reachgrasp::planner::plan(&planner, request, settings, &Wall, &mut Pcg64::seed_from_u64(seed))
+}
+
 #[test]
 fn goal_tree_gains_collision_free_roots_and_the_path_ends_at_one() {
-    let settings = PlannerSettings { epsilon_deg: 5.0, resolution_deg: Some(1.0), p_sample: 0.1, max_iterations: 20_000, ..PlannerSettings::default() };
-    let checker = CountingChecker::new(&Wall);
-    let out = goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut RightSide, &checker, &mut Pcg64::seed_from_u64(3));
-    assert_eq!(out.plan.status, Status::Solved);
-    let p = out.plan.path.unwrap();
+    let settings = PlannerSettings { epsilon_deg: 5.0, resolution_deg: Some(1.0), max_iterations: 20_000, ..PlannerSettings::default() };
+    let out = engine(&settings, 0.1, &mut RightSide, 3);
+    assert_eq!(out.outcome.status, Status::Solved);
+    let p = out.outcome.path.unwrap();
     let end = p.vertex(p.len() - 1);
     assert!((70.0..=90.0).contains(&end[0]) && (10.0..=30.0).contains(&end[1]), "ends at a sampled goal root: {end:?}");
     assert_eq!(p.vertex(0), &[10.0, 10.0]);
@@ -64,16 +72,9 @@ fn goal_tree_gains_collision_free_roots_and_the_path_ends_at_one() {
     assert!(p.vertices().iter().any(|v| v[1] >= 80.0));
     assert!(p.vertices().iter().all(|v| Wall.is_valid(v)));
     // Same seed, same path.
-    let again = goal_regions::solve::<KiddoNn<2>, _, _>(
-        &[10.0, 10.0],
-        &bounds(),
-        &settings,
-        &mut RightSide,
-        &CountingChecker::new(&Wall),
-        &mut Pcg64::seed_from_u64(3),
-    );
-    assert_eq!(again.plan.path.unwrap(), p);
-    assert_eq!(again.plan.stats.cd_calls, out.plan.stats.cd_calls);
+    let again = engine(&settings, 0.1, &mut RightSide, 3);
+    assert_eq!(again.outcome.path.unwrap(), p);
+    assert_eq!(again.outcome.stats.cd_calls, out.outcome.stats.cd_calls);
 }
 
 /// A sampler whose poses are never reachable.
@@ -86,12 +87,11 @@ impl GoalSampler for Nowhere {
 #[test]
 fn no_reachable_goal_is_an_iteration_limit_result() {
     let settings = PlannerSettings { max_iterations: 500, ..PlannerSettings::default() };
-    let out =
-        goal_regions::solve::<KiddoNn<2>, _, _>(&[10.0, 10.0], &bounds(), &settings, &mut Nowhere, &CountingChecker::new(&Wall), &mut Pcg64::seed_from_u64(1));
-    assert_eq!(out.plan.status, Status::IterationLimit);
-    assert!(out.plan.path.is_none());
+    let out = engine(&settings, 0.1, &mut Nowhere, 1);
+    assert_eq!(out.outcome.status, Status::IterationLimit);
+    assert!(out.outcome.path.is_none());
     assert_eq!((out.goals.samples, out.goals.roots), (500, 0));
-    assert_eq!(out.plan.stats.nodes_goal_tree, 0);
+    assert_eq!(out.outcome.stats.nodes_goal_tree, 0);
 }
 
 fn mini_study(dir: &Path, algorithms: &str, targets: &str, reps: u32) -> PathBuf {
@@ -134,8 +134,8 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
     let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounded", "ikbirrt-bounding""#, r#""location-1", "location-4""#, 3);
     let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
     assert_eq!(exp.trials.len(), 3 * 2 * 3);
-    let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
-    let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true }).unwrap();
+    let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     assert_eq!(one.rows.len(), 2 * exp.trials.len(), "a row per trial and smoother");
     let strip = |r: &reachgrasp::store::ReachRow| {
         let mut r = r.clone();
@@ -200,7 +200,7 @@ fn apple_grasp_success_distribution_guard() {
     std::env::set_current_dir(root()).unwrap();
     let p = mini_study(dir.path(), r#""gr-rrt", "ikbirrt-bounding""#, r#""location-1", "location-6""#, 15);
     let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
-    let s = runner::sweep(&exp, &RunOptions { threads: None, repetitions: None, quiet: true }).unwrap();
+    let s = runner::sweep(&exp, &RunOptions { threads: None, repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let rate = |alg: &str| {
         let rows: Vec<_> = s.rows.iter().filter(|r| r.algorithm == alg && r.smoother == "triple").collect();
         assert_eq!(rows.len(), 30);
@@ -221,7 +221,7 @@ fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     let text = std::fs::read_to_string(&p).unwrap().replace("[[blocks]]", "[grasp]\nfinal_approach = true\n\n[[blocks]]");
     std::fs::write(&p, text).unwrap();
     let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
-    let s = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true }).unwrap();
+    let s = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let apple = reachgrasp::grasp::object::GraspObject::load(&Layout::new(root()), "apple").unwrap();
     let back = 2.0 * apple.gripper.finger_length;
     let orchard = reachgrasp::world::scene::SceneFile::read(&root().join("experiments/scenes/orchard.toml")).unwrap();

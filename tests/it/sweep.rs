@@ -8,7 +8,7 @@ use reachgrasp::runner::{self, RunOptions};
 use reachgrasp::store::{self, Columns, CoreRow, PlanarColumns, RunRow};
 
 fn opts(threads: usize) -> RunOptions {
-    RunOptions { threads: Some(threads), repetitions: None, quiet: true }
+    RunOptions { threads: Some(threads), repetitions: None, quiet: true, ..Default::default() }
 }
 
 /// Rows with the wall-clock columns blanked (the only columns that may differ between runs).

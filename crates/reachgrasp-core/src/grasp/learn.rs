@@ -303,7 +303,7 @@ pub fn region_success(obj: &GraspObject, model: &GraspModel, n: usize, seed: u64
 pub fn sampler_success(obj: &GraspObject, model: &GraspModel, n: usize, seed: u64) -> (f64, f64) {
     let mut rng = Pcg64::seed_from_u64(seed);
     let regions = (0..n).filter_map(|_| model.sample(&mut rng)).filter(|p| evaluate(obj, p).success()).count();
-    let src = super::sampler::GoalSource::Wgrs(&model.wgrs);
-    let wgrs = (0..n).filter_map(|_| src.draw(&mut rng)).filter(|p| evaluate(obj, p).success()).count();
+    let src = super::sampler::WgrDraws(&model.wgrs);
+    let wgrs = (0..n).filter_map(|_| super::sampler::PoseSource::draw(&src, &mut rng)).filter(|p| evaluate(obj, p).success()).count();
     (regions as f64 / n as f64, wgrs as f64 / n as f64)
 }

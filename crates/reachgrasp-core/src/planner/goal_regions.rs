@@ -10,12 +10,15 @@
 //! (`crate::grasp::sampler`).
 
 use rand::{Rng, RngCore};
+use serde::{Deserialize, Serialize};
 
+use super::entry::OwnSettings;
 use super::rrt_connect::{iterate, Scratch};
 use super::tree::Tree;
-use super::{verified, NearestNeighbors, Path, PlanOutcome, PlanStats, PlannerSettings, Status, StopCondition};
+use super::{with_nn_for_dim, Context, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status, StopCondition, WithNn};
 use crate::base::JointBounds;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
+use crate::grasp::sampler::PoseSourceKind;
 
 /// Draws goal configurations: one goal pose per call, mapped to every IK solution.
 pub trait GoalSampler {
@@ -35,40 +38,71 @@ pub struct GoalStats {
     pub roots: u64,
 }
 
-/// A planning run towards goal regions: the outcome (its path ends at the root reached) and
-/// the root counters.
-#[derive(Debug, Clone)]
-pub struct GoalPlanOutcome {
-    /// Status, raw path (start to the goal root) and counters.
-    pub plan: PlanOutcome,
-    /// Goal-tree root counters.
-    pub goals: GoalStats,
+/// The goal-region engine's own settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GoalRegionSettings {
+    /// Probability per iteration of drawing a new goal pose (default 0.1).
+    pub p_sample: f64,
 }
 
-/// Plans from `start` to any goal the sampler produces, verifying the path before calling it
-/// solved (as [`super::solve`] does).
-#[allow(clippy::too_many_arguments)]
-pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
-    start: &[f64],
-    bounds: &JointBounds,
-    settings: &PlannerSettings,
-    sampler: &mut dyn GoalSampler,
-    checker: &CountingChecker<V>,
-    rng: &mut R,
-) -> GoalPlanOutcome {
-    let stop = StopCondition::new(settings);
-    let calls0 = checker.calls();
-    let mut stats = PlanStats::default();
-    let mut goals = GoalStats::default();
-    let (status, path) = if !checker.check(start) {
-        (Status::InvalidStart, None)
-    } else {
-        let (status, path) = grow::<N, V, R>(start, bounds, settings, sampler, checker, &stop, rng, &mut stats, &mut goals);
-        verified(status, path, checker, settings)
-    };
-    stats.cd_calls = checker.calls() - calls0;
-    stats.planning_time_s = stop.elapsed_s();
-    GoalPlanOutcome { plan: PlanOutcome { status, path, stats }, goals }
+impl Default for GoalRegionSettings {
+    fn default() -> Self {
+        Self { p_sample: 0.1 }
+    }
+}
+
+impl OwnSettings for GoalRegionSettings {
+    fn validate(&self) -> Result<(), (String, String)> {
+        if !(self.p_sample > 0.0 && self.p_sample <= 1.0) {
+            return Err(("p_sample".into(), format!("must lie in (0, 1], got {}", self.p_sample)));
+        }
+        Ok(())
+    }
+}
+
+/// The goal-region engine as a [`Planner`]: a name (`gr-rrt`, `ikbirrt-bounded`), its
+/// settings and, for the reach studies, the kind of pose source its goals come from.
+#[derive(Debug)]
+pub struct GoalRegionPlanner {
+    /// The name written to rows.
+    pub name: String,
+    /// Its settings.
+    pub settings: GoalRegionSettings,
+    /// Where the goal poses come from in an object's grasp model (`None`: the caller's
+    /// sampler alone decides).
+    pub poses: Option<Box<dyn PoseSourceKind>>,
+}
+
+impl Planner for GoalRegionPlanner {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn goal_kind(&self) -> GoalKind {
+        GoalKind::Region
+    }
+    fn pose_source(&self) -> Option<&dyn PoseSourceKind> {
+        self.poses.as_deref()
+    }
+    fn solve(&self, request: &mut Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>) {
+        struct Run<'a, 'r, 'c, 's> {
+            start: &'a [f64],
+            bounds: &'a JointBounds,
+            own: &'a GoalRegionSettings,
+            sampler: &'a mut (dyn GoalSampler + 's),
+            ctx: &'a mut Context<'r, 'c>,
+        }
+        impl WithNn for Run<'_, '_, '_, '_> {
+            type Output = (Status, Option<Path>);
+            fn run<N: NearestNeighbors>(self) -> Self::Output {
+                let c = self.ctx;
+                grow::<N, _, _>(self.start, self.bounds, c.settings, self.own, self.sampler, c.checker, c.stop, &mut *c.rng, c.stats, c.goals)
+            }
+        }
+        let (start, bounds) = (request.start, request.bounds);
+        let Goal::Region(sampler) = &mut request.goal else { return (Status::InvalidGoal, None) };
+        with_nn_for_dim(start.len(), Run { start, bounds, own: &self.settings, sampler: &mut **sampler, ctx })
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -76,6 +110,7 @@ fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     start: &[f64],
     bounds: &JointBounds,
     settings: &PlannerSettings,
+    own: &GoalRegionSettings,
     sampler: &mut dyn GoalSampler,
     checker: &CountingChecker<V>,
     stop: &StopCondition,
@@ -96,7 +131,7 @@ fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
         }
         done += 1;
         // New goal roots: always while there are none, then with probability p_sample.
-        if trees[1].is_empty() || rng.random::<f64>() < settings.p_sample {
+        if trees[1].is_empty() || rng.random::<f64>() < own.p_sample {
             drawn.clear();
             sampler.sample_goals(rng, &mut drawn);
             goals.samples += 1;

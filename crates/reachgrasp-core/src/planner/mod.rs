@@ -1,31 +1,45 @@
 //! Sampling-based planners in configuration space (thesis §2.4.3, Figs 12–13; IKBiRRT and
-//! GR-RRT, §2.6.3 and §3.2).
+//! GR-RRT, §2.6.3 and §3.2), behind one seam.
 //!
-//! [`plan`] is the one entry: a [`Query`] (a goal configuration for goal-biased RRT and
-//! RRT-Connect, or a [`GoalSampler`] for the goal-region engine), the settings, a
-//! [`CountingChecker`] (every configuration check is one CD call) and the trial's own RNG
-//! give a [`Planned`] run. It picks the nearest-neighbour structure for the dimension, so
-//! callers never see it. Failures such as the iteration limit are statuses in the outcome,
-//! never errors.
+//! A [`Planner`] grows a path from a start to a [`Goal`]: a configuration (goal-biased RRT,
+//! RRT-Connect) or a goal region sampled while planning (the goal-region engine of IKBiRRT
+//! and GR-RRT, which differ only in their pose source). [`plan`] is the one wrapper every run
+//! goes through: it checks the endpoints, times the run, counts every configuration check as
+//! one CD call (through the one [`CountingChecker`]) and calls a path solved only after
+//! [`verified`] passes it. The [`registry`] resolves the names experiment files use (and
+//! `ikbirrt-<wgr>` families); each planner's own settings live beside it. Failures such as
+//! the iteration limit are statuses in the outcome, never errors.
+//!
+//! Hot loops stay monomorphic in the nearest-neighbour structure ([`with_nn_for_dim`] picks
+//! the kiddo KD-tree for the dimension inside each planner) and the RNG (every trial draws
+//! from its own [`Pcg64`]); the checker is one virtual call per CD call.
 
+pub mod entry;
 pub mod goal_regions;
 pub mod nn;
 pub mod pose_goals;
+pub mod registry;
 pub mod rrt;
 pub mod rrt_connect;
 pub mod tree;
 
+use std::path::Path as FsPath;
 use std::time::Instant;
 
 use rand::Rng;
+use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 pub use crate::base::path::Path;
-use crate::base::JointBounds;
+use crate::base::{InputError, JointBounds};
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
-pub use goal_regions::{GoalSampler, GoalStats};
+pub use entry::{Named, OwnSettings, PlannerEntry};
+pub use goal_regions::{GoalRegionPlanner, GoalSampler, GoalStats};
 pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
-pub use pose_goals::{PoseGoalSampler, ReachAlgorithm};
+pub use pose_goals::PoseGoalSampler;
+pub use registry::Registry;
+pub use rrt::{GoalBiasedRrt, RrtSettings};
+pub use rrt_connect::RrtConnect;
 use tree::Tree;
 
 /// A single-query problem: start, goal and the joint limits to sample within.
@@ -39,14 +53,22 @@ pub struct Problem {
     pub bounds: JointBounds,
 }
 
-/// Settings shared by the RRT planners; every field has a default.
+impl Problem {
+    /// The problem as a [`Request`] to its goal configuration.
+    pub fn request(&self) -> Request<'_> {
+        Request { start: &self.start, bounds: &self.bounds, goal: Goal::Config(&self.goal) }
+    }
+}
+
+/// The `[planner]` table: the settings every planner shares (step, segment resolution, stop
+/// condition), validated here, and the planners' own keys, which each planner reads and
+/// checks itself ([`OwnSettings`]; a key no planner of the study knows is bad input,
+/// [`Registry::check_keys`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(default)]
 pub struct PlannerSettings {
     /// EXTEND step ε, degrees (default 10, thesis Appendix I).
     pub epsilon_deg: f64,
-    /// Goal bias K of the goal-biased RRT: probability of sampling the goal (default 0.10).
-    pub goal_bias: f64,
     /// Iteration limit per run (default 50,000).
     pub max_iterations: u64,
     /// Wall-clock limit per run, seconds (default 30).
@@ -54,13 +76,15 @@ pub struct PlannerSettings {
     /// Resolution of straight-segment checks (goal connection, smoothing, final path check),
     /// degrees; defaults to `epsilon_deg`.
     pub resolution_deg: Option<f64>,
-    /// IKBiRRT / GR-RRT: probability per iteration of drawing a new goal pose (default 0.1).
-    pub p_sample: f64,
+    /// The planners' own keys (`goal_bias` of the goal-biased RRT, `p_sample` of the
+    /// goal-region engine, any key of a planner of one's own), as written.
+    #[serde(flatten)]
+    pub own: toml::Table,
 }
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        Self { epsilon_deg: 10.0, goal_bias: 0.10, max_iterations: 50_000, time_limit_s: 30.0, resolution_deg: None, p_sample: 0.1 }
+        Self { epsilon_deg: 10.0, max_iterations: 50_000, time_limit_s: 30.0, resolution_deg: None, own: toml::Table::new() }
     }
 }
 
@@ -69,35 +93,97 @@ impl PlannerSettings {
     pub fn resolution(&self) -> f64 {
         self.resolution_deg.unwrap_or(self.epsilon_deg)
     }
+
+    /// Checks the shared settings: every step and limit finite and in range. Errors name
+    /// `planner.<key>` of `file`.
+    pub fn validate(&self, file: &FsPath) -> Result<(), InputError> {
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        let bad = |k: &str, m: String| Err(InputError::new(file, format!("planner.{k}"), m));
+        if !pos(self.epsilon_deg) {
+            return bad("epsilon_deg", format!("must be a positive number of degrees, got {}", self.epsilon_deg));
+        }
+        if let Some(r) = self.resolution_deg.filter(|r| !pos(*r)) {
+            return bad("resolution_deg", format!("must be a positive number of degrees, got {r}"));
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations", "must be at least 1".into());
+        }
+        if !pos(self.time_limit_s) {
+            return bad("time_limit_s", format!("must be a positive number of seconds, got {}", self.time_limit_s));
+        }
+        Ok(())
+    }
 }
 
-/// The planners the runner knows, by the names used in experiment files.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Algorithm {
-    /// Goal-biased single-tree RRT (LaValle 1998; thesis Fig. 12).
-    #[serde(rename = "goal-biased-rrt")]
-    GoalBiasedRrt,
-    /// Bidirectional RRT-Connect (Kuffner & LaValle 2000; thesis Fig. 13).
-    #[serde(rename = "rrt-connect")]
-    RrtConnect,
+/// What a plan must reach.
+pub enum Goal<'a> {
+    /// One goal configuration, degrees.
+    Config(&'a [f64]),
+    /// Any configuration the sampler draws while planning (a goal region).
+    Region(&'a mut dyn GoalSampler),
 }
 
-impl Algorithm {
-    /// Every registered planner.
-    pub const ALL: [Algorithm; 2] = [Algorithm::GoalBiasedRrt, Algorithm::RrtConnect];
+/// The kind of goal a planner plans to; a study offers one and takes only planners of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GoalKind {
+    /// A goal configuration (the planar studies).
+    Config,
+    /// A sampled goal region (the reach-to-grasp studies).
+    Region,
+}
 
-    /// The name used in experiment files and result rows.
-    pub fn name(self) -> &'static str {
+impl GoalKind {
+    /// How the kind reads in messages.
+    pub fn describe(self) -> &'static str {
         match self {
-            Self::GoalBiasedRrt => "goal-biased-rrt",
-            Self::RrtConnect => "rrt-connect",
+            Self::Config => "a goal configuration",
+            Self::Region => "sampled goal regions",
         }
     }
+}
 
-    /// Looks a planner up by name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|a| a.name() == name)
+/// One planning request: start, sampling bounds and goal.
+pub struct Request<'a> {
+    /// Start configuration, degrees.
+    pub start: &'a [f64],
+    /// Sampling bounds, degrees.
+    pub bounds: &'a JointBounds,
+    /// The goal.
+    pub goal: Goal<'a>,
+}
+
+/// What [`plan`] gives a planner for one run: the CD-counting checker, the shared settings,
+/// the stop condition, the trial's RNG and the counters to fill.
+pub struct Context<'r, 'c> {
+    /// Every configuration check goes through it (one CD call each).
+    pub checker: &'r CountingChecker<'c, dyn ValidityChecker + 'c>,
+    /// Step, resolution and limits.
+    pub settings: &'r PlannerSettings,
+    /// Iteration and wall-clock limits; check once per iteration.
+    pub stop: &'r StopCondition,
+    /// The trial's own stream.
+    pub rng: &'r mut Pcg64,
+    /// Iterations and tree sizes (the wrapper fills CD calls and time).
+    pub stats: &'r mut PlanStats,
+    /// Goal-region counters (untouched by configuration planners).
+    pub goals: &'r mut GoalStats,
+}
+
+/// A planner: one file with its settings beside it, one line in the [`registry`].
+pub trait Planner: Send + Sync {
+    /// The name written to result rows (the one the experiment file used).
+    fn name(&self) -> String;
+    /// The goals it plans to.
+    fn goal_kind(&self) -> GoalKind;
+    /// Where a goal-region planner's poses come from, when it draws them from an object's
+    /// grasp model (the reach study builds its [`PoseGoalSampler`] from it).
+    fn pose_source(&self) -> Option<&dyn crate::grasp::sampler::PoseSourceKind> {
+        None
     }
+    /// Grows a path from `request.start` to the goal. Called by [`plan`] only with a valid
+    /// start (and a valid goal configuration different from it), with a goal of
+    /// [`Self::goal_kind`]; the path it returns is verified there.
+    fn solve(&self, request: &mut Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>);
 }
 
 /// How a run ended.
@@ -258,57 +344,6 @@ pub fn verified<V: ValidityChecker + ?Sized>(
     }
 }
 
-/// Runs `algorithm` on `problem`, timing it and verifying the path before calling it solved.
-pub fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
-    algorithm: Algorithm,
-    problem: &Problem,
-    settings: &PlannerSettings,
-    checker: &CountingChecker<V>,
-    rng: &mut R,
-) -> PlanOutcome {
-    let stop = StopCondition::new(settings);
-    let calls0 = checker.calls();
-    let mut stats = PlanStats::default();
-    let (status, path) = if !checker.check(&problem.start) {
-        (Status::InvalidStart, None)
-    } else if !checker.check(&problem.goal) {
-        (Status::InvalidGoal, None)
-    } else if problem.start == problem.goal {
-        stats.nodes_start_tree = 1;
-        (Status::Solved, Some(Path::from_vertices(&[&problem.start])))
-    } else {
-        let (status, path) = match algorithm {
-            Algorithm::GoalBiasedRrt => rrt::solve::<N, V, R>(problem, settings, checker, &stop, rng, &mut stats),
-            Algorithm::RrtConnect => rrt_connect::solve::<N, V, R>(problem, settings, checker, &stop, rng, &mut stats),
-        };
-        verified(status, path, checker, settings)
-    };
-    stats.cd_calls = checker.calls() - calls0;
-    stats.planning_time_s = stop.elapsed_s();
-    PlanOutcome { status, path, stats }
-}
-
-/// A planning query.
-pub enum Query<'a> {
-    /// From `problem.start` to `problem.goal` with goal-biased RRT or RRT-Connect.
-    Config {
-        /// The planner.
-        algorithm: Algorithm,
-        /// Start, goal and bounds.
-        problem: &'a Problem,
-    },
-    /// From `start` to any configuration `sampler` draws while planning: the goal-region
-    /// engine of IKBiRRT and GR-RRT (they differ only in the sampler).
-    Sampled {
-        /// Start configuration, degrees.
-        start: &'a [f64],
-        /// Sampling bounds, degrees.
-        bounds: &'a JointBounds,
-        /// Goal configurations.
-        sampler: &'a mut dyn GoalSampler,
-    },
-}
-
 /// One planning run: the outcome and the goal-tree root counters (zero for a goal
 /// configuration).
 #[derive(Debug, Clone)]
@@ -319,43 +354,43 @@ pub struct Planned {
     pub goals: GoalStats,
 }
 
-/// Plans `query`, timing the run and verifying the path before calling it solved, with the
-/// kiddo KD-tree of the query's dimension.
-pub fn plan<V: ValidityChecker + ?Sized, R: Rng>(query: Query<'_>, settings: &PlannerSettings, checker: &CountingChecker<V>, rng: &mut R) -> Planned {
-    struct Run<'a, 'q, 'c, V: ValidityChecker + ?Sized, R: Rng> {
-        query: Query<'q>,
-        settings: &'a PlannerSettings,
-        checker: &'a CountingChecker<'c, V>,
-        rng: &'a mut R,
-    }
-    impl<V: ValidityChecker + ?Sized, R: Rng> WithNn for Run<'_, '_, '_, V, R> {
-        type Output = Planned;
-        fn run<N: NearestNeighbors>(self) -> Planned {
-            match self.query {
-                Query::Config { algorithm, problem } => {
-                    Planned { outcome: solve::<N, V, R>(algorithm, problem, self.settings, self.checker, self.rng), goals: GoalStats::default() }
-                }
-                Query::Sampled { start, bounds, sampler } => {
-                    let o = goal_regions::solve::<N, V, R>(start, bounds, self.settings, sampler, self.checker, self.rng);
-                    Planned { outcome: o.plan, goals: o.goals }
-                }
+/// Plans `request` with `planner`: endpoint checks (an invalid start, or goal configuration,
+/// is a status), timing, the CD count of every check through `checker`, and the path
+/// verified at the segment resolution before it is called solved. A goal of the other kind
+/// than the planner's is `InvalidGoal` (studies refuse such a pairing when they load).
+pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerSettings, checker: &dyn ValidityChecker, rng: &mut Pcg64) -> Planned {
+    let stop = StopCondition::new(settings);
+    let counting = CountingChecker::new(checker);
+    let mut stats = PlanStats::default();
+    let mut goals = GoalStats::default();
+    let kind = match request.goal {
+        Goal::Config(_) => GoalKind::Config,
+        Goal::Region(_) => GoalKind::Region,
+    };
+    let (status, path) = if !counting.check(request.start) {
+        (Status::InvalidStart, None)
+    } else if kind != planner.goal_kind() {
+        (Status::InvalidGoal, None)
+    } else {
+        match request.goal {
+            Goal::Config(g) if !counting.check(g) => (Status::InvalidGoal, None),
+            Goal::Config(g) if request.start == g => {
+                stats.nodes_start_tree = 1;
+                (Status::Solved, Some(Path::from_vertices(&[request.start])))
+            }
+            _ => {
+                let mut ctx = Context { checker: &counting, settings, stop: &stop, rng, stats: &mut stats, goals: &mut goals };
+                let (status, path) = planner.solve(&mut request, &mut ctx);
+                verified(status, path, &counting, settings)
             }
         }
-    }
-    let dim = match &query {
-        Query::Config { problem, .. } => problem.start.len(),
-        Query::Sampled { start, .. } => start.len(),
     };
-    with_nn_for_dim(dim, Run { query, settings, checker, rng })
+    stats.cd_calls = counting.calls();
+    stats.planning_time_s = stop.elapsed_s();
+    Planned { outcome: PlanOutcome { status, path, stats }, goals }
 }
 
-/// [`plan`] for a goal configuration, returning just the outcome.
-pub fn plan_to<V: ValidityChecker + ?Sized, R: Rng>(
-    algorithm: Algorithm,
-    problem: &Problem,
-    settings: &PlannerSettings,
-    checker: &CountingChecker<V>,
-    rng: &mut R,
-) -> PlanOutcome {
-    plan(Query::Config { algorithm, problem }, settings, checker, rng).outcome
+/// [`plan`] to a goal configuration, returning just the outcome.
+pub fn plan_to(planner: &dyn Planner, problem: &Problem, settings: &PlannerSettings, checker: &dyn ValidityChecker, rng: &mut Pcg64) -> PlanOutcome {
+    plan(planner, problem.request(), settings, checker, rng).outcome
 }

@@ -1,24 +1,28 @@
 //! Goal samplers of the reach-to-grasp planners: a TCP pose drawn in the object frame
-//! ([`GoalSource`]), mapped to the world (thesis eq. 4, T_sample^0 = T_w^0 · T_sample^w ·
+//! ([`PoseSource`]), mapped to the world (thesis eq. 4, T_sample^0 = T_w^0 · T_sample^w ·
 //! T_e^w, where T_e^w is the chain's flange → TCP tool transform used by the IK), then to
 //! every IK solution.
 //!
 //! With the final approach of thesis chapter 5 the IK target is the grasp pose backed off
 //! along its approach axis by `approach_offset` (twice the finger length); the grasp itself is
 //! still the drawn pose, reached by a straight final motion.
+//!
+//! The registry entries of GR-RRT and IKBiRRT live here: the engine
+//! ([`GoalRegionPlanner`]) plus a registered pose source.
 
 use nalgebra::{Isometry3, Translation3};
 use rand::RngCore;
 
-use super::goal_regions::GoalSampler;
-use crate::grasp::model::GraspModel;
-use crate::grasp::sampler::GoalSource;
+use super::entry::{OwnSettings, PlannerEntry};
+use super::goal_regions::{GoalRegionPlanner, GoalRegionSettings, GoalSampler};
+use super::{GoalKind, Planner};
+use crate::grasp::sampler::{pose_source, PoseSource};
 use crate::robot::ik::IkSolver;
 
 /// A [`GoalSampler`] for one object placed in a scene.
 pub struct PoseGoalSampler<'a> {
-    /// Pose source.
-    pub source: GoalSource<'a>,
+    /// Pose source (object frame).
+    pub source: Box<dyn PoseSource + 'a>,
     /// The object frame in the world.
     pub object_pose: Isometry3<f64>,
     /// IK of the scene's arm (its tool transform is T_e^w).
@@ -42,53 +46,54 @@ impl GoalSampler for PoseGoalSampler<'_> {
     }
 }
 
-/// A reach-to-grasp planner: the goal-region engine with one of two goal sources.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum ReachAlgorithm {
-    /// Grasp regions (thesis §3.2).
-    GrRrt,
-    /// IKBiRRT over every shape WGR (`None`) or the named one.
-    IkBiRrt(Option<String>),
+/// A family of goal-region planners: the engine with the pose source `source`, answering to
+/// `family` and, with `wgr_suffix`, to `family-<name>` (the source made with that name).
+struct EngineEntry {
+    family: &'static str,
+    source: &'static str,
+    suffix: bool,
 }
 
-impl ReachAlgorithm {
-    /// The names an experiment file may use.
-    pub const KNOWN: &'static str = "gr-rrt, ikbirrt, ikbirrt-<wgr name>";
-
-    /// The experiment-file (and result-row) name.
-    pub fn name(&self) -> String {
-        match self {
-            Self::GrRrt => "gr-rrt".into(),
-            Self::IkBiRrt(None) => "ikbirrt".into(),
-            Self::IkBiRrt(Some(w)) => format!("ikbirrt-{w}"),
+impl PlannerEntry for EngineEntry {
+    fn names(&self) -> Vec<String> {
+        let mut v = vec![self.family.to_string()];
+        if self.suffix {
+            v.push(format!("{}-<wgr name>", self.family));
         }
+        v
     }
+    fn goal_kind(&self) -> GoalKind {
+        GoalKind::Region
+    }
+    fn keys(&self) -> Vec<String> {
+        GoalRegionSettings::keys()
+    }
+    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, (String, String)>> {
+        let arg = if name == self.family {
+            None
+        } else if self.suffix {
+            Some(name.strip_prefix(self.family)?.strip_prefix('-').filter(|w| !w.is_empty())?)
+        } else {
+            return None;
+        };
+        let poses = pose_source(self.source, arg)?;
+        Some(
+            GoalRegionSettings::from_table(own)
+                .map(|settings| Box::new(GoalRegionPlanner { name: name.to_string(), settings, poses: Some(poses) }) as Box<dyn Planner>),
+        )
+    }
+    fn check(&self, own: &toml::Table) -> Result<(), (String, String)> {
+        GoalRegionSettings::from_table(own).map(drop)
+    }
+}
 
-    /// Parses an experiment-file name.
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "gr-rrt" => Some(Self::GrRrt),
-            "ikbirrt" => Some(Self::IkBiRrt(None)),
-            _ => s.strip_prefix("ikbirrt-").filter(|w| !w.is_empty()).map(|w| Self::IkBiRrt(Some(w.to_string()))),
-        }
-    }
+/// GR-RRT (thesis §3.2): the engine with the learned grasp regions.
+pub fn gr_rrt_entry() -> Box<dyn PlannerEntry> {
+    Box::new(EngineEntry { family: "gr-rrt", source: "grasp-regions", suffix: false })
+}
 
-    /// The WGR this planner is restricted to, if any.
-    pub fn wgr(&self) -> Option<&str> {
-        match self {
-            Self::IkBiRrt(Some(w)) => Some(w),
-            _ => None,
-        }
-    }
-
-    /// Where this planner's goal poses come from in `model`. A named WGR the model lacks
-    /// gives an empty source (experiments check the name when loading).
-    pub fn goal_source<'m>(&self, model: &'m GraspModel) -> GoalSource<'m> {
-        let wgrs = &model.wgrs;
-        match self {
-            Self::GrRrt => GoalSource::GraspRegions(model),
-            Self::IkBiRrt(Some(w)) => GoalSource::Wgrs(wgrs.iter().position(|g| &g.name == w).map_or(&[], |i| &wgrs[i..=i])),
-            Self::IkBiRrt(None) => GoalSource::Wgrs(wgrs),
-        }
-    }
+/// IKBiRRT (Berenson et al. 2009): the engine with every shape WGR by volume (`ikbirrt`), or
+/// one named WGR (`ikbirrt-bounding`, `ikbirrt-bounded`).
+pub fn ikbirrt_entry() -> Box<dyn PlannerEntry> {
+    Box::new(EngineEntry { family: "ikbirrt", source: "wgrs", suffix: true })
 }

@@ -2,16 +2,85 @@
 //! 2003): one tree from the start; with probability K the sample is the goal itself.
 
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
+use super::entry::{Named, OwnSettings, PlannerEntry};
 use super::tree::Tree;
-use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanStats, PlannerSettings, Problem, Status, StopCondition};
+use super::{
+    extend, sample_uniform, with_nn_for_dim, Context, Extend, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
+    StopCondition, WithNn,
+};
+use crate::base::JointBounds;
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
+
+/// The goal-biased RRT's own settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RrtSettings {
+    /// Goal bias K: probability of sampling the goal (default 0.10, thesis Appendix I).
+    pub goal_bias: f64,
+}
+
+impl Default for RrtSettings {
+    fn default() -> Self {
+        Self { goal_bias: 0.10 }
+    }
+}
+
+impl OwnSettings for RrtSettings {
+    fn validate(&self) -> Result<(), (String, String)> {
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return Err(("goal_bias".into(), format!("must lie in [0, 1], got {}", self.goal_bias)));
+        }
+        Ok(())
+    }
+}
+
+/// Goal-biased RRT as a [`Planner`].
+#[derive(Debug, Clone, Default)]
+pub struct GoalBiasedRrt(pub RrtSettings);
+
+/// The registry's entry: `goal-biased-rrt`.
+pub fn entry() -> Box<dyn PlannerEntry> {
+    Box::new(Named::<RrtSettings> { name: "goal-biased-rrt", goal_kind: GoalKind::Config, make: |s| Box::new(GoalBiasedRrt(s)) })
+}
+
+impl Planner for GoalBiasedRrt {
+    fn name(&self) -> String {
+        "goal-biased-rrt".into()
+    }
+    fn goal_kind(&self) -> GoalKind {
+        GoalKind::Config
+    }
+    fn solve(&self, request: &mut Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>) {
+        struct Run<'a, 'r, 'c> {
+            start: &'a [f64],
+            goal: &'a [f64],
+            bounds: &'a JointBounds,
+            own: &'a RrtSettings,
+            ctx: &'a mut Context<'r, 'c>,
+        }
+        impl WithNn for Run<'_, '_, '_> {
+            type Output = (Status, Option<Path>);
+            fn run<N: NearestNeighbors>(self) -> Self::Output {
+                let c = self.ctx;
+                solve::<N, _, _>(self.start, self.goal, self.bounds, c.settings, self.own, c.checker, c.stop, &mut *c.rng, c.stats)
+            }
+        }
+        let Goal::Config(goal) = request.goal else { return (Status::InvalidGoal, None) };
+        with_nn_for_dim(request.start.len(), Run { start: request.start, goal, bounds: request.bounds, own: &self.0, ctx })
+    }
+}
 
 /// Grows one tree until a node reaches the goal, or connects to it from within ε through a
 /// segment checked at the settings' resolution.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
-    problem: &Problem,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &JointBounds,
     settings: &PlannerSettings,
+    own: &RrtSettings,
     checker: &CountingChecker<V>,
     stop: &StopCondition,
     rng: &mut R,
@@ -19,8 +88,8 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
 ) -> (Status, Option<Path>) {
     let eps = settings.epsilon_deg;
     let motion = MotionValidator::new(checker, settings.resolution());
-    let mut tree: Tree<N> = Tree::new(&problem.start);
-    let (mut q_rand, mut scratch) = (Vec::with_capacity(problem.start.len()), Vec::new());
+    let mut tree: Tree<N> = Tree::new(start);
+    let (mut q_rand, mut scratch) = (Vec::with_capacity(start.len()), Vec::new());
     let mut done = 0u64;
     let result = loop {
         if let Some(s) = stop.check(done) {
@@ -28,12 +97,12 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
         }
         done += 1;
         // 1. Sample: the goal with probability K, else uniform in the joint ranges.
-        let towards_goal = rng.random::<f64>() < settings.goal_bias;
+        let towards_goal = rng.random::<f64>() < own.goal_bias;
         if towards_goal {
             q_rand.clear();
-            q_rand.extend_from_slice(&problem.goal);
+            q_rand.extend_from_slice(goal);
         } else {
-            sample_uniform(&problem.bounds, rng, &mut q_rand);
+            sample_uniform(bounds, rng, &mut q_rand);
         }
         // 2. EXTEND towards it.
         let new = match extend(&mut tree, &q_rand, eps, &motion, &mut scratch) {
@@ -42,11 +111,11 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
         };
         // 3. Goal test: reached exactly, or within ε with a valid connecting segment.
         let q_new = tree.config(new);
-        if q_new == problem.goal.as_slice() {
+        if q_new == goal {
             break (Status::Solved, Some(branch_path(&tree, new)));
         }
-        if euclidean(q_new, &problem.goal) <= eps && motion.check_motion(q_new, &problem.goal) {
-            let g = tree.add(&problem.goal, new);
+        if euclidean(q_new, goal) <= eps && motion.check_motion(q_new, goal) {
+            let g = tree.add(goal, new);
             break (Status::Solved, Some(branch_path(&tree, g)));
         }
     };

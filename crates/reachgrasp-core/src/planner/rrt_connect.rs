@@ -4,8 +4,12 @@
 
 use rand::Rng;
 
+use super::entry::{Named, PlannerEntry};
 use super::tree::Tree;
-use super::{extend, sample_uniform, Extend, NearestNeighbors, Path, PlanStats, PlannerSettings, Problem, Status, StopCondition};
+use super::{
+    extend, sample_uniform, with_nn_for_dim, Context, Extend, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
+    StopCondition, WithNn,
+};
 use crate::base::JointBounds;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
@@ -63,8 +67,11 @@ pub(super) fn iterate<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     None
 }
 
+#[allow(clippy::too_many_arguments)]
 pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
-    problem: &Problem,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &JointBounds,
     settings: &PlannerSettings,
     checker: &CountingChecker<V>,
     stop: &StopCondition,
@@ -73,7 +80,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
 ) -> (Status, Option<Path>) {
     let eps = settings.epsilon_deg;
     let motion = MotionValidator::new(checker, settings.resolution());
-    let mut trees: [Tree<N>; 2] = [Tree::new(&problem.start), Tree::new(&problem.goal)];
+    let mut trees: [Tree<N>; 2] = [Tree::new(start), Tree::new(goal)];
     // `a` is the tree extended towards the sample this iteration; trees[0] grows from the start.
     let mut a = 0usize;
     let mut buf = Scratch::default();
@@ -83,7 +90,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
             break (s, None);
         }
         done += 1;
-        if let Some(p) = iterate(&mut trees, &mut a, &problem.bounds, eps, &motion, rng, &mut buf) {
+        if let Some(p) = iterate(&mut trees, &mut a, bounds, eps, &motion, rng, &mut buf) {
             break (Status::Solved, Some(p));
         }
     };
@@ -102,4 +109,39 @@ pub(super) fn join<N: NearestNeighbors>(start: &Tree<N>, s: u32, goal: &Tree<N>,
     back.reverse();
     verts.extend(back.iter().skip(1).map(|&i| goal.config(i)));
     Path::from_vertices(&verts)
+}
+
+/// RRT-Connect as a [`Planner`] (no settings of its own).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RrtConnect;
+
+/// The registry's entry: `rrt-connect`.
+pub fn entry() -> Box<dyn PlannerEntry> {
+    Box::new(Named::<()> { name: "rrt-connect", goal_kind: GoalKind::Config, make: |()| Box::new(RrtConnect) })
+}
+
+impl Planner for RrtConnect {
+    fn name(&self) -> String {
+        "rrt-connect".into()
+    }
+    fn goal_kind(&self) -> GoalKind {
+        GoalKind::Config
+    }
+    fn solve(&self, request: &mut Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>) {
+        struct Run<'a, 'r, 'c> {
+            start: &'a [f64],
+            goal: &'a [f64],
+            bounds: &'a JointBounds,
+            ctx: &'a mut Context<'r, 'c>,
+        }
+        impl WithNn for Run<'_, '_, '_> {
+            type Output = (Status, Option<Path>);
+            fn run<N: NearestNeighbors>(self) -> Self::Output {
+                let c = self.ctx;
+                solve::<N, _, _>(self.start, self.goal, self.bounds, c.settings, c.checker, c.stop, &mut *c.rng, c.stats)
+            }
+        }
+        let Goal::Config(goal) = request.goal else { return (Status::InvalidGoal, None) };
+        with_nn_for_dim(request.start.len(), Run { start: request.start, goal, bounds: request.bounds, ctx })
+    }
 }
