@@ -205,6 +205,13 @@ enum Command {
         /// A runs.parquet (or runs.csv).
         runs: PathBuf,
     },
+    /// Print the columns of every study kind's runs files, from the row declarations (with
+    /// --markdown: the tables of docs/RESULTS.md, which a test keeps equal to them).
+    Schema {
+        /// Markdown tables (default: one `column type` line per column).
+        #[arg(long)]
+        markdown: bool,
+    },
     /// The regression check on metric distributions: rerun each study's reduced design
     /// (tests/baselines/regress.toml) with another master seed and compare every metric per
     /// cell with the committed baseline; exit 1 naming what shifted.
@@ -563,7 +570,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
                 ResumeMode::Auto
             };
             let output = OutputOptions { out, format, resume, shard, checkpoint_every };
-            print!("{}", reachgrasp::hardware::study::run_experiment(&experiment, &RunOptions { threads, repetitions, quiet, ..Default::default() }, &output)?);
+            print!("{}", reachgrasp::runner::run_experiment(&experiment, &run_options(threads, repetitions, quiet), &output)?);
         }
         Command::Slurm { experiment, shards, partition, time, cpus_per_task, out, submit } => {
             let o = reachgrasp::runner::slurm::SlurmOptions { shards, partition, time, cpus_per_task, submit };
@@ -611,7 +618,10 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             print!("{}", report::bench::render_cd(&report::bench::bench_cd(&tree()?, &scenes, configs as usize, naive_configs as usize)?));
         }
         Command::Reproduce { fresh, threads } => {
-            let (_, summary) = reachgrasp::reproduce::reproduce(&tree()?, &reachgrasp::reproduce::ReproduceOptions { fresh, threads })?;
+            let (_, summary) = reachgrasp::reproduce::reproduce(
+                &tree()?,
+                &reachgrasp::reproduce::ReproduceOptions { fresh, threads, kinds: std::sync::Arc::new(reachgrasp::kinds::all()) },
+            )?;
             print!("{summary}");
         }
         Command::Findings { file, out } => {
@@ -652,10 +662,11 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
             };
             print!("{}", reachgrasp::hardware::report::report(&experiment, results)?);
         }
-        Command::Summary { runs } => print!("{}", reachgrasp::hardware::study::summarize_file(&runs)?),
+        Command::Summary { runs } => print!("{}", reachgrasp::kinds::all().summarize_file(&runs)?),
+        Command::Schema { markdown } => print!("{}", reachgrasp::kinds::schema(markdown)),
         Command::Regress { update_baseline, studies, seed, set, perturb, selftest, config, perturbations, out, threads, quiet } => {
             use reachgrasp::regress;
-            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
+            let run = run_options(threads, None, quiet);
             run.validate()?;
             let layout = tree()?;
             let config = config.unwrap_or_else(|| layout.at(regress::CONFIG));
@@ -701,7 +712,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Calibrate { command: CalibrateCommand::Smoothing { file, write, threads, quiet } } => {
             let layout = tree()?;
-            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
+            let run = run_options(threads, None, quiet);
             run.validate()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("calibration/triple-k.toml"));
             let (_, _, report) = reachgrasp::calibrate::smoothing::run(&layout, &file, write, &run)?;
@@ -715,7 +726,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Calibrate { command: CalibrateCommand::Home { file, write, threads, quiet } } => {
             let layout = tree()?;
-            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
+            let run = run_options(threads, None, quiet);
             run.validate()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("calibration/home-difficulty.toml"));
             let (_, report) = reachgrasp::calibrate::home::run(&layout, &file, write, &run)?;
@@ -723,7 +734,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
         Command::Sensitivity { file, threads, quiet } => {
             let layout = tree()?;
-            let run = RunOptions { threads, repetitions: None, quiet, ..Default::default() };
+            let run = run_options(threads, None, quiet);
             run.validate()?;
             let file = file.unwrap_or_else(|| layout.experiments().join("sensitivity.toml"));
             let (_, table) = reachgrasp::calibrate::sensitivity::run(&layout, &file, &run)?;
@@ -738,6 +749,11 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The options of a sweep from the flags, with every study kind of the harness.
+fn run_options(threads: Option<usize>, repetitions: Option<u32>, quiet: bool) -> RunOptions {
+    reachgrasp::kinds::with_all(RunOptions { threads, repetitions, quiet, ..Default::default() })
 }
 
 #[cfg(test)]

@@ -28,6 +28,7 @@ pub use reachgrasp_core::from_str_by_serde;
 pub mod analysis;
 pub mod calibrate;
 pub mod hardware;
+pub mod kinds;
 pub mod plots;
 pub mod regress;
 pub mod report;

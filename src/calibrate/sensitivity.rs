@@ -141,7 +141,7 @@ fn judge_tree(
         let run = RunOptions { repetitions: Some(reps), quiet: true, ..opts.clone() };
         let mut out = OutputOptions::new(Some(layout.study_results(s)), Format::Parquet);
         out.resume = crate::runner::checkpoint::ResumeMode::Restart;
-        crate::hardware::study::run_experiment(&exp, &run, &out)?;
+        crate::runner::run_experiment(&exp, &run, &out)?;
         if layout.analysis_spec(s).exists() {
             // A model the reduced data cannot fit is a result of this level (its findings are
             // then judged without it), not the end of the sweep.

@@ -11,7 +11,6 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3};
@@ -26,9 +25,9 @@ use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::grasp::quality::evaluate;
-use crate::runner::experiment::{read_kind, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
+use crate::runner::experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 use crate::runner::reach::{ReachLevels, ReachResources};
-use crate::runner::{self, record_trial, OutputOptions, RunOptions, RunReport, Study, TrialOutput};
+use crate::runner::{record_trial, RunOptions, Study, TrialOutput};
 use crate::store::{HardwareColumns, HardwareRow, ReachColumns};
 
 /// `[world]` of a hardware study.
@@ -284,7 +283,7 @@ impl Study for HardwareStudy {
     type World = HardwareWorld;
     type Levels = HardwareLevels;
     type Columns = (ReachColumns, HardwareColumns);
-    const KIND: WorldKind = WorldKind::Hardware;
+    const KIND: WorldKind = WorldKind::HARDWARE;
     const FACTORS: &'static [Factor] = &[
         Factor { name: "algorithm", values: FactorValues::Names },
         Factor { name: "scene", values: FactorValues::Names },
@@ -479,24 +478,4 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
         let _ = writeln!(md, "| {} |", l.join(" | "));
     }
     (text, md)
-}
-
-/// Runs any experiment file: `hardware` studies here, the other kinds through
-/// [`runner::run_experiment`].
-pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
-    opts.validate()?;
-    let (source, kind) = read_kind(path)?;
-    if kind != WorldKind::Hardware {
-        return runner::run_experiment(path, opts, output);
-    }
-    let study: HardwareStudy = runner::resolve(Experiment::parse(path, source, HardwareStudy::FACTORS)?, opts)?;
-    runner::run_study(&study, opts, output)
-}
-
-/// The summary of a runs file of any kind.
-pub fn summarize_file(path: &Path) -> Result<String> {
-    if runner::kind_of(&runner::read_meta(path)?) == WorldKind::Hardware {
-        return Ok(account(&runner::read_rows::<(ReachColumns, HardwareColumns)>(path)?).0);
-    }
-    runner::summarize_file(path)
 }

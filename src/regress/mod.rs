@@ -24,10 +24,7 @@ use crate::base::fs::read_input;
 use crate::base::provenance::{experiment_seed, utc_date};
 use crate::base::toml::parse_toml;
 use crate::base::{write_bytes_atomically, Error, InputError, Result};
-use crate::hardware::study::HardwareStudy;
-use crate::runner::experiment::read_kind;
-use crate::runner::{self, planar::PlanarStudy, reach::ReachStudy, Experiment, RunOptions, Study, WorldKind};
-use crate::store::Row;
+use crate::runner::{self, RunOptions};
 pub use compare::{compare, Comparison, StudyReport, Verdict};
 
 /// The default configuration file.
@@ -197,13 +194,8 @@ pub fn run_design(root: &Path, cfg: &Config, study: &StudyConfig, seed: u64, ove
     let mut all = vec![Override { key: "study.master_seed".into(), value: toml::Value::Integer(seed as i64) }];
     all.extend(overrides.iter().cloned());
     let text = patched_experiment(&path, &all)?;
-    let kind = read_kind(&path)?.1;
     let opts = RunOptions { repetitions: study.repetitions, ..opts.clone() };
-    let df = match kind {
-        WorldKind::PlanarArm => frame_of::<PlanarStudy>(&path, text, &opts)?,
-        WorldKind::ReachToGrasp => frame_of::<ReachStudy>(&path, text, &opts)?,
-        WorldKind::Hardware => frame_of::<HardwareStudy>(&path, text, &opts)?,
-    };
+    let df = opts.kinds.frame(&path, text, &opts)?;
     let cols = study.columns();
     for c in &cols {
         if !df.get_column_names().iter().any(|n| n.as_str() == c) {
@@ -211,12 +203,6 @@ pub fn run_design(root: &Path, cfg: &Config, study: &StudyConfig, seed: u64, ove
         }
     }
     Ok(Frame::from_dataframe(&df.select(cols.iter().map(String::as_str))?, &path, None)?)
-}
-
-fn frame_of<S: Study>(path: &Path, text: String, opts: &RunOptions) -> Result<polars::prelude::DataFrame> {
-    let study: S = runner::resolve(Experiment::parse(path, text, S::FACTORS)?, opts)?;
-    let sweep = runner::sweep(&study, opts)?;
-    Ok(Row::to_dataframe(&sweep.rows)?)
 }
 
 /// A study's baseline: `tests/baselines/<name>.parquet`.

@@ -326,7 +326,7 @@ fn scene_of(spec: &FigureSpec, spec_path: &Path) -> Result<(FigureScene, String,
     let need =
         |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind.name())));
     let (exp, scene, target) = (need(&spec.experiment, "experiment")?, need(&spec.scene, "scene")?, need(&spec.target, "target")?);
-    let exp = read_as::<ReachWorld>(Path::new(&exp), WorldKind::ReachToGrasp, ReachStudy::FACTORS)?;
+    let exp = read_as::<ReachWorld>(Path::new(&exp), &WorldKind::REACH_TO_GRASP, ReachStudy::FACTORS)?;
     let layout = &exp.layout;
     let ps = PlanningScene::load(layout, &exp.scene_path(&scene))?;
     let ti = ps.target(&target)?;

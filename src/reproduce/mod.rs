@@ -37,6 +37,9 @@ pub struct ReproduceOptions {
     pub fresh: bool,
     /// Worker threads.
     pub threads: Option<usize>,
+    /// The study kinds the studies are run through (every kind of the harness: the CLI
+    /// passes `crate::kinds::all()`).
+    pub kinds: std::sync::Arc<crate::runner::kind::Kinds>,
 }
 
 /// What happened to one study.
@@ -100,9 +103,9 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
         let reused = !opts.fresh && stamp_of().is_some_and(|s| std::fs::read_to_string(&stamp).is_ok_and(|k| k.trim() == s));
         let t0 = Instant::now();
         if !reused {
-            crate::hardware::study::run_experiment(
+            crate::runner::run_experiment(
                 &exp,
-                &RunOptions { threads: opts.threads, repetitions: None, quiet: true, ..Default::default() },
+                &RunOptions { threads: opts.threads, repetitions: None, quiet: true, kinds: opts.kinds.clone(), ..Default::default() },
                 &OutputOptions::new(None, Format::Parquet),
             )?;
             if let Some(s) = stamp_of() {

@@ -17,28 +17,25 @@ use crate::base::{parse_toml, InputError, Layout};
 use crate::planner::{GoalKind, Planner, PlannerSettings, Registry};
 use crate::smoothing::{Smoother, SmoothingSettings};
 
-/// The study kinds an experiment file can name in `world.kind`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WorldKind {
-    /// The planar arm among bitmap maps (thesis Appendix I, the smoothing study).
-    PlanarArm,
-    /// A 6-DOF arm reaching to grasp an object in a point-cloud scene (thesis ch. 4,
-    /// Appendix II).
-    ReachToGrasp,
-    /// Reach-to-grasp plans executed through the simulated UP6 controller (thesis ch. 5);
-    /// the study kind lives in `hardware::study`.
-    Hardware,
-}
+/// The `world.kind` of an experiment file: the name of a registered study kind
+/// ([`super::kind::Kinds`]): `planar-arm`, `reach-to-grasp`, `hardware`, or one of one's own.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct WorldKind(pub std::borrow::Cow<'static, str>);
 
 impl WorldKind {
+    /// The planar arm among bitmap maps (thesis Appendix I, the smoothing study).
+    pub const PLANAR_ARM: WorldKind = WorldKind(std::borrow::Cow::Borrowed("planar-arm"));
+    /// A 6-DOF arm reaching to grasp an object in a point-cloud scene (thesis ch. 4,
+    /// Appendix II).
+    pub const REACH_TO_GRASP: WorldKind = WorldKind(std::borrow::Cow::Borrowed("reach-to-grasp"));
+    /// Reach-to-grasp plans executed through the simulated UP6 controller (thesis ch. 5); the
+    /// study kind lives in `hardware::study`.
+    pub const HARDWARE: WorldKind = WorldKind(std::borrow::Cow::Borrowed("hardware"));
+
     /// The name used in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::PlanarArm => "planar-arm",
-            Self::ReachToGrasp => "reach-to-grasp",
-            Self::Hardware => "hardware",
-        }
+    pub fn name(&self) -> &str {
+        &self.0
     }
 }
 
@@ -242,11 +239,24 @@ pub fn read_kind(path: &Path) -> Result<(String, WorldKind), InputError> {
     Ok((source, head.world.kind))
 }
 
+/// The `world.kind` of the experiment text `source` (of `path`).
+pub fn kind_of_text(path: &Path, source: &str) -> Result<WorldKind, InputError> {
+    #[derive(Deserialize)]
+    struct Head {
+        world: KindOnly,
+    }
+    #[derive(Deserialize)]
+    struct KindOnly {
+        kind: WorldKind,
+    }
+    Ok(parse_toml::<Head>(path, source)?.world.kind)
+}
+
 /// Reads the experiment file at `path` as study kind `kind` with `[world]` type `W`: the
 /// kind must match, then the checks every kind shares ([`Experiment::parse`]).
-pub fn read_as<W: DeserializeOwned>(path: &Path, kind: WorldKind, factors: &'static [Factor]) -> Result<Experiment<W>, InputError> {
+pub fn read_as<W: DeserializeOwned>(path: &Path, kind: &WorldKind, factors: &'static [Factor]) -> Result<Experiment<W>, InputError> {
     let (source, found) = read_kind(path)?;
-    if found != kind {
+    if &found != kind {
         return Err(InputError::new(path, "world.kind", format!("expected `{}`, got `{}`", kind.name(), found.name())));
     }
     Experiment::parse(path, source, factors)

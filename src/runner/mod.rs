@@ -11,6 +11,7 @@
 
 pub mod checkpoint;
 pub mod experiment;
+pub mod kind;
 pub mod map_generation;
 pub mod planar;
 pub mod progress;
@@ -79,6 +80,9 @@ pub struct RunOptions {
     /// The planners experiment files can name (the thesis's four by default; add one's own
     /// with [`crate::planner::Registry::register`]).
     pub planners: std::sync::Arc<crate::planner::Registry>,
+    /// The study kinds experiment files can name (the runner's two by default;
+    /// `crate::kinds::all()` adds the hardware stage's, as the CLI does).
+    pub kinds: std::sync::Arc<kind::Kinds>,
 }
 
 impl RunOptions {
@@ -116,7 +120,7 @@ pub struct Sweep<K> {
 
 /// Parses and resolves the experiment file at `path` as study kind `S`.
 pub fn load<S: Study>(path: &Path, opts: &RunOptions) -> Result<S> {
-    resolve(experiment::read_as(path, S::KIND, S::FACTORS)?, opts)
+    resolve(experiment::read_as(path, &S::KIND, S::FACTORS)?, opts)
 }
 
 /// Expands a parsed experiment's design and resolves it as study kind `S`.
@@ -467,24 +471,10 @@ impl OutputOptions {
     }
 }
 
-/// Runs the experiment file at `path` end to end, whatever its kind: resolve, sweep, write
-/// the rows and paths with metadata, and summarise.
+/// Runs the experiment file at `path` end to end through the study kinds of `opts`
+/// ([`kind::Kinds::run_experiment`]).
 pub fn run_experiment(path: &Path, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
-    opts.validate()?;
-    // The file is read once: its kind picks the study, its text is parsed as that kind.
-    let (source, kind) = experiment::read_kind(path)?;
-    match kind {
-        WorldKind::PlanarArm => {
-            let study: planar::PlanarStudy = resolve(Experiment::parse(path, source, planar::PlanarStudy::FACTORS)?, opts)?;
-            run_study(&study, opts, output)
-        }
-        WorldKind::ReachToGrasp => {
-            let study: reach::ReachStudy = resolve(Experiment::parse(path, source, reach::ReachStudy::FACTORS)?, opts)?;
-            run_study(&study, opts, output)
-        }
-        // The hardware stage sits above the runner; its entry point dispatches every kind.
-        WorldKind::Hardware => Err(InputError::new(path, "world.kind", "`hardware` studies run through reachgrasp::hardware::study::run_experiment").into()),
-    }
+    opts.kinds.run_experiment(path, opts, output)
 }
 
 /// Sweeps a resolved study and writes its results.
@@ -549,31 +539,6 @@ pub fn read_meta(path: &Path) -> Result<BTreeMap<String, String>> {
         let m = path.with_file_name("runs.meta.json");
         std::fs::read_to_string(&m).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
     })
-}
-
-/// The summary of a runs file of the runner's kinds (its kind from [`read_meta`]).
-pub fn summarize_file(path: &Path) -> Result<String> {
-    match kind_of(&read_meta(path)?) {
-        WorldKind::ReachToGrasp => Ok(reach::ReachStudy::summary(&read_rows(path)?)),
-        WorldKind::PlanarArm => Ok(planar::PlanarStudy::summary(&read_rows(path)?)),
-        WorldKind::Hardware => Err(InputError::new(path, "file", "hardware rows are summarised by reachgrasp::hardware::study::summarize_file").into()),
-    }
-}
-
-/// The study kind recorded in result metadata (files written before `reachgrasp.kind`
-/// existed carry it only inside the experiment text).
-pub fn kind_of(meta: &BTreeMap<String, String>) -> WorldKind {
-    let named = meta.get("reachgrasp.kind").map(String::as_str);
-    let in_text = || {
-        meta.get("reachgrasp.experiment")
-            .and_then(|t| toml::from_str::<toml::Value>(t).ok())
-            .and_then(|v| v.get("world")?.get("kind")?.as_str().map(str::to_string))
-    };
-    match named.map(str::to_string).or_else(in_text).as_deref() {
-        Some("reach-to-grasp") => WorldKind::ReachToGrasp,
-        Some("hardware") => WorldKind::Hardware,
-        _ => WorldKind::PlanarArm,
-    }
 }
 
 pub use checkpoint::merge;

@@ -117,7 +117,7 @@ pub fn maps_dir(exp_path: &Path, world: &PlanarWorld) -> PathBuf {
 /// Parses a planar experiment file for the commands that need only its arm and settings
 /// (map generation and drawing): the shared checks and the arm's.
 pub fn read_planar(path: &Path) -> Result<Experiment<PlanarWorld>, InputError> {
-    let exp = super::experiment::read_as::<PlanarWorld>(path, WorldKind::PlanarArm, PlanarStudy::FACTORS)?;
+    let exp = super::experiment::read_as::<PlanarWorld>(path, &WorldKind::PLANAR_ARM, PlanarStudy::FACTORS)?;
     validate_arm(path, &exp.file.world.arm)?;
     Ok(exp)
 }
@@ -126,7 +126,7 @@ impl Study for PlanarStudy {
     type World = PlanarWorld;
     type Levels = PlanarLevels;
     type Columns = PlanarColumns;
-    const KIND: WorldKind = WorldKind::PlanarArm;
+    const KIND: WorldKind = WorldKind::PLANAR_ARM;
     const FACTORS: &'static [Factor] = &[Factor { name: "algorithm", values: FactorValues::Names }, Factor { name: "map", values: FactorValues::Numbers }];
 
     fn resolve(exp: Experiment<PlanarWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {

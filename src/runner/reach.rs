@@ -324,7 +324,7 @@ impl Study for ReachStudy {
     type World = ReachWorld;
     type Levels = ReachLevels;
     type Columns = ReachColumns;
-    const KIND: WorldKind = WorldKind::ReachToGrasp;
+    const KIND: WorldKind = WorldKind::REACH_TO_GRASP;
     const FACTORS: &'static [Factor] = &[
         Factor { name: "algorithm", values: FactorValues::Names },
         Factor { name: "scene", values: FactorValues::Names },

@@ -20,9 +20,9 @@ crate::row_schema! {
         pub trial_key: String,
         /// The trial's RNG seed.
         pub seed: u64,
-        /// Planner name.
+        /// Planner name (`goal-biased-rrt`, `rrt-connect`; `gr-rrt`, `ikbirrt`, `ikbirrt-<wgr>`; a registered planner's).
         pub algorithm: String,
-        /// Smoother name.
+        /// Smoother name (`classical`, `triple`).
         pub smoother: String,
         /// Environment name (`map-06`; the scene, `orchard` or `home-3`).
         pub environment: String,
@@ -127,6 +127,11 @@ impl<K: Columns> Columns for Row<K> {
         n.extend(K::names());
         n
     }
+    fn docs() -> Vec<super::schema::ColumnDoc> {
+        let mut d = CoreRow::docs();
+        d.extend(K::docs());
+        d
+    }
 
     fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<polars::prelude::Column>
     where
@@ -159,6 +164,11 @@ impl<A: Columns, B: Columns> Columns for (A, B) {
         let mut n = A::names();
         n.extend(B::names());
         n
+    }
+    fn docs() -> Vec<super::schema::ColumnDoc> {
+        let mut d = A::docs();
+        d.extend(B::docs());
+        d
     }
 
     fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<polars::prelude::Column>
@@ -272,15 +282,15 @@ crate::row_schema! {
         pub goal_roots: u64,
         /// Final grasp TCP in the object frame: x.
         pub tcp_x: Option<f64>,
-        /// y.
+        /// Final grasp TCP in the object frame: y.
         pub tcp_y: Option<f64>,
-        /// z.
+        /// Final grasp TCP in the object frame: z.
         pub tcp_z: Option<f64>,
-        /// Roll (extrinsic x), radians.
+        /// Final grasp TCP: roll (extrinsic x), radians.
         pub tcp_roll: Option<f64>,
-        /// Pitch (extrinsic y), radians.
+        /// Final grasp TCP: pitch (extrinsic y), radians.
         pub tcp_pitch: Option<f64>,
-        /// Yaw (extrinsic z), radians.
+        /// Final grasp TCP: yaw (extrinsic z), radians.
         pub tcp_yaw: Option<f64>,
         /// Grade of the final grasp from the evaluator (0 for a failed path).
         pub grade: f64,

@@ -11,6 +11,8 @@ pub trait ColumnValue: Sized + Clone {
     fn column(name: &str, values: Vec<Self>) -> Column;
     /// Reads every value of column `c`; errors if the type does not match.
     fn extract(c: &Column) -> PolarsResult<Vec<Self>>;
+    /// The column's type as the docs name it (`uint64`, `float64?` for a nullable one).
+    fn type_name() -> String;
     /// The values of a column the file does not have: all null for an optional column (one
     /// added after the file was written), else none (reading fails naming the column).
     fn absent(_rows: usize) -> Option<Vec<Self>> {
@@ -23,10 +25,13 @@ fn missing(name: &str) -> PolarsError {
 }
 
 macro_rules! plain_column {
-    ($t:ty, $acc:ident) => {
+    ($t:ty, $acc:ident, $doc:literal) => {
         impl ColumnValue for $t {
             fn column(name: &str, values: Vec<Self>) -> Column {
                 Column::new(name.into(), values)
+            }
+            fn type_name() -> String {
+                $doc.into()
             }
             fn extract(c: &Column) -> PolarsResult<Vec<Self>> {
                 c.$acc()?.iter().map(|v| v.ok_or_else(|| missing(c.name()))).collect()
@@ -35,6 +40,9 @@ macro_rules! plain_column {
         impl ColumnValue for Option<$t> {
             fn column(name: &str, values: Vec<Self>) -> Column {
                 Column::new(name.into(), values)
+            }
+            fn type_name() -> String {
+                concat!($doc, "?").into()
             }
             fn extract(c: &Column) -> PolarsResult<Vec<Self>> {
                 Ok(c.$acc()?.iter().collect())
@@ -45,14 +53,17 @@ macro_rules! plain_column {
         }
     };
 }
-plain_column!(u64, u64);
-plain_column!(i64, i64);
-plain_column!(f64, f64);
-plain_column!(bool, bool);
+plain_column!(u64, u64, "uint64");
+plain_column!(i64, i64, "int64");
+plain_column!(f64, f64, "float64");
+plain_column!(bool, bool, "bool");
 
 impl ColumnValue for String {
     fn column(name: &str, values: Vec<Self>) -> Column {
         Column::new(name.into(), values)
+    }
+    fn type_name() -> String {
+        "string".into()
     }
     fn extract(c: &Column) -> PolarsResult<Vec<Self>> {
         c.str()?.iter().map(|v| v.map(str::to_string).ok_or_else(|| missing(c.name()))).collect()
@@ -63,12 +74,42 @@ impl ColumnValue for Option<String> {
     fn column(name: &str, values: Vec<Self>) -> Column {
         Column::new(name.into(), values)
     }
+    fn type_name() -> String {
+        "string?".into()
+    }
     fn extract(c: &Column) -> PolarsResult<Vec<Self>> {
         Ok(c.str()?.iter().map(|v| v.map(str::to_string)).collect())
     }
     fn absent(rows: usize) -> Option<Vec<Self>> {
         Some(vec![None; rows])
     }
+}
+
+/// One column's documentation: what `docs/RESULTS.md` lists.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColumnDoc {
+    /// Column name.
+    pub name: &'static str,
+    /// Type (`float64?` when nullable).
+    pub ty: String,
+    /// Meaning: the field's doc comment, on one line.
+    pub doc: String,
+}
+
+impl ColumnDoc {
+    /// The doc comment lines of a field joined on one line.
+    pub fn new(name: &'static str, ty: String, lines: &[&str]) -> Self {
+        Self { name, ty, doc: lines.iter().map(|l| l.trim()).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" ") }
+    }
+}
+
+/// A Markdown table of columns: `| column | type | meaning |` (`|` in a cell escaped).
+pub fn markdown_table(docs: &[ColumnDoc]) -> String {
+    let mut out = String::from("| column | type | meaning |\n| --- | --- | --- |\n");
+    for d in docs {
+        out.push_str(&format!("| {} | {} | {} |\n", d.name, d.ty, d.doc.replace('|', "\\|")));
+    }
+    out
 }
 
 /// A value that can be a CSV field: written as text, read back by serde.
@@ -100,6 +141,9 @@ impl<T: CsvValue> CsvValue for Option<T> {
 pub trait Columns: Sized + Clone + Send + Sync {
     /// Column names, in file order.
     fn names() -> Vec<&'static str>;
+    /// Each column's name, type and meaning (its field's doc comment), in file order: the
+    /// column documentation is generated from them (`reachgrasp schema --markdown`).
+    fn docs() -> Vec<ColumnDoc>;
     /// One typed column per field, over `rows`.
     fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<Column>
     where
@@ -133,7 +177,7 @@ macro_rules! row_schema {
             }
         }
 
-        $crate::row_columns! { for $name { $( $f : $t ),* } }
+        $crate::row_columns! { for $name { $( $(#[doc = $d])* $f : $t ),* } }
     };
 }
 
@@ -141,10 +185,16 @@ macro_rules! row_schema {
 /// `grasp::model::MapRow`, which cannot depend on polars): its fields, in column order.
 #[macro_export]
 macro_rules! row_columns {
-    (for $ty:path { $( $f:ident : $t:ty ),* $(,)? }) => {
+    (for $ty:path { $( $(#[doc = $d:literal])* $f:ident : $t:ty ),* $(,)? }) => {
         impl $crate::store::schema::Columns for $ty {
             fn names() -> Vec<&'static str> {
                 vec![$(stringify!($f)),*]
+            }
+
+            #[allow(unused_imports)]
+            fn docs() -> Vec<$crate::store::schema::ColumnDoc> {
+                use $crate::store::schema::ColumnValue;
+                vec![$( $crate::store::schema::ColumnDoc::new(stringify!($f), <$t as ColumnValue>::type_name(), &[$($d),*]) ),*]
             }
 
             #[allow(unused_variables, unused_imports)]

@@ -1,0 +1,132 @@
+//! docs/EXTENDING.md's worked example, run: a planner written outside the harness
+//! (`examples/own_planner.rs`, public API only) registered and swept over the smoothing
+//! study's maps to Parquet; and the registry's errors for planners a study cannot take.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use crate::common;
+use reachgrasp::planner::{GoalKind, Registry};
+use reachgrasp::runner::{self, RunOptions};
+use reachgrasp::store::RunRow;
+
+#[path = "../../examples/own_planner.rs"]
+mod own_planner;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn a_planner_outside_the_harness_runs_through_a_sweep_to_parquet() {
+    let dir = common::tempdir();
+    let out = dir.path().join("own");
+    let report = own_planner::run(root(), &out, 1, true).unwrap();
+    // 2 planners × 12 maps × 1 repetition, one smoother.
+    assert_eq!((report.trials, report.rows), (24, 24));
+    assert_eq!(report.file, out.join("runs.parquet"));
+    let rows: Vec<RunRow> = runner::read_rows(&report.file).unwrap();
+    let greedy: Vec<&RunRow> = rows.iter().filter(|r| r.core.algorithm == "greedy-rrt").collect();
+    assert_eq!(greedy.len(), 12);
+    assert_eq!(rows.iter().filter(|r| r.core.algorithm == "rrt-connect").count(), 12);
+    // Its rows carry the harness's columns: CD calls counted by the one counter, verified
+    // paths with their metrics, its own setting in the metadata.
+    let solved = greedy.iter().filter(|r| r.core.success).count();
+    assert!(solved >= 6, "greedy-rrt solved {solved} of 12 maps");
+    for r in &greedy {
+        assert!(r.core.cd_calls_planning >= 2, "{r:?}");
+        assert_eq!(r.core.raw_path_length_deg.is_some(), r.core.success);
+    }
+    let meta = runner::read_meta(&report.file).unwrap();
+    assert!(meta.values().any(|v| v.contains("greed")), "the planner's own setting is recorded");
+    // Same seed, same rows.
+    let again = own_planner::run(root(), &dir.path().join("again"), 1, true).unwrap();
+    let rows2: Vec<RunRow> = runner::read_rows(&again.file).unwrap();
+    let key = |r: &RunRow| (r.core.trial_key.clone(), r.core.cd_calls_planning, r.core.iterations, r.core.raw_path_length_deg.map(f64::to_bits));
+    assert_eq!(rows.iter().map(key).collect::<Vec<_>>(), rows2.iter().map(key).collect::<Vec<_>>());
+}
+
+#[test]
+fn the_registry_names_the_planners_and_their_settings() {
+    let r = own_planner::registry();
+    assert_eq!(r.known(GoalKind::Config), "greedy-rrt, goal-biased-rrt, rrt-connect");
+    assert_eq!(Registry::builtin().known(GoalKind::Region), "gr-rrt, ikbirrt, ikbirrt-<wgr name>");
+    let own = |t: &str| -> toml::Table { toml::from_str(t).unwrap() };
+    assert_eq!(r.resolve("greedy-rrt", GoalKind::Config, &own("greed = 0.9")).unwrap().name(), "greedy-rrt");
+    assert_eq!(Registry::builtin().resolve("ikbirrt-bounded", GoalKind::Region, &own("")).unwrap().name(), "ikbirrt-bounded");
+    let e = r.resolve("greedy-rrt", GoalKind::Config, &own("greed = 2.0")).err().unwrap();
+    assert_eq!(r.describe(&e, GoalKind::Config), "planner.greed: must lie in [0, 1], got 2");
+    let e = r.resolve("gr-rrt", GoalKind::Config, &own("")).err().unwrap();
+    assert_eq!(
+        r.describe(&e, GoalKind::Config),
+        "`gr-rrt` plans to sampled goal regions; this study gives a goal configuration (its planners: greedy-rrt, goal-biased-rrt, rrt-connect)"
+    );
+    assert!(r.check_settings(&own("greed = 0.2\ngoal_bias = 0.3\np_sample = 0.5")).is_ok());
+    let (k, m) = Registry::builtin().check_settings(&own("greed = 0.2")).unwrap_err();
+    assert_eq!(k, "greed");
+    assert!(m.contains("goal_bias") && m.contains("p_sample"), "{m}");
+}
+
+#[test]
+fn a_study_refuses_a_planner_it_cannot_take_naming_the_field() {
+    let dir = common::tempdir();
+    let exp = common::small_study(dir.path(), 1);
+    let text = std::fs::read_to_string(&exp).unwrap();
+    let run = |t: String| {
+        std::fs::write(&exp, t).unwrap();
+        match runner::load::<reachgrasp::runner::planar::PlanarStudy>(
+            &exp,
+            &RunOptions { quiet: true, planners: Arc::new(Registry::builtin()), ..Default::default() },
+        ) {
+            Err(reachgrasp::Error::Input(e)) => (e.field, e.message),
+            Err(e) => panic!("not an input error: {e}"),
+            Ok(_) => panic!("accepted"),
+        }
+    };
+    let (f, m) = run(text.replace("\"goal-biased-rrt\", \"rrt-connect\"", "\"ikbirrt\""));
+    assert_eq!(f, "blocks[0].factors.algorithm");
+    assert!(m.starts_with("`ikbirrt` plans to sampled goal regions; this study gives a goal configuration"), "{m}");
+    let (f, m) = run(text.replace("goal_bias = 0.1", "goal_bias = 0.1\ngreed = 0.5"));
+    assert_eq!(f, "planner.greed");
+    assert!(m.starts_with("unknown setting"), "{m}");
+    let (f, _) = run(text.replace("goal_bias = 0.1", "goal_bias = 1.5"));
+    assert_eq!(f, "planner.goal_bias");
+}
+
+#[test]
+fn results_md_lists_every_kinds_columns_as_declared() {
+    let doc = std::fs::read_to_string(root().join("docs/RESULTS.md")).unwrap();
+    let begin = doc.find("<!-- schema:").expect("docs/RESULTS.md has the generated section");
+    let body = &doc[begin..];
+    let body = &body[body.find("-->\n").unwrap() + 4..body.find("<!-- schema end -->").expect("the section ends")];
+    let want = reachgrasp::kinds::all().schema_markdown();
+    assert_eq!(body.trim_end(), want.trim_end(), "docs/RESULTS.md differs from `reachgrasp schema --markdown`: paste its output between the markers");
+    // Every kind and every column of each kind is in it.
+    for kind in ["planar-arm", "reach-to-grasp", "hardware"] {
+        assert!(want.contains(&format!("`world.kind = \"{kind}\"`")), "{kind}");
+    }
+    use reachgrasp::store::schema::Columns;
+    for c in reachgrasp::store::CoreRow::names().into_iter().chain(reachgrasp::store::HardwareColumns::names()).chain(reachgrasp::store::ReachColumns::names())
+    {
+        assert!(want.contains(&format!("| {c} | ")), "{c}");
+    }
+}
+
+#[test]
+fn an_unknown_study_kind_is_bad_input_naming_the_known_ones() {
+    let dir = common::tempdir();
+    let exp = common::small_study(dir.path(), 1);
+    let text = std::fs::read_to_string(&exp).unwrap().replace("kind = \"planar-arm\"", "kind = \"planar-arms\"");
+    std::fs::write(&exp, text).unwrap();
+    let out = reachgrasp::runner::OutputOptions::new(Some(dir.path().join("out")), reachgrasp::store::Format::Parquet);
+    match reachgrasp::kinds::all().run_experiment(&exp, &RunOptions { quiet: true, ..Default::default() }, &out) {
+        Err(reachgrasp::Error::Input(e)) => {
+            assert_eq!(e.field, "world.kind");
+            assert_eq!(e.message, "unknown study kind `planar-arms` (known: hardware, planar-arm, reach-to-grasp)");
+        }
+        other => panic!("{:?}", other.map(|r| r.rows)),
+    }
+    assert!(!dir.path().join("out").exists(), "nothing written");
+    // The runner's own registry has no hardware kind: the CLI's has.
+    assert_eq!(reachgrasp::runner::kind::Kinds::runner().known(), "planar-arm, reach-to-grasp");
+}
