@@ -319,6 +319,23 @@ pub struct CheckOptions {
     pub run: RunOptions,
 }
 
+impl CheckOptions {
+    /// These options with the perturbation `name` of the perturbations file at `file` applied
+    /// (`--perturb`): its settings join the overrides, and it is checked in the studies it
+    /// lists (its settings may not exist in the others' experiments) unless `only` names some.
+    /// The file is read against the configuration; an unknown name is a `--perturb` error.
+    pub fn perturbed(mut self, file: &Path, name: &str) -> Result<Self> {
+        let cfg = Config::load(&self.config)?;
+        let all = selftest::Perturbations::load(file, &cfg)?;
+        let p = all.get(name)?;
+        self.overrides.extend(p.overrides());
+        if self.only.is_empty() {
+            self.only = p.studies.clone();
+        }
+        Ok(self)
+    }
+}
+
 /// Checks the selected studies against their baselines and writes each report
 /// (`<out>/<study>.md`, `.json`); returns the reports in configuration order.
 pub fn check(o: &CheckOptions) -> Result<Vec<StudyReport>> {

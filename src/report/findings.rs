@@ -805,6 +805,17 @@ fn judge_check(c: &Check, src: &mut Sources) -> Judged {
     }
 }
 
+/// `reachgrasp findings`: judges the findings file at `file` (default:
+/// `experiments/thesis/findings.toml` of the tree) on the results under `layout`, writes the
+/// Markdown to `out` (default: `results/report/findings.md`) atomically and returns it.
+pub fn write_judged(layout: &Layout, file: Option<&Path>, out: Option<&Path>) -> Result<String> {
+    let file = file.map_or_else(|| layout.experiments().join("thesis/findings.toml"), Path::to_path_buf);
+    let text = render(&judge(layout, &read_findings(&file)?));
+    let out = out.map_or_else(|| layout.results().join("report/findings.md"), Path::to_path_buf);
+    crate::base::write_bytes_atomically(&out, text.as_bytes())?;
+    Ok(text)
+}
+
 /// The explanation of every finding judged other than reproduced that has one: (id, why).
 pub fn whys(judged: &[JudgedFinding]) -> Vec<(String, String)> {
     judged

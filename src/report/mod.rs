@@ -46,6 +46,16 @@ impl std::fmt::Display for AnalysisReport {
     }
 }
 
+/// The tree [`analyze`] works in for `study`: the one `root` names or the one found from the
+/// working directory ([`Layout::discover`]), except that a spec given by path (`study` ending
+/// in `.toml`) needs none (its data and output may be anywhere): then the working directory's.
+pub fn analysis_layout(root: Option<&Path>, study: &str) -> Result<Layout, InputError> {
+    match Layout::discover(root) {
+        Err(_) if study.ends_with(".toml") => Ok(Layout::default()),
+        other => other,
+    }
+}
+
 /// Runs a study's analysis spec (`analysis/<study>.toml`, or a spec file path): the spec's
 /// filters once, then descriptives, tests and models → Markdown and CSV tables plus
 /// `models.json` in `out/tables/` and the figures in `out/figures/` (`out` defaults to

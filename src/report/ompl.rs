@@ -12,7 +12,7 @@
 //! comparison where the C++ checker is the slower one shows as such.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -20,7 +20,7 @@ use rand_pcg::Pcg64;
 use super::bench::fastest_of;
 use crate::analysis::twosample::median;
 use crate::base::fs::write_bytes_atomically;
-use crate::base::{Error, Layout, Result};
+use crate::base::{Error, InputError, Layout, Result};
 use crate::collision::{PlanarArmChecker, ValidityChecker};
 use crate::planner::{self, sample_uniform, GoalBiasedRrt, OwnSettings, Planner, PlannerSettings, Problem, RrtConnect, RrtSettings, Status};
 
@@ -170,14 +170,37 @@ fn verdicts(valid: impl Fn(&[f64]) -> bool, qs: &[Vec<f64>]) -> (String, f64) {
     fastest_of(3, || qs.iter().map(|q| if valid(q) { '1' } else { '0' }).collect())
 }
 
-/// Runs the comparison: problem files, the driver, our plans.
+/// Checks the settings that can be wrong before anything is written (bad input, naming the
+/// flags): a finite, positive time limit, and a driver that exists (`make bench-ompl` builds
+/// it).
+pub fn check_flags(driver: &Path, time_limit_s: f64) -> Result<(), InputError> {
+    if !(time_limit_s.is_finite() && time_limit_s > 0.0) {
+        return Err(InputError::flag("--time-limit", format!("must be a positive number of seconds, got {time_limit_s}")));
+    }
+    if !driver.is_file() {
+        return Err(InputError::flag("--driver", format!("no such file: {} (make bench-ompl builds it)", driver.display())));
+    }
+    Ok(())
+}
+
+/// `reachgrasp bench ompl` end to end: the comparison ([`bench_ompl`]) and its report
+/// ([`render_ompl`]), written to `<out>/report.md`; returns the report.
+pub fn bench_and_report(layout: &Layout, s: &OmplBenchSettings) -> Result<String> {
+    let text = render_ompl(&bench_ompl(layout, s)?, s);
+    write_bytes_atomically(&s.out.join("report.md"), text.as_bytes())?;
+    Ok(text)
+}
+
+/// Runs the comparison: problem files, the driver, our plans (after [`check_flags`], so bad
+/// settings leave no problem file behind).
 pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench>> {
+    check_flags(&s.driver, s.time_limit_s)?;
     let exp_path = layout.experiments().join("smoothing-study.toml");
     let study: PlanarStudy = runner::load(&exp_path, &RunOptions { quiet: true, ..Default::default() })?;
     let arm = &study.exp.file.world.arm;
     let ps: &PlannerSettings = &study.exp.file.planner;
     let settings = PlannerSettings { max_iterations: u64::MAX, time_limit_s: s.time_limit_s, ..ps.clone() };
-    let rrt = RrtSettings::from_table(&settings.own).map_err(|(k, m)| crate::base::InputError::new(&exp_path, format!("planner.{k}"), m))?;
+    let rrt = RrtSettings::from_table(&settings.own).map_err(|(k, m)| InputError::new(&exp_path, format!("planner.{k}"), m))?;
     std::fs::create_dir_all(&s.out).map_err(|e| Error::Io { path: s.out.clone(), source: e })?;
     let mut problem = String::from("# written by `reachgrasp bench ompl`: the smoothing study's arm, settings and maps\n");
     let _ = writeln!(problem, "base {:?} {:?}", arm.base[0], arm.base[1]);
@@ -380,6 +403,19 @@ mod tests {
         assert!(!d.plans[1].2);
         assert!(parse_driver_output("plan,6,prm,0,1,0.1,3\n").unwrap_err().contains("line 1"));
         assert!(parse_driver_output("check,x,3,0.5,101\n").is_err());
+    }
+
+    #[test]
+    fn bad_time_limits_and_a_missing_driver_are_flag_errors() {
+        let driver = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+        assert!(check_flags(&driver, 5.0).is_ok());
+        for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = check_flags(&driver, t).unwrap_err().to_string();
+            assert!(e.contains("--time-limit: must be a positive number of seconds"), "{e}");
+        }
+        // A folder is no driver.
+        let e = check_flags(Path::new(env!("CARGO_MANIFEST_DIR")), 5.0).unwrap_err().to_string();
+        assert!(e.contains("--driver: no such file") && e.contains("make bench-ompl"), "{e}");
     }
 
     #[test]

@@ -100,9 +100,14 @@ impl Kinds {
             .ok_or_else(|| InputError::new(file, field, format!("unknown study kind `{name}` (known: {})", self.known())))
     }
 
-    /// Runs the experiment file at `path` end to end, whatever its kind: resolve, sweep, write
-    /// the rows and paths with metadata, and summarise.
+    /// Runs the experiment file at `path` end to end, whatever its kind: check the options
+    /// (parts of at least one trial, then [`RunOptions::validate`]), resolve, sweep, write the
+    /// rows and paths with metadata, and summarise.
     pub fn run_experiment(&self, path: &Path, opts: &RunOptions, output: &OutputOptions) -> Result<RunReport> {
+        // `--checkpoint-every 0` would never persist a part.
+        if output.checkpoint_every == Some(0) {
+            return Err(InputError::flag("--checkpoint-every", "must be at least 1").into());
+        }
         opts.validate()?;
         // The file is read once: its kind picks the study, its text is parsed as that kind.
         let (source, kind) = experiment::read_kind(path)?;

@@ -9,7 +9,7 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::read_parquet;
-use crate::base::{InputError, Result};
+use crate::base::{Error, InputError, Result};
 
 /// The wall-clock columns, which differ between any two runs.
 pub const TIMING_COLUMNS: &[&str] = &["planning_time_s", "smoothing_time_s", "total_time_s"];
@@ -42,6 +42,12 @@ impl Comparison {
     /// Whether every compared column is equal and no column or row went missing.
     pub fn identical(&self) -> bool {
         self.rows.0 == self.rows.1 && self.different.is_empty() && self.missing.is_empty() && self.unmatched.0.is_empty() && self.unmatched.1.is_empty()
+    }
+
+    /// The failure of a comparison of files `a` and `b` that are not [`identical`](Self::identical)
+    /// (`reachgrasp compare` exits 1 with it); `None` when they are.
+    pub fn failure(&self, a: &Path, b: &Path) -> Option<Error> {
+        (!self.identical()).then(|| Error::Failed(format!("{} and {} differ", a.display(), b.display())))
     }
 }
 
@@ -178,12 +184,15 @@ mod tests {
         let b = frame(&["k3", "k1", "k2"], &[3.0, 1.0, 2.0], &[9.0, 9.0, 9.0]);
         let c = compare_frames(&a, &b, TIMING_COLUMNS);
         assert!(c.identical(), "{c}");
+        assert!(c.failure(Path::new("a.parquet"), Path::new("b.parquet")).is_none());
         assert_eq!(c.key, ["trial_key", "smoother"]);
         // A row missing on one side and another added on the other: named, not identical,
         // and the rows both have still compared equal.
         let d = frame(&["k1", "k4", "k3"], &[1.0, 4.0, 3.0], &[0.1, 0.2, 0.3]);
         let c = compare_frames(&a, &d, TIMING_COLUMNS);
         assert!(!c.identical());
+        let e = c.failure(Path::new("a.parquet"), Path::new("b.parquet")).map(|e| e.to_string());
+        assert_eq!(e.as_deref(), Some("a.parquet and b.parquet differ"));
         assert_eq!(c.unmatched, (vec!["k2;triple".to_string()], vec!["k4;triple".to_string()]));
         assert!(c.different.is_empty() && c.equal.contains(&"x".to_string()), "{c}");
         let text = c.to_string();
