@@ -1,0 +1,122 @@
+//! `reachgrasp calibrate smoothing|grasp|home`: the recorded searches for what the thesis left
+//! open ([`reachgrasp::calibrate`]); each file defaults to its experiments/calibration/ one.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+use reachgrasp::calibrate;
+
+use super::{run_options, Globals};
+
+/// The subcommand of `reachgrasp calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    #[command(subcommand)]
+    command: CalibrateCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum CalibrateCommand {
+    /// k of triple smoothing, from a sweep of its smoothing CD calls and kept vertices
+    /// against classical smoothing.
+    Smoothing(SmoothingArgs),
+    /// One grasp parameter of the home objects (the pads' friction), swept so uniform WGR
+    /// draws succeed as the thesis's IKBiRRT does (Table 1), region draws above their floors.
+    Grasp(GraspArgs),
+    /// The home compositions and the arm's initial configuration, searched so the home study
+    /// meets the thesis's line-of-sight rate and ND (§4.6).
+    Home(HomeArgs),
+}
+
+/// The flags of `reachgrasp calibrate smoothing`.
+#[derive(Debug, Args)]
+struct SmoothingArgs {
+    /// The sweep file (default: experiments/calibration/triple-k.toml).
+    file: Option<PathBuf>,
+    /// Write the chosen k into the experiment files the sweep names.
+    #[arg(long)]
+    write: bool,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// The flags of `reachgrasp calibrate grasp`.
+#[derive(Debug, Args)]
+struct GraspArgs {
+    /// The sweep file (default: experiments/calibration/home-grasp.toml).
+    file: Option<PathBuf>,
+    /// Write the chosen value into the object files.
+    #[arg(long)]
+    write: bool,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// The flags of `reachgrasp calibrate home`.
+#[derive(Debug, Args)]
+struct HomeArgs {
+    /// The search file (default: experiments/calibration/home-difficulty.toml).
+    file: Option<PathBuf>,
+    /// Write the chosen compositions into experiments/scenes/.
+    #[arg(long)]
+    write: bool,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl CalibrateArgs {
+    /// Runs the subcommand.
+    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+        match self.command {
+            CalibrateCommand::Smoothing(a) => a.exec(g),
+            CalibrateCommand::Grasp(a) => a.exec(g),
+            CalibrateCommand::Home(a) => a.exec(g),
+        }
+    }
+}
+
+impl SmoothingArgs {
+    /// Runs the sweep; prints its report.
+    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+        let layout = g.tree()?;
+        let run = run_options(self.threads, None, self.quiet);
+        run.validate()?;
+        let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/triple-k.toml"));
+        let (_, _, report) = calibrate::smoothing::run(&layout, &file, self.write, &run)?;
+        print!("{report}");
+        Ok(())
+    }
+}
+
+impl GraspArgs {
+    /// Runs the sweep; prints its report.
+    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+        let layout = g.tree()?;
+        let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/home-grasp.toml"));
+        let (_, _, report) = calibrate::grasp::run(&layout, &file, self.write, self.quiet)?;
+        print!("{report}");
+        Ok(())
+    }
+}
+
+impl HomeArgs {
+    /// Runs the search; prints its report.
+    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+        let layout = g.tree()?;
+        let run = run_options(self.threads, None, self.quiet);
+        run.validate()?;
+        let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/home-difficulty.toml"));
+        let (_, report) = calibrate::home::run(&layout, &file, self.write, &run)?;
+        print!("{report}");
+        Ok(())
+    }
+}
