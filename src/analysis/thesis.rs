@@ -117,15 +117,13 @@ pub fn load_errata(dir: &Path) -> Result<Vec<Erratum>> {
     if !path.exists() {
         return Ok(Vec::new());
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| InputError::new(&path, "file", e.to_string()))?;
-    Ok(crate::base::parse_toml::<ErrataFile>(&path, &text)?.errata)
+    Ok(crate::base::read_toml::<ErrataFile>(&path, "errata file")?.errata)
 }
 
 /// Loads every table of `dir` (`experiments/thesis`), checking each against its index entry.
 pub fn load_tables(dir: &Path) -> Result<Vec<ThesisTable>> {
     let index_path = dir.join("tables.toml");
-    let text = std::fs::read_to_string(&index_path).map_err(|e| InputError::new(&index_path, "file", e.to_string()))?;
-    let index: Index = crate::base::parse_toml(&index_path, &text)?;
+    let index: Index = crate::base::read_toml(&index_path, "thesis table index")?;
     let mut out = Vec::new();
     for entry in index.tables {
         let path = dir.join(format!("table_{:02}.csv", entry.number));

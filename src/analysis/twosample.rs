@@ -27,26 +27,13 @@ pub struct Levene {
     pub p_value: f64,
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
 fn var(v: &[f64]) -> f64 {
     let m = mean(v);
     v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)
 }
 
-/// The median of `v` (mean of the middle two for an even count); NaN-free input assumed.
-pub fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
-}
+use crate::base::stats::mean;
+pub use crate::base::stats::median;
 
 /// Levene's test: one-way ANOVA on |y − centre(group)|; `None` without at least two groups
 /// and more values than groups (no degrees of freedom).

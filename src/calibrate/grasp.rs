@@ -98,8 +98,7 @@ fn label(v: f64) -> String {
 
 /// Runs the sweep at `path`; with `write`, sets the chosen value in the object files.
 pub fn run(layout: &Layout, path: &Path, write: bool, quiet: bool) -> Result<(Vec<Point>, Option<usize>, String)> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
-    let file: GraspSearchFile = parse_toml(path, &text)?;
+    let file: GraspSearchFile = crate::base::read_toml(path, "grasp search file")?;
     let s = &file.search;
     if s.values.is_empty() || s.objects.is_empty() || s.draws == 0 {
         return Err(InputError::new(path, "search", "needs values, objects and draws").into());

@@ -28,7 +28,7 @@ use rand_pcg::Pcg64;
 use serde::Deserialize;
 
 use crate::base::seed::{fnv1a, splitmix64};
-use crate::base::{parse_toml, write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
+use crate::base::{write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
 use crate::collision::ValidityChecker;
 use crate::grasp::object::GraspObject;
 use crate::runner::experiment::Experiment;
@@ -301,8 +301,7 @@ fn overlaps(a_center: Vector2<f64>, a_half: Vector2<f64>, b: &[Vector2<f64>; 4])
 impl HomeSearch {
     /// Reads the search file and what it names.
     pub fn load(layout: &Layout, path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
-        let file: SearchFile = parse_toml(path, &text)?;
+        let file: SearchFile = crate::base::read_toml(path, "home search file")?;
         let s = &file.search;
         let bad = |field: &str, msg: &str| -> Error { InputError::new(path, field, msg.to_string()).into() };
         if s.q_init_candidates == 0 || s.candidates == 0 || s.open_candidates == 0 || s.repetitions == 0 || s.final_repetitions == 0 {
@@ -640,7 +639,7 @@ fn reachability(search: &HomeSearch, names: &[String], scenes_dir: &Path, draws:
     for trial in &study.trials {
         let t = &trial.levels;
         let learned = &res.models[&t.object];
-        let approach = if res.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
+        let approach = if res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let object_pose = res.scenes[&t.scene.0].scene.file.targets[t.target].object_pose();
         let mut sampler =
             crate::planner::pose_goals::PoseGoalSampler { source: t.pose_source(&learned.model), object_pose, ik: res.solver(t), approach_offset: approach };
@@ -668,8 +667,7 @@ fn reachability(search: &HomeSearch, names: &[String], scenes_dir: &Path, draws:
 /// The home study's experiment over the scenes `names` of `scenes_dir`, one block of `reps`.
 fn home_study(search: &HomeSearch, names: &[String], scenes_dir: &Path, reps: u32, seed: u64, opts: &RunOptions) -> Result<ReachStudy> {
     let exp_path = search.path.parent().unwrap_or(Path::new(".")).join(&search.file.search.experiment);
-    let text = std::fs::read_to_string(&exp_path).map_err(|e| InputError::new(&exp_path, "file", e.to_string()))?;
-    let mut doc: toml::Table = parse_toml(&exp_path, &text)?;
+    let mut doc: toml::Table = crate::base::read_toml(&exp_path, "experiment file")?;
     let first = doc.get("blocks").and_then(|b| b.as_array()).and_then(|b| b.first()).and_then(|b| b.get("factors")).cloned();
     let factors = first.and_then(|f| f.as_table().cloned()).ok_or_else(|| InputError::new(&exp_path, "blocks[0].factors", "the home study needs a block"))?;
     let mut block = toml::Table::new();

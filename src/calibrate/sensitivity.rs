@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 use serde::Deserialize;
 
-use crate::base::{parse_toml, write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
+use crate::base::{write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
 use crate::report::findings::{self, Verdict};
 use crate::runner::{OutputOptions, RunOptions};
 use crate::store::Format;
@@ -107,8 +107,7 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
 
 /// Sets dotted `key` to `value` in the TOML file `path` (the rest of the file kept as parsed).
 fn set_key(path: &Path, key: &str, value: &toml::Value) -> Result<()> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
-    let mut doc: toml::Table = parse_toml(path, &text)?;
+    let mut doc: toml::Table = crate::base::read_toml(path, "experiment file")?;
     let parts: Vec<&str> = key.split('.').collect();
     let mut t = &mut doc;
     for p in &parts[..parts.len() - 1] {
@@ -161,8 +160,7 @@ fn studies_of(f: &findings::Finding) -> Vec<String> {
 
 /// Runs the sweep of `path` under `layout`.
 pub fn run(layout: &Layout, path: &Path, opts: &RunOptions) -> Result<(Sensitivity, String)> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
-    let file: SensitivityFile = parse_toml(path, &text)?;
+    let file: SensitivityFile = crate::base::read_toml(path, "sensitivity file")?;
     let out = layout.results().join("sensitivity");
     let trees = out.join("trees");
     let started = std::time::Instant::now();

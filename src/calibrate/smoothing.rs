@@ -70,8 +70,7 @@ pub fn choose(points: &[KPoint], planner: &str) -> Option<usize> {
 
 /// Runs the sweep at `path`; with `write`, sets the chosen k in the `write_to` files.
 pub fn run(layout: &Layout, path: &Path, write: bool, opts: &RunOptions) -> Result<(Vec<KPoint>, Option<usize>, String)> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
-    let file: SmoothingSweepFile = parse_toml(path, &text)?;
+    let file: SmoothingSweepFile = crate::base::read_toml(path, "smoothing sweep file")?;
     let s = &file.search;
     if s.values.is_empty() || s.repetitions == 0 || s.values.contains(&0) {
         return Err(InputError::new(path, "search", "needs values of k from 1 and repetitions from 1").into());

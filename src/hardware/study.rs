@@ -185,7 +185,7 @@ impl HardwareStudy {
             let cc = CountingChecker::new(self.approach_checker(t));
             let mv = MotionValidator::new(&cc, self.exp.file.planner.resolution());
             let last = q.last()?.clone();
-            q.extend(final_approach(&self.res, &t.reach, &last, 2.0 * learned.object.gripper.finger_length, self.exp.file.world.approach_step, &mv)?);
+            q.extend(final_approach(&self.res, &t.reach, &last, learned.object.gripper.approach_offset(), self.exp.file.world.approach_step, &mv)?);
         }
         Some(q)
     }
@@ -368,7 +368,7 @@ impl Study for HardwareStudy {
     fn run_trial(&self, trial: &Trial<HardwareLevels>) -> TrialOutput<(ReachColumns, HardwareColumns)> {
         let t = &trial.levels;
         let learned = &self.res.models[&t.reach.object];
-        let approach = if t.approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
+        let approach = if t.approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let checker = self.checker(t);
         let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach);
         let placeholder = (plan.columns, not_executed(t, "no_path"));
@@ -450,7 +450,7 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
         let other = count(&|r| r.kind.1.execution == "alarm" && !matches!(r.kind.1.contact.as_deref(), Some("finger-object" | "wire-obstacle")));
         let mut te: Vec<f64> = rs.iter().filter_map(|r| r.kind.1.tracking_error_max_deg).collect();
         te.sort_by(f64::total_cmp);
-        let med = if te.is_empty() { "-".to_string() } else { format!("{:.2}", te[te.len() / 2]) };
+        let med = if te.is_empty() { "-".to_string() } else { format!("{:.2}", crate::base::stats::median(&te)) };
         lines.push(vec![
             obj.clone(),
             app.clone(),

@@ -26,6 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::analysis::frame::{fmt_num, Col, Frame};
+use crate::base::stats::mean;
 use crate::base::{InputError, Layout, Result};
 
 /// The findings file.
@@ -341,10 +342,6 @@ fn values(f: &Frame, column: &str, idx: &[usize]) -> std::result::Result<Vec<f64
         return Err("no matching rows".into());
     }
     Ok(xs)
-}
-
-fn mean(xs: &[f64]) -> f64 {
-    xs.iter().sum::<f64>() / xs.len() as f64
 }
 
 /// The 95 % percentile bootstrap interval of `stat` (a function of the samples' means) over

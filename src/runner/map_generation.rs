@@ -128,6 +128,8 @@ fn proof_runs(checker: &PlanarArmChecker, problem: &Problem, settings: &PlannerS
     (cds, fails)
 }
 
+/// The upper median of sorted CD counts: the generator's recorded rule (the committed maps
+/// were chosen by it; `crate::base::stats::median` would pick other maps).
 fn median(v: &[u64]) -> u64 {
     v[v.len() / 2]
 }

@@ -353,7 +353,7 @@ impl Study for ReachStudy {
     fn run_trial(&self, trial: &Trial<ReachLevels>) -> TrialOutput<ReachColumns> {
         let t = &trial.levels;
         let learned = &self.res.models[&t.object];
-        let approach = if self.res.grasp.final_approach { 2.0 * learned.object.gripper.finger_length } else { 0.0 };
+        let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let checker = self.res.checker(t);
         let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach);
         record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns)

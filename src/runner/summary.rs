@@ -5,15 +5,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
+use crate::base::stats::{mean, median};
 use crate::store::RunRow;
-
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}
 
 fn fmt_opt(x: f64, prec: usize) -> String {
     if x.is_finite() {
@@ -57,20 +50,6 @@ pub fn render(rows: &[RunRow]) -> String {
         let _ = writeln!(s, "{alg:<16} {sm:<10} {:>6} {:>8} {:>8}", pic.len(), fmt_opt(mean(pic), 3), fmt_opt(mean(jaic), 3));
     }
     s
-}
-
-fn median(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        (s[n / 2 - 1] + s[n / 2]) / 2.0
-    }
 }
 
 /// Summary of a reach-to-grasp sweep by algorithm × object (each trial once): path success,

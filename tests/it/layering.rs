@@ -222,7 +222,7 @@ fn the_parser_sees_grouped_and_nested_imports() {
 fn no_cycle_between_files() {
     let g = graph();
     assert!(g.files.len() > 50, "found the source files ({})", g.files.len());
-    assert!(g.edges.get("runner/mod.rs").is_some_and(|e| e.contains("planner/mod.rs")), "found imports: {:?}", g.edges.get("runner/mod.rs"));
+    assert!(g.edges.get("runner/row.rs").is_some_and(|e| e.contains("planner/mod.rs")), "found imports: {:?}", g.edges.get("runner/row.rs"));
     assert_eq!(find_cycle(&g.edges), None);
 }
 

@@ -10,6 +10,7 @@ pub mod layout;
 pub mod path;
 pub mod provenance;
 pub mod seed;
+pub mod stats;
 pub mod toml;
 
 pub use bounds::JointBounds;
@@ -18,7 +19,7 @@ pub use fs::{write_atomically, write_bytes_atomically};
 pub use geometry::{euclidean, segment_distance};
 pub use layout::Layout;
 
-pub use toml::parse_toml;
+pub use toml::{parse_toml, read_toml};
 
 /// `n` and the noun, singular for one: `plural(1, "grasp region")` is "1 grasp region",
 /// `plural(3, "grasp region")` "3 grasp regions".

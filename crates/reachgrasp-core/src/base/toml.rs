@@ -8,6 +8,12 @@ use super::error::InputError;
 /// (a dotted path such as `planner.epsilon_deg`, or `syntax` with a line number).
 ///
 /// Every number in the file must be finite: TOML's `nan` and `inf` are rejected with the key
+/// Reads and parses the TOML file at `path` (`what` names it in the error: "cannot read
+/// `what`: …"): the one loader of every TOML input, so every file gets the same checks.
+pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, InputError> {
+    parse_toml(path, &super::fs::read_input(path, what)?)
+}
+
 /// that holds them, wherever they appear.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, InputError> {
     if let Ok(v) = text.parse::<toml::Table>() {

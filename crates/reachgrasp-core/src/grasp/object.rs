@@ -216,6 +216,12 @@ impl Gripper {
         ]
     }
 
+    /// The final approach of thesis chapter 5: the planner's IK target is the grasp backed
+    /// off along its approach axis by twice the finger length, reached by a straight motion.
+    pub fn approach_offset(&self) -> f64 {
+        2.0 * self.finger_length
+    }
+
     /// T_e^w: the flange → TCP transform an arm carrying this gripper uses as its tool.
     pub fn tool_transform(&self) -> Isometry3<f64> {
         Isometry3::translation(0.0, 0.0, self.tcp_offset)
