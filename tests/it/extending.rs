@@ -130,3 +130,31 @@ fn an_unknown_study_kind_is_bad_input_naming_the_known_ones() {
     // The runner's own registry has no hardware kind: the CLI's has.
     assert_eq!(reachgrasp::runner::kind::Kinds::runner().known(), "planar-arm, reach-to-grasp");
 }
+
+#[path = "../../examples/own_kind.rs"]
+mod own_kind;
+
+#[test]
+fn a_study_kind_outside_the_harness_runs_with_its_own_column() {
+    use reachgrasp::store::Row;
+    let dir = common::tempdir();
+    let report = own_kind::run(&dir.path().join("pd"), 2, true).unwrap();
+    // 2 planners × 4 disc counts × 2 repetitions, one smoother.
+    assert_eq!((report.trials, report.rows), (16, 16));
+    let rows: Vec<Row<own_kind::PointColumns>> = runner::read_rows(&report.file).unwrap();
+    assert!(rows.iter().all(|r| r.core.success), "every point-discs problem is solvable");
+    for r in &rows {
+        let c = r.kind.min_clearance;
+        if r.core.environment == "discs-0" {
+            assert_eq!(c, None);
+        } else {
+            assert!(c.is_some_and(|c| c > 0.0 && c < 100.0), "{:?}", r.kind);
+        }
+    }
+    assert_eq!(runner::read_meta(&report.file).unwrap()["reachgrasp.kind"], "point-discs");
+    // Its column is in the generated docs beside the runner's kinds', and its summary is its own.
+    let kinds = own_kind::kinds();
+    assert!(kinds.schema_markdown().contains("### `world.kind = \"point-discs\"`\n\n| column | type | meaning |\n| --- | --- | --- |\n| min_clearance | float64? |"));
+    assert_eq!(kinds.summarize_file(&report.file).unwrap(), "point-discs: 16 of 16 rows solved\n");
+    assert_eq!(kinds.known(), "point-discs, planar-arm, reach-to-grasp");
+}
