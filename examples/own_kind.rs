@@ -20,7 +20,9 @@ use reachgrasp::collision::ValidityChecker;
 use reachgrasp::planner::{self, GoalKind, Planner, Problem};
 use reachgrasp::runner::experiment::{check_no_grasp, PlannerCache};
 use reachgrasp::runner::kind::{KindOf, Kinds};
-use reachgrasp::runner::{record_trial, DesignPoint, Experiment, Factor, FactorValues, Identity, OutputOptions, RunOptions, RunReport, Study, Trial, TrialOutput, WorldKind};
+use reachgrasp::runner::{
+    record_trial, DesignPoint, Experiment, Factor, FactorValues, Identity, OutputOptions, RunOptions, RunReport, Study, Trial, TrialOutput, WorldKind,
+};
 use reachgrasp::store::{Format, Row};
 use serde::{Deserialize, Serialize};
 
@@ -97,9 +99,11 @@ impl Study for PointStudy {
         let problem = Problem { start: vec![5.0, 5.0], goal: vec![95.0, 95.0], bounds };
         let mut rng = Pcg64::seed_from_u64(trial.seed);
         let outcome = planner::plan_to(planner.as_ref(), &problem, &self.exp.file.planner, &discs, &mut rng);
-        let min_clearance = outcome.path.as_ref().filter(|_| *n > 0).map(|p| {
-            p.vertices().iter().flat_map(|v| discs.0.iter().map(move |d| (v[0] - d[0]).hypot(v[1] - d[1]) - d[2])).fold(f64::INFINITY, f64::min)
-        });
+        let min_clearance = outcome
+            .path
+            .as_ref()
+            .filter(|_| *n > 0)
+            .map(|p| p.vertices().iter().flat_map(|v| discs.0.iter().map(move |d| (v[0] - d[0]).hypot(v[1] - d[1]) - d[2])).fold(f64::INFINITY, f64::min));
         let id = Identity { algorithm: planner.name(), environment: format!("discs-{n}"), environment_id: *n as i64, level: 0, level_name: String::new() };
         record_trial(&self.exp, trial, &id, &outcome, &discs, PointColumns { min_clearance })
     }

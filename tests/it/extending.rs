@@ -154,7 +154,9 @@ fn a_study_kind_outside_the_harness_runs_with_its_own_column() {
     assert_eq!(runner::read_meta(&report.file).unwrap()["reachgrasp.kind"], "point-discs");
     // Its column is in the generated docs beside the runner's kinds', and its summary is its own.
     let kinds = own_kind::kinds();
-    assert!(kinds.schema_markdown().contains("### `world.kind = \"point-discs\"`\n\n| column | type | meaning |\n| --- | --- | --- |\n| min_clearance | float64? |"));
+    assert!(kinds
+        .schema_markdown()
+        .contains("### `world.kind = \"point-discs\"`\n\n| column | type | meaning |\n| --- | --- | --- |\n| min_clearance | float64? |"));
     assert_eq!(kinds.summarize_file(&report.file).unwrap(), "point-discs: 16 of 16 rows solved\n");
     assert_eq!(kinds.known(), "point-discs, planar-arm, reach-to-grasp");
 }
