@@ -226,17 +226,9 @@ fn check(cond: bool, path: &Path, field: &str, msg: impl FnOnce() -> String) -> 
 
 /// Reads an experiment file and its `world.kind`.
 pub fn read_kind(path: &Path) -> Result<(String, WorldKind), InputError> {
-    #[derive(Deserialize)]
-    struct Head {
-        world: KindOnly,
-    }
-    #[derive(Deserialize)]
-    struct KindOnly {
-        kind: WorldKind,
-    }
     let source = read_input(path, "experiment file")?;
-    let head: Head = parse_toml(path, &source)?;
-    Ok((source, head.world.kind))
+    let kind = kind_of_text(path, &source)?;
+    Ok((source, kind))
 }
 
 /// The `world.kind` of the experiment text `source` (of `path`).
