@@ -3,7 +3,8 @@
 //! The planning core is its own crate, [`reachgrasp_core`] (base, world, robot, collision,
 //! grasp, planner, smoothing, metrics: no polars, no plotters); this crate re-exports its
 //! stages under the same paths and adds the harness on top, one module per stage, each
-//! importing only the stages before it: [`store`] (typed rows to Parquet/CSV, the grasp-model
+//! importing only the stages before it: [`error`] (the core's errors plus the harness's) →
+//! [`store`] (typed rows to Parquet/CSV, the grasp-model
 //! cache) → [`runner`] (the study seam: experiment files, seeded parallel sweeps, rows) →
 //! [`analysis`] (GLMs, GLMMs, ANOVA, tests) → [`plots`] (charts) → [`report`] (analysis specs →
 //! tables and figures, learning and benchmark reports) → [`hardware`] (the simulated UP6

@@ -1,9 +1,6 @@
 //! The study-kind seam's implementations: [`KindOf`] makes any [`Study`] a [`StudyKind`] (the
 //! trait and the [`Kinds`] registry live beside `Study`, in `study.rs`), and [`Kinds::runner`]
-//! holds the runner's own kinds. No stage dispatches for the others: the
-//! runner's own two kinds are [`Kinds::runner`], the whole set (with the hardware stage's)
-//! is assembled at the top of the stage table (`crate::kinds::all`), and a kind of one's own
-//! is one [`Kinds::register`] call.
+//! holds the runner's own two kinds; the harness's whole set is `crate::kinds::all`.
 
 use std::collections::BTreeMap;
 use std::marker::PhantomData;

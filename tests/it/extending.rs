@@ -160,3 +160,58 @@ fn a_study_kind_outside_the_harness_runs_with_its_own_column() {
     assert_eq!(kinds.summarize_file(&report.file).unwrap(), "point-discs: 16 of 16 rows solved\n");
     assert_eq!(kinds.known(), "point-discs, planar-arm, reach-to-grasp");
 }
+
+/// A planner of one's own that breaks the seam's contract in the way `mode` says.
+struct Careless(u8);
+
+impl reachgrasp::planner::Planner for Careless {
+    fn name(&self) -> String {
+        "careless".into()
+    }
+    fn goal_kind(&self) -> GoalKind {
+        GoalKind::Config
+    }
+    fn solve(
+        &self,
+        request: &mut reachgrasp::planner::Request<'_>,
+        _: &mut reachgrasp::planner::Context<'_, '_>,
+    ) -> (reachgrasp::planner::Status, Option<reachgrasp::planner::Path>) {
+        use reachgrasp::planner::{Goal, Path, Status};
+        let Goal::Config(goal) = request.goal else { unreachable!() };
+        let off: Vec<f64> = request.start.iter().map(|x| x + 1.0).collect();
+        match self.0 {
+            0 => (Status::IterationLimit, Some(Path::from_vertices(&[request.start, goal]))),
+            1 => (Status::Solved, None),
+            2 => (Status::Solved, Some(Path::from_vertices(&[&off, goal]))),
+            _ => (Status::Solved, Some(Path::from_vertices(&[request.start, goal]))),
+        }
+    }
+}
+
+#[test]
+fn the_wrapper_holds_a_planner_of_ones_own_to_the_contract() {
+    use reachgrasp::base::JointBounds;
+    use reachgrasp::planner::{Problem, Status};
+    struct Free;
+    impl reachgrasp::collision::ValidityChecker for Free {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn is_valid(&self, _: &[f64]) -> bool {
+            true
+        }
+    }
+    let p = Problem { start: vec![0.0, 0.0], goal: vec![5.0, 0.0], bounds: JointBounds { lo: vec![-10.0; 2], hi: vec![10.0; 2] } };
+    let settings = reachgrasp::planner::PlannerSettings::default();
+    let run = |m: u8| {
+        let o = reachgrasp::planner::plan_to(&Careless(m), &p, &settings, &Free, &mut rand_pcg::Pcg64::seed_from_u64(1));
+        (o.status, o.path.is_some())
+    };
+    use rand::SeedableRng;
+    // A path with a failure status is dropped; a solved run without a path, or with one from
+    // elsewhere, is path_invalid; a good one is kept.
+    assert_eq!(run(0), (Status::IterationLimit, false));
+    assert_eq!(run(1), (Status::PathInvalid, false));
+    assert_eq!(run(2), (Status::PathInvalid, false));
+    assert_eq!(run(3), (Status::Solved, true));
+}

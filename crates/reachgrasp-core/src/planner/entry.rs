@@ -14,7 +14,9 @@ pub trait OwnSettings: Serialize + DeserializeOwned + Default {
     /// `Err((key, message))` for a value out of range.
     fn validate(&self) -> Result<(), (String, String)>;
 
-    /// The keys this planner reads.
+    /// The keys this planner reads: the fields of its serialised default. A field the default
+    /// does not serialise (an `Option` that defaults to `None`, one with
+    /// `skip_serializing_if`) is missing from it: such settings must override `keys`.
     fn keys() -> Vec<String> {
         toml::Table::try_from(Self::default()).map(|t| t.keys().cloned().collect()).unwrap_or_default()
     }

@@ -70,7 +70,8 @@ pub struct GoalRegionPlanner {
     /// Its settings.
     pub settings: GoalRegionSettings,
     /// Where the goal poses come from in an object's grasp model (`None`: the caller's
-    /// sampler alone decides).
+    /// sampler alone decides, for direct [`super::plan`] calls; the reach-to-grasp studies
+    /// refuse such a planner).
     pub poses: Option<Box<dyn PoseSourceKind>>,
 }
 

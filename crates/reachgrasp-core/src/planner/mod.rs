@@ -62,8 +62,8 @@ impl Problem {
 
 /// The `[planner]` table: the settings every planner shares (step, segment resolution, stop
 /// condition), validated here, and the planners' own keys, which each planner reads and
-/// checks itself ([`OwnSettings`]; a key no planner of the study knows is bad input,
-/// [`Registry::check_keys`]).
+/// checks itself ([`OwnSettings`]; a key no *registered* planner reads is bad input,
+/// [`Registry::check_keys`], also when the study names no planner that reads it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct PlannerSettings {
@@ -381,6 +381,11 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
             _ => {
                 let mut ctx = Context { checker: &counting, settings, stop: &stop, rng, stats: &mut stats, goals: &mut goals };
                 let (status, path) = planner.solve(&mut request, &mut ctx);
+                let goal = match request.goal {
+                    Goal::Config(g) => Some(g),
+                    Goal::Region(_) => None,
+                };
+                let (status, path) = well_formed(status, path, request.start, goal);
                 verified(status, path, &counting, settings)
             }
         }
@@ -388,6 +393,17 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
     stats.cd_calls = counting.calls();
     stats.planning_time_s = stop.elapsed_s();
     Planned { outcome: PlanOutcome { status, path, stats }, goals }
+}
+
+/// What a planner returned, held to the seam's contract: a path only with `Solved`, and a
+/// solved path non-empty, from the start and (for a goal configuration) to the goal; a
+/// `Solved` without such a path is `PathInvalid`. The thesis's planners always keep it.
+fn well_formed(status: Status, path: Option<Path>, start: &[f64], goal: Option<&[f64]>) -> (Status, Option<Path>) {
+    match (status, path) {
+        (Status::Solved, Some(p)) if !p.is_empty() && p.vertex(0) == start && goal.is_none_or(|g| p.vertex(p.len() - 1) == g) => (Status::Solved, Some(p)),
+        (Status::Solved, _) => (Status::PathInvalid, None),
+        (s, _) => (s, None),
+    }
 }
 
 /// [`plan`] to a goal configuration, returning just the outcome.

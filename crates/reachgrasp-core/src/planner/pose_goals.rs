@@ -47,7 +47,7 @@ impl GoalSampler for PoseGoalSampler<'_> {
 }
 
 /// A family of goal-region planners: the engine with the pose source `source`, answering to
-/// `family` and, with `wgr_suffix`, to `family-<name>` (the source made with that name).
+/// `family` and, with `suffix`, to `family-<name>` (the source made with that name).
 struct EngineEntry {
     family: &'static str,
     source: &'static str,

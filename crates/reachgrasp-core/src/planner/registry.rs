@@ -47,8 +47,12 @@ impl Registry {
 
     /// The names of the planners for `kind`, comma separated, for error messages.
     pub fn known(&self, kind: GoalKind) -> String {
-        let mut names: Vec<String> = self.entries.iter().filter(|e| e.goal_kind() == kind).flat_map(|e| e.names()).collect();
-        names.dedup();
+        let mut names: Vec<String> = Vec::new();
+        for n in self.entries.iter().filter(|e| e.goal_kind() == kind).flat_map(|e| e.names()) {
+            if !names.contains(&n) {
+                names.push(n);
+            }
+        }
         names.join(", ")
     }
 
