@@ -14,8 +14,8 @@ use std::sync::Arc;
 use reachgrasp::collision::{euclidean, MotionValidator};
 use reachgrasp::planner::tree::Tree;
 use reachgrasp::planner::{
-    extend, sample_uniform, with_nn_for_dim, Context, Extend, Goal, GoalKind, Named, NearestNeighbors, OwnSettings, Path as CPath, Planner, Registry, Request,
-    Status, WithNn,
+    extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, Named, NearestNeighbors, OwnSettings, Path as CPath, Planner, Registry,
+    Request, Status,
 };
 use reachgrasp::runner::{self, OutputOptions, RunOptions, RunReport};
 use reachgrasp::store::Format;
@@ -56,53 +56,50 @@ impl Planner for GreedyRrt {
         GoalKind::Config
     }
     fn solve(&self, request: &mut Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<CPath>) {
-        // The nearest-neighbour structure is a type parameter: `with_nn_for_dim` picks the
-        // KD-tree of the arm's dimension and runs the loop with it.
-        struct Run<'a, 'r, 'c> {
-            start: &'a [f64],
-            goal: &'a [f64],
-            bounds: &'a reachgrasp::base::JointBounds,
-            greed: f64,
-            ctx: &'a mut Context<'r, 'c>,
-        }
-        impl WithNn for Run<'_, '_, '_> {
-            type Output = (Status, Option<CPath>);
-            fn run<N: NearestNeighbors>(self) -> Self::Output {
-                use rand::Rng;
-                let c = self.ctx;
-                let eps = c.settings.epsilon_deg;
-                let motion = MotionValidator::new(c.checker, c.settings.resolution());
-                let mut tree: Tree<N> = Tree::new(self.start);
-                let (mut q, mut scratch) = (Vec::new(), Vec::new());
-                let mut done = 0;
-                loop {
-                    if let Some(s) = c.stop.check(done) {
-                        c.stats.iterations = done;
-                        c.stats.nodes_start_tree = tree.len() as u64;
-                        return (s, None);
-                    }
-                    done += 1;
-                    if c.rng.random::<f64>() < self.greed {
-                        q.clear();
-                        q.extend_from_slice(self.goal);
-                    } else {
-                        sample_uniform(self.bounds, &mut *c.rng, &mut q);
-                    }
-                    let (Extend::Reached(i) | Extend::Advanced(i)) = extend(&mut tree, &q, eps, &motion, &mut scratch) else { continue };
-                    let near = tree.config(i).to_vec();
-                    if near == self.goal || (euclidean(&near, self.goal) <= eps && motion.check_motion(&near, self.goal)) {
-                        let leaf = if near == self.goal { i } else { tree.add(self.goal, i) };
-                        let ids = tree.branch_to(leaf);
-                        let vs: Vec<&[f64]> = ids.iter().map(|&k| tree.config(k)).collect();
-                        c.stats.iterations = done;
-                        c.stats.nodes_start_tree = tree.len() as u64;
-                        return (Status::Solved, Some(CPath::from_vertices(&vs)));
-                    }
-                }
+        // The goal configuration out of the request, and the loop below run with the
+        // KD-tree of the arm's dimension (the structure is a type parameter).
+        solve_to_config(self, request, ctx)
+    }
+}
+
+impl ConfigLoop for GreedyRrt {
+    fn grow<N: NearestNeighbors>(
+        &self,
+        start: &[f64],
+        goal: &[f64],
+        bounds: &reachgrasp::base::JointBounds,
+        c: &mut Context<'_, '_>,
+    ) -> (Status, Option<CPath>) {
+        use rand::Rng;
+        let eps = c.settings.epsilon_deg;
+        let motion = MotionValidator::new(c.checker, c.settings.resolution());
+        let mut tree: Tree<N> = Tree::new(start);
+        let (mut q, mut scratch) = (Vec::new(), Vec::new());
+        let mut done = 0;
+        loop {
+            if let Some(s) = c.stop.check(done) {
+                c.stats.iterations = done;
+                c.stats.nodes_start_tree = tree.len() as u64;
+                return (s, None);
+            }
+            done += 1;
+            if c.rng.random::<f64>() < self.0.greed {
+                q.clear();
+                q.extend_from_slice(goal);
+            } else {
+                sample_uniform(bounds, &mut *c.rng, &mut q);
+            }
+            let (Extend::Reached(i) | Extend::Advanced(i)) = extend(&mut tree, &q, eps, &motion, &mut scratch) else { continue };
+            let near = tree.config(i).to_vec();
+            if near == goal || (euclidean(&near, goal) <= eps && motion.check_motion(&near, goal)) {
+                let leaf = if near == goal { i } else { tree.add(goal, i) };
+                let ids = tree.branch_to(leaf);
+                let vs: Vec<&[f64]> = ids.iter().map(|&k| tree.config(k)).collect();
+                c.stats.iterations = done;
+                c.stats.nodes_start_tree = tree.len() as u64;
+                return (Status::Solved, Some(CPath::from_vertices(&vs)));
             }
         }
-        let Goal::Config(goal) = request.goal else { return (Status::InvalidGoal, None) };
-        with_nn_for_dim(request.start.len(), Run { start: request.start, goal, bounds: request.bounds, greed: self.0.greed, ctx })
     }
 }
 

@@ -344,6 +344,34 @@ pub fn verified<V: ValidityChecker + ?Sized>(
     }
 }
 
+/// The main loop of a planner to a goal configuration, written once for any nearest-neighbour
+/// structure `N`; [`solve_to_config`] picks the structure for the dimension (the kiddo
+/// KD-tree, so the loop stays monomorphic) and calls it.
+pub trait ConfigLoop: Sync {
+    /// Grows a path from `start` to `goal` inside `bounds`.
+    fn grow<N: NearestNeighbors>(&self, start: &[f64], goal: &[f64], bounds: &JointBounds, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>);
+}
+
+/// [`Planner::solve`] of a [`ConfigLoop`]: the goal configuration out of the request, the
+/// nearest-neighbour structure for its dimension. A goal region is `InvalidGoal`.
+pub fn solve_to_config<P: ConfigLoop>(planner: &P, request: &Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>) {
+    struct Run<'a, 'r, 'c, P> {
+        planner: &'a P,
+        start: &'a [f64],
+        goal: &'a [f64],
+        bounds: &'a JointBounds,
+        ctx: &'a mut Context<'r, 'c>,
+    }
+    impl<P: ConfigLoop> WithNn for Run<'_, '_, '_, P> {
+        type Output = (Status, Option<Path>);
+        fn run<N: NearestNeighbors>(self) -> Self::Output {
+            self.planner.grow::<N>(self.start, self.goal, self.bounds, self.ctx)
+        }
+    }
+    let Goal::Config(goal) = request.goal else { return (Status::InvalidGoal, None) };
+    with_nn_for_dim(request.start.len(), Run { planner, start: request.start, goal, bounds: request.bounds, ctx })
+}
+
 /// One planning run: the outcome and the goal-tree root counters (zero for a goal
 /// configuration).
 #[derive(Debug, Clone)]

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 use super::entry::{Named, OwnSettings, PlannerEntry};
 use super::tree::Tree;
 use super::{
-    extend, sample_uniform, with_nn_for_dim, Context, Extend, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
-    StopCondition, WithNn,
+    extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request,
+    Status, StopCondition,
 };
 use crate::base::JointBounds;
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
@@ -53,22 +53,13 @@ impl Planner for GoalBiasedRrt {
         GoalKind::Config
     }
     fn solve(&self, request: &mut Request<'_>, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>) {
-        struct Run<'a, 'r, 'c> {
-            start: &'a [f64],
-            goal: &'a [f64],
-            bounds: &'a JointBounds,
-            own: &'a RrtSettings,
-            ctx: &'a mut Context<'r, 'c>,
-        }
-        impl WithNn for Run<'_, '_, '_> {
-            type Output = (Status, Option<Path>);
-            fn run<N: NearestNeighbors>(self) -> Self::Output {
-                let c = self.ctx;
-                solve::<N, _, _>(self.start, self.goal, self.bounds, c.settings, self.own, c.checker, c.stop, &mut *c.rng, c.stats)
-            }
-        }
-        let Goal::Config(goal) = request.goal else { return (Status::InvalidGoal, None) };
-        with_nn_for_dim(request.start.len(), Run { start: request.start, goal, bounds: request.bounds, own: &self.0, ctx })
+        solve_to_config(self, request, ctx)
+    }
+}
+
+impl ConfigLoop for GoalBiasedRrt {
+    fn grow<N: NearestNeighbors>(&self, start: &[f64], goal: &[f64], bounds: &JointBounds, c: &mut Context<'_, '_>) -> (Status, Option<Path>) {
+        solve::<N, _, _>(start, goal, bounds, c.settings, &self.0, c.checker, c.stop, &mut *c.rng, c.stats)
     }
 }
 
