@@ -32,10 +32,10 @@ use crate::base::{write_bytes_atomically, Error, InputError, IoContext, Layout, 
 use crate::collision::ValidityChecker;
 use crate::grasp::object::GraspObject;
 use crate::runner::experiment::Experiment;
+use crate::runner::reach::ReachRow;
 use crate::runner::reach::ReachStudy;
 use crate::runner::scene::PlanningScene;
 use crate::runner::{self, RunOptions, Study};
-use crate::store::ReachRow;
 use crate::world::scene::{SceneFile, Shape, Target};
 
 /// The search file.
@@ -512,9 +512,9 @@ pub fn scores(rows: &[&ReachRow]) -> Scores {
     Scores {
         plans: rows.len(),
         success: paths.len() as f64 / rows.len().max(1) as f64,
-        is_los: mean(&|r| r.core.is_los.map(|b| b as u8 as f64)),
-        nd_e: mean(&|r| r.core.nd_e),
-        nd_cb: mean(&|r| r.core.nd_cb),
+        is_los: mean(&|r| r.core.smoothed.is_los.map(|b| b as u8 as f64)),
+        nd_e: mean(&|r| r.core.smoothed.nd_e),
+        nd_cb: mean(&|r| r.core.smoothed.nd_cb),
         median_iterations: quantile(iters.clone(), 0.5),
         p90_iterations: quantile(iters, 0.9),
         median_planning_ms: quantile(rows.iter().map(|r| 1e3 * r.core.planning_time_s).collect(), 0.5),

@@ -97,7 +97,7 @@ pub fn run(layout: &Layout, path: &Path, write: bool, opts: &RunOptions) -> Resu
         for r in sweep.rows.iter().filter(|r| r.core.success) {
             let e = acc.entry((r.core.algorithm.clone(), r.core.smoother.clone())).or_default();
             e.0 += r.core.cd_calls_smoothing.unwrap_or(0) as f64;
-            e.1 += r.core.vertices_smoothed.unwrap_or(0) as f64;
+            e.1 += r.core.smoothed.vertices.unwrap_or(0) as f64;
             e.2 += 1;
         }
         let mean = |a: &str, m: &str| acc.get(&(a.to_string(), m.to_string())).map_or((f64::NAN, f64::NAN), |e| (e.0 / e.2 as f64, e.1 / e.2 as f64));

@@ -10,11 +10,13 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 
+use super::study::{HardwareColumns, HardwareRow};
 use super::study::{HardwareLevels, HardwareStudy};
 use crate::base::{write_bytes_atomically, InputError, Result};
 use crate::plots::hardware_figures::{write_poses, write_traces, JointTraces, PoseFigure, PosePanel};
+use crate::runner::reach::ReachColumns;
 use crate::runner::{self, RunOptions, Study};
-use crate::store::{self, HardwareColumns, HardwareRow, PathRow, ReachColumns};
+use crate::store::{self, PathRow};
 
 type Segments = Vec<(Vector3<f64>, Vector3<f64>)>;
 

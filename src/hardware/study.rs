@@ -26,9 +26,58 @@ use crate::collision::cloud::CloudChecker;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::grasp::quality::evaluate;
 use crate::runner::experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
+use crate::runner::reach::ReachColumns;
 use crate::runner::reach::{ReachLevels, ReachResources};
 use crate::runner::{record_trial, RunOptions, Study, TrialOutput};
-use crate::store::{HardwareColumns, HardwareRow, ReachColumns};
+use crate::store::Row;
+
+crate::row_schema! {
+    /// The hardware stage's columns, after the reach columns: the trial's execution settings
+    /// and how executing its smoothed path through the simulated controller went. Columns
+    /// undefined for a path that was not executed are null.
+    pub struct HardwareColumns {
+        /// `final`: planned to the grasp backed off by twice the finger length, then a
+        /// straight approach; `none`: planned to the grasp itself.
+        pub approach: String,
+        /// The planner's clearance d_min (scene units).
+        pub d_min: f64,
+        /// How execution went: `completed`, `alarm`, `rejected`, `no_path`,
+        /// `approach_blocked` (no collision-free straight approach) or `client_error`.
+        pub execution: String,
+        /// Whether the whole trajectory was accepted and the arm came to rest.
+        pub executed: bool,
+        /// The alarm number, when an alarm stopped the arm.
+        pub alarm_code: Option<i64>,
+        /// What touched what (`finger-left touched mug`).
+        pub alarm: Option<String>,
+        /// The alarm's class: `finger-object`, `arm-object`, `wire-obstacle`,
+        /// `gripper-obstacle`, `arm-obstacle`, `wire-object` or `limit`.
+        pub contact: Option<String>,
+        /// A refused request: its result and subcode.
+        pub reject_result: Option<i64>,
+        /// The subcode of the refusal.
+        pub reject_subcode: Option<i64>,
+        /// Trajectory points streamed (point 0 included).
+        pub trajectory_points: Option<u64>,
+        /// BUSY replies, each answered by a resend.
+        pub busy_replies: Option<u64>,
+        /// The trajectory's planned duration, seconds.
+        pub planned_duration_s: Option<f64>,
+        /// Simulated time from the first increment until the arm rested or stopped, seconds.
+        pub execution_time_s: Option<f64>,
+        /// Largest |commanded − fed back| over joints during the motion, degrees.
+        pub tracking_error_max_deg: Option<f64>,
+        /// Largest |final fed-back − planned final| over joints, degrees.
+        pub final_error_deg: Option<f64>,
+        /// Grade of the grasp at the executed final pose.
+        pub executed_grade: Option<f64>,
+        /// Grasp success at the executed final pose (a completed execution graded ≥ 0.7).
+        pub executed_grasp_success: bool,
+    }
+}
+
+/// A row of the hardware stage.
+pub type HardwareRow = Row<(ReachColumns, HardwareColumns)>;
 
 /// `[world]` of a hardware study.
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -18,9 +18,17 @@ use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::{InputError, Result};
 use crate::collision::PlanarArmChecker;
 use crate::planner::{self, GoalKind, Planner, Problem};
-use crate::store::{PlanarColumns, RunRow};
+use crate::store::Row;
 use crate::world::map_file::LoadedMap;
 use crate::world::{MapFile, PlanarArm};
+
+crate::row_schema! {
+    /// The planar smoothing study's own columns: none beyond the core (thesis Appendix I).
+    pub struct PlanarColumns {}
+}
+
+/// A row of the planar smoothing study.
+pub type RunRow = Row<PlanarColumns>;
 
 /// `[world]` of a planar study.
 #[derive(Debug, Clone, Serialize, Deserialize)]

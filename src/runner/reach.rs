@@ -9,6 +9,7 @@
 //! final TCP pose.
 
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -19,7 +20,9 @@ use serde::{Deserialize, Serialize};
 
 use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, PlannerCache, Trial, WorldKind};
 use super::scene::PlanningScene;
+use super::summary::fmt_opt;
 use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
+use crate::base::stats::{mean, median};
 use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
@@ -32,7 +35,49 @@ use crate::planner::{self, Goal, GoalKind, Planner, PoseGoalSampler, Request};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
 use crate::store::models::{load_or_learn_with, Learned};
-use crate::store::{ReachColumns, ReachRow};
+use crate::store::Row;
+
+crate::row_schema! {
+    /// The reach-to-grasp columns of a row (IKBiRRT or GR-RRT runs of the apple-harvest and
+    /// home-environment studies, thesis ch. 4 and Appendix II).
+    pub struct ReachColumns {
+        /// Scene name (`orchard`, `home-3`).
+        pub scene: String,
+        /// Target name in the scene (`location-4`, `mug`).
+        pub target: String,
+        /// Target number in the scene, from 1 (the apple's location id).
+        pub location_id: i64,
+        /// Grasp model (`apple`, `mug`, `pan`).
+        pub object: String,
+        /// Goal poses drawn.
+        pub goal_samples: u64,
+        /// IK solutions of those poses.
+        pub ik_solutions: u64,
+        /// Collision-free solutions added as goal roots.
+        pub goal_roots: u64,
+        /// Final grasp TCP in the object frame: x.
+        pub tcp_x: Option<f64>,
+        /// Final grasp TCP in the object frame: y.
+        pub tcp_y: Option<f64>,
+        /// Final grasp TCP in the object frame: z.
+        pub tcp_z: Option<f64>,
+        /// Final grasp TCP: roll (extrinsic x), radians.
+        pub tcp_roll: Option<f64>,
+        /// Final grasp TCP: pitch (extrinsic y), radians.
+        pub tcp_pitch: Option<f64>,
+        /// Final grasp TCP: yaw (extrinsic z), radians.
+        pub tcp_yaw: Option<f64>,
+        /// Grade of the final grasp from the evaluator (0 for a failed path).
+        pub grade: f64,
+        /// The evaluator's verdict (`graded`, `penetration`, ...; `no_path` without a path).
+        pub grasp_verdict: String,
+        /// Grade ≥ 0.7 on a found path.
+        pub grasp_success: bool,
+    }
+}
+
+/// A row of a reach-to-grasp study.
+pub type ReachRow = Row<ReachColumns>;
 
 /// `[world]` of a reach-to-grasp study.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -368,6 +413,46 @@ impl Study for ReachStudy {
     }
 
     fn summary(rows: &[ReachRow]) -> String {
-        super::summary::render_reach(rows)
+        render_summary(rows)
     }
+}
+
+/// Summary of a reach-to-grasp sweep by algorithm × object (each trial once): path success,
+/// grasp success, planning time and line-of-sight rate, then the planning time per plan.
+pub fn render_summary(rows: &[ReachRow]) -> String {
+    let mut s = String::new();
+    let mut seen = std::collections::HashSet::new();
+    let mut by: BTreeMap<(String, String), Vec<&ReachRow>> = BTreeMap::new();
+    let mut times = Vec::new();
+    for r in rows.iter().filter(|r| seen.insert(r.trial)) {
+        by.entry((r.algorithm.clone(), r.kind.object.clone())).or_default().push(r);
+        times.push(r.planning_time_s);
+    }
+    let _ = writeln!(s, "Reach-to-grasp by algorithm × object (each trial once)");
+    let _ = writeln!(
+        s,
+        "{:<18} {:<8} {:>6} {:>9} {:>9} {:>12} {:>12} {:>7} {:>7}",
+        "algorithm", "object", "runs", "path ok", "grasp ok", "mean t [s]", "median [s]", "IsLOS", "ND_e"
+    );
+    for ((alg, obj), rs) in &by {
+        let n = rs.len() as f64;
+        let t: Vec<f64> = rs.iter().map(|r| r.planning_time_s).collect();
+        let ok = rs.iter().filter(|r| r.success).count() as f64;
+        let gs = rs.iter().filter(|r| r.kind.grasp_success).count() as f64;
+        let los: Vec<f64> = rs.iter().filter_map(|r| r.smoothed.is_los.map(|b| b as u8 as f64)).collect();
+        let nde: Vec<f64> = rs.iter().filter_map(|r| r.smoothed.nd_e).collect();
+        let _ = writeln!(
+            s,
+            "{alg:<18} {obj:<8} {:>6} {:>8.1}% {:>8.1}% {:>12} {:>12} {:>6.1}% {:>7}",
+            rs.len(),
+            100.0 * ok / n,
+            100.0 * gs / n,
+            fmt_opt(mean(&t), 4),
+            fmt_opt(median(&t), 4),
+            100.0 * mean(&los),
+            fmt_opt(mean(&nde), 3)
+        );
+    }
+    let _ = writeln!(s, "planning time per plan: mean {} s, median {} s over {} plans", fmt_opt(mean(&times), 4), fmt_opt(median(&times), 4), times.len());
+    s
 }

@@ -7,7 +7,7 @@ use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::metrics::PathMetrics;
 use crate::planner::{Path as CPath, PlanOutcome};
 use crate::smoothing::{self, Smoother};
-use crate::store::{CoreRow, PathRow, Row};
+use crate::store::{CoreRow, PathColumns, PathRow, Row};
 
 /// The identity columns a study kind fills in for a trial.
 #[derive(Debug, Clone)]
@@ -84,22 +84,8 @@ pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
                 cd_calls_planning: s.cd_calls,
                 cd_calls_smoothing: smoothed.as_ref().map(|o| o.cd_calls),
                 smoothing_passes: smoothed.as_ref().map(|o| o.passes as u64),
-                vertices_raw: raw.map(|r| r.vertices),
-                vertices_smoothed: m.map(|x| x.vertices),
-                raw_path_length_deg: raw.map(|r| r.length_deg),
-                raw_path_length_cb_deg: raw.map(|r| r.length_cb_deg),
-                raw_pic: raw.map(|r| r.pic),
-                raw_jaic: raw.map(|r| r.jaic),
-                raw_nd_e: raw.map(|r| r.nd_e),
-                raw_nd_cb: raw.map(|r| r.nd_cb),
-                path_length_deg: m.map(|x| x.length_deg),
-                path_length_cb_deg: m.map(|x| x.length_cb_deg),
-                los_deg: m.map(|x| x.los_deg),
-                pic: m.map(|x| x.pic),
-                jaic: m.map(|x| x.jaic),
-                nd_e: m.map(|x| x.nd_e),
-                nd_cb: m.map(|x| x.nd_cb),
-                is_los: m.map(|x| x.is_los),
+                raw: PathColumns::of(raw.as_ref()),
+                smoothed: PathColumns::of(m.as_ref()),
             };
             Row { core, kind: kind.clone() }
         })

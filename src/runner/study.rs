@@ -182,8 +182,10 @@ impl Kinds {
         Self { entries }
     }
 
-    /// Adds `kind` (it answers before a kind of the same name already there).
+    /// Adds `kind`, in place of a kind of the same name already there (a kind of one's own
+    /// may replace a built-in one, e.g. to add columns to its rows).
     pub fn register(&mut self, kind: Box<dyn StudyKind>) {
+        self.entries.retain(|k| k.name() != kind.name());
         self.entries.insert(0, kind);
     }
 

@@ -18,8 +18,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::base::{write_atomically, IoContext, Result};
 
-pub use rows::{CoreRow, HardwareColumns, HardwareRow, PathRow, PlanarColumns, ReachColumns, ReachRow, Row, RunRow};
-pub use schema::Columns;
+pub use rows::{CoreRow, PathColumns, PathRow, Row};
+pub use schema::{Columns, Raw, Smoothed};
 
 /// Output format of the runner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,10 +1,38 @@
 //! Result rows. Every study's row is a [`Row`]: the [`CoreRow`] columns all studies share,
-//! then its kind's own columns ([`PlanarColumns`], none; [`ReachColumns`]). One [`PathRow`]
+//! then its kind's own columns, declared beside the kind (`runner::planar::PlanarColumns`,
+//! none; `runner::reach::ReachColumns`; `hardware::study::HardwareColumns`). One [`PathRow`]
 //! per vertex of each stored path. Columns undefined for a failed run are null, never NaN.
 
 use polars::prelude::{DataFrame, PolarsResult};
 
-use super::schema::Columns;
+use super::schema::{Columns, Raw, Smoothed};
+use crate::metrics::PathMetrics;
+
+crate::column_group! {
+    /// One path's metrics as columns, declared once: a row holds the raw path's
+    /// (`PathColumns<Raw>`) and the smoothed path's (`PathColumns<Smoothed>`), each field under
+    /// its list's name. A new path metric is a field of [`PathMetrics`] and one line here.
+    pub struct PathColumns from PathMetrics {
+        /// Vertices of the {path} path.
+        vertices: u64 => [vertices_raw, vertices_smoothed],
+        /// {Path} path length, Euclidean, degrees.
+        length_deg: f64 => [raw_path_length_deg, path_length_deg],
+        /// {Path} path joint travel (city-block length), degrees.
+        length_cb_deg: f64 => [raw_path_length_cb_deg, path_length_cb_deg],
+        /// Line-of-sight distance start→goal, Euclidean, degrees (the same for both paths).
+        los_deg: f64 => [_, los_deg],
+        /// {Path} path PIC, in (0, 1].
+        pic: f64 => [raw_pic, pic],
+        /// {Path} path JAIC, in (0, 1].
+        jaic: f64 => [raw_jaic, jaic],
+        /// {Path} path ND_e = 1/PIC − 1.
+        nd_e: f64 => [raw_nd_e, nd_e],
+        /// {Path} path ND_cb = 1/JAIC − 1.
+        nd_cb: f64 => [raw_nd_cb, nd_cb],
+        /// Whether the {path} path is its line of sight.
+        is_los: bool => [_, is_los],
+    }
+}
 
 crate::row_schema! {
     /// The columns every study's rows share: identity, seed, status, times, counters, and the
@@ -59,44 +87,11 @@ crate::row_schema! {
         pub cd_calls_smoothing: Option<u64>,
         /// Smoothing passes (the last removes nothing).
         pub smoothing_passes: Option<u64>,
-        /// Vertices of the raw path.
-        pub vertices_raw: Option<u64>,
-        /// Vertices after smoothing.
-        pub vertices_smoothed: Option<u64>,
-        /// Raw path length, Euclidean, degrees.
-        pub raw_path_length_deg: Option<f64>,
-        /// Raw path joint travel (city-block length), degrees.
-        pub raw_path_length_cb_deg: Option<f64>,
-        /// Raw path PIC.
-        pub raw_pic: Option<f64>,
-        /// Raw path JAIC.
-        pub raw_jaic: Option<f64>,
-        /// Raw path ND_e.
-        pub raw_nd_e: Option<f64>,
-        /// Raw path ND_cb.
-        pub raw_nd_cb: Option<f64>,
-        /// Smoothed path length, Euclidean, degrees.
-        pub path_length_deg: Option<f64>,
-        /// Smoothed path joint travel (city-block length), degrees.
-        pub path_length_cb_deg: Option<f64>,
-        /// Line-of-sight distance start→goal, Euclidean, degrees.
-        pub los_deg: Option<f64>,
-        /// Smoothed path PIC, in (0, 1].
-        pub pic: Option<f64>,
-        /// Smoothed path JAIC, in (0, 1].
-        pub jaic: Option<f64>,
-        /// Smoothed path ND_e = 1/PIC − 1.
-        pub nd_e: Option<f64>,
-        /// Smoothed path ND_cb = 1/JAIC − 1.
-        pub nd_cb: Option<f64>,
-        /// Whether the smoothed path is its line of sight.
-        pub is_los: Option<bool>,
+        /// The raw path's metrics.
+        pub raw: PathColumns<Raw>,
+        /// The smoothed path's metrics.
+        pub smoothed: PathColumns<Smoothed>,
     }
-}
-
-crate::row_schema! {
-    /// The planar smoothing study's own columns: none beyond the core (thesis Appendix I).
-    pub struct PlanarColumns {}
 }
 
 /// One planning run smoothed by one method: the shared core plus the study kind's columns.
@@ -115,11 +110,6 @@ impl<K> std::ops::Deref for Row<K> {
         &self.core
     }
 }
-
-/// A row of the planar smoothing study.
-pub type RunRow = Row<PlanarColumns>;
-/// A row of a reach-to-grasp study.
-pub type ReachRow = Row<ReachColumns>;
 
 impl<K: Columns> Columns for Row<K> {
     fn names() -> Vec<&'static str> {
@@ -153,7 +143,7 @@ impl<K: Columns> Columns for Row<K> {
         self.kind.csv_fields(out);
     }
 
-    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self> {
+    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
         Ok(Row { core: CoreRow::from_csv(headers, record)?, kind: K::from_csv(headers, record)? })
     }
 }
@@ -189,7 +179,7 @@ impl<A: Columns, B: Columns> Columns for (A, B) {
         self.1.csv_fields(out);
     }
 
-    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self> {
+    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
         Ok((A::from_csv(headers, record)?, B::from_csv(headers, record)?))
     }
 }
@@ -261,90 +251,3 @@ impl PathRow {
         out
     }
 }
-
-crate::row_schema! {
-    /// The reach-to-grasp columns of a row (IKBiRRT or GR-RRT runs of the apple-harvest and
-    /// home-environment studies, thesis ch. 4 and Appendix II).
-    pub struct ReachColumns {
-        /// Scene name (`orchard`, `home-3`).
-        pub scene: String,
-        /// Target name in the scene (`location-4`, `mug`).
-        pub target: String,
-        /// Target number in the scene, from 1 (the apple's location id).
-        pub location_id: i64,
-        /// Grasp model (`apple`, `mug`, `pan`).
-        pub object: String,
-        /// Goal poses drawn.
-        pub goal_samples: u64,
-        /// IK solutions of those poses.
-        pub ik_solutions: u64,
-        /// Collision-free solutions added as goal roots.
-        pub goal_roots: u64,
-        /// Final grasp TCP in the object frame: x.
-        pub tcp_x: Option<f64>,
-        /// Final grasp TCP in the object frame: y.
-        pub tcp_y: Option<f64>,
-        /// Final grasp TCP in the object frame: z.
-        pub tcp_z: Option<f64>,
-        /// Final grasp TCP: roll (extrinsic x), radians.
-        pub tcp_roll: Option<f64>,
-        /// Final grasp TCP: pitch (extrinsic y), radians.
-        pub tcp_pitch: Option<f64>,
-        /// Final grasp TCP: yaw (extrinsic z), radians.
-        pub tcp_yaw: Option<f64>,
-        /// Grade of the final grasp from the evaluator (0 for a failed path).
-        pub grade: f64,
-        /// The evaluator's verdict (`graded`, `penetration`, ...; `no_path` without a path).
-        pub grasp_verdict: String,
-        /// Grade ≥ 0.7 on a found path.
-        pub grasp_success: bool,
-    }
-}
-
-crate::row_schema! {
-    /// The hardware stage's columns, after the reach columns: the trial's execution settings
-    /// and how executing its smoothed path through the simulated controller went. Columns
-    /// undefined for a path that was not executed are null.
-    pub struct HardwareColumns {
-        /// `final`: planned to the grasp backed off by twice the finger length, then a
-        /// straight approach; `none`: planned to the grasp itself.
-        pub approach: String,
-        /// The planner's clearance d_min (scene units).
-        pub d_min: f64,
-        /// How execution went: `completed`, `alarm`, `rejected`, `no_path`,
-        /// `approach_blocked` (no collision-free straight approach) or `client_error`.
-        pub execution: String,
-        /// Whether the whole trajectory was accepted and the arm came to rest.
-        pub executed: bool,
-        /// The alarm number, when an alarm stopped the arm.
-        pub alarm_code: Option<i64>,
-        /// What touched what (`finger-left touched mug`).
-        pub alarm: Option<String>,
-        /// The alarm's class: `finger-object`, `arm-object`, `wire-obstacle`,
-        /// `gripper-obstacle`, `arm-obstacle`, `wire-object` or `limit`.
-        pub contact: Option<String>,
-        /// A refused request: its result and subcode.
-        pub reject_result: Option<i64>,
-        /// The subcode of the refusal.
-        pub reject_subcode: Option<i64>,
-        /// Trajectory points streamed (point 0 included).
-        pub trajectory_points: Option<u64>,
-        /// BUSY replies, each answered by a resend.
-        pub busy_replies: Option<u64>,
-        /// The trajectory's planned duration, seconds.
-        pub planned_duration_s: Option<f64>,
-        /// Simulated time from the first increment until the arm rested or stopped, seconds.
-        pub execution_time_s: Option<f64>,
-        /// Largest |commanded − fed back| over joints during the motion, degrees.
-        pub tracking_error_max_deg: Option<f64>,
-        /// Largest |final fed-back − planned final| over joints, degrees.
-        pub final_error_deg: Option<f64>,
-        /// Grade of the grasp at the executed final pose.
-        pub executed_grade: Option<f64>,
-        /// Grasp success at the executed final pose (a completed execution graded ≥ 0.7).
-        pub executed_grasp_success: bool,
-    }
-}
-
-/// A row of the hardware stage.
-pub type HardwareRow = Row<(ReachColumns, HardwareColumns)>;

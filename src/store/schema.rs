@@ -1,7 +1,9 @@
 //! Defines a result-row struct and its columnar (Parquet/CSV) schema from one declaration.
 //!
-//! `row_schema!` expands to the struct (serde for CSV) plus `to_dataframe` and
-//! `from_dataframe`, so the column names and types exist in exactly one place.
+//! `row_schema!` expands to the struct plus `to_dataframe` and `from_dataframe`, so the
+//! column names, types and docs exist in exactly one place; `column_group!` declares a group
+//! of columns that a row holds several times under different names (the raw and the
+//! smoothed path's metrics).
 
 use polars::prelude::*;
 
@@ -112,10 +114,13 @@ pub fn markdown_table(docs: &[ColumnDoc]) -> String {
     out
 }
 
-/// A value that can be a CSV field: written as text, read back by serde.
-pub trait CsvValue {
+/// A value that can be a CSV field: written as text, read back from text.
+pub trait CsvValue: Sized {
     /// The field's text (empty for a null).
     fn csv(&self) -> String;
+    /// The value of a field's text (`None`: the file has no such column). A missing or empty
+    /// field is a null for an optional value and an error otherwise.
+    fn parse(text: Option<&str>) -> Result<Self, String>;
 }
 
 macro_rules! display_csv {
@@ -123,6 +128,10 @@ macro_rules! display_csv {
         impl CsvValue for $t {
             fn csv(&self) -> String {
                 self.to_string()
+            }
+            fn parse(text: Option<&str>) -> Result<Self, String> {
+                let text = text.ok_or("no such column")?;
+                text.parse().map_err(|e| format!("`{text}`: {e}"))
             }
         }
     )*};
@@ -132,6 +141,60 @@ display_csv!(u64, i64, f64, bool, String);
 impl<T: CsvValue> CsvValue for Option<T> {
     fn csv(&self) -> String {
         self.as_ref().map(CsvValue::csv).unwrap_or_default()
+    }
+    fn parse(text: Option<&str>) -> Result<Self, String> {
+        match text {
+            None | Some("") => Ok(None),
+            Some(t) => T::parse(Some(t)).map(Some),
+        }
+    }
+}
+
+/// The text of column `name` in a CSV record, by header (`None`: no such column).
+pub fn csv_field<'r>(name: &str, headers: &csv::StringRecord, record: &'r csv::StringRecord) -> Option<&'r str> {
+    headers.iter().position(|h| h == name).and_then(|i| record.get(i))
+}
+
+/// One field of a row struct: a value, which is one column named after the field, or a
+/// [`column_group!`](crate::column_group), which is several columns with names of its own.
+/// [`row_schema!`] goes through this trait for every field, so a group sits in a row like
+/// any other field.
+pub trait Field: Sized + Clone {
+    /// Appends the field's column names (`name`: the field's name).
+    fn names(name: &'static str, out: &mut Vec<&'static str>);
+    /// Appends the field's column docs (`lines`: the field's doc comment; a group has its own).
+    fn docs(name: &'static str, lines: &[&str], out: &mut Vec<ColumnDoc>);
+    /// Appends the field's columns over `values`.
+    fn columns(name: &'static str, values: Vec<Self>, out: &mut Vec<Column>);
+    /// Reads the field of every row of `df`.
+    fn extract(name: &'static str, df: &DataFrame) -> PolarsResult<Vec<Self>>;
+    /// Appends the field's CSV texts.
+    fn csv_fields(&self, out: &mut Vec<String>);
+    /// Reads the field from a CSV record by header.
+    fn parse_csv(name: &'static str, headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String>;
+}
+
+impl<T: ColumnValue + CsvValue> Field for T {
+    fn names(name: &'static str, out: &mut Vec<&'static str>) {
+        out.push(name);
+    }
+    fn docs(name: &'static str, lines: &[&str], out: &mut Vec<ColumnDoc>) {
+        out.push(ColumnDoc::new(name, T::type_name(), lines));
+    }
+    fn columns(name: &'static str, values: Vec<Self>, out: &mut Vec<Column>) {
+        out.push(T::column(name, values));
+    }
+    fn extract(name: &'static str, df: &DataFrame) -> PolarsResult<Vec<Self>> {
+        match df.column(name) {
+            Ok(c) => <T as ColumnValue>::extract(c),
+            Err(e) => T::absent(df.height()).ok_or(e),
+        }
+    }
+    fn csv_fields(&self, out: &mut Vec<String>) {
+        out.push(self.csv());
+    }
+    fn parse_csv(name: &'static str, headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
+        T::parse(csv_field(name, headers, record)).map_err(|e| format!("column `{name}`: {e}"))
     }
 }
 
@@ -153,16 +216,17 @@ pub trait Columns: Sized + Clone + Send + Sync {
     /// The row's CSV fields, in column order.
     fn csv_fields(&self, out: &mut Vec<String>);
     /// Reads the group's fields from a CSV record by header name.
-    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self>;
+    fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String>;
 }
 
 /// Declares a row struct whose fields are its columns, in order, and implements
-/// [`Columns`] for it.
+/// [`Columns`] for it. A field is a value (one column, named after the field, documented
+/// by its `///` lines) or a [`column_group!`](crate::column_group) (its own columns).
 #[macro_export]
 macro_rules! row_schema {
     ($(#[$m:meta])* pub struct $name:ident { $( $(#[doc = $d:literal])* pub $f:ident : $t:ty ),* $(,)? }) => {
         $(#[$m])*
-        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[derive(Debug, Clone, PartialEq)]
         pub struct $name { $( $(#[doc = $d])* pub $f: $t ),* }
 
         impl $name {
@@ -187,31 +251,30 @@ macro_rules! row_schema {
 macro_rules! row_columns {
     (for $ty:path { $( $(#[doc = $d:literal])* $f:ident : $t:ty ),* $(,)? }) => {
         impl $crate::store::schema::Columns for $ty {
+            #[allow(unused_mut)]
             fn names() -> Vec<&'static str> {
-                vec![$(stringify!($f)),*]
+                let mut out = Vec::new();
+                $( <$t as $crate::store::schema::Field>::names(stringify!($f), &mut out); )*
+                out
             }
 
-            #[allow(unused_imports)]
+            #[allow(unused_mut)]
             fn docs() -> Vec<$crate::store::schema::ColumnDoc> {
-                use $crate::store::schema::ColumnValue;
-                vec![$( $crate::store::schema::ColumnDoc::new(stringify!($f), <$t as ColumnValue>::type_name(), &[$($d),*]) ),*]
+                let mut out = Vec::new();
+                $( <$t as $crate::store::schema::Field>::docs(stringify!($f), &[$($d),*], &mut out); )*
+                out
             }
 
-            #[allow(unused_variables, unused_imports)]
+            #[allow(unused_variables, unused_mut)]
             fn columns<'a>(rows: impl Iterator<Item = &'a Self> + Clone) -> Vec<polars::prelude::Column> {
-                use $crate::store::schema::ColumnValue;
-                vec![$(
-                    <$t as ColumnValue>::column(stringify!($f), rows.clone().map(|r| r.$f.clone()).collect())
-                ),*]
+                let mut out = Vec::new();
+                $( <$t as $crate::store::schema::Field>::columns(stringify!($f), rows.clone().map(|r| r.$f.clone()).collect(), &mut out); )*
+                out
             }
 
-            #[allow(unused_variables, unused_imports)]
+            #[allow(unused_variables, unused_mut)]
             fn from_frame(df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<Self>> {
-                use $crate::store::schema::ColumnValue;
-                $( let mut $f = match df.column(stringify!($f)) {
-                    Ok(c) => <$t as ColumnValue>::extract(c)?,
-                    Err(e) => <$t as ColumnValue>::absent(df.height()).ok_or(e)?,
-                }.into_iter(); )*
+                $( let mut $f = <$t as $crate::store::schema::Field>::extract(stringify!($f), df)?.into_iter(); )*
                 let mut out = Vec::with_capacity(df.height());
                 let short = || polars::prelude::PolarsError::ShapeMismatch("a column is shorter than the frame".into());
                 for _ in 0..df.height() {
@@ -220,14 +283,171 @@ macro_rules! row_columns {
                 Ok(out)
             }
 
-            #[allow(unused_variables, unused_imports)]
+            #[allow(unused_variables)]
             fn csv_fields(&self, out: &mut Vec<String>) {
-                use $crate::store::schema::CsvValue;
-                $( out.push(self.$f.csv()); )*
+                $( $crate::store::schema::Field::csv_fields(&self.$f, out); )*
             }
 
-            fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> csv::Result<Self> {
-                record.deserialize(Some(headers))
+            #[allow(unused_variables)]
+            fn from_csv(headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
+                Ok(Self { $( $f: <$t as $crate::store::schema::Field>::parse_csv(stringify!($f), headers, record)? ),* })
+            }
+        }
+    };
+}
+
+/// Which column names a [`column_group!`](crate::column_group) is written under: one of
+/// the name lists of its declaration.
+pub trait Names: std::fmt::Debug + Clone + Copy + PartialEq + Default + Send + Sync + 'static {
+    /// The name list's position in the declaration, from 0.
+    const INDEX: usize;
+    /// The word the group's docs use for these columns (`raw`, `smoothed`): it replaces
+    /// `{path}` in a field's doc comment, and `{Path}` capitalised.
+    const WORD: &'static str;
+}
+
+/// The raw path's column names: the first list of a [`column_group!`](crate::column_group).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Raw;
+
+impl Names for Raw {
+    const INDEX: usize = 0;
+    const WORD: &'static str = "raw";
+}
+
+/// The smoothed path's column names: the second list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Smoothed;
+
+impl Names for Smoothed {
+    const INDEX: usize = 1;
+    const WORD: &'static str = "smoothed";
+}
+
+/// A group field's doc comment under names `N`: `{path}` → `N::WORD`, `{Path}` → it capitalised.
+pub fn group_doc<N: Names>(name: &'static str, ty: String, lines: &[&str]) -> ColumnDoc {
+    let mut cap = N::WORD.chars();
+    let upper: String = cap.next().map(|c| c.to_uppercase().chain(cap).collect()).unwrap_or_default();
+    let mut d = ColumnDoc::new(name, ty, lines);
+    d.doc = d.doc.replace("{path}", N::WORD).replace("{Path}", &upper);
+    d
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __column_name {
+    (_) => {
+        None
+    };
+    ($n:ident) => {
+        Some(stringify!($n))
+    };
+}
+
+/// Declares a group of columns filled from one value (e.g. a path's
+/// [`PathMetrics`](crate::metrics::PathMetrics)), written several times in a row under
+/// different names: the raw and the smoothed path's metrics come from one declaration.
+///
+/// ```ignore
+/// reachgrasp::column_group! {
+///     /// One path's metrics as columns.
+///     pub struct PathColumns from PathMetrics {
+///         /// Vertices of the {path} path.
+///         vertices: u64 => [vertices_raw, vertices_smoothed],
+///         /// Line of sight start→goal (written once, with the smoothed path).
+///         los_deg: f64 => [_, los_deg],
+///     }
+/// }
+/// ```
+///
+/// Each field lists one column name per name list, in the lists' order (`_`: not written
+/// under that list): [`Raw`] is the first list, [`Smoothed`] the second (a group with other
+/// lists declares its own [`Names`] types). The group is `PathColumns<Raw>` or
+/// `PathColumns<Smoothed>` in a
+/// [`row_schema!`](crate::row_schema) row; every field is an `Option` (null without a
+/// value, and always null where its list writes no column); `of(Option<&Source>)` fills it
+/// from the source's fields of the same names.
+#[macro_export]
+macro_rules! column_group {
+    (
+        $(#[$m:meta])*
+        pub struct $name:ident from $src:ty {
+            $( $(#[doc = $d:literal])* $f:ident : $t:ty => [$($col:tt),+ $(,)?] ),* $(,)?
+        }
+    ) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct $name<N> {
+            $( $(#[doc = $d])* pub $f: Option<$t>, )*
+            names: std::marker::PhantomData<N>,
+        }
+
+
+        #[allow(dead_code)]
+        impl<N: $crate::store::schema::Names> $name<N> {
+            /// The group filled from `source` (all null without one), every field its list
+            /// writes no column for left null.
+            pub fn of(source: Option<&$src>) -> Self {
+                Self {
+                    $( $f: if (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX].is_some() {
+                        source.map(|s| s.$f.clone())
+                    } else {
+                        None
+                    }, )*
+                    names: std::marker::PhantomData,
+                }
+            }
+        }
+
+        impl<N: $crate::store::schema::Names> Default for $name<N> {
+            fn default() -> Self {
+                Self::of(None)
+            }
+        }
+
+        impl<N: $crate::store::schema::Names> $crate::store::schema::Field for $name<N> {
+            fn names(_: &'static str, out: &mut Vec<&'static str>) {
+                $( if let Some(c) = (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] { out.push(c); } )*
+            }
+
+            #[allow(unused_imports)]
+            fn docs(_: &'static str, _: &[&str], out: &mut Vec<$crate::store::schema::ColumnDoc>) {
+                use $crate::store::schema::ColumnValue;
+                $( if let Some(c) = (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                    out.push($crate::store::schema::group_doc::<N>(c, <Option<$t> as ColumnValue>::type_name(), &[$($d),*]));
+                } )*
+            }
+
+            #[allow(unused_imports)]
+            fn columns(_: &'static str, values: Vec<Self>, out: &mut Vec<polars::prelude::Column>) {
+                use $crate::store::schema::ColumnValue;
+                $( if let Some(c) = (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                    out.push(<Option<$t> as ColumnValue>::column(c, values.iter().map(|v| v.$f.clone()).collect()));
+                } )*
+            }
+
+            fn extract(_: &'static str, df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<Self>> {
+                $( let $f: Vec<Option<$t>> = match (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                    Some(c) => <Option<$t> as $crate::store::schema::Field>::extract(c, df)?,
+                    None => vec![None; df.height()],
+                }; )*
+                Ok((0..df.height()).map(|i| Self { $( $f: $f[i].clone(), )* names: std::marker::PhantomData }).collect())
+            }
+
+            fn csv_fields(&self, out: &mut Vec<String>) {
+                $( if (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX].is_some() {
+                    $crate::store::schema::Field::csv_fields(&self.$f, out);
+                } )*
+            }
+
+            fn parse_csv(_: &'static str, headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
+                Ok(Self {
+                    $( $f: match (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                        Some(c) => <Option<$t> as $crate::store::schema::Field>::parse_csv(c, headers, record)?,
+                        None => None,
+                    }, )*
+                    names: std::marker::PhantomData,
+                })
             }
         }
     };

@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use crate::common;
 use reachgrasp::planner::{GoalKind, Registry};
+use reachgrasp::runner::planar::RunRow;
 use reachgrasp::runner::{self, RunOptions};
-use reachgrasp::store::RunRow;
 
 #[path = "../../examples/own_planner.rs"]
 mod own_planner;
@@ -35,14 +35,14 @@ fn a_planner_outside_the_harness_runs_through_a_sweep_to_parquet() {
     assert!(solved >= 6, "greedy-rrt solved {solved} of 12 maps");
     for r in &greedy {
         assert!(r.core.cd_calls_planning >= 2, "{r:?}");
-        assert_eq!(r.core.raw_path_length_deg.is_some(), r.core.success);
+        assert_eq!(r.core.raw.length_deg.is_some(), r.core.success);
     }
     let meta = runner::read_meta(&report.file).unwrap();
     assert!(meta.values().any(|v| v.contains("greed")), "the planner's own setting is recorded");
     // Same seed, same rows.
     let again = own_planner::run(root(), &dir.path().join("again"), 1, true).unwrap();
     let rows2: Vec<RunRow> = runner::read_rows(&again.file).unwrap();
-    let key = |r: &RunRow| (r.core.trial_key.clone(), r.core.cd_calls_planning, r.core.iterations, r.core.raw_path_length_deg.map(f64::to_bits));
+    let key = |r: &RunRow| (r.core.trial_key.clone(), r.core.cd_calls_planning, r.core.iterations, r.core.raw.length_deg.map(f64::to_bits));
     assert_eq!(rows.iter().map(key).collect::<Vec<_>>(), rows2.iter().map(key).collect::<Vec<_>>());
 }
 
@@ -106,7 +106,10 @@ fn results_md_lists_every_kinds_columns_as_declared() {
         assert!(want.contains(&format!("`world.kind = \"{kind}\"`")), "{kind}");
     }
     use reachgrasp::store::schema::Columns;
-    for c in reachgrasp::store::CoreRow::names().into_iter().chain(reachgrasp::store::HardwareColumns::names()).chain(reachgrasp::store::ReachColumns::names())
+    for c in reachgrasp::store::CoreRow::names()
+        .into_iter()
+        .chain(reachgrasp::hardware::study::HardwareColumns::names())
+        .chain(reachgrasp::runner::reach::ReachColumns::names())
     {
         assert!(want.contains(&format!("| {c} | ")), "{c}");
     }
@@ -214,4 +217,59 @@ fn the_wrapper_holds_a_planner_of_ones_own_to_the_contract() {
     assert_eq!(run(1), (Status::PathInvalid, false));
     assert_eq!(run(2), (Status::PathInvalid, false));
     assert_eq!(run(3), (Status::Solved, true));
+}
+
+#[path = "../../examples/own_metric.rs"]
+mod own_metric;
+
+#[test]
+fn a_metric_of_ones_own_is_a_column_of_the_smoothing_study_and_in_its_docs() {
+    use reachgrasp::store::{schema::Columns, PathRow};
+    let dir = common::tempdir();
+    let report = own_metric::run(root(), &dir.path().join("m"), 1, true).unwrap();
+    type MetricRow = reachgrasp::store::Row<(reachgrasp::runner::planar::PlanarColumns, own_metric::SegmentMetric)>;
+    let rows: Vec<MetricRow> = runner::read_rows(&report.file).unwrap();
+    assert_eq!(rows.len(), report.rows);
+    // The columns are in the file, after the thesis's.
+    let names = MetricRow::names();
+    assert_eq!(names[names.len() - 2..], ["raw_longest_segment_deg", "longest_segment_deg"]);
+    // Their values are the longest segments of the stored paths, computed here again.
+    let paths = PathRow::from_dataframe(&reachgrasp::store::read_parquet(&report.file.with_file_name("paths.parquet")).unwrap()).unwrap();
+    let longest = |trial: u64, name: &str| {
+        let v: Vec<&PathRow> = paths.iter().filter(|p| p.trial == trial && p.path == name).collect();
+        v.windows(2)
+            .map(|w| w[0].q_deg.iter().zip(&w[1].q_deg).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
+            .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))
+    };
+    let solved = rows.iter().filter(|r| r.core.success).count();
+    assert!(solved >= rows.len() / 2, "{solved} of {} solved", rows.len());
+    for r in &rows {
+        let (raw, smoothed) = (&r.kind.1.raw, &r.kind.1.smoothed);
+        assert_eq!(raw.longest_segment_deg, longest(r.core.trial, "raw"), "{}", r.core.trial_key);
+        assert_eq!(smoothed.longest_segment_deg, longest(r.core.trial, &r.core.smoother), "{}", r.core.trial_key);
+        assert_eq!(raw.longest_segment_deg.is_some(), r.core.success);
+        // A raw path steps at most ε = 10° at a time; shortcuts are longer straight motions.
+        if let (Some(a), Some(b)) = (raw.longest_segment_deg, smoothed.longest_segment_deg) {
+            assert!(a <= 10.0 + 1e-9 && a > 0.0, "{a}");
+            assert!(b >= a - 1e-9 || r.core.smoothed.vertices == Some(2), "{b} < {a}");
+        }
+    }
+    // The rows' thesis columns are those of the built-in kind (timing aside).
+    let plain = reachgrasp::kinds::all()
+        .run_experiment(
+            &root().join("experiments/smoothing-study.toml"),
+            &RunOptions { quiet: true, repetitions: Some(1), ..Default::default() },
+            &runner::OutputOptions::new(Some(dir.path().join("plain")), reachgrasp::store::Format::Parquet),
+        )
+        .unwrap();
+    let plain: Vec<RunRow> = runner::read_rows(&plain.file).unwrap();
+    let key =
+        |c: &reachgrasp::store::CoreRow| (c.trial_key.clone(), c.smoother.clone(), c.cd_calls_planning, c.cd_calls_smoothing, c.smoothed.pic.map(f64::to_bits));
+    assert_eq!(rows.iter().map(|r| key(&r.core)).collect::<Vec<_>>(), plain.iter().map(|r| key(&r.core)).collect::<Vec<_>>());
+    // The generated docs list both columns under the planar kind, which is listed once.
+    let md = own_metric::kinds().schema_markdown();
+    assert!(md.contains("| raw_longest_segment_deg | float64? | Longest segment of the raw path, Euclidean, degrees. |"), "{md}");
+    assert!(md.contains("| longest_segment_deg | float64? | Longest segment of the smoothed path, Euclidean, degrees. |"));
+    assert_eq!(md.matches("`world.kind = \"planar-arm\"`").count(), 1);
+    assert_eq!(own_metric::kinds().known(), "planar-arm, reach-to-grasp");
 }

@@ -605,7 +605,7 @@ fn hardware_rows_record_executions_and_do_not_depend_on_threads() {
     let study: HardwareStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
     let one = runner::sweep(&study, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let two = runner::sweep(&study, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
-    let strip = |r: &reachgrasp::store::HardwareRow| {
+    let strip = |r: &reachgrasp::hardware::study::HardwareRow| {
         let mut r = r.clone();
         r.core.planning_time_s = 0.0;
         r.core.smoothing_time_s = None;

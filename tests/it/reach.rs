@@ -137,7 +137,7 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
     let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     assert_eq!(one.rows.len(), 2 * exp.trials.len(), "a row per trial and smoother");
-    let strip = |r: &reachgrasp::store::ReachRow| {
+    let strip = |r: &reachgrasp::runner::reach::ReachRow| {
         let mut r = r.clone();
         r.core.planning_time_s = 0.0;
         r.core.smoothing_time_s = None;

@@ -6,14 +6,15 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use reachgrasp::runner::checkpoint::{shard_members, Shard};
-use reachgrasp::store::{CoreRow, PathRow, RunRow};
+use reachgrasp::runner::planar::RunRow;
+use reachgrasp::store::{CoreRow, PathRow};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
 }
 
 fn rows(dir: &Path) -> Vec<RunRow> {
-    let mut r = reachgrasp::runner::read_rows::<reachgrasp::store::PlanarColumns>(&dir.join("runs.parquet")).unwrap();
+    let mut r = reachgrasp::runner::read_rows::<reachgrasp::runner::planar::PlanarColumns>(&dir.join("runs.parquet")).unwrap();
     for x in &mut r {
         x.core =
             CoreRow { planning_time_s: 0.0, smoothing_time_s: x.smoothing_time_s.map(|_| 0.0), total_time_s: x.total_time_s.map(|_| 0.0), ..x.core.clone() };

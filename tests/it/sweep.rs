@@ -4,8 +4,9 @@ use crate::common;
 use std::process::Command;
 
 use reachgrasp::runner::planar::PlanarStudy;
+use reachgrasp::runner::planar::{PlanarColumns, RunRow};
 use reachgrasp::runner::{self, RunOptions};
-use reachgrasp::store::{self, Columns, CoreRow, PlanarColumns, RunRow};
+use reachgrasp::store::{self, Columns, CoreRow};
 
 fn opts(threads: usize) -> RunOptions {
     RunOptions { threads: Some(threads), repetitions: None, quiet: true, ..Default::default() }
@@ -58,16 +59,16 @@ fn same_rows_with_one_and_two_threads() {
         assert_eq!(pair[0].trial, pair[1].trial);
         assert_eq!((pair[0].smoother.as_str(), pair[1].smoother.as_str()), ("classical", "triple"));
         assert_eq!(pair[0].cd_calls_planning, pair[1].cd_calls_planning);
-        assert_eq!(pair[0].raw_path_length_deg, pair[1].raw_path_length_deg);
+        assert_eq!(pair[0].raw.length_deg, pair[1].raw.length_deg);
         for r in pair {
-            let (pic, jaic) = (r.pic.unwrap(), r.jaic.unwrap());
+            let (pic, jaic) = (r.smoothed.pic.unwrap(), r.smoothed.jaic.unwrap());
             assert!(pic > 0.0 && pic <= 1.0 && jaic > 0.0 && jaic <= 1.0);
-            assert!(r.path_length_deg.unwrap() <= r.raw_path_length_deg.unwrap() + 1e-9, "smoothing never lengthens");
-            assert!(r.vertices_smoothed.unwrap() <= r.vertices_raw.unwrap());
+            assert!(r.smoothed.length_deg.unwrap() <= r.raw.length_deg.unwrap() + 1e-9, "smoothing never lengthens");
+            assert!(r.smoothed.vertices.unwrap() <= r.raw.vertices.unwrap());
         }
     }
     // On the empty map (1) both smoothers reach the straight line.
-    assert!(a.rows.iter().filter(|r| r.environment_id == 1).all(|r| r.is_los == Some(true)));
+    assert!(a.rows.iter().filter(|r| r.environment_id == 1).all(|r| r.smoothed.is_los == Some(true)));
 }
 
 #[test]
@@ -87,7 +88,7 @@ fn parquet_round_trip_with_metadata() {
     // A file from before an optional column existed reads back with nulls there; a missing
     // required column is an error naming it.
     let older = RunRow::from_dataframe(&df.drop("raw_nd_e").unwrap()).unwrap();
-    assert!(older.iter().all(|r| r.raw_nd_e.is_none()) && older.iter().zip(&back).all(|(o, b)| o.pic == b.pic));
+    assert!(older.iter().all(|r| r.raw.nd_e.is_none()) && older.iter().zip(&back).all(|(o, b)| o.smoothed.pic == b.smoothed.pic));
     let e = RunRow::from_dataframe(&df.drop("environment").unwrap()).unwrap_err();
     assert!(e.to_string().contains("environment"), "{e}");
     let md = store::read_parquet_metadata(&file).unwrap();
@@ -130,7 +131,10 @@ fn binary_runs_a_small_experiment_and_writes_readable_output() {
     let parquet_rep1: Vec<&RunRow> = rows.iter().filter(|r| r.repetition == 1).collect();
     assert_eq!(parquet_rep1.len(), 8);
     for (c, p) in csv_rows.iter().zip(&parquet_rep1) {
-        assert_eq!((c.trial_key.as_str(), c.cd_calls_planning, c.pic, c.is_los), (p.trial_key.as_str(), p.cd_calls_planning, p.pic, p.is_los));
+        assert_eq!(
+            (c.trial_key.as_str(), c.cd_calls_planning, c.smoothed.pic, c.smoothed.is_los),
+            (p.trial_key.as_str(), p.cd_calls_planning, p.smoothed.pic, p.smoothed.is_los)
+        );
     }
     assert!(out.join("runs.meta.json").exists() && out.join("paths.csv").exists());
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["summary", out.join("runs.parquet").to_str().unwrap()]).output().unwrap();
