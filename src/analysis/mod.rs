@@ -10,6 +10,7 @@ pub mod frame;
 pub mod glm;
 pub mod glmm;
 pub mod lm;
+pub mod select;
 pub mod shift;
 pub mod tables;
 pub mod thesis;

@@ -11,6 +11,7 @@ pub mod kinematics;
 pub mod learn;
 pub mod ompl;
 pub mod render;
+pub mod run;
 pub mod spec;
 
 use std::path::{Path, PathBuf};
@@ -73,10 +74,10 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
     let data = data.unwrap_or_else(|| spec.data_path(layout));
     let frame = Frame::read(&data, None)?;
     let base = frame.apply_filters(&spec.filters, &spec_path, "filters")?;
-    let mut result = spec::run(&spec, &spec_path, &base)?;
+    let mut result = run::run(&spec, &spec_path, &base)?;
     let headline = match &spec.headlines {
         Some(h) => {
-            let t = spec::headline_table(&base, h)?;
+            let t = run::headline_table(&base, h)?;
             result.tables.push(t.clone());
             Some(t)
         }

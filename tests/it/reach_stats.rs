@@ -9,7 +9,8 @@ use reachgrasp::analysis::fit::{fit_frame, ModelRequest};
 use reachgrasp::analysis::frame::{Col, Frame};
 use reachgrasp::analysis::glm::Family;
 use reachgrasp::plots::charts::BoxStats;
-use reachgrasp::report::spec::{headline_table, HeadlineSpec, ThesisHeadline};
+use reachgrasp::report::run::headline_table;
+use reachgrasp::report::spec::{HeadlineSpec, ThesisHeadline};
 
 /// Six groups with identical data: the between-group variance is exactly zero.
 fn identical_groups() -> Frame {
@@ -117,7 +118,7 @@ fn headline_table_sets_our_rates_beside_the_thesis() {
     assert_eq!(t.rows[0][1..].to_vec(), ["2", "100.0 %", "100.0 %", "50.0 %", "85.5 %", "300", "1656", "1.00", "1.00"]);
     assert_eq!(t.rows[1][1..].to_vec(), ["2", "50.0 %", "100.0 %", "0.0 %", "0.6 %", "1500", "1569", "5.00", "0.95"]);
     assert_eq!(t.header[8], "Time / GR-RRT's");
-    use reachgrasp::report::spec::significant;
+    use reachgrasp::report::run::significant;
     assert_eq!([significant(0.482), significant(0.00123), significant(15.66), significant(0.0)], ["0.482", "0.00123", "15.7", "0"]);
 }
 

@@ -392,3 +392,73 @@ fn a_separated_model_through_a_formula_is_fitted_by_firth() {
     let t = rep.term_tests.iter().find(|t| t.term == "algorithm:object").unwrap();
     assert!((t.p_value - c["p_value"][3].as_f64().unwrap()).abs() < 1e-4, "{t:?}");
 }
+
+/// Backward elimination (analysis::select) step by step against a reference elimination on
+/// the same data (tests/fixtures/stats/selection.json, from make_selection_fixtures.py):
+/// the same terms tested at each step with the same Wald χ² p-values, the same term dropped,
+/// and the final model's coefficients.
+#[test]
+fn backward_elimination_matches_the_reference_step_by_step() {
+    use reachgrasp::analysis::fit::fit_frame;
+    use reachgrasp::analysis::formula::Formula;
+    use reachgrasp::analysis::glm::Link;
+    use reachgrasp::analysis::select::backward_eliminate;
+    let fixture: Value = serde_json::from_str(&std::fs::read_to_string(dir().join("selection.json")).unwrap()).unwrap();
+    let alpha = num(&fixture["alpha"]);
+    let cases = fixture["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 3);
+    for case in cases {
+        let name = case["name"].as_str().unwrap();
+        let (family, link) = match (case["family"].as_str().unwrap(), case["link"].as_str().unwrap()) {
+            ("gamma", "log") => (Family::Gamma, Link::Log),
+            ("binomial", "logit") => (Family::Binomial, Link::Logit),
+            ("gaussian", "identity") => (Family::Gaussian, Link::Identity),
+            other => panic!("{other:?}"),
+        };
+        let frame = Frame::read(&dir().join(case["data"].as_str().unwrap()), None).unwrap();
+        let base = ModelRequest { link: Some(link), ..req("", family, &[]) };
+        let formula = Formula::parse(case["formula"].as_str().unwrap(), Path::new("selection.json"), "formula").unwrap();
+        let e = backward_eliminate(formula, Some(alpha), |f| fit_frame(&frame, &ModelRequest { formula: f.to_r(), ..base.clone() }));
+        assert!(e.error.is_none(), "{name}: {:?}", e.error);
+        let want = case["steps"].as_array().unwrap();
+        assert_eq!(e.steps.len(), want.len(), "{name}: fits");
+        // A term by its variables in any order (`a:b` = `b:a`).
+        let key = |t: &str| {
+            let mut v: Vec<&str> = t.split(':').collect();
+            v.sort();
+            v.join(":")
+        };
+        for (i, (got, w)) in e.steps.iter().zip(want).enumerate() {
+            let ps = w["p_values"].as_object().unwrap();
+            let mut terms: Vec<String> = got.formula.terms.iter().map(|t| key(&t.join(":"))).collect();
+            let mut want_terms: Vec<String> = ps.keys().map(|t| key(t)).collect();
+            terms.sort();
+            want_terms.sort();
+            assert_eq!(terms, want_terms, "{name} step {i}: terms");
+            for (t, p) in ps {
+                let test = got.report.term_tests.iter().find(|x| key(&x.term) == key(t)).unwrap_or_else(|| panic!("{name} step {i}: no test of {t}"));
+                close(&format!("{name} step {i} χ² of {t}"), test.chi_sq, num(&w["chi_sq"][t]), 1e-6);
+                assert!((test.p_value - num(p)).abs() <= 1e-6 * num(p).max(1e-3), "{name} step {i} p of {t}: {} vs {}", test.p_value, num(p));
+            }
+            let dropped = got.dropped.as_ref().map(|d| key(&d.term.join(":")));
+            assert_eq!(dropped, w["dropped"].as_str().map(key), "{name} step {i}: dropped");
+        }
+        let last = &e.steps.last().unwrap().report;
+        let coefs = case["final"].as_array().unwrap();
+        assert_eq!(last.coefficients.len(), coefs.len(), "{name}: final coefficients");
+        for w in coefs {
+            let t = w["term"].as_str().unwrap();
+            let c = last.coefficients.iter().find(|c| key(&c.term) == key(t)).unwrap_or_else(|| panic!("{name}: no coefficient {t}"));
+            let scale = num(&w["estimate"]).abs().max(num(&w["std_error"]));
+            assert!((c.estimate - num(&w["estimate"])).abs() <= 1e-6 * scale, "{name} {t}: {} vs {}", c.estimate, num(&w["estimate"]));
+            close(&format!("{name} {t} SE"), c.std_error, num(&w["std_error"]), 1e-6);
+        }
+    }
+    // Without α it is the one fit, nothing dropped.
+    let frame = Frame::read(&dir().join("mixed.csv"), None).unwrap();
+    let base = ModelRequest { link: Some(Link::Logit), ..req("", Family::Binomial, &[]) };
+    let one = backward_eliminate(Formula::parse("grasp ~ algorithm * object", Path::new("t"), "f").unwrap(), None, |f| {
+        fit_frame(&frame, &ModelRequest { formula: f.to_r(), ..base.clone() })
+    });
+    assert_eq!((one.steps.len(), one.steps[0].dropped.is_none()), (1, true));
+}

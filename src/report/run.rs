@@ -1,0 +1,321 @@
+//! Runs an analysis spec ([`super::spec`]): every descriptive table, two-sample test and
+//! model of the file on a study's rows, in spec order; model selection is
+//! [`crate::analysis::select`]'s backward elimination.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::spec::{AnalysisSpec, HeadlineSpec, ModelKind, SeparationRule, TwoSampleSpec};
+use crate::analysis::design::Contrasts;
+use crate::analysis::fit::{fit_firth, fit_frame, prepare_frame, random_intercept_test, ModelRecord, ModelRequest};
+use crate::analysis::formula::Formula;
+use crate::analysis::frame::Frame;
+use crate::analysis::glm::{Family, Link};
+use crate::analysis::lm;
+use crate::analysis::select;
+use crate::analysis::tables::{self, Table};
+use crate::analysis::twosample;
+use crate::base::{Error, FitError, InputError, Result};
+
+/// The significance level of the thesis's tests: a random intercept and a model term are
+/// dropped above it.
+pub const ALPHA: f64 = 0.05;
+
+/// Everything an analysis produced.
+pub struct AnalysisOutput {
+    /// Tables in spec order.
+    pub tables: Vec<Table>,
+    /// Model records.
+    pub models: Vec<ModelRecord>,
+}
+
+fn table_name(t: &str) -> String {
+    format!("table_{}", t.replace([' ', '/'], "_"))
+}
+
+/// Runs every item of `spec` on `frame`.
+pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<AnalysisOutput> {
+    let mut tables = Vec::new();
+    let mut models = Vec::new();
+    for d in &spec.descriptives {
+        let f = base.apply_filters(&d.filters, spec_path, &format!("descriptives[{}].filters", d.table))?;
+        let rows = tables::descriptives(&f, &d.response, &d.by)?;
+        tables.push(tables::descriptive_table(&table_name(&d.table), &format!("Table {} - {}", d.table, d.title), &d.by, &rows));
+    }
+    for t in &spec.two_sample {
+        let f = base.apply_filters(&t.filters, spec_path, &format!("two_sample[{}].filters", t.table))?;
+        tables.push(two_sample_table(&f, t)?);
+    }
+    for m in &spec.models {
+        let f = base.apply_filters(&m.filters, spec_path, &format!("models[{}].filters", m.table))?;
+        let family = m.family.unwrap_or(Family::Gaussian);
+        let mut coding = spec.coding();
+        coding.reference.extend(m.reference.iter().map(|(k, v)| (k.clone(), v.clone())));
+        let mut req =
+            ModelRequest { formula: m.formula.clone(), family, link: m.link, filters: vec![], coding, contrasts: Contrasts::Treatment, n_agq: m.n_agq };
+        let title = format!("Table {} - {}", m.table, m.title);
+        match m.kind {
+            ModelKind::Anova => {
+                let (_, d) = prepare_frame(&f, &req, Contrasts::Sum, &format!("models[{}].formula", m.table))?;
+                let fit = lm::ols(&d).map_err(|e| InputError::new(spec_path, format!("models[{}]", m.table), e.to_string()))?;
+                let rows = lm::anova_type3(&d, &fit);
+                tables.push(tables::anova_table(&table_name(&m.table), &title, &rows));
+                let emm = if m.emm.is_empty() {
+                    None
+                } else {
+                    Some(
+                        lm::marginal_means(&d, &fit, &m.emm, Contrasts::Sum)
+                            .map_err(|f| InputError::new(spec_path, format!("models[{}].emm", m.table), format!("`{f}` is not a factor of the model")))?,
+                    )
+                };
+                if let (Some(e), Some(t)) = (&emm, &m.emm_table) {
+                    let et = m.emm_title.clone().unwrap_or_else(|| format!("Estimated marginal means of {}", m.title));
+                    tables.push(tables::emm_table(&table_name(t), &format!("Table {t} - {et}"), e));
+                }
+                models.push(ModelRecord {
+                    table: m.table.clone(),
+                    title: m.title.clone(),
+                    stage: "anova".into(),
+                    report: None,
+                    anova: Some(rows),
+                    emm,
+                    error: None,
+                    random_test: None,
+                });
+            }
+            ModelKind::Glm => {
+                let mut formula = Formula::parse(&m.formula, spec_path, &format!("models[{}].formula", m.table))?;
+                // The thesis dropped a random intercept whose variance was not significant.
+                let random_test = match (m.test_random, &formula.random_intercept) {
+                    (true, Some(_)) => {
+                        req.formula = formula.to_r();
+                        let t = random_intercept_test(&f, &req)?;
+                        if t.p_value > ALPHA {
+                            formula.random_intercept = None;
+                        }
+                        Some(t)
+                    }
+                    _ => None,
+                };
+                let test_note = random_test.as_ref().map(|t| {
+                    format!(
+                        "Random intercept ({}) {}: LR = {:.3}, p = {:.3} (boundary-corrected, ½ χ²₁)",
+                        t.group,
+                        if t.p_value > ALPHA { "dropped, not significant" } else { "kept" },
+                        t.lr,
+                        t.p_value
+                    )
+                });
+                // A separated binomial model is refitted by Firth's likelihood when the spec
+                // says so, and every later step of its elimination with it.
+                let mut firth = false;
+                let elimination = select::backward_eliminate(formula, m.eliminate.then_some(ALPHA), |fm| {
+                    let req = ModelRequest { formula: fm.to_r(), ..req.clone() };
+                    match if firth { fit_firth(&f, &req) } else { fit_frame(&f, &req) } {
+                        Err(Error::Fit { source: FitError::Separation, .. }) if m.separation == Some(SeparationRule::Firth) => {
+                            firth = true;
+                            fit_firth(&f, &req)
+                        }
+                        other => other,
+                    }
+                });
+                let fits = elimination.steps.len();
+                for (i, step) in elimination.steps.into_iter().enumerate() {
+                    let rep = step.report;
+                    let is_final = step.dropped.is_none();
+                    let stage = if i == 0 {
+                        "full"
+                    } else if is_final {
+                        "final"
+                    } else {
+                        "step"
+                    };
+                    let ratio = rep.link != Link::Identity;
+                    let mut notes = vec![format!("Model: {}; n = {}; AIC {:.3}", rep.formula, rep.n, rep.aic)];
+                    if rep.method.as_deref() == Some("firth") {
+                        notes.push(format!("Perfect separation of `{}`: fitted by Firth's penalised likelihood (fixed effects only, the random intercept dropped; p-values from penalised likelihood-ratio tests, intervals Wald's).", m.formula));
+                    }
+                    notes.extend(test_note.clone());
+                    if let Some(re) = &rep.random_effects {
+                        for r in re {
+                            notes.push(format!(
+                                "Random intercept ({}): variance {:.4}, {} groups; {} (nAGQ = {})",
+                                r.group,
+                                r.variance,
+                                r.n_groups,
+                                rep.method.clone().unwrap_or_default(),
+                                rep.n_agq.unwrap_or(1)
+                            ));
+                        }
+                    }
+                    // The final model is the thesis's table; the full one is kept beside it.
+                    if is_final {
+                        tables.push(tables::coefficient_table(&table_name(&m.table), &title, &rep.coefficients, ratio, notes));
+                    } else if i == 0 {
+                        tables.push(tables::coefficient_table(
+                            &format!("{}_full", table_name(&m.table)),
+                            &format!("{title} (full model)"),
+                            &rep.coefficients,
+                            ratio,
+                            notes,
+                        ));
+                    }
+                    models.push(ModelRecord {
+                        table: m.table.clone(),
+                        title: m.title.clone(),
+                        stage: stage.into(),
+                        report: Some(rep),
+                        anova: None,
+                        emm: None,
+                        error: None,
+                        random_test: random_test.clone(),
+                    });
+                }
+                match elimination.error {
+                    None => {}
+                    // Separation or non-convergence: a result, recorded, not an abort.
+                    Some((_, Error::Fit { source: e @ (FitError::Separation | FitError::NotConverged(_)), .. })) => {
+                        models.push(ModelRecord {
+                            table: m.table.clone(),
+                            title: m.title.clone(),
+                            stage: if fits == 0 { "full" } else { "step" }.into(),
+                            report: None,
+                            anova: None,
+                            emm: None,
+                            error: Some(e.to_string()),
+                            random_test: random_test.clone(),
+                        });
+                        tables.push(Table {
+                            name: table_name(&m.table),
+                            title: title.clone(),
+                            header: vec!["Note".into()],
+                            rows: vec![vec![format!("no estimates: {e}")]],
+                            notes: vec![],
+                        });
+                    }
+                    Some((_, e)) => return Err(e),
+                }
+            }
+        }
+    }
+    Ok(AnalysisOutput { tables, models })
+}
+
+/// Our headline figures by algorithm (each row one plan) beside the thesis's.
+pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> {
+    let alg = f.col("algorithm")?;
+    let (ok, grasp, time) = (f.num("success")?, f.num("grasp_success")?, f.num("planning_time_s")?);
+    let mut rows = Vec::new();
+    let mut reference: Option<(f64, f64)> = None;
+    for t in &h.thesis {
+        let idx: Vec<usize> = (0..f.len()).filter(|&i| alg.label(i).as_deref() == Some(t.algorithm.as_str())).collect();
+        let mean = |v: &[Option<f64>]| {
+            let xs: Vec<f64> = idx.iter().filter_map(|&i| v[i]).collect();
+            if xs.is_empty() {
+                f64::NAN
+            } else {
+                xs.iter().sum::<f64>() / xs.len() as f64
+            }
+        };
+        let (ours_s, thesis_s) = (mean(time), t.planning_time_s);
+        // Times compare machines (thesis: MATLAB on an i7-3770K); the ratio to the first
+        // algorithm's compares the algorithms, on each side.
+        let (r_ours, r_thesis) = *reference.get_or_insert((ours_s, thesis_s));
+        rows.push(vec![
+            format!("{} ({})", t.label, t.algorithm),
+            idx.len().to_string(),
+            format!("{:.1} %", 100.0 * mean(ok)),
+            format!("{:.1} %", 100.0 * t.path_success),
+            format!("{:.1} %", 100.0 * mean(grasp)),
+            format!("{:.1} %", 100.0 * t.grasp_success),
+            significant(1e3 * ours_s),
+            significant(1e3 * thesis_s),
+            format!("{:.2}", ours_s / r_ours),
+            format!("{:.2}", thesis_s / r_thesis),
+        ]);
+    }
+    let first = h.thesis.first().map(|t| t.label.clone()).unwrap_or_default();
+    Ok(Table {
+        name: "headlines".into(),
+        title: h.title.clone(),
+        header: vec![
+            "Algorithm".into(),
+            "Plans".into(),
+            "Path success".into(),
+            "Thesis".into(),
+            "Grasp success".into(),
+            "Thesis".into(),
+            "Mean planning time [ms]".into(),
+            "Thesis [ms]".into(),
+            format!("Time / {first}'s"),
+            "Thesis".into(),
+        ],
+        rows,
+        notes: vec![
+            format!("Thesis values: {}", h.source),
+            "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); the time ratios between algorithms are.".into(),
+        ],
+    })
+}
+
+/// Three significant figures (no value prints as 0.000): 1656, 15.7, 0.482, 0.00123.
+pub fn significant(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
+fn two_sample_table(f: &Frame, t: &TwoSampleSpec) -> Result<Table, InputError> {
+    let y = f.num(&t.response)?;
+    let g = f.col(&t.by)?;
+    let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for (i, v) in y.iter().enumerate() {
+        if let (Some(v), Some(l)) = (v, g.label(i)) {
+            groups.entry(l).or_default().push(*v);
+        }
+    }
+    if groups.len() != 2 {
+        return Err(InputError::new(&f.source, &t.by, format!("needs exactly two groups, found {}", groups.len())));
+    }
+    let gs: Vec<(&String, &Vec<f64>)> = groups.iter().collect();
+    let (a, b) = (gs[0].1, gs[1].1);
+    let lev = twosample::levene(&[a, b], twosample::LeveneCenter::Mean);
+    let student = twosample::t_test(a, b, true);
+    let welch = twosample::t_test(a, b, false);
+    let row = |label: &str, lev: Option<&twosample::Levene>, tt: &Option<twosample::TTest>| {
+        let Some(tt) = tt else {
+            return vec![
+                label.to_string(),
+                lev.map_or(String::new(), |l| format!("{:.3}", l.f)),
+                "undefined: no variance in either group".into(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ];
+        };
+        vec![
+            label.to_string(),
+            lev.map_or(String::new(), |l| format!("{:.3}{}", l.f, crate::analysis::fit::stars(l.p_value))),
+            format!("{:.3}", tt.t),
+            format!("{:.3}", tt.df),
+            format!("{:.3e}", tt.p_value),
+            format!("{:.3} ({:.3}){}", tt.mean_difference, tt.std_error, crate::analysis::fit::stars(tt.p_value)),
+            format!("{:.3}", tt.ci_low),
+            format!("{:.3}", tt.ci_high),
+        ]
+    };
+    Ok(Table {
+        name: table_name(&t.table),
+        title: format!("Table {} - {}", t.table, t.title),
+        header: ["", "Levene's F", "t", "df", "p", "Mean Difference (Std. Error)", "95% CI Lower", "95% CI Upper"].map(String::from).to_vec(),
+        rows: vec![row("Equal variances assumed", lev.as_ref(), &student), row("Equal variances not assumed", None, &welch)],
+        notes: vec![format!("{} minus {}; Levene's test centred on the mean (as SPSS).", gs[0].0, gs[1].0), tables::STARS_NOTE.into()],
+    })
+}
