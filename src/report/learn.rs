@@ -2,7 +2,8 @@
 //! figures, and the diagnostics that say how good each sampler's goals are.
 
 use crate::base::{Layout, Result};
-use crate::grasp::learn::{region_success, sampler_success};
+use crate::grasp::informed;
+use crate::grasp::learn::{draw_quality, region_success, sampler_success};
 use crate::plots::grasp_figures;
 use crate::store::models::{load_or_learn, Learned};
 
@@ -21,9 +22,10 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
     let started = std::time::Instant::now();
     let fig_dir = layout.grasp_figures();
     let model_path = layout.grasp_model(name);
-    // A cached model whose figures are already drawn needs neither its (large) map nor a redraw.
+    // A cached model whose figures are already drawn needs no redraw.
     let drawn = !force && grasp_figures::up_to_date(&fig_dir, name, &model_path);
-    let Learned { object: obj, model, map, cached } = load_or_learn(layout, name, force, !drawn)?;
+    // The map is read even for drawn figures: GR-RRT-all's diagnostics draw against it.
+    let Learned { object: obj, model, map, cached } = load_or_learn(layout, name, force, true)?;
     let mut out = String::new();
     if cached {
         out += &format!("{name}: inputs unchanged, using {}\n", model_path.display());
@@ -76,6 +78,24 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
         "{name}: of {DRAWS_PER_SAMPLER} seeded draws, {:.1} % from the grasp regions (GR-RRT) and {:.1} % from the WGRs (IKBiRRT) grade as successful grasps\n",
         100.0 * gr,
         100.0 * wgr
+    );
+    // Beyond the thesis: the draws weighed against the map's failures (GR-RRT-all), on the
+    // same seed, with the spread that shows a sampler has not collapsed onto a few poses.
+    let index = informed::index(&model, &map, obj.file.map_spacing);
+    let plain = draw_quality(&obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| model.sample(rng));
+    let informed = draw_quality(&obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| informed::sample(&index, &model, rng));
+    let (ok, bad) = index.counts.iter().fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1));
+    out += &format!(
+        "{name}: against all {} map poses in the regions ({ok} successful, {bad} failed), {:.1} % of {DRAWS_PER_SAMPLER} draws succeed (GR-RRT-all) against {:.1} % (GR-RRT); TCP spread {:.4} vs {:.4} {unit} ({:.0} %), closing-axis spread {:.3} vs {:.3}\n",
+        ok + bad,
+        100.0 * informed.success,
+        100.0 * plain.success,
+        informed.position_spread,
+        plain.position_spread,
+        100.0 * informed.position_spread / plain.position_spread,
+        informed.axis_spread,
+        plain.axis_spread,
+        unit = obj.file.unit
     );
     Ok(out)
 }

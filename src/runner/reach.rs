@@ -27,6 +27,7 @@ use crate::base::JointBounds;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
 use crate::collision::ValidityChecker;
+use crate::grasp::informed;
 use crate::grasp::learn::LearnSettings;
 use crate::grasp::model::GraspModel;
 use crate::grasp::quality::{evaluate, GraspVerdict};
@@ -211,6 +212,17 @@ impl ReachResources {
             }
             let settings = LearnSettings { success_grade: self.grasp.success_grade, ..LearnSettings::default() };
             self.models.insert(obj.clone(), load_or_learn_with(&exp.layout, &obj, &settings, false, false)?);
+        }
+        // A source that draws against the graspability map (GR-RRT-all) gets the model's map
+        // indexed by region, once per object; the map itself is not kept.
+        let needs_map = algorithm.pose_source().is_some_and(|s| s.needs_map());
+        if needs_map && self.models[&obj].model.index.is_none() {
+            let settings = LearnSettings { success_grade: self.grasp.success_grade, ..LearnSettings::default() };
+            let mut learned = load_or_learn_with(&exp.layout, &obj, &settings, false, true)?;
+            let index = informed::index(&learned.model, &learned.map, learned.object.file.map_spacing);
+            learned.model.index = Some(Arc::new(index));
+            learned.map = Vec::new();
+            self.models.insert(obj.clone(), learned);
         }
         let learned = &self.models[&obj];
         if let Some(source) = algorithm.pose_source() {

@@ -50,7 +50,7 @@ fn a_planner_outside_the_harness_runs_through_a_sweep_to_parquet() {
 fn the_registry_names_the_planners_and_their_settings() {
     let r = own_planner::registry();
     assert_eq!(r.known(GoalKind::Config), "greedy-rrt, goal-biased-rrt, rrt-connect");
-    assert_eq!(Registry::builtin().known(GoalKind::Region), "gr-rrt, ikbirrt, ikbirrt-<wgr name>");
+    assert_eq!(Registry::builtin().known(GoalKind::Region), "gr-rrt, gr-rrt-all, ikbirrt, ikbirrt-<wgr name>");
     let own = |t: &str| -> toml::Table { toml::from_str(t).unwrap() };
     assert_eq!(r.resolve("greedy-rrt", GoalKind::Config, &own("greed = 0.9")).unwrap().name(), "greedy-rrt");
     assert_eq!(Registry::builtin().resolve("ikbirrt-bounded", GoalKind::Region, &own("")).unwrap().name(), "ikbirrt-bounded");

@@ -239,3 +239,30 @@ fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     }
     assert!(s.rows.iter().any(|r| r.success));
 }
+
+#[test]
+fn gr_rrt_all_weighs_goals_against_the_map_and_grasps_better() {
+    // Beyond the thesis (issue 28): GR-RRT-all's goals, kept by their probability of success
+    // estimated from the map's successes and failures, grasp the apple more often than
+    // GR-RRT's on the same locations; the map index is built once per object and the rows do
+    // not depend on the thread count.
+    let dir = common::tempdir();
+    std::env::set_current_dir(root()).unwrap();
+    let p = mini_study(dir.path(), r#""gr-rrt", "gr-rrt-all""#, r#""location-1", "location-6""#, 20);
+    let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
+    let index = exp.res.models["apple"].model.index.as_ref().expect("GR-RRT-all's object has its map index");
+    // The apple's one region holds every map pose: 7,308 successes and 25,942 failures.
+    assert_eq!(index.counts, vec![(7308, 25942)]);
+    let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let key = |r: &reachgrasp::runner::reach::ReachRow| (r.trial_key.clone(), r.cd_calls_planning, r.kind.goal_samples, r.kind.grade.to_bits());
+    assert_eq!(one.rows.iter().map(key).collect::<Vec<_>>(), two.rows.iter().map(key).collect::<Vec<_>>());
+    let rate = |alg: &str| {
+        let rows: Vec<_> = one.rows.iter().filter(|r| r.algorithm == alg && r.smoother == "triple").collect();
+        assert_eq!(rows.len(), 40);
+        assert!(rows.iter().all(|r| r.success), "{alg}: path success 100 %");
+        rows.iter().filter(|r| r.kind.grasp_success).count()
+    };
+    let (gr, all) = (rate("gr-rrt"), rate("gr-rrt-all"));
+    assert!(all > gr && all >= 36, "GR-RRT {gr} of 40, GR-RRT-all {all} of 40");
+}

@@ -252,7 +252,7 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
             Some(GraspRegion { obb, lo, hi, n_poses: rows.len(), gmm: g, bic, angle_origin, chart, spread: s.draw_spread })
         })
         .collect();
-    GraspModel { object: obj.file.name.clone(), input_key, map_size: map.len(), map_successes: ok.len(), regions, wgrs: shape_wgrs(obj, s) }
+    GraspModel { object: obj.file.name.clone(), input_key, map_size: map.len(), map_successes: ok.len(), regions, wgrs: shape_wgrs(obj, s), index: None }
 }
 
 /// IKBiRRT's shape-based WGRs, orientations free over [0, 2π]: for a sphere, the Bounding WGR
@@ -306,4 +306,28 @@ pub fn sampler_success(obj: &GraspObject, model: &GraspModel, n: usize, seed: u6
     let src = super::sampler::WgrDraws(&model.wgrs);
     let wgrs = (0..n).filter_map(|_| super::sampler::PoseSource::draw(&src, &mut rng)).filter(|p| evaluate(obj, p).success()).count();
     (regions as f64 / n as f64, wgrs as f64 / n as f64)
+}
+
+/// How good a pose sampler's goals are: the share the evaluator grades successful and how
+/// widely they spread (so that a sampler that always returns a few poses does not win).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrawQuality {
+    /// Share of the draws graded successful.
+    pub success: f64,
+    /// Spread of the draws' TCP positions: √(trace of their covariance), object units.
+    pub position_spread: f64,
+    /// Spread of their closing axes: 1 − |mean of the unit axes| (0: all one axis).
+    pub axis_spread: f64,
+}
+
+/// [`DrawQuality`] of `n` draws of `draw`, seeded with `seed` (graded in parallel).
+pub fn draw_quality(obj: &GraspObject, n: usize, seed: u64, mut draw: impl FnMut(&mut Pcg64) -> Option<Isometry3<f64>>) -> DrawQuality {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let poses: Vec<Isometry3<f64>> = (0..n).filter_map(|_| draw(&mut rng)).collect();
+    let ok = poses.par_iter().filter(|p| evaluate(obj, p).success()).count();
+    let m = poses.len().max(1) as f64;
+    let mean: Vector3<f64> = poses.iter().map(|p| p.translation.vector).sum::<Vector3<f64>>() / m;
+    let var: f64 = poses.iter().map(|p| (p.translation.vector - mean).norm_squared()).sum::<f64>() / m;
+    let axis: Vector3<f64> = poses.iter().map(|p| p.rotation * Vector3::x()).sum::<Vector3<f64>>() / m;
+    DrawQuality { success: ok as f64 / n.max(1) as f64, position_spread: var.sqrt(), axis_spread: 1.0 - axis.norm() }
 }

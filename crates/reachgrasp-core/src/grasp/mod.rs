@@ -2,10 +2,14 @@
 //! (`object`), the FCA/SD grasp grade (`quality`), graspability maps, grasp regions and the
 //! shape-based WGRs (`learn`, stored as a `model`, kept on disk by the harness, `reachgrasp::store::models`), minimum-volume boxes and their fit-and-split
 //! decomposition (`mvbb`), EM/BIC Gaussian mixtures with truncated sampling (`gmm`), and the
-//! goal samplers of GR-RRT and IKBiRRT (`sampler`).
+//! goal samplers of GR-RRT and IKBiRRT (`sampler`), and GR-RRT-all's draws against the whole
+//! map, failures included (`informed`, over the map indexed by region, `map_index`; beyond the
+//! thesis).
 
 pub mod gmm;
+pub mod informed;
 pub mod learn;
+pub mod map_index;
 pub mod model;
 pub mod mvbb;
 pub mod object;

@@ -163,6 +163,11 @@ impl GraspRegion {
     /// A TCP pose (object frame) from the region's mixture truncated to its 6D bounds.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Isometry3<f64> {
         let x = self.gmm.sample_truncated_scaled(&self.lo, &self.hi, self.spread, 200, rng);
+        self.pose_of(x.as_slice())
+    }
+
+    /// The TCP pose (object frame) at chart coordinates `x`.
+    pub fn pose_of(&self, x: &[f64]) -> Isometry3<f64> {
         let o = self.angle_origin;
         let local = UnitQuaternion::from_euler_angles(x[3] + o[0], x[4] + o[1], x[5] + o[2]);
         Isometry3::from_parts(Translation3::new(x[0], x[1], x[2]), self.chart_frame() * local)
@@ -231,6 +236,11 @@ pub struct GraspModel {
     pub regions: Vec<GraspRegion>,
     /// Shape-based WGRs for IKBiRRT.
     pub wgrs: Vec<Wgr>,
+    /// The model's graspability map indexed by region, for the sources that draw against it
+    /// (GR-RRT-all, [`super::informed`]); built from the map when a study needs it, never
+    /// stored.
+    #[serde(skip)]
+    pub index: Option<std::sync::Arc<super::map_index::MapIndex>>,
 }
 
 impl GraspModel {

@@ -7,6 +7,9 @@
 //!
 //! * [`GraspRegions`], GR-RRT's (thesis §3.2): a grasp region by weight, then its truncated
 //!   mixture.
+//! * [`GraspRegionsAll`], GR-RRT-all's (beyond the thesis,
+//!   its chapter 6): the same draws, each kept with its probability of success estimated from
+//!   the map's successes and failures both ([`super::informed`]).
 //! * [`Wgrs`], IKBiRRT's (Berenson et al. 2009): a workspace goal region by volume (every
 //!   shape WGR, or one named), then uniform inside it.
 //!
@@ -29,6 +32,11 @@ pub trait PoseSource {
 pub trait PoseSourceKind: Send + Sync + std::fmt::Debug {
     /// The source's name (`grasp-regions`, `wgrs`, `wgr:bounding`).
     fn name(&self) -> String;
+    /// Whether the source draws against the object's graspability map: the harness then
+    /// loads the map with the model and sets [`GraspModel::index`].
+    fn needs_map(&self) -> bool {
+        false
+    }
     /// Why `model` cannot serve this source (a named WGR it lacks), if it cannot.
     fn check(&self, _model: &GraspModel) -> Result<(), String> {
         Ok(())
@@ -42,8 +50,11 @@ pub trait PoseSourceKind: Send + Sync + std::fmt::Debug {
 pub type PoseSourceEntry = (&'static str, fn(Option<&str>) -> Box<dyn PoseSourceKind>);
 
 /// Every pose source experiment files can reach, by name.
-pub const POSE_SOURCES: &[PoseSourceEntry] =
-    &[("grasp-regions", |_| Box::new(GraspRegions)), ("wgrs", |only| Box::new(Wgrs { only: only.map(str::to_string) }))];
+pub const POSE_SOURCES: &[PoseSourceEntry] = &[
+    ("grasp-regions", |_| Box::new(GraspRegions)),
+    ("grasp-regions-all", |_| Box::new(GraspRegionsAll)),
+    ("wgrs", |only| Box::new(Wgrs { only: only.map(str::to_string) })),
+];
 
 /// The pose source registered as `name`, made with `arg`.
 pub fn pose_source(name: &str, arg: Option<&str>) -> Option<Box<dyn PoseSourceKind>> {
@@ -66,6 +77,48 @@ impl PoseSourceKind for GraspRegions {
     }
     fn source<'m>(&self, model: &'m GraspModel) -> Box<dyn PoseSource + 'm> {
         Box::new(model)
+    }
+}
+
+/// GR-RRT-all's source ([`super::informed`]): GR-RRT's draws kept by their probability of
+/// success estimated from the whole map; needs the model's map index ([`GraspModel::index`]).
+#[derive(Debug, Clone, Copy)]
+pub struct GraspRegionsAll;
+
+/// The draws of [`GraspRegionsAll`] over one model and its index.
+#[derive(Debug, Clone, Copy)]
+pub struct InformedDraws<'m> {
+    /// The model.
+    pub model: &'m GraspModel,
+    /// Its map index.
+    pub index: &'m super::map_index::MapIndex,
+}
+
+impl PoseSource for InformedDraws<'_> {
+    fn draw(&self, rng: &mut dyn RngCore) -> Option<Isometry3<f64>> {
+        super::informed::sample(self.index, self.model, rng)
+    }
+}
+
+impl PoseSourceKind for GraspRegionsAll {
+    fn name(&self) -> String {
+        "grasp-regions-all".into()
+    }
+    fn needs_map(&self) -> bool {
+        true
+    }
+    fn check(&self, model: &GraspModel) -> Result<(), String> {
+        match model.index {
+            Some(_) => Ok(()),
+            None => Err("has no map index (GR-RRT-all draws against the graspability map; load the model with its map)".into()),
+        }
+    }
+    fn source<'m>(&self, model: &'m GraspModel) -> Box<dyn PoseSource + 'm> {
+        match &model.index {
+            Some(index) => Box::new(InformedDraws { model, index }),
+            // `check` refuses such a model first; without an index the draws are GR-RRT's.
+            None => Box::new(model),
+        }
     }
 }
 

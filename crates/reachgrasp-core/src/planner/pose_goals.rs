@@ -92,6 +92,12 @@ pub fn gr_rrt_entry() -> Box<dyn PlannerEntry> {
     Box::new(EngineEntry { family: "gr-rrt", source: "grasp-regions", suffix: false })
 }
 
+/// GR-RRT-all (beyond the thesis): the engine with the grasp regions' draws accepted by their
+/// estimated probability of success, learned from the map's failures as well.
+pub fn gr_rrt_all_entry() -> Box<dyn PlannerEntry> {
+    Box::new(EngineEntry { family: "gr-rrt-all", source: "grasp-regions-all", suffix: false })
+}
+
 /// IKBiRRT (Berenson et al. 2009): the engine with every shape WGR by volume (`ikbirrt`), or
 /// one named WGR (`ikbirrt-bounding`, `ikbirrt-bounded`).
 pub fn ikbirrt_entry() -> Box<dyn PlannerEntry> {

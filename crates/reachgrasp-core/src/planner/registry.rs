@@ -37,7 +37,15 @@ impl Registry {
     /// The thesis's planners: goal-biased RRT and RRT-Connect to a configuration, GR-RRT and
     /// IKBiRRT (all WGRs, or `ikbirrt-<wgr>`) to goal regions.
     pub fn builtin() -> Self {
-        Self { entries: vec![super::rrt::entry(), super::rrt_connect::entry(), super::pose_goals::gr_rrt_entry(), super::pose_goals::ikbirrt_entry()] }
+        Self {
+            entries: vec![
+                super::rrt::entry(),
+                super::rrt_connect::entry(),
+                super::pose_goals::gr_rrt_entry(),
+                super::pose_goals::gr_rrt_all_entry(),
+                super::pose_goals::ikbirrt_entry(),
+            ],
+        }
     }
 
     /// Adds `entry`; it answers before the entries already there (so it may shadow one).
