@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond-grasp-inference hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -59,8 +59,10 @@ home-env: build
 	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
 	$(BIN) analyze home-env
 
-## Beyond the thesis (its ch. 6): GR-RRT against GR-RRT-all, whose goals are weighed against
+## Beyond the thesis (its ch. 6; `make beyond` runs every such study): GR-RRT against GR-RRT-all, whose goals are weighed against
 ## the map's failed grasps too, home x {mug, pan} and orchard x 6 apples x 100, then its models.
+beyond: beyond-grasp-inference
+
 beyond-grasp-inference: build
 	$(BIN) learn apple
 	$(BIN) learn mug

@@ -30,6 +30,14 @@ pub const STUDIES: [(&str, &str); 4] = [
     ("hardware", "Hardware stage (chapter 5)"),
 ];
 
+/// The studies beyond the thesis (its chapter 6's future work), run and analysed like the
+/// thesis's and reported in their own section: what they compare, and their tables.
+pub const BEYOND: [(&str, &str, &str); 1] = [(
+    "beyond-grasp-inference",
+    "Grasp inference from all graspability data (GR-RRT-all)",
+    "GR-RRT against GR-RRT-all, whose region draws are kept with their probability of success estimated from the map's successes and failures both (the thesis, ch. 6: \"using all graspability data for inference, including unsuccessful grasps data\"); docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method and the region draws' figures.",
+)];
+
 /// Options of a reproduction.
 #[derive(Debug, Clone, Default)]
 pub struct ReproduceOptions {
@@ -92,7 +100,7 @@ pub fn inputs_key(layout: &Layout) -> Result<String> {
 pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, String)> {
     let key = inputs_key(layout)?;
     let mut runs = Vec::new();
-    for (study, _) in STUDIES {
+    for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|s| s.0)) {
         let exp = layout.experiments().join(format!("{study}.toml"));
         let dir = layout.study_results(study);
         let stamp = dir.join(".reproduce-key");
@@ -436,6 +444,32 @@ impl Document {
                     let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
                     html += &inline_figure(&f)?;
                 }
+            }
+        }
+
+        // The studies beyond the thesis: what each compares, its tables and figures.
+        md += "\n## Beyond the thesis\n\nThe thesis's future work (chapter 6), run through the same machinery.\n";
+        html += "<h2>Beyond the thesis</h2><p>The thesis's future work (chapter 6), run through the same machinery.</p>";
+        for (study, title, what) in BEYOND {
+            let dir = layout.study_results(study);
+            let _ = write!(md, "\n### {title}\n\n{what}\n\n");
+            let _ = write!(html, "<h3>{}</h3><p>{}</p>", escape(title), escape(what));
+            // The study's tables without their file's own title.
+            match std::fs::read_to_string(dir.join("tables/tables.md")).map(|t| t.lines().filter(|l| !l.starts_with("# ")).collect::<Vec<_>>().join("\n")) {
+                Ok(text) => {
+                    md += &text;
+                    md += "\n";
+                    let _ = write!(html, "<div class=\"wrap\">{}</div>", md_to_html(&text));
+                }
+                Err(_) => {
+                    let _ = writeln!(md, "*(no tables: `make {study}` writes them)*");
+                    let _ = write!(html, "<p><em>(no tables: <code>make {study}</code> writes them)</em></p>");
+                }
+            }
+            for f in figures(&dir.join("figures")) {
+                let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
+                html += &inline_figure(&f)?;
             }
         }
 

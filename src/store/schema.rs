@@ -348,7 +348,7 @@ macro_rules! __column_name {
 /// [`PathMetrics`](crate::metrics::PathMetrics)), written several times in a row under
 /// different names: the raw and the smoothed path's metrics come from one declaration.
 ///
-/// ```ignore
+/// ```text
 /// reachgrasp::column_group! {
 ///     /// One path's metrics as columns.
 ///     pub struct PathColumns from PathMetrics {
