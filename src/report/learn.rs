@@ -3,7 +3,9 @@
 
 use crate::base::{Layout, Result};
 use crate::grasp::informed;
-use crate::grasp::learn::{draw_quality, region_success, sampler_success};
+use crate::grasp::learn::{draw_quality, region_success, sampler_success, DrawQuality};
+use crate::grasp::model::{GraspModel, MapRow};
+use crate::grasp::object::GraspObject;
 use crate::plots::grasp_figures;
 use crate::store::models::{load_or_learn, Learned};
 
@@ -81,21 +83,73 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
     );
     // Beyond the thesis: the draws weighed against the map's failures (GR-RRT-all), on the
     // same seed, with the spread that shows a sampler has not collapsed onto a few poses.
-    let index = informed::index(&model, &map, obj.file.map_spacing);
-    let plain = draw_quality(&obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| model.sample(rng));
-    let informed = draw_quality(&obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| informed::sample(&index, &model, rng));
-    let (ok, bad) = index.counts.iter().fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1));
+    let c = compare_draws(&obj, &model, &map);
     out += &format!(
-        "{name}: against all {} map poses in the regions ({ok} successful, {bad} failed), {:.1} % of {DRAWS_PER_SAMPLER} draws succeed (GR-RRT-all) against {:.1} % (GR-RRT); TCP spread {:.4} vs {:.4} {unit} ({:.0} %), closing-axis spread {:.3} vs {:.3}\n",
-        ok + bad,
-        100.0 * informed.success,
-        100.0 * plain.success,
-        informed.position_spread,
-        plain.position_spread,
-        100.0 * informed.position_spread / plain.position_spread,
-        informed.axis_spread,
-        plain.axis_spread,
+        "{name}: against all {} map poses in the regions ({} successful, {} failed), {:.1} % of {DRAWS_PER_SAMPLER} draws succeed (GR-RRT-all) against {:.1} % (GR-RRT); TCP spread {:.4} vs {:.4} {unit} ({:.0} %), closing-axis spread {:.3} vs {:.3}\n",
+        c.map_successes + c.map_failures,
+        c.map_successes,
+        c.map_failures,
+        100.0 * c.informed.success,
+        100.0 * c.plain.success,
+        c.informed.position_spread,
+        c.plain.position_spread,
+        100.0 * c.spread_kept(),
+        c.informed.axis_spread,
+        c.plain.axis_spread,
         unit = obj.file.unit
     );
     Ok(out)
+}
+
+/// GR-RRT's and GR-RRT-all's region draws side by side ([`DRAWS_PER_SAMPLER`] of each, seed
+/// [`DIAGNOSTIC_SEED`]): what `learn` prints and the report's "Beyond the thesis" judges.
+#[derive(Debug, Clone, Copy)]
+pub struct DrawComparison {
+    /// GR-RRT's draws.
+    pub plain: DrawQuality,
+    /// GR-RRT-all's.
+    pub informed: DrawQuality,
+    /// Successful map poses in the regions (the index's).
+    pub map_successes: usize,
+    /// Failed ones.
+    pub map_failures: usize,
+}
+
+impl DrawComparison {
+    /// GR-RRT-all's TCP spread as a share of GR-RRT's.
+    pub fn spread_kept(&self) -> f64 {
+        self.informed.position_spread / self.plain.position_spread
+    }
+}
+
+/// [`DrawComparison`] of a model over its map.
+pub fn compare_draws(obj: &GraspObject, model: &GraspModel, map: &[MapRow]) -> DrawComparison {
+    let index = informed::index(model, map, obj.file.map_spacing);
+    let plain = draw_quality(obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| model.sample(rng));
+    let drawn = draw_quality(obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| informed::sample(&index, model, rng));
+    let (ok, bad) = index.counts.iter().fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1));
+    DrawComparison { plain, informed: drawn, map_successes: ok, map_failures: bad }
+}
+
+/// The goals of issue 28's first item, judged on the objects' region draws: draws ≥ 95 %
+/// successful, with a TCP spread of at least half of GR-RRT's. A Markdown table, one row per
+/// object, each goal marked met or not.
+pub fn beyond_draws_table(layout: &Layout, objects: &[&str]) -> Result<String> {
+    let mut md = format!(
+        "Region draws ({DRAWS_PER_SAMPLER} of each sampler per object, seed {DIAGNOSTIC_SEED}); goals: at least 95 % of GR-RRT-all's draws successful, with a TCP spread at least half of GR-RRT's.\n\n| object | GR-RRT draws succeed | GR-RRT-all | ≥ 95 % | TCP spread kept | ≥ 50 % |\n| --- | --- | --- | --- | --- | --- |\n"
+    );
+    for name in objects {
+        let Learned { object, model, map, .. } = load_or_learn(layout, name, false, true)?;
+        let c = compare_draws(&object, &model, &map);
+        let mark = |ok: bool| if ok { "met" } else { "not met" };
+        md += &format!(
+            "| {name} | {:.1} % | {:.1} % | {} | {:.0} % | {} |\n",
+            100.0 * c.plain.success,
+            100.0 * c.informed.success,
+            mark(c.informed.success >= 0.95),
+            100.0 * c.spread_kept(),
+            mark(c.spread_kept() >= 0.5)
+        );
+    }
+    Ok(md)
 }

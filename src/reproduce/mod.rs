@@ -471,6 +471,11 @@ impl Document {
                 let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
                 html += &inline_figure(&f)?;
             }
+            if study == "beyond-grasp-inference" {
+                let goals = crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])?;
+                let _ = write!(md, "\n#### Goals\n\n{goals}\n");
+                let _ = write!(html, "<h4>Goals</h4><div class=\"wrap\">{}</div>", md_to_html(&goals));
+            }
         }
 
         // Which findings depend on what the thesis left open (make sensitivity), when run.

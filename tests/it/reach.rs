@@ -266,3 +266,12 @@ fn gr_rrt_all_weighs_goals_against_the_map_and_grasps_better() {
     let (gr, all) = (rate("gr-rrt"), rate("gr-rrt-all"));
     assert!(all > gr && all >= 36, "GR-RRT {gr} of 40, GR-RRT-all {all} of 40");
 }
+
+#[test]
+fn the_report_judges_gr_rrt_all_region_draws_against_the_issue_goals() {
+    // The report's "Beyond the thesis" goals, on the committed apple model and its map: 4,000
+    // seeded draws of each sampler, GR-RRT-all's successful share and its kept TCP spread.
+    std::env::set_current_dir(root()).unwrap();
+    let md = reachgrasp::report::learn::beyond_draws_table(&Layout::new(root()), &["apple"]).unwrap();
+    assert!(md.contains("| apple | 88.1 % | 94.9 % | not met | 93 % | met |"), "{md}");
+}
