@@ -29,14 +29,14 @@ pub struct Step {
     pub dropped: Option<Dropped>,
 }
 
-/// An elimination's fits, in order, and the error that ended it early, if one did (with the
-/// formula whose fit failed).
+/// An elimination's fits, in order, and the error that ended it early, if one did (the
+/// failed fit's formula is the last step's without its dropped term).
 #[derive(Debug)]
 pub struct Elimination<E> {
     /// The fits that succeeded.
     pub steps: Vec<Step>,
-    /// The failed fit's formula and error (`None`: the last step is the final model).
-    pub error: Option<(Formula, E)>,
+    /// The failed fit's error (`None`: the last step is the final model).
+    pub error: Option<E>,
 }
 
 /// The Wald p-value of each term of `formula` that no other term contains: the candidates
@@ -64,7 +64,7 @@ pub fn backward_eliminate<E>(formula: Formula, alpha: Option<f64>, mut fit: impl
     loop {
         let report = match fit(&formula) {
             Ok(r) => r,
-            Err(e) => return Elimination { steps, error: Some((formula, e)) },
+            Err(e) => return Elimination { steps, error: Some(e) },
         };
         let dropped = alpha.and_then(|a| next_drop(&report, &formula, a));
         let next = dropped.as_ref().map(|d| formula.without(&d.term));

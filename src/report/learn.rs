@@ -124,10 +124,10 @@ impl DrawComparison {
 
 /// [`DrawComparison`] of a model over its map.
 pub fn compare_draws(obj: &GraspObject, model: &GraspModel, map: &[MapRow]) -> DrawComparison {
-    let index = informed::index(model, map, obj.file.map_spacing);
+    let index = informed::index_map(model, map, obj.file.map_spacing);
     let plain = draw_quality(obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| model.sample(rng));
     let drawn = draw_quality(obj, DRAWS_PER_SAMPLER, DIAGNOSTIC_SEED, |rng| informed::sample(&index, model, rng));
-    let (ok, bad) = index.counts.iter().fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1));
+    let (ok, bad) = index.counts().iter().fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1));
     DrawComparison { plain, informed: drawn, map_successes: ok, map_failures: bad }
 }
 

@@ -174,7 +174,7 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                 match elimination.error {
                     None => {}
                     // Separation or non-convergence: a result, recorded, not an abort.
-                    Some((_, Error::Fit { source: e @ (FitError::Separation | FitError::NotConverged(_)), .. })) => {
+                    Some(Error::Fit { source: e @ (FitError::Separation | FitError::NotConverged(_)), .. }) => {
                         models.push(ModelRecord {
                             table: m.table.clone(),
                             title: m.title.clone(),
@@ -193,7 +193,7 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                             notes: vec![],
                         });
                     }
-                    Some((_, e)) => return Err(e),
+                    Some(e) => return Err(e),
                 }
             }
         }

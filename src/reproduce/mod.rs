@@ -30,13 +30,26 @@ pub const STUDIES: [(&str, &str); 4] = [
     ("hardware", "Hardware stage (chapter 5)"),
 ];
 
-/// The studies beyond the thesis (its chapter 6's future work), run and analysed like the
-/// thesis's and reported in their own section: what they compare, and their tables.
-pub const BEYOND: [(&str, &str, &str); 1] = [(
-    "beyond-grasp-inference",
-    "Grasp inference from all graspability data (GR-RRT-all)",
-    "GR-RRT against GR-RRT-all, whose region draws are kept with their probability of success estimated from the map's successes and failures both (the thesis, ch. 6: \"using all graspability data for inference, including unsuccessful grasps data\"); docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method and the region draws' figures.",
-)];
+/// A study beyond the thesis (its chapter 6's future work), run and analysed like the
+/// thesis's and reported in the report's own section.
+pub struct BeyondStudy {
+    /// Study name (experiment and analysis spec file stem).
+    pub study: &'static str,
+    /// Its heading in the report.
+    pub title: &'static str,
+    /// What it compares, one paragraph.
+    pub what: &'static str,
+    /// The goals judged on the study's inputs (a Markdown table), when it has some.
+    pub goals: Option<fn(&Layout) -> Result<String>>,
+}
+
+/// The studies beyond the thesis.
+pub const BEYOND: [BeyondStudy; 1] = [BeyondStudy {
+    study: "beyond-grasp-inference",
+    title: "Grasp inference from all graspability data (GR-RRT-all)",
+    what: "GR-RRT against GR-RRT-all, whose region draws are kept with their probability of success estimated from the map's successes and failures both (the thesis, ch. 6: \"using all graspability data for inference, including unsuccessful grasps data\"); docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method and the region draws' figures.",
+    goals: Some(|layout| crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])),
+}];
 
 /// Options of a reproduction.
 #[derive(Debug, Clone, Default)]
@@ -100,7 +113,7 @@ pub fn inputs_key(layout: &Layout) -> Result<String> {
 pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, String)> {
     let key = inputs_key(layout)?;
     let mut runs = Vec::new();
-    for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|s| s.0)) {
+    for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)) {
         let exp = layout.experiments().join(format!("{study}.toml"));
         let dir = layout.study_results(study);
         let stamp = dir.join(".reproduce-key");
@@ -450,7 +463,7 @@ impl Document {
         // The studies beyond the thesis: what each compares, its tables and figures.
         md += "\n## Beyond the thesis\n\nThe thesis's future work (chapter 6), run through the same machinery.\n";
         html += "<h2>Beyond the thesis</h2><p>The thesis's future work (chapter 6), run through the same machinery.</p>";
-        for (study, title, what) in BEYOND {
+        for BeyondStudy { study, title, what, goals } in &BEYOND {
             let dir = layout.study_results(study);
             let _ = write!(md, "\n### {title}\n\n{what}\n\n");
             let _ = write!(html, "<h3>{}</h3><p>{}</p>", escape(title), escape(what));
@@ -471,8 +484,8 @@ impl Document {
                 let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
                 html += &inline_figure(&f)?;
             }
-            if study == "beyond-grasp-inference" {
-                let goals = crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])?;
+            if let Some(goals) = goals {
+                let goals = goals(layout)?;
                 let _ = write!(md, "\n#### Goals\n\n{goals}\n");
                 let _ = write!(html, "<h4>Goals</h4><div class=\"wrap\">{}</div>", md_to_html(&goals));
             }

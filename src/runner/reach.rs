@@ -206,22 +206,21 @@ impl ReachResources {
             .object
             .clone()
             .ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
-        if !self.models.contains_key(&obj) {
-            if !opts.quiet {
-                eprintln!("grasp model `{obj}`: {} (learned first if missing or stale)", exp.layout.grasp_model(&obj).display());
-            }
-            let settings = LearnSettings { success_grade: self.grasp.success_grade, ..LearnSettings::default() };
-            self.models.insert(obj.clone(), load_or_learn_with(&exp.layout, &obj, &settings, false, false)?);
-        }
         // A source that draws against the graspability map (GR-RRT-all) gets the model's map
         // indexed by region, once per object; the map itself is not kept.
         let needs_map = algorithm.pose_source().is_some_and(|s| s.needs_map());
-        if needs_map && self.models[&obj].model.index.is_none() {
+        let loaded = self.models.get(&obj).map(|l| l.model.index.is_some());
+        if loaded.is_none() || (needs_map && loaded == Some(false)) {
+            if !opts.quiet && loaded.is_none() {
+                eprintln!("grasp model `{obj}`: {} (learned first if missing or stale)", exp.layout.grasp_model(&obj).display());
+            }
             let settings = LearnSettings { success_grade: self.grasp.success_grade, ..LearnSettings::default() };
-            let mut learned = load_or_learn_with(&exp.layout, &obj, &settings, false, true)?;
-            let index = informed::index(&learned.model, &learned.map, learned.object.file.map_spacing);
-            learned.model.index = Some(Arc::new(index));
-            learned.map = Vec::new();
+            let mut learned = load_or_learn_with(&exp.layout, &obj, &settings, false, needs_map)?;
+            if needs_map {
+                let index = informed::index_map(&learned.model, &learned.map, learned.object.file.map_spacing);
+                learned.model.index = Some(Arc::new(index));
+                learned.map = Vec::new();
+            }
             self.models.insert(obj.clone(), learned);
         }
         let learned = &self.models[&obj];

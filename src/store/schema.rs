@@ -333,6 +333,15 @@ pub fn group_doc<N: Names>(name: &'static str, ty: String, lines: &[&str]) -> Co
     d
 }
 
+/// A group field's column name under name list `N` (its `[...]` names), `None` for `_`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __group_column {
+    ($n:ident; $($col:tt),+) => {
+        (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[<$n as $crate::store::schema::Names>::INDEX]
+    };
+}
+
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __column_name {
@@ -389,7 +398,7 @@ macro_rules! column_group {
             /// writes no column for left null.
             pub fn of(source: Option<&$src>) -> Self {
                 Self {
-                    $( $f: if (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX].is_some() {
+                    $( $f: if $crate::__group_column!(N; $($col),+).is_some() {
                         source.map(|s| s.$f.clone())
                     } else {
                         None
@@ -407,13 +416,13 @@ macro_rules! column_group {
 
         impl<N: $crate::store::schema::Names> $crate::store::schema::Field for $name<N> {
             fn names(_: &'static str, out: &mut Vec<&'static str>) {
-                $( if let Some(c) = (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] { out.push(c); } )*
+                $( if let Some(c) = $crate::__group_column!(N; $($col),+) { out.push(c); } )*
             }
 
             #[allow(unused_imports)]
             fn docs(_: &'static str, _: &[&str], out: &mut Vec<$crate::store::schema::ColumnDoc>) {
                 use $crate::store::schema::ColumnValue;
-                $( if let Some(c) = (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                $( if let Some(c) = $crate::__group_column!(N; $($col),+) {
                     out.push($crate::store::schema::group_doc::<N>(c, <Option<$t> as ColumnValue>::type_name(), &[$($d),*]));
                 } )*
             }
@@ -421,13 +430,13 @@ macro_rules! column_group {
             #[allow(unused_imports)]
             fn columns(_: &'static str, values: Vec<Self>, out: &mut Vec<polars::prelude::Column>) {
                 use $crate::store::schema::ColumnValue;
-                $( if let Some(c) = (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                $( if let Some(c) = $crate::__group_column!(N; $($col),+) {
                     out.push(<Option<$t> as ColumnValue>::column(c, values.iter().map(|v| v.$f.clone()).collect()));
                 } )*
             }
 
             fn extract(_: &'static str, df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<Self>> {
-                $( let $f: Vec<Option<$t>> = match (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                $( let $f: Vec<Option<$t>> = match $crate::__group_column!(N; $($col),+) {
                     Some(c) => <Option<$t> as $crate::store::schema::Field>::extract(c, df)?,
                     None => vec![None; df.height()],
                 }; )*
@@ -435,14 +444,14 @@ macro_rules! column_group {
             }
 
             fn csv_fields(&self, out: &mut Vec<String>) {
-                $( if (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX].is_some() {
+                $( if $crate::__group_column!(N; $($col),+).is_some() {
                     $crate::store::schema::Field::csv_fields(&self.$f, out);
                 } )*
             }
 
             fn parse_csv(_: &'static str, headers: &csv::StringRecord, record: &csv::StringRecord) -> Result<Self, String> {
                 Ok(Self {
-                    $( $f: match (&[$($crate::__column_name!($col)),+] as &[Option<&'static str>])[N::INDEX] {
+                    $( $f: match $crate::__group_column!(N; $($col),+) {
                         Some(c) => <Option<$t> as $crate::store::schema::Field>::parse_csv(c, headers, record)?,
                         None => None,
                     }, )*

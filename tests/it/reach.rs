@@ -252,7 +252,7 @@ fn gr_rrt_all_weighs_goals_against_the_map_and_grasps_better() {
     let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
     let index = exp.res.models["apple"].model.index.as_ref().expect("GR-RRT-all's object has its map index");
     // The apple's one region holds every map pose: 7,308 successes and 25,942 failures.
-    assert_eq!(index.counts, vec![(7308, 25942)]);
+    assert_eq!(index.counts(), vec![(7308, 25942)]);
     let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
     let key = |r: &reachgrasp::runner::reach::ReachRow| (r.trial_key.clone(), r.cd_calls_planning, r.kind.goal_samples, r.kind.grade.to_bits());

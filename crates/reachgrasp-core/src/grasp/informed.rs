@@ -26,7 +26,7 @@ pub const INFORMED_TRIES: usize = 50;
 /// Indexes `map` (the model's own graspability map) by the regions of `model`: a pose belongs
 /// to a region when its TCP lies in the region's box (within the map's `spacing`) and its
 /// chart coordinates in the region's 6D bounds.
-pub fn index(model: &GraspModel, map: &[MapRow], spacing: f64) -> MapIndex {
+pub fn index_map(model: &GraspModel, map: &[MapRow], spacing: f64) -> MapIndex {
     MapIndex::new(model.regions.par_iter().map(|r| region_index(r, map, spacing)).collect())
 }
 
@@ -110,9 +110,9 @@ mod tests {
     #[test]
     fn the_estimate_is_the_share_of_successes_among_the_nearest_map_poses() {
         let (model, map) = model_and_map();
-        let index = index(&model, &map, 0.25);
+        let index = index_map(&model, &map, 0.25);
         // 9 × 9 × 9 × 3 poses, the four columns x < 0 successful.
-        assert_eq!(index.counts, vec![(4 * 81 * 3, 5 * 81 * 3)]);
+        assert_eq!(index.counts(), vec![(4 * 81 * 3, 5 * 81 * 3)]);
         assert_eq!(index.success_probability(0, &[-0.75, 0.0, 0.0, 0.0, 0.0, 0.0]), 1.0);
         assert_eq!(index.success_probability(0, &[0.75, 0.0, 0.0, 0.0, 0.0, 0.0]), 0.0);
         let edge = index.success_probability(0, &[-0.125, 0.0, 0.0, 0.0, 0.0, 0.0]);
@@ -124,7 +124,7 @@ mod tests {
     #[test]
     fn draws_avoid_where_the_map_failed_and_are_seeded() {
         let (model, map) = model_and_map();
-        let index = index(&model, &map, 0.25);
+        let index = index_map(&model, &map, 0.25);
         let mut rng = Pcg64::seed_from_u64(3);
         let informed: Vec<Isometry3<f64>> = (0..2000).map(|_| sample(&index, &model, &mut rng).unwrap()).collect();
         let plain: Vec<Isometry3<f64>> = (0..2000).map(|_| model.sample(&mut rng).unwrap()).collect();
@@ -147,7 +147,7 @@ mod tests {
         let kind = GraspRegionsAll;
         assert!(kind.needs_map());
         assert!(kind.check(&model).unwrap_err().contains("map index"));
-        model.index = Some(std::sync::Arc::new(index(&model, &map, 0.25)));
+        model.index = Some(std::sync::Arc::new(index_map(&model, &map, 0.25)));
         assert_eq!(kind.check(&model), Ok(()));
         let mut rng = Pcg64::seed_from_u64(1);
         assert!(kind.source(&model).draw(&mut rng).is_some());

@@ -48,21 +48,23 @@ impl RegionIndex {
 /// The map poses of every grasp region of a model, in region order.
 pub struct MapIndex {
     regions: Vec<RegionIndex>,
-    /// Map poses per region (successes, failures).
-    pub counts: Vec<(usize, usize)>,
 }
 
 impl std::fmt::Debug for MapIndex {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MapIndex").field("counts", &self.counts).finish()
+        f.debug_struct("MapIndex").field("counts", &self.counts()).finish()
     }
 }
 
 impl MapIndex {
     /// The index of regions' map poses, in region order.
     pub fn new(regions: Vec<RegionIndex>) -> Self {
-        let counts = regions.iter().map(RegionIndex::counts).collect();
-        Self { regions, counts }
+        Self { regions }
+    }
+
+    /// Map poses per region (successes, failures).
+    pub fn counts(&self) -> Vec<(usize, usize)> {
+        self.regions.iter().map(RegionIndex::counts).collect()
     }
 
     /// The share of successes among the [`NEIGHBOURS`] map poses nearest chart coordinates `x`
