@@ -641,8 +641,13 @@ fn reachability(search: &HomeSearch, names: &[String], scenes_dir: &Path, draws:
         let learned = &res.models[&t.object];
         let approach = if res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let object_pose = res.scenes[&t.scene.0].scene.file.targets[t.target].object_pose();
-        let mut sampler =
-            crate::planner::pose_goals::PoseGoalSampler { source: t.pose_source(&learned.model), object_pose, ik: res.solver(t), approach_offset: approach };
+        let mut sampler = crate::planner::pose_goals::PoseGoalSampler {
+            source: t.pose_source(&learned.model),
+            object_pose,
+            ik: res.solver(t),
+            approach_offset: approach,
+            approach_check: None,
+        };
         let checker = res.checker(t);
         let mut rng = Pcg64::seed_from_u64(trial.seed);
         let mut out = Vec::new();

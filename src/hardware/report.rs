@@ -10,9 +10,10 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 
-use super::study::{HardwareColumns, HardwareRow};
+use super::study::{approach_comparison, approach_goals, Approach, ApproachTally, HardwareColumns, HardwareRow};
 use super::study::{HardwareLevels, HardwareStudy};
 use crate::base::{write_bytes_atomically, InputError, Result};
+use crate::plots::charts::{write_categorical, CategoricalChart, Estimate};
 use crate::plots::hardware_figures::{write_poses, write_traces, JointTraces, PoseFigure, PosePanel};
 use crate::runner::reach::ReachColumns;
 use crate::runner::{self, RunOptions, Study};
@@ -57,6 +58,17 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
     write_bytes_atomically(&tables.join("account.md"), format!("# Hardware stage — account (thesis ch. 5)\n\n{md}").as_bytes())?;
     let mut out = format!("{text}\nwrote {}\n", tables.join("account.md").display());
     let figs = dir.join("figures");
+    let mut written = Vec::new();
+    // Beyond the thesis: the approaches compared, their goals judged, and the executed grasps.
+    if rows.iter().any(|r| r.kind.1.approach == Approach::ObjectAware.name()) {
+        let (text, md) = approach_comparison(&rows);
+        let goals = approach_goals(&rows).map(|g| format!("\n## Goals (GR-RRT, object-aware against final)\n\n{g}")).unwrap_or_default();
+        let file = tables.join("approaches.md");
+        write_bytes_atomically(&file, format!("# Approaches compared (beyond the thesis)\n\n{md}{goals}").as_bytes())?;
+        out += &format!("\n{text}{goals}\nwrote {}\n", file.display());
+        write_categorical(&figs.join("executed-grasps"), &executed_grasps_chart(&rows))?;
+        written.push("executed-grasps.png".to_string());
+    }
     let scene_points = |t: &HardwareLevels| {
         let s = &study.res.scenes[&t.reach.scene.0].scene;
         (s.clouds.obstacles.clone(), s.clouds.targets[t.reach.target].clone())
@@ -69,7 +81,6 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         (q, n)
     };
     let find = |pred: &dyn Fn(&HardwareRow) -> bool| rows.iter().find(|r| pred(r) && levels.contains_key(r.core.trial_key.as_str()));
-    let mut written = Vec::new();
     for (stem, obj, fig) in [("fig31-mug-grasp", "mug", "31"), ("fig32-pan-grasp", "pan", "32")] {
         let Some(r) = find(&|r| r.kind.0.object == obj && r.kind.1.approach == "final" && r.kind.1.executed) else { continue };
         let t = levels[r.core.trial_key.as_str()];
@@ -131,4 +142,43 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
     }
     out += &format!("wrote {} figures to {}: {}\n", written.len(), figs.display(), written.join(", "));
     Ok(out)
+}
+
+/// The Wilson score interval (95 %) of `k` successes in `n` trials, as a share.
+fn wilson(k: usize, n: usize) -> Estimate {
+    if n == 0 {
+        return Estimate { mean: 0.0, lo: 0.0, hi: 0.0 };
+    }
+    let (n, p, z) = (n as f64, k as f64 / n as f64, 1.959_963_984_540_054);
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    Estimate { mean: p, lo: (centre - half).max(0.0), hi: (centre + half).min(1.0) }
+}
+
+/// The executed grasps of a study with several approaches: per planner × approach × d_min,
+/// the share of trials whose grasp succeeds at the executed pose, that end in a finger–object
+/// alarm, in another alarm, or with the approach blocked after planning (95 % Wilson
+/// intervals).
+fn executed_grasps_chart(rows: &[HardwareRow]) -> CategoricalChart {
+    let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+    let mut seen = std::collections::HashSet::new();
+    for r in rows.iter().filter(|r| seen.insert(r.core.trial)) {
+        by.entry((r.core.algorithm.clone(), r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+    }
+    let tallies: Vec<ApproachTally> = by.values().map(|rs| ApproachTally::of(rs)).collect();
+    let series = |name: &str, k: &dyn Fn(&ApproachTally) -> usize| (name.to_string(), tallies.iter().map(|t| Some(wilson(k(t), t.trials))).collect());
+    CategoricalChart {
+        title: "Executed grasps by approach (beyond the thesis): shares of trials, 95 % intervals".into(),
+        x_label: "planner, approach, d_min".into(),
+        y_label: "share of trials".into(),
+        categories: by.keys().map(|(a, p, d)| format!("{a} {p} {d}")).collect(),
+        series: vec![
+            series("grasp at executed pose", &|t| t.grasped),
+            series("finger–object alarm", &|t| t.finger_object),
+            series("other alarm", &|t| t.alarms - t.finger_object),
+            series("approach blocked", &|t| t.blocked),
+        ],
+        bars: true,
+        from_zero: true,
+    }
 }

@@ -3,9 +3,8 @@
 //! through a simulated UP6 controller over loopback, recording how the execution went.
 //!
 //! Factors: `algorithm`, `scene`, `target` (as in reach-to-grasp studies), `approach`
-//! (`none`: plan to the grasp; `final`: plan to the grasp backed off by twice the finger
-//! length along the approach axis, then a straight, collision-checked approach that is part
-//! of the executed trajectory) and `d_min` (the planner's clearance, scene units). Every
+//! ([`Approach`]: `none`, `final` or `object-aware`) and `d_min` (the planner's clearance,
+//! scene units). Every
 //! execution gets a fresh controller on its own free port with a stepped clock, so a trial's
 //! rows depend only on its seed, at any thread count.
 
@@ -13,7 +12,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::Isometry3;
+use parry3d_f64::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
 use super::client::{time_parameterize, ClientError, MotoClient, Outcome, Profile, StepClock};
@@ -23,8 +23,10 @@ use super::server::{ClockMode, Server, ServerConfig};
 use super::world::SceneWorld;
 use crate::base::{InputError, Result};
 use crate::collision::cloud::CloudChecker;
+use crate::collision::solid::WithSolid;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
-use crate::grasp::quality::evaluate;
+use crate::grasp::quality::{evaluate, gripper_parts};
+use crate::planner::pose_goals::{straight_approach, ApproachCheck};
 use crate::runner::experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 use crate::runner::reach::ReachColumns;
 use crate::runner::reach::{ReachLevels, ReachResources};
@@ -36,11 +38,16 @@ crate::row_schema! {
     /// and how executing its smoothed path through the simulated controller went. Columns
     /// undefined for a path that was not executed are null.
     pub struct HardwareColumns {
-        /// `final`: planned to the grasp backed off by twice the finger length, then a
-        /// straight approach; `none`: planned to the grasp itself.
+        /// `none`: planned to the grasp itself; `final`: planned to the grasp backed off by
+        /// twice the finger length, then a straight approach; `object-aware`: as `final`,
+        /// with the target object in the planner's model and each goal's approach checked by
+        /// the planner itself.
         pub approach: String,
         /// The planner's clearance d_min (scene units).
         pub d_min: f64,
+        /// Goal configurations the planner refused because their straight approach was
+        /// blocked (`object-aware` only; 0 otherwise).
+        pub approaches_refused: u64,
         /// How execution went: `completed`, `alarm`, `rejected`, `no_path`,
         /// `approach_blocked` (no collision-free straight approach) or `client_error`.
         pub execution: String,
@@ -104,6 +111,14 @@ pub struct HardwareWorld {
     /// fingers as capsules) against the obstacles, as the thesis's arm model did.
     #[serde(default = "default_true")]
     pub gripper_in_model: bool,
+    /// Clearance the `object-aware` approach keeps between the target object and the links
+    /// and open gripper (scene units); while planning the object gets the trial's d_min.
+    #[serde(default = "default_object_clearance")]
+    pub object_clearance: f64,
+}
+
+fn default_object_clearance() -> f64 {
+    2.0
 }
 
 fn default_true() -> bool {
@@ -120,13 +135,55 @@ fn default_approach_step() -> f64 {
     10.0
 }
 
+/// How a hardware trial reaches its grasp (the `approach` factor).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Approach {
+    /// `none`: the planner's goal is the grasp itself; the gripper is in its model against
+    /// the obstacles, the target object is not.
+    None,
+    /// `final` (thesis ch. 5): the goal is the grasp backed off by twice the finger length,
+    /// then a straight approach checked against the obstacles after planning. A blocked
+    /// approach ends the trial (`approach_blocked`): the grasp needs a second planning step.
+    Final,
+    /// `object-aware` (beyond the thesis): as `final`, with the target object in the
+    /// planner's model ([`WithSolid`]: the links and the open gripper keep d_min from it, the
+    /// space between the pads excepted) and each goal's straight approach checked by the
+    /// planner before the goal becomes a root ([`ApproachCheck`]), against the obstacles and
+    /// the object; a goal whose approach is blocked is refused and another is drawn.
+    ObjectAware,
+}
+
+impl Approach {
+    /// Every level, in the order the help lists them.
+    pub const ALL: [Approach; 3] = [Approach::None, Approach::Final, Approach::ObjectAware];
+
+    /// The level's name in experiment files and rows.
+    pub fn name(self) -> &'static str {
+        match self {
+            Approach::None => "none",
+            Approach::Final => "final",
+            Approach::ObjectAware => "object-aware",
+        }
+    }
+
+    /// The level named `name`.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|a| a.name() == name)
+    }
+
+    /// Whether the planner's goal is backed off and reached by a straight approach.
+    pub fn backs_off(self) -> bool {
+        self != Approach::None
+    }
+}
+
 /// A hardware trial's levels.
 #[derive(Debug, Clone)]
 pub struct HardwareLevels {
     /// Planner, scene, target.
     pub reach: ReachLevels,
-    /// Whether the final approach is planned and executed.
-    pub approach: bool,
+    /// How the grasp is reached.
+    pub approach: Approach,
     /// The planner's clearance.
     pub d_min: f64,
 }
@@ -134,13 +191,12 @@ pub struct HardwareLevels {
 impl HardwareLevels {
     /// The `approach` level's name.
     pub fn approach_name(&self) -> &'static str {
-        if self.approach {
-            "final"
-        } else {
-            "none"
-        }
+        self.approach.name()
     }
 }
+
+/// The object-aware checkers: an obstacle checker with the target object beside it.
+type AwareChecker = WithSolid<Arc<CloudChecker>>;
 
 /// A resolved hardware study.
 pub struct HardwareStudy {
@@ -150,46 +206,13 @@ pub struct HardwareStudy {
     pub res: ReachResources,
     /// Checkers by (scene, object, d_min bits).
     pub checkers: BTreeMap<(String, String, u64), Arc<CloudChecker>>,
+    /// Object-aware checkers by (scene, target, obstacle clearance bits): the planner's (the
+    /// object at the same d_min) and the approach's (the object at `object_clearance`).
+    pub aware: BTreeMap<(String, usize, u64), Arc<AwareChecker>>,
     /// The physical worlds by (scene, target).
     pub worlds: BTreeMap<(String, usize), Arc<SceneWorld>>,
     /// Trials in design order.
     pub trials: Vec<Trial<HardwareLevels>>,
-}
-
-/// The straight final approach from the last planned configuration (degrees): the TCP moved
-/// `distance` along its approach axis in steps of at most `step`, each solved by IK nearest
-/// the previous configuration and checked, with the motion between, by `mv`. `None` when a
-/// step has no solution near the previous one or collides.
-pub fn final_approach<V: ValidityChecker + ?Sized>(
-    res: &ReachResources,
-    t: &ReachLevels,
-    from_deg: &[f64],
-    distance: f64,
-    step: f64,
-    mv: &MotionValidator<'_, '_, V>,
-) -> Option<Vec<Vec<f64>>> {
-    let arm = res.arm_for(t);
-    let start = arm.tcp(&from_deg.iter().map(|v| v.to_radians()).collect::<Vec<_>>());
-    let n = (distance / step).ceil().max(1.0) as usize;
-    let mut prev = from_deg.to_vec();
-    let mut out = Vec::with_capacity(n);
-    for k in 1..=n {
-        let pose = start * Translation3::new(0.0, 0.0, distance * k as f64 / n as f64);
-        let best = res
-            .solver(t)
-            .solve(&pose)
-            .into_iter()
-            .map(|q| q.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>())
-            .map(|q| (q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), q))
-            .min_by(|a, b| a.0.total_cmp(&b.0))?;
-        // A jump to another IK branch is not a straight approach.
-        if best.0 > 15.0 || !mv.checker().check(&best.1) || !mv.check_motion(&prev, &best.1) {
-            return None;
-        }
-        prev = best.1.clone();
-        out.push(best.1);
-    }
-    Some(out)
 }
 
 /// The class of an alarm number (see [`super::world`]).
@@ -217,24 +240,35 @@ pub struct Executed {
 }
 
 impl HardwareStudy {
-    fn checker(&self, t: &HardwareLevels) -> &CloudChecker {
-        &self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), t.d_min.to_bits())]
+    /// The checker of a trial's obstacles (and its object, when the planner knows it) at
+    /// `clearance`.
+    fn checker_at(&self, t: &HardwareLevels, clearance: f64) -> &dyn ValidityChecker {
+        match t.approach {
+            Approach::ObjectAware => self.aware[&(t.reach.scene.0.clone(), t.reach.target, clearance.to_bits())].as_ref(),
+            Approach::None | Approach::Final => self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), clearance.to_bits())].as_ref(),
+        }
     }
 
-    fn approach_checker(&self, t: &HardwareLevels) -> &CloudChecker {
-        &self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), self.exp.file.world.approach_clearance.to_bits())]
+    /// The checker a trial plans and smooths with.
+    fn checker(&self, t: &HardwareLevels) -> &dyn ValidityChecker {
+        self.checker_at(t, t.d_min)
+    }
+
+    /// The checker a trial's straight approach is checked with.
+    fn approach_checker(&self, t: &HardwareLevels) -> &dyn ValidityChecker {
+        self.checker_at(t, self.exp.file.world.approach_clearance)
     }
 
     /// The executed joint path of a trial's smoothed path `path_deg`: the path, then the
-    /// final approach when the trial has one (`None`: the approach is blocked).
+    /// straight approach when the trial has one (`None`: the approach is blocked).
     pub fn executed_path(&self, t: &HardwareLevels, path_deg: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
         let mut q = path_deg.to_vec();
-        if t.approach {
+        if t.approach.backs_off() {
             let learned = &self.res.models[&t.reach.object];
             let cc = CountingChecker::new(self.approach_checker(t));
             let mv = MotionValidator::new(&cc, self.exp.file.planner.resolution());
             let last = q.last()?.clone();
-            q.extend(final_approach(&self.res, &t.reach, &last, learned.object.gripper.approach_offset(), self.exp.file.world.approach_step, &mv)?);
+            q.extend(straight_approach(self.res.solver(&t.reach), &last, learned.object.gripper.approach_offset(), self.exp.file.world.approach_step, &mv)?);
         }
         Some(q)
     }
@@ -310,6 +344,7 @@ fn not_executed(t: &HardwareLevels, why: &str) -> HardwareColumns {
     HardwareColumns {
         approach: t.approach_name().to_string(),
         d_min: t.d_min,
+        approaches_refused: 0,
         execution: why.to_string(),
         executed: false,
         alarm_code: None,
@@ -349,6 +384,9 @@ impl Study for HardwareStudy {
         if !(w.approach_clearance.is_finite() && w.approach_clearance >= 0.0) {
             return Err(InputError::new(&exp.path, "world.approach_clearance", format!("must be a non-negative length, got {}", w.approach_clearance)).into());
         }
+        if !(w.object_clearance.is_finite() && w.object_clearance >= 0.0) {
+            return Err(InputError::new(&exp.path, "world.object_clearance", format!("must be a non-negative length, got {}", w.object_clearance)).into());
+        }
         if !(w.approach_step.is_finite() && w.approach_step > 0.0) {
             return Err(InputError::new(&exp.path, "world.approach_step", format!("must be a positive length, got {}", w.approach_step)).into());
         }
@@ -357,16 +395,15 @@ impl Study for HardwareStudy {
             return Err(InputError::new(&exp.path, "grasp.final_approach", "a hardware study sets the approach per trial with the `approach` factor").into());
         }
         let mut res = ReachResources::new(&exp, grasp, opts)?;
-        let (mut checkers, mut worlds) = (BTreeMap::new(), BTreeMap::new());
+        let (mut checkers, mut aware, mut worlds) = (BTreeMap::new(), BTreeMap::new(), BTreeMap::new());
         let mut trials = Vec::with_capacity(design.len());
         // The hardware factors first: a bad level is reported before any model is learned.
         let mut hw = Vec::with_capacity(design.len());
         for p in &design {
             let f = |k: &str| format!("blocks[{}].factors.{k}", p.block);
-            let approach = match p.levels[3].0.as_str() {
-                "none" => false,
-                "final" => true,
-                other => return Err(InputError::new(&exp.path, f("approach"), format!("unknown approach `{other}` (known: none, final)")).into()),
+            let Some(approach) = Approach::parse(&p.levels[3].0) else {
+                let known = Approach::ALL.map(Approach::name).join(", ");
+                return Err(InputError::new(&exp.path, f("approach"), format!("unknown approach `{}` (known: {known})", p.levels[3].0)).into());
             };
             let d_min: f64 = p.levels[4].0.parse().map_err(|_| InputError::new(&exp.path, f("d_min"), "must be whole numbers"))?;
             if d_min < 0.0 {
@@ -394,6 +431,20 @@ impl Study for HardwareStudy {
                     slot.insert(Arc::new(c));
                 }
             }
+            if approach == Approach::ObjectAware {
+                let learned = &res.models[&reach.object];
+                let parts: Vec<_> = gripper_parts(&learned.object.gripper, &Isometry3::identity()).into_iter().map(|(_, p, c)| (p, c)).collect();
+                let object_pose = ls.scene.file.targets[reach.target].object_pose();
+                let w = &exp.file.world;
+                for (clearance, object_clearance) in [(d_min, d_min), (w.approach_clearance, w.object_clearance)] {
+                    let key = (reach.scene.0.clone(), reach.target, clearance.to_bits());
+                    if let std::collections::btree_map::Entry::Vacant(slot) = aware.entry(key) {
+                        let base = checkers[&(reach.scene.0.clone(), reach.object.clone(), clearance.to_bits())].clone();
+                        let solid = SharedShape(learned.object.shape.clone());
+                        slot.insert(Arc::new(WithSolid::new(base, res.arm_for(&reach).clone(), &parts, object_pose, solid, object_clearance)));
+                    }
+                }
+            }
             let wkey = (reach.scene.0.clone(), reach.target);
             if let std::collections::btree_map::Entry::Vacant(slot) = worlds.entry(wkey) {
                 let learned = &res.models[&reach.object];
@@ -403,7 +454,7 @@ impl Study for HardwareStudy {
             trials.push(exp.trial(p, HardwareLevels { reach, approach, d_min }));
         }
         res.check_one_dof(&exp.path)?;
-        Ok(Self { exp, res, checkers, worlds, trials })
+        Ok(Self { exp, res, checkers, aware, worlds, trials })
     }
 
     fn experiment(&self) -> &Experiment<HardwareWorld> {
@@ -417,10 +468,13 @@ impl Study for HardwareStudy {
     fn run_trial(&self, trial: &Trial<HardwareLevels>) -> TrialOutput<(ReachColumns, HardwareColumns)> {
         let t = &trial.levels;
         let learned = &self.res.models[&t.reach.object];
-        let approach = if t.approach { learned.object.gripper.approach_offset() } else { 0.0 };
+        let approach = if t.approach.backs_off() { learned.object.gripper.approach_offset() } else { 0.0 };
         let checker = self.checker(t);
-        let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach);
-        let placeholder = (plan.columns, not_executed(t, "no_path"));
+        let check = (t.approach == Approach::ObjectAware)
+            .then(|| ApproachCheck::new(self.approach_checker(t), self.exp.file.world.approach_step, self.exp.file.planner.resolution()));
+        let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach, check);
+        let refused = plan.approaches_refused;
+        let placeholder = (plan.columns, HardwareColumns { approaches_refused: refused, ..not_executed(t, "no_path") });
         let mut out = record_trial(&self.exp, trial, &self.res.identity(&t.reach), &plan.planned.outcome, checker, placeholder);
         // Each row executes its own smoother's path.
         for row in &mut out.rows {
@@ -429,22 +483,23 @@ impl Study for HardwareStudy {
                 continue;
             }
             let Some(q) = self.executed_path(t, &path) else {
-                row.kind.1 = not_executed(t, "approach_blocked");
+                row.kind.1 = HardwareColumns { approaches_refused: refused, ..not_executed(t, "approach_blocked") };
                 continue;
             };
-            if t.approach {
+            if t.approach.backs_off() {
                 let name = format!("{}+approach", row.core.smoother);
                 for (i, v) in q.iter().enumerate().skip(path.len()) {
                     out.paths.push(crate::store::PathRow { trial: trial.index, path: name.clone(), vertex: (i - path.len()) as u64, q_deg: v.clone() });
                 }
             }
-            row.kind.1 = match self.execute(t, &q, false) {
+            let columns = match self.execute(t, &q, false) {
                 Ok(e) => e.columns,
                 Err(e) => {
                     eprintln!("{}: trial {}: {e}", self.exp.file.study.name, trial.key);
                     not_executed(t, "client_error")
                 }
             };
+            row.kind.1 = HardwareColumns { approaches_refused: refused, ..columns };
         }
         out
     }
@@ -462,20 +517,48 @@ impl Study for HardwareStudy {
     }
 
     fn summary(rows: &[HardwareRow]) -> String {
-        account(rows).0
+        let mut out = account(rows).0;
+        if rows.iter().any(|r| r.kind.1.approach == Approach::ObjectAware.name()) {
+            out += &approach_comparison(rows).0;
+        }
+        out
     }
 }
 
-/// The thesis's account of its hardware runs (ch. 5), per object × approach × d_min: trials,
-/// paths found, final approaches blocked, executions completed, finger–object and wire alarms, other alarms, grasp
-/// success at the executed pose, median tracking error. Text and Markdown.
-pub fn account(rows: &[HardwareRow]) -> (String, String) {
-    let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+/// One row per trial (a study with several smoothers executes each; the first counts).
+fn per_trial(rows: &[HardwareRow]) -> Vec<&HardwareRow> {
     let mut seen = std::collections::HashSet::new();
-    for r in rows.iter().filter(|r| seen.insert(r.core.trial)) {
-        by.entry((r.kind.0.object.clone(), r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+    rows.iter().filter(|r| seen.insert(r.core.trial)).collect()
+}
+
+/// A table as aligned text (right-aligned columns) and as Markdown.
+fn text_and_markdown(title: &str, head: &[String], lines: &[Vec<String>]) -> (String, String) {
+    let mut text = format!("{title}\n");
+    let widths: Vec<usize> = (0..head.len()).map(|i| lines.iter().map(|l| l[i].chars().count()).chain([head[i].chars().count()]).max().unwrap_or(0)).collect();
+    let row = |cells: &[String]| cells.iter().zip(&widths).map(|(c, w)| format!("{c:>w$}", w = w)).collect::<Vec<_>>().join("  ");
+    let _ = writeln!(text, "{}", row(head));
+    for l in lines {
+        let _ = writeln!(text, "{}", row(l));
     }
+    let mut md = format!("| {} |\n|{}|\n", head.join(" | "), head.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+    for l in lines {
+        let _ = writeln!(md, "| {} |", l.join(" | "));
+    }
+    (text, md)
+}
+
+/// The thesis's account of its hardware runs (ch. 5), per object × approach × d_min (and
+/// planner, when the rows hold several): trials, paths found, final approaches blocked,
+/// executions completed, finger–object and wire alarms, other alarms, grasp success at the
+/// executed pose, median tracking error. Text and Markdown.
+pub fn account(rows: &[HardwareRow]) -> (String, String) {
+    let mut by: BTreeMap<(String, String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+    for r in per_trial(rows) {
+        by.entry((r.core.algorithm.clone(), r.kind.0.object.clone(), r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+    }
+    let planners = by.keys().map(|k| &k.0).collect::<std::collections::BTreeSet<_>>().len() > 1;
     let head = [
+        "planner",
         "object",
         "approach",
         "d_min",
@@ -490,7 +573,7 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
         "median tracking err [deg]",
     ];
     let mut lines = Vec::new();
-    for ((obj, app, d), rs) in &by {
+    for ((alg, obj, app, d), rs) in &by {
         let n = rs.len();
         let pct = |k: usize| format!("{:.1}% ({k})", 100.0 * k as f64 / n.max(1) as f64);
         let count = |f: &dyn Fn(&HardwareRow) -> bool| rs.iter().filter(|r| f(r)).count();
@@ -501,6 +584,7 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
         te.sort_by(f64::total_cmp);
         let med = if te.is_empty() { "-".to_string() } else { format!("{:.2}", crate::base::stats::median(&te)) };
         lines.push(vec![
+            alg.clone(),
             obj.clone(),
             app.clone(),
             d.to_string(),
@@ -515,16 +599,137 @@ pub fn account(rows: &[HardwareRow]) -> (String, String) {
             med,
         ]);
     }
-    let mut text = String::from("Hardware stage (thesis ch. 5): executions through the simulated UP6 controller\n");
-    let widths: Vec<usize> = (0..head.len()).map(|i| lines.iter().map(|l| l[i].chars().count()).chain([head[i].chars().count()]).max().unwrap_or(0)).collect();
-    let row = |cells: Vec<String>| cells.iter().zip(&widths).map(|(c, w)| format!("{c:>w$}", w = w)).collect::<Vec<_>>().join("  ");
-    let _ = writeln!(text, "{}", row(head.iter().map(|s| s.to_string()).collect()));
-    for l in &lines {
-        let _ = writeln!(text, "{}", row(l.clone()));
+    let skip = usize::from(!planners);
+    let head: Vec<String> = head[skip..].iter().map(|s| s.to_string()).collect();
+    let lines: Vec<Vec<String>> = lines.into_iter().map(|l| l[skip..].to_vec()).collect();
+    text_and_markdown("Hardware stage (thesis ch. 5): executions through the simulated UP6 controller", &head, &lines)
+}
+
+/// The counts of one group of trials the approach comparison reports.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ApproachTally {
+    /// Trials.
+    pub trials: usize,
+    /// Executions completed.
+    pub executed: usize,
+    /// Finger–object alarms (a pad or the palm touched the target).
+    pub finger_object: usize,
+    /// Alarms of the unmodelled cable loop (against an obstacle or the target).
+    pub wire: usize,
+    /// Every alarm.
+    pub alarms: usize,
+    /// Straight approaches found blocked after planning (each needs a second planning step).
+    pub blocked: usize,
+    /// Goal configurations the planner refused for a blocked approach, in all.
+    pub refused: u64,
+    /// Grasps that succeed at the executed pose.
+    pub grasped: usize,
+    /// Median planning time of the trials that found a path, seconds.
+    pub median_planning_s: Option<f64>,
+}
+
+impl ApproachTally {
+    /// The tally of `rows` (one per trial).
+    pub fn of(rows: &[&HardwareRow]) -> Self {
+        let count = |f: &dyn Fn(&HardwareRow) -> bool| rows.iter().filter(|r| f(r)).count();
+        let mut times: Vec<f64> = rows.iter().filter(|r| r.core.success).map(|r| r.core.planning_time_s).collect();
+        times.sort_by(f64::total_cmp);
+        Self {
+            trials: rows.len(),
+            executed: count(&|r| r.kind.1.executed),
+            finger_object: count(&|r| r.kind.1.contact.as_deref() == Some("finger-object")),
+            wire: count(&|r| matches!(r.kind.1.contact.as_deref(), Some("wire-obstacle" | "wire-object"))),
+            alarms: count(&|r| r.kind.1.execution == "alarm"),
+            blocked: count(&|r| r.kind.1.execution == "approach_blocked"),
+            refused: rows.iter().map(|r| r.kind.1.approaches_refused).sum(),
+            grasped: count(&|r| r.kind.1.executed_grasp_success),
+            median_planning_s: (!times.is_empty()).then(|| crate::base::stats::median(&times)),
+        }
     }
-    let mut md = format!("| {} |\n|{}|\n", head.join(" | "), head.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
-    for l in &lines {
-        let _ = writeln!(md, "| {} |", l.join(" | "));
+
+    /// Grasp success at the executed pose, as a share of the trials.
+    pub fn grasp_share(&self) -> f64 {
+        self.grasped as f64 / self.trials.max(1) as f64
     }
-    (text, md)
+}
+
+/// The approaches compared (beyond the thesis, issue 28 II), per planner × approach × d_min
+/// over scenes and objects: executed share, finger–object and wire alarms, every alarm,
+/// approaches blocked after planning, goals the planner refused itself, grasp success at the
+/// executed pose and median planning time. Text and Markdown.
+pub fn approach_comparison(rows: &[HardwareRow]) -> (String, String) {
+    let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+    for r in per_trial(rows) {
+        by.entry((r.core.algorithm.clone(), r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+    }
+    let head: Vec<String> = [
+        "planner",
+        "approach",
+        "d_min",
+        "trials",
+        "executed",
+        "finger–object alarms",
+        "wire alarms",
+        "all alarms",
+        "approach blocked",
+        "goals refused / trial",
+        "grasp at executed pose",
+        "median planning [ms]",
+    ]
+    .map(String::from)
+    .to_vec();
+    let lines: Vec<Vec<String>> = by
+        .iter()
+        .map(|((alg, app, d), rs)| {
+            let t = ApproachTally::of(rs);
+            let pct = |k: usize| format!("{:.1}% ({k})", 100.0 * k as f64 / t.trials.max(1) as f64);
+            vec![
+                alg.clone(),
+                app.clone(),
+                d.to_string(),
+                t.trials.to_string(),
+                pct(t.executed),
+                pct(t.finger_object),
+                pct(t.wire),
+                pct(t.alarms),
+                pct(t.blocked),
+                format!("{:.2}", t.refused as f64 / t.trials.max(1) as f64),
+                pct(t.grasped),
+                t.median_planning_s.map_or_else(|| "-".into(), |s| format!("{:.2}", 1e3 * s)),
+            ]
+        })
+        .collect();
+    text_and_markdown("Approaches compared: executions through the simulated UP6 controller, scenes and objects pooled", &head, &lines)
+}
+
+/// The issue's goals for the object-aware reach (GR-RRT), judged per d_min against the final
+/// approach on the same trials' levels: executed grasp success at least the final approach's,
+/// fewer alarms, and no approach blocked after planning (no second planning step). A
+/// Markdown table; `None` when the rows hold no `final` and `object-aware` pair.
+pub fn approach_goals(rows: &[HardwareRow]) -> Option<String> {
+    let mut by: BTreeMap<(String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+    for r in per_trial(rows).into_iter().filter(|r| r.core.algorithm == "gr-rrt") {
+        by.entry((r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+    }
+    let d_mins: std::collections::BTreeSet<i64> = by.keys().filter(|k| k.0 == Approach::ObjectAware.name()).map(|k| k.1).collect();
+    let mut md = String::from("| d_min | goal | final | object-aware | verdict |\n|---|---|---|---|---|\n");
+    let mut any = false;
+    for d in d_mins {
+        let (Some(f), Some(a)) = (by.get(&("final".to_string(), d)), by.get(&(Approach::ObjectAware.name().to_string(), d))) else { continue };
+        any = true;
+        let (f, a) = (ApproachTally::of(f), ApproachTally::of(a));
+        let verdict = |ok: bool| if ok { "met" } else { "not met" };
+        let share = |t: &ApproachTally| format!("{:.1}% ({}/{})", 100.0 * t.grasp_share(), t.grasped, t.trials);
+        let _ = writeln!(
+            md,
+            "| {d} | executed grasp success at least the final approach's | {} | {} | {} |",
+            share(&f),
+            share(&a),
+            verdict(a.grasp_share() >= f.grasp_share())
+        );
+        let _ = writeln!(md, "| {d} | fewer alarms | {} | {} | {} |", f.alarms, a.alarms, verdict(a.alarms < f.alarms || a.alarms == 0));
+        let _ =
+            writeln!(md, "| {d} | no second planning step (approaches blocked after planning) | {} | {} | {} |", f.blocked, a.blocked, verdict(a.blocked == 0));
+    }
+    any.then_some(md)
 }

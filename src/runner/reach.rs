@@ -32,6 +32,7 @@ use crate::grasp::learn::LearnSettings;
 use crate::grasp::model::GraspModel;
 use crate::grasp::quality::{evaluate, GraspVerdict};
 use crate::grasp::sampler::PoseSource;
+use crate::planner::pose_goals::ApproachCheck;
 use crate::planner::{self, Goal, GoalKind, Planner, PoseGoalSampler, Request};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
@@ -166,6 +167,9 @@ pub struct ReachPlan {
     pub columns: ReachColumns,
     /// The grasp pose in the object frame.
     pub grasp: Option<Isometry3<f64>>,
+    /// Goal configurations the planner refused because their straight approach was blocked
+    /// (0 unless it checked the approaches).
+    pub approaches_refused: u64,
 }
 
 impl ReachResources {
@@ -273,18 +277,32 @@ impl ReachResources {
 
     /// Plans trial `t` with `seed` against `checker`: goals from the algorithm's source, each
     /// backed off by `approach` along its approach axis; the grasp is the path's final TCP in
-    /// the object frame moved forward by `approach`, graded by the evaluator.
-    pub fn plan(&self, planner_settings: &planner::PlannerSettings, t: &ReachLevels, seed: u64, checker: &CloudChecker, approach: f64) -> ReachPlan {
+    /// the object frame moved forward by `approach`, graded by the evaluator. With
+    /// `approach_check` the planner checks each goal's straight approach itself and refuses
+    /// the blocked ones; those checks count among the plan's CD calls.
+    pub fn plan(
+        &self,
+        planner_settings: &planner::PlannerSettings,
+        t: &ReachLevels,
+        seed: u64,
+        checker: &dyn ValidityChecker,
+        approach: f64,
+        approach_check: Option<ApproachCheck<'_>>,
+    ) -> ReachPlan {
         let loaded = &self.scenes[&t.scene.0];
         let scene = &loaded.scene;
         let target = &scene.file.targets[t.target];
         let learned = &self.models[&t.object];
         let object_pose = target.object_pose();
-        let mut sampler = PoseGoalSampler { source: t.pose_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach };
+        let mut sampler = PoseGoalSampler { source: t.pose_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach, approach_check };
         let mut rng = Pcg64::seed_from_u64(seed);
         let start = &scene.file.q_init_deg;
         let request = Request { start, bounds: &loaded.bounds, goal: Goal::Region(&mut sampler) };
-        let planned = planner::plan(t.algorithm.as_ref(), request, planner_settings, checker, &mut rng);
+        let mut planned = planner::plan(t.algorithm.as_ref(), request, planner_settings, checker, &mut rng);
+        let approaches_refused = sampler.approach_check.as_ref().map_or(0, |a| {
+            planned.outcome.stats.cd_calls += a.checker.calls();
+            a.refused
+        });
         let p = &planned.outcome;
         let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
             let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
@@ -309,7 +327,7 @@ impl ReachResources {
             grasp_verdict: verdict_name(quality.map(|q| q.verdict)).to_string(),
             grasp_success: quality.is_some_and(|q| q.grade >= self.grasp.success_grade),
         };
-        ReachPlan { planned, columns, grasp }
+        ReachPlan { planned, columns, grasp, approaches_refused }
     }
 
     /// The identity columns of a reach trial.
@@ -411,7 +429,7 @@ impl Study for ReachStudy {
         let learned = &self.res.models[&t.object];
         let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let checker = self.res.checker(t);
-        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach);
+        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None);
         record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns)
     }
 

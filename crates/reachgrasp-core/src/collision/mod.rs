@@ -8,6 +8,7 @@
 pub mod cloud;
 pub mod grid;
 pub mod planar;
+pub mod solid;
 
 use std::cell::Cell;
 
@@ -21,6 +22,16 @@ pub trait ValidityChecker: Sync {
     fn dim(&self) -> usize;
     /// True when `q` (degrees) is valid. Implementations must be pure: same `q`, same answer.
     fn is_valid(&self, q: &[f64]) -> bool;
+}
+
+/// A checker shared between studies' trials (and threads) is still a checker.
+impl<V: ValidityChecker + Send + ?Sized> ValidityChecker for std::sync::Arc<V> {
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        (**self).is_valid(q)
+    }
 }
 
 /// Counts every configuration check made through it: one call of [`Self::check`] is one CD call.

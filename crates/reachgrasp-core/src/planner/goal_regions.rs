@@ -25,6 +25,13 @@ pub trait GoalSampler {
     /// Pushes the configurations (degrees) of one freshly drawn goal pose onto `out`; none
     /// when the pose is unreachable. Every random draw comes from `rng`.
     fn sample_goals(&mut self, rng: &mut dyn RngCore, out: &mut Vec<Vec<f64>>);
+
+    /// A last test of a collision-free goal configuration before it becomes a root, such as
+    /// its straight final approach (the object-aware reach of [`super::pose_goals`]). The
+    /// default accepts every one.
+    fn accept(&mut self, _q_deg: &[f64]) -> bool {
+        true
+    }
 }
 
 /// Counters of the goal tree's roots.
@@ -34,7 +41,7 @@ pub struct GoalStats {
     pub samples: u64,
     /// IK solutions returned for them.
     pub ik_solutions: u64,
-    /// Collision-free solutions added as roots.
+    /// Collision-free solutions the sampler accepted, added as roots.
     pub roots: u64,
 }
 
@@ -138,7 +145,7 @@ fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
             goals.samples += 1;
             goals.ik_solutions += drawn.len() as u64;
             for g in &drawn {
-                if checker.check(g) {
+                if checker.check(g) && sampler.accept(g) {
                     trees[1].add_root(g);
                     goals.roots += 1;
                 }

@@ -5,13 +5,18 @@
 //!
 //! With the final approach of thesis chapter 5 the IK target is the grasp pose backed off
 //! along its approach axis by `approach_offset` (twice the finger length); the grasp itself is
-//! still the drawn pose, reached by a straight final motion.
+//! still the drawn pose, reached by a straight final motion ([`straight_approach`]). In the
+//! object-aware reach (beyond the thesis) the sampler checks that motion itself
+//! ([`ApproachCheck`]) and refuses a goal whose approach is blocked, so the planner only
+//! ever ends at a goal it can finish from.
 //!
 //! The registry entries of GR-RRT and IKBiRRT live here: the engine
 //! ([`GoalRegionPlanner`]) plus a registered pose source.
 
 use nalgebra::{Isometry3, Translation3};
 use rand::RngCore;
+
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
 use super::entry::{OwnSettings, PlannerEntry};
 use super::goal_regions::{GoalRegionPlanner, GoalRegionSettings, GoalSampler};
@@ -29,6 +34,62 @@ pub struct PoseGoalSampler<'a> {
     pub ik: &'a IkSolver,
     /// Back-off of the IK target along the approach axis (0 = plan to the grasp itself).
     pub approach_offset: f64,
+    /// The planner's own check of each goal's straight approach (`None`: not checked).
+    pub approach_check: Option<ApproachCheck<'a>>,
+}
+
+/// How a [`PoseGoalSampler`] checks a goal's straight approach over `approach_offset`: in
+/// steps of at most `step` (scene units) through `checker`, the motions between the steps at
+/// `resolution_deg`. Its CD calls are the planner's (the caller adds them to the plan's).
+pub struct ApproachCheck<'a> {
+    /// Counts every check of the approaches.
+    pub checker: CountingChecker<'a, dyn ValidityChecker + 'a>,
+    /// Spacing of the approach's waypoints along the approach axis.
+    pub step: f64,
+    /// Resolution of the motion checks between waypoints, degrees.
+    pub resolution_deg: f64,
+    /// Goal configurations refused because their approach was blocked.
+    pub refused: u64,
+}
+
+impl<'a> ApproachCheck<'a> {
+    /// A check through `checker` with no call counted and nothing refused yet.
+    pub fn new(checker: &'a (dyn ValidityChecker + 'a), step: f64, resolution_deg: f64) -> Self {
+        Self { checker: CountingChecker::new(checker), step, resolution_deg, refused: 0 }
+    }
+}
+
+/// The straight approach from configuration `from_deg` (degrees): the TCP of `ik`'s chain
+/// moved `distance` along its approach (z) axis in steps of at most `step`, each solved by IK
+/// nearest the previous configuration and checked, with the motion between, by `mv`. `None`
+/// when a step has no solution within 15° of the previous one on every joint (another IK
+/// branch is not a straight approach) or collides.
+pub fn straight_approach<V: ValidityChecker + ?Sized>(
+    ik: &IkSolver,
+    from_deg: &[f64],
+    distance: f64,
+    step: f64,
+    mv: &MotionValidator<'_, '_, V>,
+) -> Option<Vec<Vec<f64>>> {
+    let start = ik.chain().tcp(&from_deg.iter().map(|v| v.to_radians()).collect::<Vec<_>>());
+    let n = (distance / step).ceil().max(1.0) as usize;
+    let mut prev = from_deg.to_vec();
+    let mut out = Vec::with_capacity(n);
+    for k in 1..=n {
+        let pose = start * Translation3::new(0.0, 0.0, distance * k as f64 / n as f64);
+        let best = ik
+            .solve(&pose)
+            .into_iter()
+            .map(|q| q.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>())
+            .map(|q| (q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), q))
+            .min_by(|a, b| a.0.total_cmp(&b.0))?;
+        if best.0 > 15.0 || !mv.checker().check(&best.1) || !mv.check_motion(&prev, &best.1) {
+            return None;
+        }
+        prev = best.1.clone();
+        out.push(best.1);
+    }
+    Some(out)
 }
 
 impl PoseGoalSampler<'_> {
@@ -43,6 +104,14 @@ impl GoalSampler for PoseGoalSampler<'_> {
         let Some(g) = self.source.draw(rng) else { return };
         let target = self.ik_target(&g);
         out.extend(self.ik.solve(&target).into_iter().map(|q| q.into_iter().map(f64::to_degrees).collect()));
+    }
+
+    fn accept(&mut self, q_deg: &[f64]) -> bool {
+        let Some(a) = &mut self.approach_check else { return true };
+        let mv = MotionValidator::new(&a.checker, a.resolution_deg);
+        let open = straight_approach(self.ik, q_deg, self.approach_offset, a.step, &mv).is_some();
+        a.refused += u64::from(!open);
+        open
     }
 }
 
