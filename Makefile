@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -59,9 +59,12 @@ home-env: build
 	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
 	$(BIN) analyze home-env
 
-## Beyond the thesis (its ch. 6; `make beyond` runs every such study): GR-RRT against GR-RRT-all, whose goals are weighed against
-## the map's failed grasps too, home x {mug, pan} and orchard x 6 apples x 100, then its models.
-beyond: beyond-grasp-inference
+## Beyond the thesis (its ch. 6; `make beyond` runs every such study and prints the comparisons).
+beyond: beyond-grasp-inference beyond-reaching
+
+## GR-RRT against GR-RRT-all, whose goals are weighed against the map's failed grasps too, home x
+## {mug, pan} and orchard x 6 apples x 100, then its models; `learn` prints the region draws
+## and draws them over the map (results/grasp-models/figures/<object>_draws.png).
 
 beyond-grasp-inference: build
 	$(BIN) learn apple
@@ -69,6 +72,16 @@ beyond-grasp-inference: build
 	$(BIN) learn pan
 	$(BIN) run experiments/beyond-grasp-inference.toml $(THREAD_FLAG)
 	$(BIN) analyze beyond-grasp-inference
+
+## The hardware stage with the object-aware approach beside none and final (x d_min), GR-RRT
+## and GR-RRT-all: the approach comparison with the issue's goals, the account, the executed
+## grasps figure and the models (results/beyond-reaching/).
+beyond-reaching: build
+	$(BIN) learn mug
+	$(BIN) learn pan
+	$(BIN) run experiments/beyond-reaching.toml $(THREAD_FLAG)
+	$(BIN) hardware report --experiment experiments/beyond-reaching.toml
+	$(BIN) analyze beyond-reaching
 
 ## Thesis chapter 5: GR-RRT plans in home environments #3 and #4 (mug, pan) executed through
 ## the simulated UP6 controller over loopback, with and without the final approach and the
@@ -185,4 +198,4 @@ render-maps: build
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/maps
 
 clean:
-	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/bench
+	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/beyond-grasp-inference results/beyond-reaching results/bench

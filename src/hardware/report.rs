@@ -62,7 +62,7 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
     // Beyond the thesis: the approaches compared, their goals judged, and the executed grasps.
     if rows.iter().any(|r| r.kind.1.approach == Approach::ObjectAware.name()) {
         let (text, md) = approach_comparison(&rows);
-        let goals = approach_goals(&rows).map(|g| format!("\n## Goals (GR-RRT, object-aware against final)\n\n{g}")).unwrap_or_default();
+        let goals = approach_goals(&rows).map(|g| format!("\n#### Goals (GR-RRT, object-aware against final)\n\n{g}")).unwrap_or_default();
         let file = tables.join("approaches.md");
         write_bytes_atomically(&file, format!("# Approaches compared (beyond the thesis)\n\n{md}{goals}").as_bytes())?;
         out += &format!("\n{text}{goals}\nwrote {}\n", file.display());
@@ -160,18 +160,27 @@ fn wilson(k: usize, n: usize) -> Estimate {
 /// alarm, in another alarm, or with the approach blocked after planning (95 % Wilson
 /// intervals).
 fn executed_grasps_chart(rows: &[HardwareRow]) -> CategoricalChart {
-    let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
+    // Planner, then the approaches in the order none, final, object-aware, then d_min.
+    let mut by: BTreeMap<(String, usize, i64), (String, Vec<&HardwareRow>)> = BTreeMap::new();
     let mut seen = std::collections::HashSet::new();
     for r in rows.iter().filter(|r| seen.insert(r.core.trial)) {
-        by.entry((r.core.algorithm.clone(), r.kind.1.approach.clone(), r.kind.1.d_min as i64)).or_default().push(r);
+        let order = Approach::ALL.iter().position(|a| a.name() == r.kind.1.approach).unwrap_or(Approach::ALL.len());
+        let short = if r.kind.1.approach == Approach::ObjectAware.name() { "aware" } else { r.kind.1.approach.as_str() };
+        let mark = match r.core.algorithm.as_str() {
+            "gr-rrt" => String::new(),
+            "gr-rrt-all" => "*".into(),
+            other => format!(" {other}"),
+        };
+        let label = format!("{short}{mark} {}", r.kind.1.d_min);
+        by.entry((r.core.algorithm.clone(), order, r.kind.1.d_min as i64)).or_insert_with(|| (label, Vec::new())).1.push(r);
     }
-    let tallies: Vec<ApproachTally> = by.values().map(|rs| ApproachTally::of(rs)).collect();
+    let tallies: Vec<ApproachTally> = by.values().map(|(_, rs)| ApproachTally::of(rs)).collect();
     let series = |name: &str, k: &dyn Fn(&ApproachTally) -> usize| (name.to_string(), tallies.iter().map(|t| Some(wilson(k(t), t.trials))).collect());
     CategoricalChart {
         title: "Executed grasps by approach (beyond the thesis): shares of trials, 95 % intervals".into(),
-        x_label: "planner, approach, d_min".into(),
+        x_label: "approach (aware: object-aware), d_min [mm]; GR-RRT's goals, *: GR-RRT-all's".into(),
         y_label: "share of trials".into(),
-        categories: by.keys().map(|(a, p, d)| format!("{a} {p} {d}")).collect(),
+        categories: by.values().map(|(label, _)| label.clone()).collect(),
         series: vec![
             series("grasp at executed pose", &|t| t.grasped),
             series("finger–object alarm", &|t| t.finger_object),

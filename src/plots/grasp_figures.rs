@@ -219,9 +219,92 @@ where
     Ok(())
 }
 
-/// The stems [`write_all`] writes for `object` (each as `.png` and `.svg`).
-pub fn stems(object: &str) -> [String; 5] {
-    ["map", "regions", "gmm", "bic", "wgr"].map(|k| format!("{object}_{k}"))
+/// The stems [`write_all`] and [`write_draws`] write for `object` (each as `.png` and `.svg`).
+pub fn stems(object: &str) -> [String; 6] {
+    ["map", "regions", "gmm", "bic", "wgr", "draws"].map(|k| format!("{object}_{k}"))
+}
+
+/// Goal draws of two samplers over the map they were learned from (beyond the thesis, issue
+/// 28 I): TCP positions in the object frame, each draw marked by whether it grades as a
+/// successful grasp.
+pub struct DrawsFigure {
+    /// Caption.
+    pub title: String,
+    /// Length unit of the object.
+    pub unit: String,
+    /// The map's poses inside the regions: position and success.
+    pub map: Vec<(Vector3<f64>, bool)>,
+    /// Each sampler's name and its draws: position and success.
+    pub samplers: Vec<(String, Vec<(Vector3<f64>, bool)>)>,
+}
+
+/// The two axes of the object frame along which `pts` spread most, in axis order.
+fn widest_axes(pts: &[Vector3<f64>]) -> (usize, usize) {
+    let n = pts.len().max(1) as f64;
+    let mean = pts.iter().sum::<Vector3<f64>>() / n;
+    let var = pts.iter().fold(Vector3::zeros(), |v, p| v + (p - mean).component_mul(&(p - mean)));
+    let narrow = (0..3).min_by(|a, b| var[*a].total_cmp(&var[*b])).unwrap_or(2);
+    let mut keep = (0..3).filter(|k| *k != narrow);
+    (keep.next().unwrap_or(0), keep.next().unwrap_or(1))
+}
+
+fn draw_draws<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &DrawsFigure) -> crate::base::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(&f.title, ("sans-serif", 24)).map_err(err)?;
+    let all: Vec<Vector3<f64>> = f.map.iter().map(|p| p.0).chain(f.samplers.iter().flat_map(|s| s.1.iter().map(|p| p.0))).collect();
+    let (a, b) = widest_axes(&all);
+    let (lo, hi) = all.iter().fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    let pad = ((hi - lo).max() * 0.05).max(1e-6);
+    let axis = ["x", "y", "z"];
+    // The failures first: the fewer successes stay visible over them.
+    let (fail_map, ok_map) = (RGBColor(250, 200, 200), RGBColor(120, 120, 120));
+    for (panel, (name, draws)) in root.split_evenly((1, f.samplers.len().max(1))).iter().zip(&f.samplers) {
+        let ok = draws.iter().filter(|d| d.1).count();
+        let caption = format!("{name}: {:.1} % of {} draws successful", 100.0 * ok as f64 / draws.len().max(1) as f64, draws.len());
+        let mut chart = ChartBuilder::on(panel)
+            .caption(caption, ("sans-serif", 18))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(lo[a] - pad..hi[a] + pad, lo[b] - pad..hi[b] + pad)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("{} [{}]", axis[a], f.unit))
+            .y_desc(format!("{} [{}]", axis[b], f.unit))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        for (good, colour, label) in [(false, fail_map, "map: failed grasp"), (true, ok_map, "map: successful grasp")] {
+            chart
+                .draw_series(f.map.iter().filter(|p| p.1 == good).map(|p| Circle::new((p.0[a], p.0[b]), 1, colour.filled())))
+                .map_err(err)?
+                .label(label)
+                .legend(move |(x, y)| Circle::new((x, y), 4, colour.filled()));
+        }
+        for (good, colour, label) in [(true, RGBColor(20, 110, 40), "draw: successful"), (false, RGBColor(200, 0, 0), "draw: failed")] {
+            chart
+                .draw_series(draws.iter().filter(|d| d.1 == good).map(|d| Cross::new((d.0[a], d.0[b]), 3, colour.stroke_width(1))))
+                .map_err(err)?
+                .label(label)
+                .legend(move |(x, y)| Cross::new((x, y), 4, colour.stroke_width(2)));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes `<object>_draws` (PNG + SVG) into `dir`.
+pub fn write_draws(dir: &Path, object: &str, f: &DrawsFigure) -> crate::base::Result<()> {
+    ensure_font();
+    let stem = dir.join(format!("{object}_draws"));
+    produce_atomically(&stem.with_extension("png"), |p| draw_draws(&BitMapBackend::new(p, (1600, 800)).into_drawing_area(), f))?;
+    produce_atomically(&stem.with_extension("svg"), |p| draw_draws(&SVGBackend::new(p, (1600, 800)).into_drawing_area(), f))?;
+    Ok(())
 }
 
 /// Whether every figure of `object` in `dir` exists and is no older than `source` (the model

@@ -36,6 +36,7 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
         let (lo, hi) = obj.aabb();
         let cloud: Vec<nalgebra::Vector3<f64>> = obj.surface_cloud((hi - lo).max() / FIGURE_CLOUD_DIVISOR).into_iter().map(|(p, _)| p).collect();
         grasp_figures::write_all(&fig_dir, name, &obj.file.unit, &model, &map, &cloud)?;
+        grasp_figures::write_draws(&fig_dir, name, &draws_figure(name, &obj, &model, &map))?;
     }
     let comps: Vec<usize> = model.regions.iter().map(|r| r.gmm.weights.len()).collect();
     let components = match (comps.iter().min(), comps.iter().max()) {
@@ -119,6 +120,32 @@ impl DrawComparison {
     /// GR-RRT-all's TCP spread as a share of GR-RRT's.
     pub fn spread_kept(&self) -> f64 {
         self.informed.position_spread / self.plain.position_spread
+    }
+}
+
+/// Draws of each sampler drawn in the figure (of the [`DRAWS_PER_SAMPLER`] the diagnostics
+/// grade), and the most map poses drawn under them.
+pub const FIGURE_DRAWS: usize = 1500;
+const FIGURE_MAP_POSES: usize = 5000;
+
+/// The figure of GR-RRT's and GR-RRT-all's goal draws over the map's successes and failures
+/// inside the grasp regions (the first [`FIGURE_DRAWS`] of the diagnostics' seeded draws).
+pub fn draws_figure(name: &str, obj: &GraspObject, model: &GraspModel, map: &[MapRow]) -> grasp_figures::DrawsFigure {
+    let index = informed::index_map(model, map, obj.file.map_spacing);
+    let graded = |mut draw: Box<dyn FnMut(&mut rand_pcg::Pcg64) -> Option<nalgebra::Isometry3<f64>> + '_>| {
+        let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(DIAGNOSTIC_SEED);
+        (0..FIGURE_DRAWS).filter_map(|_| draw(&mut rng)).map(|p| (p.translation.vector, crate::grasp::quality::evaluate(obj, &p).success())).collect::<Vec<_>>()
+    };
+    let inside: Vec<&MapRow> = map.iter().filter(|r| model.regions.iter().any(|g| g.holds(&nalgebra::Vector3::new(r.x, r.y, r.z), 1e-9))).collect();
+    let step = (inside.len() / FIGURE_MAP_POSES).max(1);
+    grasp_figures::DrawsFigure {
+        title: format!("{name}: goal draws over the map's successful (grey) and failed (pink) poses inside the grasp regions"),
+        unit: obj.file.unit.clone(),
+        map: inside.iter().step_by(step).map(|r| (nalgebra::Vector3::new(r.x, r.y, r.z), r.success)).collect(),
+        samplers: vec![
+            ("GR-RRT".into(), graded(Box::new(|rng| model.sample(rng)))),
+            ("GR-RRT-all".into(), graded(Box::new(|rng| informed::sample(&index, model, rng)))),
+        ],
     }
 }
 

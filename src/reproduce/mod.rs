@@ -41,15 +41,37 @@ pub struct BeyondStudy {
     pub what: &'static str,
     /// The goals judged on the study's inputs (a Markdown table), when it has some.
     pub goals: Option<fn(&Layout) -> Result<String>>,
+    /// Its tables: Markdown files in `results/<study>/tables/`, in the order shown.
+    pub tables: &'static [&'static str],
+    /// Figures of the section kept elsewhere under `results/` (paths relative to it), shown
+    /// before the study's own `figures/`.
+    pub figures: &'static [&'static str],
+    /// A study of the hardware kind: its account, comparison and figures come from the
+    /// hardware report, its models from the analysis spec.
+    pub hardware: bool,
 }
 
 /// The studies beyond the thesis.
-pub const BEYOND: [BeyondStudy; 1] = [BeyondStudy {
-    study: "beyond-grasp-inference",
-    title: "Grasp inference from all graspability data (GR-RRT-all)",
-    what: "GR-RRT against GR-RRT-all, whose region draws are kept with their probability of success estimated from the map's successes and failures both (the thesis, ch. 6: \"using all graspability data for inference, including unsuccessful grasps data\"); docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method and the region draws' figures.",
-    goals: Some(|layout| crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])),
-}];
+pub const BEYOND: [BeyondStudy; 2] = [
+    BeyondStudy {
+        study: "beyond-grasp-inference",
+        title: "Grasp inference from all graspability data (GR-RRT-all)",
+        what: "GR-RRT against GR-RRT-all, whose region draws are kept with their probability of success estimated from the map's successes and failures both (the thesis, ch. 6: \"using all graspability data for inference, including unsuccessful grasps data\"); docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method. The figures show each sampler's region draws over the map's successes and failures.",
+        goals: Some(|layout| crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])),
+        tables: &["tables.md"],
+        figures: &["grasp-models/figures/mug_draws.png", "grasp-models/figures/pan_draws.png", "grasp-models/figures/apple_draws.png"],
+        hardware: false,
+    },
+    BeyondStudy {
+        study: "beyond-reaching",
+        title: "Reaching that accounts for the gripper and the object (object-aware approach)",
+        what: "The hardware stage with a third approach: object-aware plans to the backed-off grasp as the final approach does, with the target object in the planner's model and each goal's straight approach checked by the planner before the goal is used, so a blocked approach is refused while planning instead of needing a second planning step (the thesis, ch. 6: \"the planning algorithm must account for gripper-object collisions\"). GR-RRT-all's goals reached the object-aware way are its last rows; docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method.",
+        goals: None, // approaches.md judges them
+        tables: &["approaches.md", "account.md", "tables.md"],
+        figures: &[],
+        hardware: true,
+    },
+];
 
 /// Options of a reproduction.
 #[derive(Debug, Clone, Default)]
@@ -133,9 +155,11 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
                 write_bytes_atomically(&stamp, s.as_bytes())?;
             }
         }
-        if study == "hardware" {
+        let beyond_hardware = BEYOND.iter().any(|b| b.study == study && b.hardware);
+        if study == "hardware" || beyond_hardware {
             crate::hardware::report::report(&exp, None)?;
-        } else {
+        }
+        if study != "hardware" {
             crate::report::analyze(layout, study, None, None)?;
         }
         let meta = crate::store::read_parquet_metadata(&layout.study_runs(study))?;
@@ -463,21 +487,29 @@ impl Document {
         // The studies beyond the thesis: what each compares, its tables and figures.
         md += "\n## Beyond the thesis\n\nThe thesis's future work (chapter 6), run through the same machinery.\n";
         html += "<h2>Beyond the thesis</h2><p>The thesis's future work (chapter 6), run through the same machinery.</p>";
-        for BeyondStudy { study, title, what, goals } in &BEYOND {
+        for BeyondStudy { study, title, what, goals, tables, figures: elsewhere, .. } in &BEYOND {
             let dir = layout.study_results(study);
             let _ = write!(md, "\n### {title}\n\n{what}\n\n");
             let _ = write!(html, "<h3>{}</h3><p>{}</p>", escape(title), escape(what));
-            // The study's tables without their file's own title.
-            match std::fs::read_to_string(dir.join("tables/tables.md")).map(|t| t.lines().filter(|l| !l.starts_with("# ")).collect::<Vec<_>>().join("\n")) {
-                Ok(text) => {
-                    md += &text;
-                    md += "\n";
-                    let _ = write!(html, "<div class=\"wrap\">{}</div>", md_to_html(&text));
+            // The study's tables without their files' own titles.
+            for table in tables.iter() {
+                match std::fs::read_to_string(dir.join("tables").join(table)).map(|t| t.lines().filter(|l| !l.starts_with("# ")).collect::<Vec<_>>().join("\n"))
+                {
+                    Ok(text) => {
+                        md += &text;
+                        md += "\n";
+                        let _ = write!(html, "<div class=\"wrap\">{}</div>", md_to_html(&text));
+                    }
+                    Err(_) => {
+                        let _ = writeln!(md, "*(no {table}: `make {study}` writes it)*");
+                        let _ = write!(html, "<p><em>(no {table}: <code>make {study}</code> writes it)</em></p>");
+                    }
                 }
-                Err(_) => {
-                    let _ = writeln!(md, "*(no tables: `make {study}` writes them)*");
-                    let _ = write!(html, "<p><em>(no tables: <code>make {study}</code> writes them)</em></p>");
-                }
+            }
+            for f in elsewhere.iter().map(|f| layout.results().join(f)).filter(|f| f.exists()) {
+                let name = f.strip_prefix(layout.results()).unwrap_or(&f).to_string_lossy().into_owned();
+                let _ = writeln!(md, "![{name}](../{name})");
+                html += &inline_figure(&f)?;
             }
             for f in figures(&dir.join("figures")) {
                 let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();

@@ -666,3 +666,51 @@ fn a_bad_hardware_experiment_names_its_field() {
         assert!(!dir.path().join("out").exists(), "no partial output");
     }
 }
+
+#[test]
+fn the_object_aware_approach_refuses_blocked_approaches_while_planning() {
+    // Beyond the thesis (issue 28 II): with the target object in the planner's model and each
+    // goal's straight approach checked before the goal becomes a root, no execution ends in a
+    // finger–object alarm and no approach is found blocked after planning; the planner refuses
+    // such goals itself. Its none and final trials are the hardware study's, row for row.
+    use reachgrasp::hardware::study::{approach_goals, HardwareRow, HardwareStudy};
+    use reachgrasp::runner::{self, RunOptions};
+    std::env::set_current_dir(root()).unwrap();
+    let opts = RunOptions { quiet: true, repetitions: Some(2), ..Default::default() };
+    let load = |name: &str| -> HardwareStudy { runner::load(&root().join("experiments").join(name), &opts).unwrap() };
+    let beyond = runner::sweep(&load("beyond-reaching.toml"), &opts).unwrap();
+    let thesis = runner::sweep(&load("hardware.toml"), &opts).unwrap();
+    // 2 scenes x 2 objects x 2 d_min x (3 approaches with GR-RRT + object-aware with GR-RRT-all) x 2.
+    assert_eq!(beyond.rows.len(), 64);
+    let aware: Vec<&HardwareRow> = beyond.rows.iter().filter(|r| r.kind.1.approach == "object-aware").collect();
+    assert_eq!(aware.len(), 32);
+    for r in &aware {
+        assert!(r.success, "{}: every object-aware trial finds a path", r.trial_key);
+        assert_ne!(r.kind.1.execution, "approach_blocked", "{}", r.trial_key);
+        assert_ne!(r.kind.1.contact.as_deref(), Some("finger-object"), "{}", r.trial_key);
+        let approach = beyond.paths.iter().filter(|v| v.trial == r.trial && v.path == "triple+approach").count();
+        assert_eq!(approach, 16, "{}: the checked approach is executed", r.trial_key);
+    }
+    let refused: u64 = aware.iter().map(|r| r.kind.1.approaches_refused).sum();
+    assert!(refused > 0, "some goals' approaches are blocked and refused");
+    assert!(beyond.rows.iter().filter(|r| r.kind.1.approach != "object-aware").all(|r| r.kind.1.approaches_refused == 0));
+    // The same seeds: the none and final trials equal the hardware study's (timing aside).
+    let strip = |r: &HardwareRow| {
+        let mut r = r.clone();
+        (r.core.planning_time_s, r.core.smoothing_time_s, r.core.total_time_s) = (0.0, None, None);
+        (r.core.study, r.core.trial) = (String::new(), 0);
+        r
+    };
+    let by_key: std::collections::BTreeMap<&str, &HardwareRow> = thesis.rows.iter().map(|r| (r.trial_key.as_str(), r)).collect();
+    let mut matched = 0;
+    for r in beyond.rows.iter().filter(|r| r.kind.1.approach != "object-aware") {
+        assert_eq!(strip(r), strip(by_key[r.trial_key.as_str()]), "{}", r.trial_key);
+        matched += 1;
+    }
+    assert_eq!(matched, thesis.rows.len());
+    // The goals are judged for both clearances.
+    let goals = approach_goals(&beyond.rows).expect("final and object-aware trials to compare");
+    for d in ["10", "50"] {
+        assert_eq!(goals.lines().filter(|l| l.starts_with(&format!("| {d} |"))).count(), 3, "{goals}");
+    }
+}
