@@ -224,6 +224,9 @@ pub fn stems(object: &str) -> [String; 6] {
     ["map", "regions", "gmm", "bic", "wgr", "draws"].map(|k| format!("{object}_{k}"))
 }
 
+/// Positions in the object frame, each marked by whether its grasp succeeds.
+pub type GradedPoints = Vec<(Vector3<f64>, bool)>;
+
 /// Goal draws of two samplers over the map they were learned from (beyond the thesis, issue
 /// 28 I): TCP positions in the object frame, each draw marked by whether it grades as a
 /// successful grasp.
@@ -233,9 +236,9 @@ pub struct DrawsFigure {
     /// Length unit of the object.
     pub unit: String,
     /// The map's poses inside the regions: position and success.
-    pub map: Vec<(Vector3<f64>, bool)>,
+    pub map: GradedPoints,
     /// Each sampler's name and its draws: position and success.
-    pub samplers: Vec<(String, Vec<(Vector3<f64>, bool)>)>,
+    pub samplers: Vec<(String, GradedPoints)>,
 }
 
 /// The two axes of the object frame along which `pts` spread most, in axis order.

@@ -132,20 +132,17 @@ const FIGURE_MAP_POSES: usize = 5000;
 /// inside the grasp regions (the first [`FIGURE_DRAWS`] of the diagnostics' seeded draws).
 pub fn draws_figure(name: &str, obj: &GraspObject, model: &GraspModel, map: &[MapRow]) -> grasp_figures::DrawsFigure {
     let index = informed::index_map(model, map, obj.file.map_spacing);
-    let graded = |mut draw: Box<dyn FnMut(&mut rand_pcg::Pcg64) -> Option<nalgebra::Isometry3<f64>> + '_>| {
+    fn graded(obj: &GraspObject, mut draw: impl FnMut(&mut rand_pcg::Pcg64) -> Option<nalgebra::Isometry3<f64>>) -> grasp_figures::GradedPoints {
         let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(DIAGNOSTIC_SEED);
-        (0..FIGURE_DRAWS).filter_map(|_| draw(&mut rng)).map(|p| (p.translation.vector, crate::grasp::quality::evaluate(obj, &p).success())).collect::<Vec<_>>()
-    };
+        (0..FIGURE_DRAWS).filter_map(|_| draw(&mut rng)).map(|p| (p.translation.vector, crate::grasp::quality::evaluate(obj, &p).success())).collect()
+    }
     let inside: Vec<&MapRow> = map.iter().filter(|r| model.regions.iter().any(|g| g.holds(&nalgebra::Vector3::new(r.x, r.y, r.z), 1e-9))).collect();
     let step = (inside.len() / FIGURE_MAP_POSES).max(1);
     grasp_figures::DrawsFigure {
         title: format!("{name}: goal draws over the map's successful (grey) and failed (pink) poses inside the grasp regions"),
         unit: obj.file.unit.clone(),
         map: inside.iter().step_by(step).map(|r| (nalgebra::Vector3::new(r.x, r.y, r.z), r.success)).collect(),
-        samplers: vec![
-            ("GR-RRT".into(), graded(Box::new(|rng| model.sample(rng)))),
-            ("GR-RRT-all".into(), graded(Box::new(|rng| informed::sample(&index, model, rng)))),
-        ],
+        samplers: vec![("GR-RRT".into(), graded(obj, |rng| model.sample(rng))), ("GR-RRT-all".into(), graded(obj, |rng| informed::sample(&index, model, rng)))],
     }
 }
 
