@@ -121,3 +121,93 @@ fn wrist_and_elbow_singularities_are_handled() {
         }
     }
 }
+
+/// Franka's published table (modified DH: a_{i−1}, d_i, α_{i−1}, metres; the flange row last)
+/// as plain 4×4 matrices, A_i = Rx(α)·Tx(a)·Rz(θ)·Tz(d): an independent forward kinematics.
+fn franka_table_flange(q: &[f64]) -> [[f64; 4]; 4] {
+    use std::f64::consts::FRAC_PI_2 as H;
+    let rows = [(0.0, 0.333, 0.0), (0.0, 0.0, -H), (0.0, 0.316, H), (0.0825, 0.0, H), (-0.0825, 0.384, -H), (0.0, 0.0, H), (0.088, 0.0, H), (0.0, 0.107, 0.0)];
+    let mul = |x: &[[f64; 4]; 4], y: &[[f64; 4]; 4]| {
+        let mut m = [[0.0; 4]; 4];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = (0..4).map(|k| x[i][k] * y[k][j]).sum();
+            }
+        }
+        m
+    };
+    let mut t = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+    for (i, (a, d, al)) in rows.iter().enumerate() {
+        let th = q.get(i).copied().unwrap_or(0.0);
+        let (ct, st, ca, sa) = (th.cos(), th.sin(), al.cos(), al.sin());
+        // Craig's closed form of Rx(α)·Tx(a)·Rz(θ)·Tz(d).
+        let m = [[ct, -st, 0.0, *a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d], [0.0, 0.0, 0.0, 1.0]];
+        t = mul(&t, &m);
+    }
+    t
+}
+
+#[test]
+fn panda_forward_kinematics_matches_franka_table_and_hand_computation() {
+    let r = robot("panda");
+    // By hand, q = 0: the shoulder at z = 333, the elbow 82.5 out at z = 649, the wrist back
+    // over the base at z = 1033, and the flange 88 out along x, 107 down: (88, 0, 926), its z
+    // axis pointing down.
+    let f = r.flange(&[0.0; 7]);
+    assert!((f.translation.vector - Vector3::new(88.0, 0.0, 926.0)).norm() < 1e-9, "{:?}", f.translation);
+    assert!((f.rotation * Vector3::z() - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+    let frames = r.frames(&[0.0; 7]);
+    assert!((frames[4].translation.vector - Vector3::new(82.5, 0.0, 649.0)).norm() < 1e-9, "elbow {:?}", frames[4].translation);
+    assert!((frames[5].translation.vector - Vector3::new(0.0, 0.0, 1033.0)).norm() < 1e-9, "wrist {:?}", frames[5].translation);
+    // Random configurations against the table's plain matrices (metres → millimetres).
+    let mut rng = Pcg64::seed_from_u64(29);
+    for _ in 0..500 {
+        let q: Vec<f64> = r.limits().iter().map(|(lo, hi)| rng.random_range(*lo..*hi)).collect();
+        let (ours, table) = (r.flange(&q).to_homogeneous(), franka_table_flange(&q));
+        for i in 0..3 {
+            for j in 0..4 {
+                let scale = if j == 3 { 1000.0 } else { 1.0 };
+                assert!((ours[(i, j)] - scale * table[i][j]).abs() < 1e-9 * scale.max(1.0), "q {q:?}: ({i}, {j}) {} vs {}", ours[(i, j)], scale * table[i][j]);
+            }
+        }
+    }
+}
+
+#[test]
+fn panda_ik_with_q7_free_round_trips_within_limits() {
+    // For a pose reached by a random configuration within limits, the solver given that
+    // configuration's q7 returns it among its solutions; every solution reaches the pose to
+    // 1e-9 (relative), lies within the limits and keeps the given q7.
+    let mut r = robot("panda");
+    r.tool = Isometry3::translation(0.0, 0.0, 103.4);
+    let ik = IkSolver::new(&r).unwrap();
+    let free = ik.redundancy().expect("the Panda is redundant");
+    assert_eq!(free.joint, 6);
+    let scale = 1e-9 * r.file.dh.iter().map(|d| d.a.abs() + d.d.abs()).sum::<f64>();
+    let mut rng = Pcg64::seed_from_u64(7);
+    let (mut found, mut counts) = (0usize, vec![0usize; 9]);
+    let samples = 3000;
+    for _ in 0..samples {
+        let q: Vec<f64> = r.limits().iter().map(|(lo, hi)| rng.random_range(*lo..*hi)).collect();
+        let t = r.tcp(&q);
+        let sols = ik.solve_free(&t, q[6]);
+        counts[sols.len().min(8)] += 1;
+        for s in &sols {
+            assert!(r.within_limits(s), "solution outside limits: {s:?}");
+            assert_eq!(s[6], q[6], "q7 is the given one");
+            assert!(close_pose(&r.tcp(s), &t, scale), "FK(IK(T)) != T for {s:?} (from {q:?})");
+        }
+        for (i, a) in sols.iter().enumerate() {
+            for b in &sols[i + 1..] {
+                assert!(a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-6), "duplicate solutions");
+            }
+        }
+        found += usize::from(sols.iter().any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6)));
+    }
+    assert_eq!(found, samples, "the generating configuration is always among the solutions; solution counts {counts:?}");
+    // Without q7, the solver tries a grid of it.
+    let t = r.tcp(&[0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]);
+    let sols = ik.solve(&t);
+    assert!(sols.len() >= 8, "{} solutions over the q7 grid", sols.len());
+    assert!(sols.iter().all(|s| close_pose(&r.tcp(s), &t, scale)));
+}

@@ -7,6 +7,14 @@
 //! d5 = 0, a6 = 0 and α4 = −α5 = ±π/2. Both the thesis's orchard arm (Table 16) and the UP6
 //! meet them. Solutions: 2 shoulder (θ1, θ1 + π) × 2 elbow × 2 wrist (θ5, −θ5) = up to 8; at
 //! the wrist singularity (sin θ5 ≈ 0) θ4 = 0 and θ6 takes the remaining rotation.
+//!
+//! A redundant 7-joint arm of the Franka Panda's design (modified DH, beyond the thesis, its
+//! ch. 6) is solved geometrically with its last joint q7 as the free parameter
+//! ([`IkSolver::solve_free`]; the method of He & Liu 2021, derived again in
+//! [`IkSolver::solve_panda`]): for a given q7 the wrist point and frame 6 are known, the
+//! shoulder–elbow–wrist triangle has fixed sides, and its plane holds joint 5's axis, which
+//! fixes q6 (2 ways), then q5 (2), q4 (1) and the spherical shoulder q1–q3 (2): up to 8
+//! candidates, each checked and polished like the 6-joint ones.
 
 use nalgebra::{Isometry3, Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
@@ -22,7 +30,31 @@ pub struct IkUnsupported(pub &'static str);
 #[derive(Debug, Clone)]
 pub struct IkSolver {
     chain: SerialChain,
+    kind: Kind,
 }
+
+/// Which closed form a chain has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    /// Six joints, a spherical wrist and a planar arm.
+    Spherical,
+    /// Seven joints in the Panda's design (modified DH), q7 free.
+    Panda,
+}
+
+/// The free joint of a redundant arm: its index and range (radians).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Redundancy {
+    /// Index of the free joint (6: q7 of a 7-joint arm).
+    pub joint: usize,
+    /// Its lower limit.
+    pub lo: f64,
+    /// Its upper limit.
+    pub hi: f64,
+}
+
+/// Values of the free joint [`IkSolver::solve`] tries on a redundant arm, evenly over its range.
+pub const FREE_JOINT_GRID: usize = 16;
 
 fn wrap(a: f64) -> f64 {
     let mut x = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
@@ -48,8 +80,13 @@ fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> SVector<f64, 6> {
 }
 
 impl IkSolver {
-    /// Checks that `chain` has the structure the closed form needs.
+    /// Checks that `chain` has the structure a closed form needs: the 6-joint one, or the
+    /// Panda's ([`Self::check_panda`]) for a modified-DH chain.
     pub fn new(chain: &SerialChain) -> Result<Self, IkUnsupported> {
+        if chain.file.convention == super::DhConvention::Modified {
+            Self::check_panda(chain)?;
+            return Ok(Self { chain: chain.clone(), kind: Kind::Panda });
+        }
         let r = &chain.file.dh;
         let eps = 1e-9;
         if r.len() != 6 {
@@ -70,7 +107,49 @@ impl IkSolver {
         if r[3].alpha.cos().abs() > eps || r[4].alpha.cos().abs() > eps || (r[3].alpha + r[4].alpha).abs() > eps {
             return Err(IkUnsupported("α4 = −α5 = ±π/2"));
         }
-        Ok(Self { chain: chain.clone() })
+        Ok(Self { chain: chain.clone(), kind: Kind::Spherical })
+    }
+
+    /// The Panda's design in modified DH (rows i = 1…7 hold a_{i−1}, α_{i−1}, d_i): α = 0,
+    /// −π/2, π/2, π/2, −π/2, π/2, π/2; a_0 = a_1 = a_2 = a_5 = 0 (rows 1, 2, 3, 6); d_2 = d_4
+    /// = d_6 = 0. The shoulder axes 1–3 then meet in one point, joints 5 and 6 in another (the
+    /// wrist point), and the offsets a_3, a_4 and a_6 and the link lengths d_1, d_3, d_5, d_7
+    /// are free.
+    fn check_panda(chain: &SerialChain) -> Result<(), IkUnsupported> {
+        use std::f64::consts::FRAC_PI_2 as H;
+        let r = &chain.file.dh;
+        if r.len() != 7 {
+            return Err(IkUnsupported("exactly 7 joints for a modified-DH chain (the Panda's design)"));
+        }
+        let eps = 1e-9;
+        let alphas = [0.0, -H, H, H, -H, H, H];
+        if r.iter().zip(alphas).any(|(row, a)| (row.alpha - a).abs() > eps) {
+            return Err(IkUnsupported("the Panda's twists α = 0, −π/2, π/2, π/2, −π/2, π/2, π/2"));
+        }
+        if [0, 1, 2, 5].iter().any(|&i| r[i].a.abs() > eps) || [1, 3, 5].iter().any(|&i| r[i].d.abs() > eps) {
+            return Err(IkUnsupported("the Panda's zero offsets (a in rows 1, 2, 3, 6; d in rows 2, 4, 6)"));
+        }
+        if r[2].d.hypot(r[3].a) < eps || r[4].d.hypot(r[4].a) < eps {
+            return Err(IkUnsupported("non-zero upper arm and forearm"));
+        }
+        Ok(())
+    }
+
+    /// The free joint, for a redundant arm.
+    pub fn redundancy(&self) -> Option<Redundancy> {
+        (self.kind == Kind::Panda).then(|| {
+            let l = self.chain.file.limits_deg[6];
+            Redundancy { joint: 6, lo: l[0].to_radians(), hi: l[1].to_radians() }
+        })
+    }
+
+    /// Every distinct solution (radians) within joint limits for the TCP pose `tcp` with the
+    /// free joint at `free` (radians); on an arm without redundancy, [`Self::solve`].
+    pub fn solve_free(&self, tcp: &Isometry3<f64>, free: f64) -> Vec<Vec<f64>> {
+        match self.kind {
+            Kind::Spherical => self.solve(tcp),
+            Kind::Panda => self.solve_panda(tcp, free),
+        }
     }
 
     /// The chain solved for (base, DH rows and tool).
@@ -79,7 +158,13 @@ impl IkSolver {
     }
 
     /// Every distinct solution (radians) within joint limits for the TCP pose `tcp` (world).
+    /// On a redundant arm: those with the free joint at each of [`FREE_JOINT_GRID`] values
+    /// spread evenly over its range (cell centres).
     pub fn solve(&self, tcp: &Isometry3<f64>) -> Vec<Vec<f64>> {
+        if let Some(f) = self.redundancy() {
+            let n = FREE_JOINT_GRID as f64;
+            return (0..FREE_JOINT_GRID).flat_map(|k| self.solve_panda(tcp, f.lo + (f.hi - f.lo) * (k as f64 + 0.5) / n)).collect();
+        }
         let c = &self.chain;
         let r = &c.file.dh;
         // Flange pose in the base frame.
@@ -144,7 +229,87 @@ impl IkSolver {
         out
     }
 
-    /// Gauss–Newton on the pose error; `None` when the candidate does not reach the pose.
+    /// The Panda's solutions (see the module's documentation) for `tcp` with q7 = `q7`.
+    ///
+    /// With θ_i = q_i + offset_i, frame 7 is the flange, frame 6 = frame 7 · A_7(θ7)⁻¹, and the
+    /// wrist point W is frame 6's origin (= frame 5's). The shoulder point S = (0, 0, d_1)
+    /// (frames 1 and 2). The elbow O_4 keeps |O_4 − S| = √(d_3² + a_3²) and |W − O_4| =
+    /// √(d_5² + a_4²), so the triangle S–O_4–W has known sides; its normal is joint 4's axis
+    /// z_4, and z_5 = y_4 lies in it at a known angle to W → O_4 (cos = −d_5/|W − O_4|). In
+    /// frame 6, z_5 = (sin θ6, cos θ6, 0), so p·z_5 = |p| cos(angle) with p = S − W in frame 6
+    /// gives θ6 (two ways, for each of the two in-plane angles); z_4 ⊥ p then gives θ5 (and
+    /// θ5 + π); frame 4 and O_4 follow, θ4 from O_4 − S in frame 4, and frame 3's rotation
+    /// Rz(θ1)·Ry(θ2)·Rz(θ3) gives the shoulder (θ2 and −θ2).
+    fn solve_panda(&self, tcp: &Isometry3<f64>, q7: f64) -> Vec<Vec<f64>> {
+        let c = &self.chain;
+        let r = &c.file.dh;
+        let (d1, d3, a3, a4, d5) = (r[0].d, r[2].d, r[3].a, r[4].a, r[4].d);
+        let flange = c.base.inverse() * tcp * c.tool.inverse();
+        let th7 = q7 + r[6].offset;
+        let t6 = flange * (super::dh_constant(&r[6]) * super::dh_joint(&r[6], th7)).inverse();
+        let r6 = *t6.rotation.to_rotation_matrix().matrix();
+        let w = t6.translation.vector;
+        let shoulder = Vector3::new(0.0, 0.0, d1);
+        let p = r6.transpose() * (shoulder - w);
+        let len = p.norm();
+        let (l24, l46) = (d3.hypot(a3), d5.hypot(a4));
+        let cos_w = (l46 * l46 + len * len - l24 * l24) / (2.0 * l46 * len);
+        if !cos_w.is_finite() || cos_w.abs() > 1.0 + 1e-12 {
+            return Vec::new();
+        }
+        let at_w = cos_w.clamp(-1.0, 1.0).acos();
+        let alpha0 = (-d5 / l46).clamp(-1.0, 1.0).acos();
+        let (rho, phi) = (p.x.hypot(p.y), p.y.atan2(p.x));
+        let mut out: Vec<Vec<f64>> = Vec::new();
+        for in_plane in [alpha0 + at_w, alpha0 - at_w] {
+            let sin_sum = len * in_plane.cos() / rho;
+            if !sin_sum.is_finite() || sin_sum.abs() > 1.0 + 1e-12 {
+                continue;
+            }
+            let asin = sin_sum.clamp(-1.0, 1.0).asin();
+            for th6 in [asin - phi, std::f64::consts::PI - asin - phi] {
+                let (s6, c6) = th6.sin_cos();
+                let den = c6 * p.x - s6 * p.y;
+                if den.abs() < 1e-12 && p.z.abs() < 1e-12 {
+                    continue;
+                }
+                let base5 = p.z.atan2(den);
+                for th5 in [base5, base5 + std::f64::consts::PI] {
+                    // R5 = R6·Rz(−θ6)·Rx(−π/2); R4 = R5·Rz(−θ5)·Rx(π/2).
+                    let half = std::f64::consts::FRAC_PI_2;
+                    let r4 = r6 * rz(-th6) * rx(-half) * rz(-th5) * rx(half);
+                    let o4 = w - r4 * Vector3::new(a4, d5, 0.0);
+                    let e = r4.transpose() * (o4 - shoulder);
+                    let n = a3 * a3 + d3 * d3;
+                    let th4 = ((d3 * e.x - a3 * e.y) / n).atan2((a3 * e.x + d3 * e.y) / n);
+                    let r3 = r4 * rz(-th4) * rx(-half);
+                    let c2 = r3[(2, 2)].clamp(-1.0, 1.0);
+                    for th2 in [c2.acos(), -c2.acos()] {
+                        let s2 = th2.sin();
+                        let (th1, th3) = if s2.abs() < 1e-9 {
+                            (r3[(1, 0)].atan2(r3[(0, 0)]), 0.0)
+                        } else {
+                            ((r3[(1, 2)] / s2).atan2(r3[(0, 2)] / s2), (r3[(2, 1)] / s2).atan2(-r3[(2, 0)] / s2))
+                        };
+                        let theta = [th1, th2, th3, th4, th5, th6];
+                        let mut q: Vec<f64> = theta.iter().zip(r.iter()).map(|(t, row)| wrap(t - row.offset)).collect();
+                        q.push(q7);
+                        let Some(q) = self.polish(q, tcp) else { continue };
+                        for cand in self.wraps_within_limits(&q) {
+                            // q7 is the caller's: only its own value counts, not a 2π copy.
+                            if (cand[6] - q7).abs() < 1e-9 && !out.iter().any(|o| o.iter().zip(&cand).all(|(a, b)| (a - b).abs() < 1e-6)) {
+                                out.push(cand);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Gauss–Newton on the pose error over the first six joints (a seventh stays where it
+    /// is); `None` when the candidate does not reach the pose.
     fn polish(&self, mut q: Vec<f64>, target: &Isometry3<f64>) -> Option<Vec<f64>> {
         let scale = self.chain.file.dh.iter().map(|r| r.a.abs() + r.d.abs()).sum::<f64>().max(1.0);
         for _ in 0..6 {
@@ -168,8 +333,11 @@ impl IkSolver {
             }
         }
         let e = pose_error(&self.chain.tcp(&q), target);
-        (q.iter().all(|v| v.is_finite()) && e.fixed_rows::<3>(0).norm() < 1e-9 * scale && e.fixed_rows::<3>(3).norm() < 1e-9)
-            .then(|| q.into_iter().map(wrap).collect())
+        (q.iter().all(|v| v.is_finite()) && e.fixed_rows::<3>(0).norm() < 1e-9 * scale && e.fixed_rows::<3>(3).norm() < 1e-9).then(|| {
+            // A free joint keeps its value as given (its limits need not lie in (−π, π]).
+            let free = self.redundancy().map(|f| f.joint);
+            q.into_iter().enumerate().map(|(i, v)| if Some(i) == free { v } else { wrap(v) }).collect()
+        })
     }
 
     /// The solution and its ±2π copies that lie within the joint limits.

@@ -1,5 +1,6 @@
 //! Serial manipulators from Denavit–Hartenberg parameters (standard convention,
-//! A_i = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i), θ_i = q_i + offset_i): forward kinematics to every
+//! A_i = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i), or the modified (Craig) one,
+//! A_i = Rx(α_{i−1})·Tx(a_{i−1})·Rz(θ_i)·Tz(d_i), θ_i = q_i + offset_i): forward kinematics to every
 //! joint frame and the TCP (tool offset T_e^w, thesis eq. 4), joint limits and speeds, and
 //! the collision skeleton (points along every link). Robots are data files under
 //! `experiments/robots/`; closed-form inverse kinematics lives in [`ik`].
@@ -41,6 +42,10 @@ pub struct RobotFile {
     pub source: String,
     /// Length unit of a, d, the tool and the skeleton (`mm`, `scene`).
     pub unit: String,
+    /// How the rows read: `standard` (default) or `modified` (Craig: row i holds a_{i−1},
+    /// α_{i−1}, d_i, as Franka publishes the Panda's).
+    #[serde(default)]
+    pub convention: DhConvention,
     /// DH rows, base to flange.
     pub dh: Vec<DhRow>,
     /// Joint limits [lo, hi], degrees.
@@ -65,6 +70,17 @@ pub struct RobotFile {
     /// the simulated controller, never by a planner (thesis ch. 5, Fig. 33).
     #[serde(default)]
     pub unmodelled: Vec<Attachment>,
+}
+
+/// The Denavit–Hartenberg convention of a robot file's rows.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DhConvention {
+    /// A_i = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i): the row's constant part after its joint.
+    #[default]
+    Standard,
+    /// A_i = Rx(α_{i−1})·Tx(a_{i−1})·Rz(θ_i)·Tz(d_i): the row's constant part before its joint.
+    Modified,
 }
 
 /// `[controller]` of a robot file: what the arm's controller does between the trajectory
@@ -283,7 +299,10 @@ impl SerialChain {
         let mut t = self.base;
         out.push(t);
         for (r, qi) in self.file.dh.iter().zip(q) {
-            t *= dh_transform(r, qi + r.offset);
+            t *= match self.file.convention {
+                DhConvention::Standard => dh_transform(r, qi + r.offset),
+                DhConvention::Modified => dh_constant(r) * dh_joint(r, qi + r.offset),
+            };
             out.push(t);
         }
     }
@@ -300,8 +319,9 @@ impl SerialChain {
         out.clear();
         let mut t = self.base;
         out.push(t);
+        let modified = self.file.convention == DhConvention::Modified;
         for ((r, qi), c) in self.file.dh.iter().zip(q).zip(constants) {
-            t *= dh_joint(r, qi + r.offset) * c;
+            t *= if modified { c * dh_joint(r, qi + r.offset) } else { dh_joint(r, qi + r.offset) * c };
             out.push(t);
         }
     }
@@ -322,9 +342,10 @@ impl SerialChain {
         sample_segments(&self.link_segments(&self.frames(q)), spacing)
     }
 
-    /// The two segments of every DH row (along z_{i-1} by d_i, then along x_i by a_i) with the
-    /// link's radius, from frames computed by [`Self::frames`]; zero-length ones included;
-    /// then the [`Self::tool_body`] segments.
+    /// The two segments of every DH row (standard: along z_{i-1} by d_i, then along x_i by
+    /// a_i; modified: along x_{i-1} by a_{i-1}, then along z_i by d_i) with the link's radius,
+    /// from frames computed by [`Self::frames`]; zero-length ones included; then the
+    /// [`Self::tool_body`] segments.
     pub fn link_segments(&self, frames: &[Isometry3<f64>]) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
         let mut out = Vec::with_capacity(2 * self.dof());
         self.link_segments_into(frames, &mut out);
@@ -337,8 +358,13 @@ impl SerialChain {
         out.clear();
         for (i, r) in self.file.dh.iter().enumerate() {
             let (a, c) = (frames[i].translation.vector, frames[i + 1].translation.vector);
-            // The end of the d part: z_{i-1} does not depend on θ_i.
-            let b = (frames[i] * nalgebra::Point3::new(0.0, 0.0, r.d)).coords;
+            // The end of the first part, which does not depend on θ_i: the d part along
+            // z_{i-1} (standard), or the a part along x_{i-1} (modified).
+            let first = match self.file.convention {
+                DhConvention::Standard => nalgebra::Point3::new(0.0, 0.0, r.d),
+                DhConvention::Modified => nalgebra::Point3::new(r.a, 0.0, 0.0),
+            };
+            let b = (frames[i] * first).coords;
             out.push((a, b, self.file.link_radius[i]));
             out.push((b, c, self.file.link_radius[i]));
         }
