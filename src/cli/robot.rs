@@ -27,7 +27,7 @@ enum RobotCommand {
 /// The flags of `reachgrasp robot fk`.
 #[derive(Debug, Args)]
 struct FkArgs {
-    /// `orchard-arm`, `up6`, or any experiments/robots/<name>.toml.
+    /// `orchard-arm`, `up6`, `panda`, or any experiments/robots/<name>.toml.
     robot: String,
     /// Joint angles, degrees.
     #[arg(allow_negative_numbers = true, num_args = 1..)]
@@ -37,11 +37,15 @@ struct FkArgs {
 /// The flags of `reachgrasp robot ik`.
 #[derive(Debug, Args)]
 struct IkArgs {
-    /// `orchard-arm`, `up6`, or any experiments/robots/<name>.toml.
+    /// `orchard-arm`, `up6`, `panda`, or any experiments/robots/<name>.toml.
     robot: String,
     /// x y z rx ry rz.
     #[arg(allow_negative_numbers = true, num_args = 6)]
     pose: Vec<f64>,
+    /// A redundant arm's free joint (q7 of the Panda), degrees; without it the solver tries
+    /// 16 values spread over the joint's range.
+    #[arg(long, allow_negative_numbers = true)]
+    free: Option<f64>,
 }
 
 impl RobotArgs {
@@ -65,7 +69,7 @@ impl FkArgs {
 impl IkArgs {
     /// Prints every solution.
     fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
-        kinematics::inverse_kinematics(&g.tree()?, &self.robot, &self.pose)?.print();
+        kinematics::inverse_kinematics(&g.tree()?, &self.robot, &self.pose, self.free)?.print();
         Ok(())
     }
 }

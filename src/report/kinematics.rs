@@ -48,8 +48,9 @@ pub fn forward_kinematics(layout: &Layout, robot: &str, q: &[f64]) -> Result<Pri
 }
 
 /// Every IK solution of `robot` within its limits (degrees, one per line) for the TCP pose
-/// x y z rx ry rz (degrees; extrinsic roll-pitch-yaw).
-pub fn inverse_kinematics(layout: &Layout, robot: &str, p: &[f64]) -> Result<Printed> {
+/// x y z rx ry rz (degrees; extrinsic roll-pitch-yaw). On a redundant arm `free` fixes the
+/// free joint (degrees; q7 of the Panda), else the solver tries a grid of it.
+pub fn inverse_kinematics(layout: &Layout, robot: &str, p: &[f64], free: Option<f64>) -> Result<Printed> {
     let chain = SerialChain::by_name(layout, robot)?;
     if p.len() != 6 {
         return Err(InputError::flag("pose", format!("needs x y z rx ry rz, got {} values", p.len())).into());
@@ -57,7 +58,18 @@ pub fn inverse_kinematics(layout: &Layout, robot: &str, p: &[f64]) -> Result<Pri
     finite("pose", p)?;
     let solver = IkSolver::new(&chain).map_err(|e| InputError::flag("robot", e.to_string()))?;
     let t = pose([p[0], p[1], p[2]], [p[3].to_radians(), p[4].to_radians(), p[5].to_radians()]);
-    let sols = solver.solve(&t);
+    let sols = match (free, solver.redundancy()) {
+        (None, _) => solver.solve(&t),
+        (Some(_), None) => return Err(InputError::flag("free", format!("{robot} has no free joint (it is not redundant)")).into()),
+        (Some(v), Some(f)) => {
+            finite("free", &[v])?;
+            if !(f.lo..=f.hi).contains(&v.to_radians()) {
+                let msg = format!("joint {} of {robot} must lie in [{:.4}, {:.4}] degrees, got {v}", f.joint + 1, f.lo.to_degrees(), f.hi.to_degrees());
+                return Err(InputError::flag("free", msg).into());
+            }
+            solver.solve_free(&t, v.to_radians())
+        }
+    };
     let mut out = String::new();
     for s in &sols {
         out += &s.iter().map(|v| format!("{:.6}", v.to_degrees())).collect::<Vec<_>>().join(" ");

@@ -275,3 +275,108 @@ fn the_report_judges_gr_rrt_all_region_draws_against_the_issue_goals() {
     let md = reachgrasp::report::learn::beyond_draws_table(&Layout::new(root()), &["apple"]).unwrap();
     assert!(md.contains("| apple | 88.1 % | 94.9 % | not met | 93 % | met |"), "{md}");
 }
+
+/// A tree of its own for the Panda (beyond the thesis, issue 29): the robot file and the
+/// Franka Hand, a can the hand's 80 mm stroke closes on, a table in front of the arm, and a
+/// reach-to-grasp study of it.
+fn panda_tree(dir: &Path, reps: u32) -> PathBuf {
+    let e = dir.join("experiments");
+    for sub in ["robots", "grippers", "objects", "scenes"] {
+        std::fs::create_dir_all(e.join(sub)).unwrap();
+    }
+    std::fs::copy(root().join("experiments/robots/panda.toml"), e.join("robots/panda.toml")).unwrap();
+    std::fs::copy(root().join("experiments/grippers/franka-hand.toml"), e.join("grippers/franka-hand.toml")).unwrap();
+    let can = r#"name = "can"
+unit = "mm"
+gripper = "franka-hand"
+friction = 0.5
+on_surface = true
+parts = [{ kind = "cylinder", center = [0.0, 0.0, 40.0], radius = 28.0, half_height = 40.0 }]
+map = "contacts"
+map_spacing = 10.0
+map_rolls = 12
+map_depths = [-5.0, 0.0, 5.0]
+"#;
+    std::fs::write(e.join("objects/can.toml"), can).unwrap();
+    // The Panda's ready pose (0, −45°, 0, −135°, 0, 90°, 45°) above a table whose top is 200 mm
+    // up, 400–800 mm in front of the base; the can stands 520 mm out, 120 mm to the side.
+    let scene = r#"name = "panda-bench"
+unit = "mm"
+workspace_min = [-900.0, -900.0, 0.0]
+workspace_max = [1000.0, 900.0, 1300.0]
+resolution = 15.0
+d_min = 10.0
+robot = "panda"
+robot_base = [0.0, 0.0, 0.0]
+q_init_deg = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]
+
+[[obstacles]]
+kind = "box"
+center = [600.0, 0.0, 100.0]
+size = [400.0, 800.0, 200.0]
+yaw_deg = 0.0
+
+[[targets]]
+name = "can"
+level = "object"
+object = "can"
+position = [520.0, 120.0, 200.0]
+yaw_deg = 0.0
+
+[collision]
+backend = "grid"
+grid_cell = 20.0
+"#;
+    std::fs::write(e.join("scenes/panda-bench.toml"), scene).unwrap();
+    let study = format!(
+        r#"[study]
+name = "panda-mini"
+master_seed = 29
+[world]
+kind = "reach-to-grasp"
+scenes_dir = "scenes"
+[planner]
+epsilon_deg = 10.0
+resolution_deg = 5.0
+max_iterations = 20000
+[smoothing]
+methods = ["triple"]
+[[blocks]]
+name = "main"
+repetitions = {reps}
+factors = {{ algorithm = ["gr-rrt", "ikbirrt"], scene = ["panda-bench"], target = ["can"] }}
+"#
+    );
+    let p = e.join("panda-mini.toml");
+    std::fs::write(&p, study).unwrap();
+    p
+}
+
+#[test]
+fn gr_rrt_and_ikbirrt_plan_for_the_redundant_panda_drawing_q7() {
+    // GR-RRT and IKBiRRT on a 7-joint arm: each goal pose's q7 is drawn from the trial's own
+    // stream, so the goal configurations are a finite set per draw; paths have 7 joints,
+    // reach the drawn grasps and do not depend on the thread count.
+    let dir = common::tempdir();
+    let p = panda_tree(dir.path(), 6);
+    let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
+    assert_eq!(runner::Study::dof(&exp), 7);
+    let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let key = |r: &reachgrasp::runner::reach::ReachRow| (r.trial_key.clone(), r.cd_calls_planning, r.kind.goal_samples, r.kind.grade.to_bits());
+    assert_eq!(one.rows.iter().map(key).collect::<Vec<_>>(), two.rows.iter().map(key).collect::<Vec<_>>());
+    assert_eq!(one.rows.len(), 12);
+    for r in &one.rows {
+        assert!(r.success, "{}: a path", r.trial_key);
+        assert!(r.kind.ik_solutions > 0 && r.kind.goal_roots > 0, "{}", r.trial_key);
+    }
+    assert!(one.paths.iter().all(|v| v.q_deg.len() == 7));
+    // The paths end at different q7: it is drawn, not fixed.
+    let mut last_q7: Vec<f64> = one.rows.iter().filter_map(|r| one.paths.iter().rfind(|v| v.trial == r.trial && v.path == "raw").map(|v| v.q_deg[6])).collect();
+    last_q7.sort_by(f64::total_cmp);
+    last_q7.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+    assert!(last_q7.len() >= 6, "distinct final q7: {last_q7:?}");
+    // GR-RRT's learned grasps succeed at least as often as IKBiRRT's shape-based ones.
+    let grasps = |alg: &str| one.rows.iter().filter(|r| r.algorithm == alg && r.kind.grasp_success).count();
+    assert!(grasps("gr-rrt") >= grasps("ikbirrt") && grasps("gr-rrt") >= 4, "GR-RRT {} of 6, IKBiRRT {} of 6", grasps("gr-rrt"), grasps("ikbirrt"));
+}

@@ -14,7 +14,7 @@
 //! ([`GoalRegionPlanner`]) plus a registered pose source.
 
 use nalgebra::{Isometry3, Translation3};
-use rand::RngCore;
+use rand::{Rng, RngCore};
 
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
@@ -61,7 +61,8 @@ impl<'a> ApproachCheck<'a> {
 
 /// The straight approach from configuration `from_deg` (degrees): the TCP of `ik`'s chain
 /// moved `distance` along its approach (z) axis in steps of at most `step`, each solved by IK
-/// nearest the previous configuration and checked, with the motion between, by `mv`. `None`
+/// nearest the previous configuration (a redundant arm's free joint held) and checked, with
+/// the motion between, by `mv`. `None`
 /// when a step has no solution within 15° of the previous one on every joint (another IK
 /// branch is not a straight approach) or collides.
 pub fn straight_approach<V: ValidityChecker + ?Sized>(
@@ -77,8 +78,12 @@ pub fn straight_approach<V: ValidityChecker + ?Sized>(
     let mut out = Vec::with_capacity(n);
     for k in 1..=n {
         let pose = start * Translation3::new(0.0, 0.0, distance * k as f64 / n as f64);
-        let best = ik
-            .solve(&pose)
+        // A redundant arm keeps its free joint: the approach moves the other joints.
+        let solutions = match ik.redundancy() {
+            Some(f) => ik.solve_free(&pose, prev[f.joint].to_radians()),
+            None => ik.solve(&pose),
+        };
+        let best = solutions
             .into_iter()
             .map(|q| q.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>())
             .map(|q| (q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), q))
@@ -103,7 +108,13 @@ impl GoalSampler for PoseGoalSampler<'_> {
     fn sample_goals(&mut self, rng: &mut dyn RngCore, out: &mut Vec<Vec<f64>>) {
         let Some(g) = self.source.draw(rng) else { return };
         let target = self.ik_target(&g);
-        out.extend(self.ik.solve(&target).into_iter().map(|q| q.into_iter().map(f64::to_degrees).collect()));
+        // A redundant arm's free joint is drawn too, uniformly over its range, so one goal
+        // pose still gives a finite set of goal configurations (beyond the thesis, its ch. 6).
+        let solutions = match self.ik.redundancy() {
+            Some(f) => self.ik.solve_free(&target, rng.random_range(f.lo..f.hi)),
+            None => self.ik.solve(&target),
+        };
+        out.extend(solutions.into_iter().map(|q| q.into_iter().map(f64::to_degrees).collect()));
     }
 
     fn accept(&mut self, q_deg: &[f64]) -> bool {
