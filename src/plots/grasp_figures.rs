@@ -151,6 +151,18 @@ fn grade_colour(g: f64) -> RGBColor {
     RGBColor((255.0 * g) as u8, (60.0 + 100.0 * (1.0 - (2.0 * g - 1.0).abs())) as u8, (255.0 * (1.0 - g)) as u8)
 }
 
+/// The smallest and largest of `values`, or (−1, 1) when there are none: a model without
+/// grasp regions (an object its gripper cannot grasp) still gets its empty figures, and no
+/// axis is built over an infinite range.
+fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |s, v| (s.0.min(v), s.1.max(v)));
+    if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (-1.0, 1.0)
+    }
+}
+
 /// 95 % ellipse of a 2×2 covariance around a mean.
 fn ellipse(mean: (f64, f64), cov: Matrix2<f64>) -> Vec<(f64, f64)> {
     let e = SymmetricEigen::new(cov);
@@ -193,8 +205,8 @@ where
             .map(|v| (v[*a], v[*b]))
             .collect();
         let all: Vec<(f64, f64)> = pts.iter().copied().chain(curves.iter().flat_map(|c| c.1.iter().copied())).collect();
-        let (x0, x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.0), s.1.max(p.0)));
-        let (y0, y1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |s, p| (s.0.min(p.1), s.1.max(p.1)));
+        let (x0, x1) = finite_range(all.iter().map(|p| p.0));
+        let (y0, y1) = finite_range(all.iter().map(|p| p.1));
         let (px, py) = (((x1 - x0) * 0.05).max(1e-6), ((y1 - y0) * 0.05).max(1e-6));
         let mut chart = ChartBuilder::on(panel)
             .margin(15)
@@ -259,7 +271,10 @@ where
     let root = root.titled(&f.title, ("sans-serif", 24)).map_err(err)?;
     let all: Vec<Vector3<f64>> = f.map.iter().map(|p| p.0).chain(f.samplers.iter().flat_map(|s| s.1.iter().map(|p| p.0))).collect();
     let (a, b) = widest_axes(&all);
-    let (lo, hi) = all.iter().fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    let (mut lo, mut hi) = all.iter().fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    if all.is_empty() {
+        (lo, hi) = (Vector3::repeat(-1.0), Vector3::repeat(1.0));
+    }
     let pad = ((hi - lo).max() * 0.05).max(1e-6);
     let axis = ["x", "y", "z"];
     // The failures first: the fewer successes stay visible over them.

@@ -179,3 +179,26 @@ fn region_charts_keep_a_cluster_across_the_angle_cut_together() {
         assert!(pitch.abs() < 1e-6, "pitch {pitch}");
     }
 }
+
+#[test]
+fn an_object_its_gripper_cannot_grasp_learns_no_regions_and_still_gets_its_figures() {
+    // A ball wider than the home gripper's 140 mm opening: no map pose succeeds, so the model
+    // has no grasp regions. `learn` reports it and draws every figure (empty axes where there
+    // is nothing to draw) instead of building an axis over an infinite range.
+    let dir = crate::common::tempdir();
+    let e = dir.path().join("experiments");
+    for sub in ["grippers", "objects"] {
+        std::fs::create_dir_all(e.join(sub)).unwrap();
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::copy(root.join("experiments/grippers/home.toml"), e.join("grippers/home.toml")).unwrap();
+    let ball = "name = \"ball\"\nunit = \"mm\"\ngripper = \"home\"\nfriction = 0.5\nparts = [{ kind = \"sphere\", center = [0.0, 0.0, 0.0], radius = 100.0 }]\nmap = \"contacts\"\nmap_spacing = 40.0\nmap_rolls = 6\nmap_depths = [0.0]\n";
+    std::fs::write(e.join("objects/ball.toml"), ball).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["learn", "ball", "--root"]).arg(dir.path()).output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("0 successful (0.0 %); 0 grasp regions"), "{out}");
+    for stem in ["map", "regions", "gmm", "bic", "wgr", "draws"] {
+        assert!(dir.path().join(format!("results/grasp-models/figures/ball_{stem}.png")).exists(), "ball_{stem}.png");
+    }
+}
