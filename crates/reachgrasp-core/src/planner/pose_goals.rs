@@ -62,9 +62,8 @@ impl<'a> ApproachCheck<'a> {
 /// The straight approach from configuration `from_deg` (degrees): the TCP of `ik`'s chain
 /// moved `distance` along its approach (z) axis in steps of at most `step`, each solved by IK
 /// nearest the previous configuration (a redundant arm's free joint held) and checked, with
-/// the motion between, by `mv`. `None`
-/// when a step has no solution within 15° of the previous one on every joint (another IK
-/// branch is not a straight approach) or collides.
+/// the motion between, by `mv`. `None` when a step has no solution within 15° of the previous
+/// one on every joint (another IK branch is not a straight approach) or collides.
 pub fn straight_approach<V: ValidityChecker + ?Sized>(
     ik: &IkSolver,
     from_deg: &[f64],
