@@ -84,6 +84,11 @@ pub fn learn_object(layout: &Layout, name: &str, force: bool) -> Result<String> 
     );
     // Beyond the thesis: the draws weighed against the map's failures (GR-RRT-all), on the
     // same seed, with the spread that shows a sampler has not collapsed onto a few poses.
+    if model.regions.is_empty() {
+        // Nothing to draw from: no sampler to compare.
+        out += &format!("{name}: no grasp regions, so no region draws to weigh against the map (GR-RRT-all)\n");
+        return Ok(out);
+    }
     let c = compare_draws(&obj, &model, &map);
     out += &format!(
         "{name}: against all {} map poses in the regions ({} successful, {} failed), {:.1} % of {DRAWS_PER_SAMPLER} draws succeed (GR-RRT-all) against {:.1} % (GR-RRT); TCP spread {:.4} vs {:.4} {unit} ({:.0} %), closing-axis spread {:.3} vs {:.3}\n",

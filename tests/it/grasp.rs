@@ -198,6 +198,8 @@ fn an_object_its_gripper_cannot_grasp_learns_no_regions_and_still_gets_its_figur
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("0 successful (0.0 %); 0 grasp regions"), "{out}");
+    assert!(out.contains("ball: no grasp regions, so no region draws to weigh against the map"), "{out}");
+    assert!(!out.contains("NaN"), "{out}");
     for stem in ["map", "regions", "gmm", "bic", "wgr", "draws"] {
         assert!(dir.path().join(format!("results/grasp-models/figures/ball_{stem}.png")).exists(), "ball_{stem}.png");
     }

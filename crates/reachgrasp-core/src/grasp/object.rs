@@ -233,7 +233,8 @@ impl GraspObject {
     pub fn load(layout: &Layout, name: &str) -> Result<Self, InputError> {
         let path = layout.object(name);
         if !path.exists() {
-            return Err(InputError::new(&path, "object", format!("unknown object `{name}` (known: apple, mug, pan)")));
+            let known = Layout::names_in(&layout.experiments().join("objects"));
+            return Err(InputError::new(&path, "object", format!("unknown object `{name}` (known: {})", known.join(", "))));
         }
         let text = std::fs::read_to_string(&path).map_err(|e| InputError::new(&path, "file", e.to_string()))?;
         let file: ObjectFile = parse_toml(&path, &text)?;
