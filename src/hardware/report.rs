@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 
-use super::study::{approach_comparison, approach_goals, Approach, ApproachTally, HardwareColumns, HardwareRow};
+use super::study::{approach_comparison, approach_goals, per_trial, Approach, ApproachTally, HardwareColumns, HardwareRow};
 use super::study::{HardwareLevels, HardwareStudy};
 use crate::base::{write_bytes_atomically, InputError, Result};
 use crate::plots::charts::{write_categorical, CategoricalChart, Estimate};
@@ -162,8 +162,7 @@ fn wilson(k: usize, n: usize) -> Estimate {
 fn executed_grasps_chart(rows: &[HardwareRow]) -> CategoricalChart {
     // Planner, then the approaches in the order none, final, object-aware, then d_min.
     let mut by: BTreeMap<(String, usize, i64), (String, Vec<&HardwareRow>)> = BTreeMap::new();
-    let mut seen = std::collections::HashSet::new();
-    for r in rows.iter().filter(|r| seen.insert(r.core.trial)) {
+    for r in per_trial(rows) {
         let order = Approach::ALL.iter().position(|a| a.name() == r.kind.1.approach).unwrap_or(Approach::ALL.len());
         let short = if r.kind.1.approach == Approach::ObjectAware.name() { "aware" } else { r.kind.1.approach.as_str() };
         let mark = match r.core.algorithm.as_str() {

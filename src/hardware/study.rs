@@ -206,9 +206,10 @@ pub struct HardwareStudy {
     pub res: ReachResources,
     /// Checkers by (scene, object, d_min bits).
     pub checkers: BTreeMap<(String, String, u64), Arc<CloudChecker>>,
-    /// Object-aware checkers by (scene, target, obstacle clearance bits): the planner's (the
-    /// object at the same d_min) and the approach's (the object at `object_clearance`).
-    pub aware: BTreeMap<(String, usize, u64), Arc<AwareChecker>>,
+    /// Object-aware checkers by (scene, target, obstacle clearance bits, object clearance
+    /// bits): the planner's (the object at the same d_min) and the approach's (the object at
+    /// `object_clearance`).
+    pub aware: BTreeMap<(String, usize, u64, u64), Arc<AwareChecker>>,
     /// The physical worlds by (scene, target).
     pub worlds: BTreeMap<(String, usize), Arc<SceneWorld>>,
     /// Trials in design order.
@@ -240,23 +241,24 @@ pub struct Executed {
 }
 
 impl HardwareStudy {
-    /// The checker of a trial's obstacles (and its object, when the planner knows it) at
-    /// `clearance`.
-    fn checker_at(&self, t: &HardwareLevels, clearance: f64) -> &dyn ValidityChecker {
+    /// The checker of a trial's obstacles at `clearance` and, when the planner knows the
+    /// object, of the object at `object_clearance`.
+    fn checker_at(&self, t: &HardwareLevels, clearance: f64, object_clearance: f64) -> &dyn ValidityChecker {
         match t.approach {
-            Approach::ObjectAware => self.aware[&(t.reach.scene.0.clone(), t.reach.target, clearance.to_bits())].as_ref(),
+            Approach::ObjectAware => self.aware[&(t.reach.scene.0.clone(), t.reach.target, clearance.to_bits(), object_clearance.to_bits())].as_ref(),
             Approach::None | Approach::Final => self.checkers[&(t.reach.scene.0.clone(), t.reach.object.clone(), clearance.to_bits())].as_ref(),
         }
     }
 
     /// The checker a trial plans and smooths with.
     fn checker(&self, t: &HardwareLevels) -> &dyn ValidityChecker {
-        self.checker_at(t, t.d_min)
+        self.checker_at(t, t.d_min, t.d_min)
     }
 
     /// The checker a trial's straight approach is checked with.
     fn approach_checker(&self, t: &HardwareLevels) -> &dyn ValidityChecker {
-        self.checker_at(t, self.exp.file.world.approach_clearance)
+        let w = &self.exp.file.world;
+        self.checker_at(t, w.approach_clearance, w.object_clearance)
     }
 
     /// The executed joint path of a trial's smoothed path `path_deg`: the path, then the
@@ -437,7 +439,9 @@ impl Study for HardwareStudy {
                 let object_pose = ls.scene.file.targets[reach.target].object_pose();
                 let w = &exp.file.world;
                 for (clearance, object_clearance) in [(d_min, d_min), (w.approach_clearance, w.object_clearance)] {
-                    let key = (reach.scene.0.clone(), reach.target, clearance.to_bits());
+                    // Keyed by both clearances: an approach clearance equal to a d_min must not
+                    // share the planner's checker, whose object clearance differs.
+                    let key = (reach.scene.0.clone(), reach.target, clearance.to_bits(), object_clearance.to_bits());
                     if let std::collections::btree_map::Entry::Vacant(slot) = aware.entry(key) {
                         let base = checkers[&(reach.scene.0.clone(), reach.object.clone(), clearance.to_bits())].clone();
                         let solid = SharedShape(learned.object.shape.clone());
@@ -474,7 +478,7 @@ impl Study for HardwareStudy {
             .then(|| ApproachCheck::new(self.approach_checker(t), self.exp.file.world.approach_step, self.exp.file.planner.resolution()));
         let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach, check);
         let refused = plan.approaches_refused;
-        let placeholder = (plan.columns, HardwareColumns { approaches_refused: refused, ..not_executed(t, "no_path") });
+        let placeholder = (plan.columns, not_executed(t, "no_path"));
         let mut out = record_trial(&self.exp, trial, &self.res.identity(&t.reach), &plan.planned.outcome, checker, placeholder);
         // Each row executes its own smoother's path.
         for row in &mut out.rows {
@@ -483,7 +487,7 @@ impl Study for HardwareStudy {
                 continue;
             }
             let Some(q) = self.executed_path(t, &path) else {
-                row.kind.1 = HardwareColumns { approaches_refused: refused, ..not_executed(t, "approach_blocked") };
+                row.kind.1 = not_executed(t, "approach_blocked");
                 continue;
             };
             if t.approach.backs_off() {
@@ -492,14 +496,17 @@ impl Study for HardwareStudy {
                     out.paths.push(crate::store::PathRow { trial: trial.index, path: name.clone(), vertex: (i - path.len()) as u64, q_deg: v.clone() });
                 }
             }
-            let columns = match self.execute(t, &q, false) {
+            row.kind.1 = match self.execute(t, &q, false) {
                 Ok(e) => e.columns,
                 Err(e) => {
                     eprintln!("{}: trial {}: {e}", self.exp.file.study.name, trial.key);
                     not_executed(t, "client_error")
                 }
             };
-            row.kind.1 = HardwareColumns { approaches_refused: refused, ..columns };
+        }
+        // The plan's refusals hold for every row, whatever its execution.
+        for row in &mut out.rows {
+            row.kind.1.approaches_refused = refused;
         }
         out
     }
@@ -526,7 +533,7 @@ impl Study for HardwareStudy {
 }
 
 /// One row per trial (a study with several smoothers executes each; the first counts).
-fn per_trial(rows: &[HardwareRow]) -> Vec<&HardwareRow> {
+pub(crate) fn per_trial(rows: &[HardwareRow]) -> Vec<&HardwareRow> {
     let mut seen = std::collections::HashSet::new();
     rows.iter().filter(|r| seen.insert(r.core.trial)).collect()
 }

@@ -46,9 +46,6 @@ pub struct BeyondStudy {
     /// Figures of the section kept elsewhere under `results/` (paths relative to it), shown
     /// before the study's own `figures/`.
     pub figures: &'static [&'static str],
-    /// A study of the hardware kind: its account, comparison and figures come from the
-    /// hardware report, its models from the analysis spec.
-    pub hardware: bool,
 }
 
 /// The studies beyond the thesis.
@@ -60,7 +57,6 @@ pub const BEYOND: [BeyondStudy; 2] = [
         goals: Some(|layout| crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])),
         tables: &["tables.md"],
         figures: &["grasp-models/figures/mug_draws.png", "grasp-models/figures/pan_draws.png", "grasp-models/figures/apple_draws.png"],
-        hardware: false,
     },
     BeyondStudy {
         study: "beyond-reaching",
@@ -69,7 +65,6 @@ pub const BEYOND: [BeyondStudy; 2] = [
         goals: None, // approaches.md judges them
         tables: &["approaches.md", "account.md", "tables.md"],
         figures: &[],
-        hardware: true,
     },
 ];
 
@@ -155,11 +150,13 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
                 write_bytes_atomically(&stamp, s.as_bytes())?;
             }
         }
-        let beyond_hardware = BEYOND.iter().any(|b| b.study == study && b.hardware);
-        if study == "hardware" || beyond_hardware {
+        // A hardware study's account and figures come from the hardware report; a study with
+        // an analysis spec gets its models (the thesis's hardware stage has none).
+        let text = std::fs::read_to_string(&exp).at(&exp)?;
+        if crate::runner::experiment::kind_of_text(&exp, &text)? == crate::runner::WorldKind::HARDWARE {
             crate::hardware::report::report(&exp, None)?;
         }
-        if study != "hardware" {
+        if layout.analysis_spec(study).exists() {
             crate::report::analyze(layout, study, None, None)?;
         }
         let meta = crate::store::read_parquet_metadata(&layout.study_runs(study))?;

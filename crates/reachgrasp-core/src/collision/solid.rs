@@ -45,26 +45,45 @@ impl<C> WithSolid<C> {
     }
 
     /// Whether the links and the tool's parts at `q_deg` keep the clearance from the solid
-    /// (the base checker is not asked).
+    /// (the base checker is not asked). Allocation-free after a thread's first call: it runs
+    /// once per collision check.
     pub fn clear_of_solid(&self, q_deg: &[f64]) -> bool {
-        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
-        let frames = self.chain.frames(&q);
-        let hits = |pose: &Isometry3<f64>, shape: &dyn parry3d_f64::shape::Shape| {
-            // An unsupported pair counts as a contact: the checker never says "free" by default.
-            intersection_test(pose, shape, &self.solid_pose, self.solid.as_ref()).unwrap_or(true)
-        };
-        let id = Isometry3::identity();
-        for (a, b, r) in self.chain.link_segments(&frames) {
-            if (b - a).norm() < 1e-9 || r <= 0.0 {
-                continue;
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let Scratch { q, frames, segs } = &mut *s;
+            q.clear();
+            q.extend(q_deg.iter().map(|v| v.to_radians()));
+            self.chain.frames_into(q, frames);
+            self.chain.link_segments_into(frames, segs);
+            let hits = |pose: &Isometry3<f64>, shape: &dyn parry3d_f64::shape::Shape| {
+                // An unsupported pair counts as a contact: the checker never says "free" by default.
+                intersection_test(pose, shape, &self.solid_pose, self.solid.as_ref()).unwrap_or(true)
+            };
+            let id = Isometry3::identity();
+            for (a, b, r) in segs.iter() {
+                if (b - a).norm() < 1e-9 || *r <= 0.0 {
+                    continue;
+                }
+                if hits(&id, &Capsule::new(Point3::from(*a), Point3::from(*b), r + self.clearance)) {
+                    return false;
+                }
             }
-            if hits(&id, &Capsule::new(Point3::from(a), Point3::from(b), r + self.clearance)) {
-                return false;
-            }
-        }
-        let tcp = frames.last().copied().unwrap_or(self.chain.base) * self.chain.tool;
-        !self.parts.iter().any(|(p, c)| hits(&(tcp * p), c))
+            let tcp = frames.last().copied().unwrap_or(self.chain.base) * self.chain.tool;
+            !self.parts.iter().any(|(p, c)| hits(&(tcp * p), c))
+        })
     }
+}
+
+/// Per-thread buffers of [`WithSolid::clear_of_solid`].
+#[derive(Default)]
+struct Scratch {
+    q: Vec<f64>,
+    frames: Vec<Isometry3<f64>>,
+    segs: Vec<(Vector3<f64>, Vector3<f64>, f64)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
 impl<C: ValidityChecker> ValidityChecker for WithSolid<C> {
