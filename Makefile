@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -60,7 +60,7 @@ home-env: build
 	$(BIN) analyze home-env
 
 ## Beyond the thesis (its ch. 6; `make beyond` runs every such study and prints the comparisons).
-beyond: beyond-grasp-inference beyond-reaching
+beyond: beyond-grasp-inference beyond-reaching beyond-panda
 
 ## GR-RRT against GR-RRT-all, whose goals are weighed against the map's failed grasps too, home x
 ## {mug, pan} and orchard x 6 apples x 100, then its models; `learn` prints the region draws
@@ -82,6 +82,18 @@ beyond-reaching: build
 	$(BIN) run experiments/beyond-reaching.toml $(THREAD_FLAG)
 	$(BIN) hardware report --experiment experiments/beyond-reaching.toml
 	$(BIN) analyze beyond-reaching
+
+## GR-RRT against IKBiRRT on the 7-DOF Franka Panda (each goal's q7 drawn from the trial's
+## stream): the six home compositions scaled for its reach x {mug, pan} held by the Franka Hand
+## x 100, analysed as chapter 4 with the UP6's home-env rows beside it (results/beyond-panda/).
+beyond-panda: build
+	$(BIN) learn mug
+	$(BIN) learn pan
+	$(BIN) learn mug-franka
+	$(BIN) learn pan-franka
+	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
+	$(BIN) run experiments/beyond-panda.toml $(THREAD_FLAG)
+	$(BIN) analyze beyond-panda
 
 ## Thesis chapter 5: GR-RRT plans in home environments #3 and #4 (mug, pan) executed through
 ## the simulated UP6 controller over loopback, with and without the final approach and the
@@ -198,4 +210,4 @@ render-maps: build
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/maps
 
 clean:
-	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/beyond-grasp-inference results/beyond-reaching results/bench
+	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/beyond-grasp-inference results/beyond-reaching results/beyond-panda results/bench

@@ -83,6 +83,16 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
         }
         None => None,
     };
+    if let Some(b) = &spec.beside {
+        let path = spec::study_rows(layout, &b.study);
+        if !path.exists() {
+            let why = format!("no rows of study `{}` at {} (run `reachgrasp run experiments/{}.toml` first)", b.study, path.display(), b.study);
+            return Err(InputError::new(&spec_path, "beside.study", why).into());
+        }
+        let other = Frame::read(&path, None)?.apply_filters(&b.filters, &spec_path, "beside.filters")?;
+        // First: what the study is for.
+        result.tables.insert(0, run::beside_table(&base, &other, b)?);
+    }
     let dir = out.unwrap_or_else(|| layout.study_results(&spec.study));
     let created = !dir.exists();
     let staging = dir.join(format!(".analyze-partial-{}", std::process::id()));

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::spec::{AnalysisSpec, HeadlineSpec, ModelKind, SeparationRule, TwoSampleSpec};
+use super::spec::{AnalysisSpec, BesideSpec, HeadlineSpec, ModelKind, SeparationRule, TwoSampleSpec};
 use crate::analysis::design::Contrasts;
 use crate::analysis::fit::{fit_firth, fit_frame, prepare_frame, random_intercept_test, ModelRecord, ModelRequest};
 use crate::analysis::formula::Formula;
@@ -255,6 +255,105 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
             format!("Thesis values: {}", h.source),
             "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); the time ratios between algorithms are.".into(),
         ],
+    })
+}
+
+/// `[beside]`: per algorithm and object of `this`, its path and grasp success, median planning
+/// time, median iterations and mean ND_e (of the solved plans) beside `other`'s for the object
+/// it stands for.
+pub fn beside_table(this: &Frame, other: &Frame, b: &BesideSpec) -> Result<Table, InputError> {
+    struct Cols<'a> {
+        alg: &'a crate::analysis::frame::Col,
+        obj: &'a crate::analysis::frame::Col,
+        ok: &'a [Option<f64>],
+        grasp: &'a [Option<f64>],
+        time: &'a [Option<f64>],
+        iters: &'a [Option<f64>],
+        nd: &'a [Option<f64>],
+    }
+    fn cols(f: &Frame) -> Result<Cols<'_>, InputError> {
+        Ok(Cols {
+            alg: f.col("algorithm")?,
+            obj: f.col("object")?,
+            ok: f.num("success")?,
+            grasp: f.num("grasp_success")?,
+            time: f.num("planning_time_s")?,
+            iters: f.num("iterations")?,
+            nd: f.num("nd_e")?,
+        })
+    }
+    let (a, o) = (cols(this)?, cols(other)?);
+    // The figures of one cell: plans, path success, grasp success, median planning time [ms],
+    // median iterations, mean ND_e of the solved.
+    let cell = |c: &Cols, n: usize, alg: &str, obj: &str| -> [f64; 6] {
+        let idx: Vec<usize> = (0..n).filter(|&i| c.alg.label(i).as_deref() == Some(alg) && c.obj.label(i).as_deref() == Some(obj)).collect();
+        let solved: Vec<usize> = idx.iter().copied().filter(|&i| c.ok[i] == Some(1.0)).collect();
+        let of = |v: &[Option<f64>], rows: &[usize]| -> Vec<f64> { rows.iter().filter_map(|&i| v[i]).collect() };
+        let mean = |xs: Vec<f64>| if xs.is_empty() { f64::NAN } else { xs.iter().sum::<f64>() / xs.len() as f64 };
+        let median = |mut xs: Vec<f64>| {
+            xs.sort_by(f64::total_cmp);
+            match xs.len() {
+                0 => f64::NAN,
+                k if k % 2 == 1 => xs[k / 2],
+                k => (xs[k / 2 - 1] + xs[k / 2]) / 2.0,
+            }
+        };
+        [
+            idx.len() as f64,
+            mean(of(c.ok, &idx)),
+            mean(of(c.grasp, &idx)),
+            1e3 * median(of(c.time, &solved)),
+            median(of(c.iters, &solved)),
+            mean(of(c.nd, &solved)),
+        ]
+    };
+    let mut algs: Vec<String> = Vec::new();
+    let mut objs: Vec<String> = Vec::new();
+    for i in 0..this.len() {
+        for (v, list) in [(a.alg.label(i), &mut algs), (a.obj.label(i), &mut objs)] {
+            if let Some(v) = v.filter(|v| !list.contains(v)) {
+                list.push(v);
+            }
+        }
+    }
+    let pct = |x: f64| if x.is_finite() { format!("{:.1} %", 100.0 * x) } else { "—".into() };
+    let mut rows = Vec::new();
+    for alg in &algs {
+        for obj in &objs {
+            let theirs = b.objects.get(obj).unwrap_or(obj);
+            let (x, y) = (cell(&a, this.len(), alg, obj), cell(&o, other.len(), alg, theirs));
+            rows.push(vec![
+                alg.clone(),
+                format!("{obj} / {theirs}"),
+                format!("{} / {}", x[0], y[0]),
+                pct(x[1]),
+                pct(y[1]),
+                pct(x[2]),
+                pct(y[2]),
+                significant(x[3]),
+                significant(y[3]),
+                significant(x[4]),
+                significant(y[4]),
+                significant(x[5]),
+                significant(y[5]),
+            ]);
+        }
+    }
+    let (l, r) = (&b.label, &b.other_label);
+    let header = ["Algorithm".to_string(), "Object".into(), "Plans".into()]
+        .into_iter()
+        .chain(
+            ["Path success", "Grasp success", "Median planning time [ms]", "Median iterations", "Mean ND_e"]
+                .iter()
+                .flat_map(|m| [format!("{m}: {l}"), r.clone()]),
+        )
+        .collect();
+    Ok(Table {
+        name: "beside".into(),
+        title: b.title.clone(),
+        header,
+        rows,
+        notes: vec![format!("{r}: study `{}` of ours; the times and iterations are of the solved plans, ND_e their mean.", b.study)],
     })
 }
 

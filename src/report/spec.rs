@@ -153,6 +153,28 @@ pub struct HeadlineSpec {
     pub thesis_file: Option<String>,
 }
 
+/// `[beside]`: this study's headline figures beside another study's of ours, per algorithm
+/// and object (the Panda's home study beside the UP6's, say); printed at the end of `analyze`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BesideSpec {
+    /// Title.
+    pub title: String,
+    /// The other study: its rows are read from `results/<study>/runs.parquet` (or `runs.csv`).
+    pub study: String,
+    /// This study's column label (e.g. "Panda").
+    pub label: String,
+    /// The other study's column label (e.g. "UP6").
+    pub other_label: String,
+    /// This study's objects and the other study's object each stands for; an object left out
+    /// has the same name in both.
+    #[serde(default)]
+    pub objects: BTreeMap<String, String>,
+    /// Filters applied to the other study's rows (this study's are the spec's own).
+    #[serde(default)]
+    pub filters: Vec<String>,
+}
+
 /// An analysis spec file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -186,6 +208,9 @@ pub struct AnalysisSpec {
     /// Headline comparison with the thesis.
     #[serde(default)]
     pub headlines: Option<HeadlineSpec>,
+    /// This study beside another study of ours.
+    #[serde(default)]
+    pub beside: Option<BesideSpec>,
 }
 
 impl AnalysisSpec {
@@ -234,20 +259,22 @@ impl AnalysisSpec {
 
     /// The data path (default `results/<study>/runs.parquet`).
     pub fn data_path(&self, layout: &Layout) -> PathBuf {
-        self.data.as_ref().map(|d| layout.at(d)).unwrap_or_else(|| {
-            // A run written with `--format csv` has runs.csv instead.
-            let parquet = layout.study_runs(&self.study);
-            let csv = parquet.with_extension("csv");
-            if !parquet.exists() && csv.exists() {
-                csv
-            } else {
-                parquet
-            }
-        })
+        self.data.as_ref().map(|d| layout.at(d)).unwrap_or_else(|| study_rows(layout, &self.study))
     }
 
     /// The spec's factor coding: its numeric factors and reference levels.
     pub fn coding(&self) -> Coding {
         Coding { factors: self.factors.iter().cloned().collect(), reference: self.reference.clone() }
+    }
+}
+
+/// A study's rows: `results/<study>/runs.parquet`, or `runs.csv` when the run wrote CSV.
+pub fn study_rows(layout: &Layout, study: &str) -> PathBuf {
+    let parquet = layout.study_runs(study);
+    let csv = parquet.with_extension("csv");
+    if !parquet.exists() && csv.exists() {
+        csv
+    } else {
+        parquet
     }
 }

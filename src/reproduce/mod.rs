@@ -49,7 +49,7 @@ pub struct BeyondStudy {
 }
 
 /// The studies beyond the thesis.
-pub const BEYOND: [BeyondStudy; 2] = [
+pub const BEYOND: [BeyondStudy; 3] = [
     BeyondStudy {
         study: "beyond-grasp-inference",
         title: "Grasp inference from all graspability data (GR-RRT-all)",
@@ -64,6 +64,14 @@ pub const BEYOND: [BeyondStudy; 2] = [
         what: "The hardware stage with a third approach: object-aware plans to the backed-off grasp as the final approach does, with the target object in the planner's model and each goal's straight approach checked by the planner before the goal is used, so a blocked approach is refused while planning instead of needing a second planning step (the thesis, ch. 6: \"the planning algorithm must account for gripper-object collisions\"). GR-RRT-all's goals reached the object-aware way are its last rows; docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method.",
         goals: None, // approaches.md judges them
         tables: &["approaches.md", "account.md", "tables.md"],
+        figures: &[],
+    },
+    BeyondStudy {
+        study: "beyond-panda",
+        title: "GR-RRT on a redundant 7-DOF arm (the Franka Panda)",
+        what: "Chapter 4's home study on the Franka Panda, whose IK has a one-parameter family of solutions (the thesis, ch. 6: \"adjusting GR-RRT for more-DOF manipulators\"): each goal pose's q7 is drawn from the trial's stream and the analytical solver returns every solution for it, so a draw still gives a finite set of goal roots. The six compositions are scaled by 0.6 for the Panda's reach, the mug and the pan held by the Franka Hand; GR-RRT against IKBiRRT, 100 repetitions, the UP6's home-env rows beside the Panda's (first table), then chapter 4's tables. docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the choices.",
+        goals: None,
+        tables: &["tables.md"],
         figures: &[],
     },
 ];

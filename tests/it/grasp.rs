@@ -204,3 +204,49 @@ fn an_object_its_gripper_cannot_grasp_learns_no_regions_and_still_gets_its_figur
         assert!(dir.path().join(format!("results/grasp-models/figures/ball_{stem}.png")).exists(), "ball_{stem}.png");
     }
 }
+
+#[test]
+fn a_tcp_near_the_fingertips_moves_the_pads_and_palm_back_and_lets_the_palm_clear_a_side_grasp() {
+    use reachgrasp::grasp::quality::gripper_parts;
+    let layout = reachgrasp::Layout::new(env!("CARGO_MANIFEST_DIR"));
+    let mug = GraspObject::load(&layout, "mug-franka").unwrap();
+    let g = mug.gripper.clone();
+    assert_eq!((g.finger_length, g.tcp_to_tip, g.palm_depth), (54.0, Some(9.0), 25.0));
+    // The pads' centre 18 mm behind the TCP (9 − 54/2), the palm's 27 + 12.5 behind that.
+    let z: Vec<f64> = gripper_parts(&g, &Isometry3::identity()).iter().map(|(_, p, _)| p.translation.vector.z).collect();
+    assert_eq!(z, vec![-18.0, -18.0, -57.5]);
+    // Without the field the TCP is at the pads' centre, the thesis's grippers' layout: the same
+    // parts as an explicit half length.
+    let (mut centred, mut half) = (g.clone(), g.clone());
+    centred.tcp_to_tip = None;
+    half.tcp_to_tip = Some(27.0);
+    let zc: Vec<f64> = gripper_parts(&centred, &Isometry3::identity()).iter().map(|(_, p, _)| p.translation.vector.z).collect();
+    assert_eq!(zc, vec![0.0, 0.0, -39.5]);
+    assert_eq!(gripper_parts(&centred, &Isometry3::identity()).map(|p| p.1), gripper_parts(&half, &Isometry3::identity()).map(|p| p.1));
+    // A side grasp through the 60 mm body's axis at mid-height, approaching along +y from the
+    // side away from the handle: with the TCP near the tips the palm stands 45 mm behind the
+    // closing line, clear of the 30 mm radius, and the grasp grades as successful; with the
+    // TCP at the 54 mm pads' centre the palm (27 mm behind) enters the body.
+    let side = Isometry3::from_parts(Translation3::new(0.0, 0.0, 45.0), UnitQuaternion::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, 0.0));
+    let q = evaluate(&mug, &side);
+    assert!(q.success(), "{q:?}");
+    let mut at_centre = mug.clone();
+    at_centre.gripper.tcp_to_tip = None;
+    assert_eq!(evaluate(&at_centre, &side).verdict, GraspVerdict::Penetration);
+}
+
+#[test]
+fn a_tcp_off_the_pads_is_bad_input_naming_the_field() {
+    let dir = crate::common::tempdir();
+    let e = dir.path().join("experiments");
+    for sub in ["grippers", "objects"] {
+        std::fs::create_dir_all(e.join(sub)).unwrap();
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let hand = std::fs::read_to_string(root.join("experiments/grippers/franka-hand.toml")).unwrap().replace("tcp_to_tip = 9.0", "tcp_to_tip = 60.0");
+    std::fs::write(e.join("grippers/franka-hand.toml"), hand).unwrap();
+    std::fs::copy(root.join("experiments/objects/mug-franka.toml"), e.join("objects/mug-franka.toml")).unwrap();
+    let Err(err) = GraspObject::load(&reachgrasp::Layout::new(dir.path()), "mug-franka") else { panic!("a TCP beyond the tips must not load") };
+    let err = err.to_string();
+    assert!(err.contains("franka-hand.toml") && err.contains("tcp_to_tip") && err.contains("got 60"), "{err}");
+}

@@ -131,3 +131,36 @@ fn box_statistics_follow_r_quantile_type_7_and_tukey_whiskers() {
     assert_eq!((b.whisker_lo, b.whisker_hi), (1.0, 9.0), "100 lies beyond q3 + 1.5 IQR");
     assert!(BoxStats::of(&[]).is_none());
 }
+
+#[test]
+fn beside_table_sets_a_study_beside_another_per_algorithm_and_mapped_object() {
+    use reachgrasp::report::run::beside_table;
+    use reachgrasp::report::spec::BesideSpec;
+    let frame = |obj: &str, ok: [f64; 4], grasp: [f64; 4], time: [f64; 4]| {
+        let mut f = Frame::new(Path::new("runs.parquet"));
+        f.insert("algorithm", Col::Str(["gr-rrt", "gr-rrt", "gr-rrt", "ikbirrt"].map(|s| Some(s.to_string())).to_vec()));
+        f.insert("object", Col::Str([obj; 4].map(|s| Some(s.to_string())).to_vec()));
+        f.insert("success", Col::Num(ok.map(Some).to_vec()));
+        f.insert("grasp_success", Col::Num(grasp.map(Some).to_vec()));
+        f.insert("planning_time_s", Col::Num(time.map(Some).to_vec()));
+        f.insert("iterations", Col::Num(vec![Some(3.0), Some(5.0), Some(100.0), Some(8.0)]));
+        f.insert("nd_e", Col::Num(vec![Some(0.1), Some(0.3), None, Some(0.0)]));
+        f
+    };
+    let panda = frame("mug-franka", [1.0, 1.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], [0.001, 0.003, 0.5, 0.002]);
+    let up6 = frame("mug", [1.0; 4], [1.0, 1.0, 0.0, 0.0], [0.01, 0.02, 0.03, 0.04]);
+    let b = BesideSpec {
+        title: "t".into(),
+        study: "home-env".into(),
+        label: "Panda".into(),
+        other_label: "UP6".into(),
+        objects: [("mug-franka".to_string(), "mug".to_string())].into(),
+        filters: vec![],
+    };
+    let t = beside_table(&panda, &up6, &b).unwrap();
+    assert_eq!(t.header[3..5].to_vec(), ["Path success: Panda", "UP6"]);
+    // GR-RRT: 2 of 3 solved beside 3 of 3; grasps 1 of 3 beside 2 of 3; the medians of the
+    // solved plans only (the unsolved 0.5 s and 100 iterations left out).
+    assert_eq!(t.rows[0], ["gr-rrt", "mug-franka / mug", "3 / 3", "66.7 %", "100.0 %", "33.3 %", "66.7 %", "2.00", "20.0", "4.00", "5.00", "0.200", "0.200"]);
+    assert_eq!(t.rows[1][..9].to_vec(), ["ikbirrt", "mug-franka / mug", "1 / 1", "100.0 %", "100.0 %", "0.0 %", "0.0 %", "2.00", "40.0"]);
+}

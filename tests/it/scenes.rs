@@ -179,6 +179,32 @@ fn six_home_compositions_with_mug_and_pan_at_one_pose() {
 }
 
 #[test]
+fn six_panda_compositions_are_the_homes_scaled_for_its_reach() {
+    // experiments/scenes/panda/ (its generate.py): every x, y and height above the 720 mm table
+    // top scaled by 0.6, the objects the Franka-held mug and pan, the arm in Franka's ready pose
+    // on the table top's level, and each target reachable without collision.
+    for k in 1..=6 {
+        let (home, _) = scene(&format!("home-{k}"));
+        let (s, p) = scene(&format!("panda/panda-home-{k}"));
+        assert_eq!((s.robot.as_str(), s.robot_base), ("panda", [0.0, 0.0, 720.0]));
+        assert_eq!(s.q_init_deg, [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]);
+        assert_eq!(s.obstacles.len(), home.obstacles.len());
+        let objects: Vec<Option<&str>> = s.targets.iter().map(|t| t.object.as_deref()).collect();
+        assert_eq!(objects, [Some("mug-franka"), Some("pan-franka")]);
+        for (t, h) in s.targets.iter().zip(&home.targets) {
+            let (a, b) = (t.center(), h.center());
+            let want = Vector3::new(0.6 * b.x, 0.6 * b.y, 720.0 + 0.6 * (b.z - 720.0));
+            assert!((a - want).norm() < 1e-6, "panda-home-{k} {}: {a:?} against {want:?}", t.name);
+        }
+        let chk = loaded(&p).checker(None).unwrap();
+        assert!(chk.is_valid(&s.q_init_deg), "panda-home-{k}: the ready pose is collision-free");
+        for t in 0..2 {
+            assert!(valid_grasps(&s, &p, t, 40, 2) > 0, "panda-home-{k}: target {t} reachable");
+        }
+    }
+}
+
+#[test]
 fn robot_cli_prints_fk_and_every_ik_solution() {
     let bin = env!("CARGO_BIN_EXE_reachgrasp");
     let o = Command::new(bin).current_dir(root()).args(["robot", "fk", "up6", "0", "0", "0", "0", "0", "0"]).output().unwrap();

@@ -75,6 +75,12 @@ pub struct Gripper {
     /// T_e^w: distance from the last joint's frame (the flange) to the TCP along its z axis;
     /// the planners use it as the arm's tool transform.
     pub tcp_offset: f64,
+    /// Distance from the TCP forward to the pads' tips along the approach axis. Absent, the
+    /// TCP is at the pads' centre (half the pad length), as for the thesis's grippers; a hand
+    /// whose TCP sits near its fingertips (the Franka Hand's) says so here, so the palm stands
+    /// `finger_length - tcp_to_tip` behind the closing line instead of half the pad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tcp_to_tip: Option<f64>,
 }
 
 /// The object file.
@@ -197,22 +203,29 @@ fn shapes(parts: &[Part]) -> Vec<(Isometry3<f64>, SharedShape)> {
 }
 
 impl Gripper {
+    /// The pads' centre along the approach axis, in the TCP frame: 0 when the TCP is at the
+    /// pads' centre, negative when it sits nearer the tips.
+    pub fn pad_centre_z(&self) -> f64 {
+        self.tcp_to_tip.map_or(0.0, |t| t - self.finger_length / 2.0)
+    }
+
     /// The open gripper as capsules in the flange frame, for a collision skeleton: the
     /// adapter from the flange to the palm (of radius `adapter_radius`), the palm across, and
     /// each finger along the approach axis; each radius covers its box's cross-section.
     pub fn body_segments(&self, adapter_radius: f64) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
         let (half_open, t, w, l) = (self.max_opening / 2.0, self.finger_thickness, self.finger_width, self.finger_length);
-        let palm_z = self.tcp_offset - l / 2.0 - self.palm_depth / 2.0;
+        let base = self.tcp_offset + self.pad_centre_z() - l / 2.0;
+        let palm_z = base - self.palm_depth / 2.0;
         let fx = half_open + t / 2.0;
         let finger_r = (t / 2.0).hypot(w / 2.0);
         // The finger's axis stops one radius short of the tip, so the rounded end stays
         // within the pad's length (a grasp may hold its fingertips just above a table).
-        let tip = self.tcp_offset + l / 2.0 - finger_r;
+        let tip = base + l - finger_r;
         vec![
             (Vector3::zeros(), Vector3::new(0.0, 0.0, palm_z - self.palm_depth / 2.0), adapter_radius),
             (Vector3::new(-fx, 0.0, palm_z), Vector3::new(fx, 0.0, palm_z), (self.palm_depth / 2.0).hypot(w / 2.0)),
-            (Vector3::new(-fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(-fx, 0.0, tip), finger_r),
-            (Vector3::new(fx, 0.0, self.tcp_offset - l / 2.0), Vector3::new(fx, 0.0, tip), finger_r),
+            (Vector3::new(-fx, 0.0, base), Vector3::new(-fx, 0.0, tip), finger_r),
+            (Vector3::new(fx, 0.0, base), Vector3::new(fx, 0.0, tip), finger_r),
         ]
     }
 
@@ -281,6 +294,11 @@ impl GraspObject {
         }
         if g.palm_depth < 0.0 || g.tcp_offset < 0.0 {
             return Err(InputError::new(&gpath, if g.palm_depth < 0.0 { "palm_depth" } else { "tcp_offset" }, "must not be negative"));
+        }
+        if let Some(t) = g.tcp_to_tip {
+            if !(0.0..=g.finger_length).contains(&t) {
+                return Err(InputError::new(&gpath, "tcp_to_tip", format!("must lie on the pads (0 to finger_length {}), got {t}", g.finger_length)));
+            }
         }
         let shape = Compound::new(shapes(&file.parts));
         let com = shape.mass_properties(1.0).local_com.coords;

@@ -82,10 +82,11 @@ pub fn gripper_parts(g: &Gripper, tcp: &Isometry3<f64>) -> [(&'static str, Isome
     let (half_open, t, w, l) = (g.max_opening / 2.0, g.finger_thickness, g.finger_width, g.finger_length);
     let finger = Cuboid::new(Vector3::new(t / 2.0, w / 2.0, l / 2.0));
     let palm = Cuboid::new(Vector3::new(half_open + t, w / 2.0, g.palm_depth / 2.0));
+    let c = g.pad_centre_z();
     [
-        ("finger-left", tcp * Isometry3::translation(-(half_open + t / 2.0), 0.0, 0.0), finger),
-        ("finger-right", tcp * Isometry3::translation(half_open + t / 2.0, 0.0, 0.0), finger),
-        ("palm", tcp * Isometry3::translation(0.0, 0.0, -(l / 2.0 + g.palm_depth / 2.0)), palm),
+        ("finger-left", tcp * Isometry3::translation(-(half_open + t / 2.0), 0.0, c), finger),
+        ("finger-right", tcp * Isometry3::translation(half_open + t / 2.0, 0.0, c), finger),
+        ("palm", tcp * Isometry3::translation(0.0, 0.0, c - (l / 2.0 + g.palm_depth / 2.0)), palm),
     ]
 }
 
@@ -106,7 +107,8 @@ pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
             return GraspQuality::zero(GraspVerdict::Penetration);
         }
     }
-    // 2. Close each pad along the closing axis: a 3 × 3 grid of rays over the pad. The first
+    // 2. Close each pad along the closing axis: a 3 × 3 grid of rays over the pad (across its
+    //    width, and along its length at both ends and on the TCP's closing line). The first
     //    hit stops the (rigid) pad; the soft pad then yields by a thin depth (0.1 w). The
     //    contact is the one the finger imposes (thesis §2.6.2, Figs 15–16): where the pad's
     //    centre meets the object, on the TCP's closing line, with the surface normal there. A
@@ -117,11 +119,12 @@ pub fn evaluate(obj: &GraspObject, tcp: &Isometry3<f64>) -> GraspQuality {
         let dir = -x * side;
         let mut first = f64::INFINITY;
         let mut centre = None;
+        let c = g.pad_centre_z();
         for iy in [-0.8, 0.0, 0.8] {
-            for iz in [-0.8, 0.0, 0.8] {
-                let o = tcp * Point3::new(side * half_open, iy * w / 2.0, iz * l / 2.0);
+            for (iz, z) in [(-1, c - 0.8 * l / 2.0), (0, 0.0), (1, c + 0.8 * l / 2.0)] {
+                let o = tcp * Point3::new(side * half_open, iy * w / 2.0, z);
                 if let Some(h) = obj.shape.cast_ray_and_get_normal(&id, &Ray::new(o, dir), 2.0 * half_open, true) {
-                    if iy == 0.0 && iz == 0.0 {
+                    if iy == 0.0 && iz == 0 {
                         centre = Some((h.time_of_impact, o.coords + dir * h.time_of_impact, h.normal));
                     }
                     first = first.min(h.time_of_impact);
