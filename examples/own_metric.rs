@@ -95,7 +95,7 @@ impl Study for WithSegments {
                 Row { core: r.core.clone(), kind: (r.kind.clone(), added) }
             })
             .collect();
-        TrialOutput { rows, paths: out.paths }
+        TrialOutput { rows, paths: out.paths, progress: out.progress }
     }
     fn dof(&self) -> usize {
         self.0.dof()

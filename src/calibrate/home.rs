@@ -647,6 +647,7 @@ fn reachability(search: &HomeSearch, names: &[String], scenes_dir: &Path, draws:
             ik: res.solver(t),
             approach_offset: approach,
             approach_check: None,
+            grader: None,
         };
         let checker = res.checker(t);
         let mut rng = Pcg64::seed_from_u64(trial.seed);

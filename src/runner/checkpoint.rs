@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::TrialOutput;
 use crate::base::seed::fnv1a;
 use crate::base::{write_bytes_atomically, Error, InputError, Result};
-use crate::store::{self, Columns, CoreRow, PathRow, Row};
+use crate::store::{self, Columns, CoreRow, PathRow, ProgressRow, Row};
 
 /// The folder of part files inside an output folder.
 pub const PARTS_DIR: &str = ".parts";
@@ -257,12 +257,24 @@ impl Checkpoint {
                 let bad = |e: String| -> Error { InputError::new(&runs, "file", format!("unreadable part ({e}); use --restart")).into() };
                 let rows = Row::<K>::from_dataframe(&store::read_parquet(&runs).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?;
                 let path_rows = PathRow::from_dataframe(&store::read_parquet(&paths).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?;
+                // A part has a progress file only when an anytime planner recorded some.
+                let progress = PathBuf::from(runs.to_string_lossy().replace(".runs.parquet", ".progress.parquet"));
+                let progress_rows = if progress.exists() {
+                    ProgressRow::from_dataframe(&store::read_parquet(&progress).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?
+                } else {
+                    Vec::new()
+                };
                 for r in rows {
-                    done.entry(r.core.trial).or_insert_with(|| TrialOutput { rows: Vec::new(), paths: Vec::new() }).rows.push(r);
+                    done.entry(r.core.trial).or_insert_with(|| TrialOutput { rows: Vec::new(), paths: Vec::new(), progress: Vec::new() }).rows.push(r);
                 }
                 for p in path_rows {
                     if let Some(o) = done.get_mut(&p.trial) {
                         o.paths.push(p);
+                    }
+                }
+                for p in progress_rows {
+                    if let Some(o) = done.get_mut(&p.trial) {
+                        o.progress.push(p);
                     }
                 }
                 parts += 1;
@@ -291,7 +303,11 @@ impl Checkpoint {
         }
         let rows: Vec<Row<K>> = outputs.iter().flat_map(|o| o.rows.iter().cloned()).collect();
         let paths: Vec<PathRow> = outputs.iter().flat_map(|o| o.paths.iter().cloned()).collect();
+        let progress: Vec<ProgressRow> = outputs.iter().flat_map(|o| o.progress.iter().cloned()).collect();
         let none = BTreeMap::new();
+        if !progress.is_empty() {
+            store::write_parquet(&self.dir.join(format!("part-{n:06}.progress.parquet")), &mut ProgressRow::to_dataframe(&progress)?, &none)?;
+        }
         store::write_parquet(&self.dir.join(format!("part-{n:06}.paths.parquet")), &mut PathRow::to_dataframe(&paths, dim)?, &none)?;
         store::write_parquet(&self.dir.join(format!("part-{n:06}.runs.parquet")), &mut Row::to_dataframe(&rows)?, &none)?;
         sync_dir(&self.dir);
@@ -354,6 +370,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
     use polars::prelude::DataFrame;
     let mut metas = Vec::new();
     let mut frames: Vec<(DataFrame, DataFrame)> = Vec::new();
+    let mut progress: Vec<DataFrame> = Vec::new();
     let mut trials: Vec<u64> = Vec::new();
     let mut keys: BTreeMap<u64, String> = BTreeMap::new();
     for d in dirs {
@@ -376,6 +393,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
             }
         }
         frames.push((r, p));
+        let gf = d.join("progress.parquet");
+        if gf.exists() {
+            progress.push(store::read_parquet(&gf).map_err(|e| InputError::new(&gf, "file", e.to_string()))?);
+        }
         metas.push((rf, meta));
     }
     let Some((first_file, first)) = metas.first().cloned() else { return Err(InputError::flag("merge", "needs at least one folder").into()) };
@@ -400,6 +421,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
     meta.remove("reachgrasp.design_keys");
     crate::base::fs::check_writable(out)?;
     let height = runs.height();
+    if !progress.is_empty() {
+        let mut all = interleave(&progress.iter().collect::<Vec<_>>(), &first_file)?;
+        store::write_parquet(&out.join("progress.parquet"), &mut all, &meta)?;
+    }
     store::write_parquet(&out.join("paths.parquet"), &mut { paths }, &meta)?;
     store::write_parquet(&out.join("runs.parquet"), &mut { runs }, &meta)?;
     Ok(format!("merged {} shards: {} trials, {height} rows into {}\n", dirs.len(), trials.len(), out.display()))

@@ -27,7 +27,7 @@ pub mod sweep;
 
 pub use experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 pub use results::{metadata, read_meta, read_rows, run_experiment, run_study, write_results};
-pub use row::{record_trial, Identity};
+pub use row::{progress_rows, record_trial, Identity};
 pub use study::{load, resolve, OutputOptions, RunOptions, RunReport, Study, Sweep, TrialOutput};
 pub use sweep::{execution_order, sweep};
 

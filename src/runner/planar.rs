@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::experiment::PlannerCache;
 use super::experiment::{check_no_grasp, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
-use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
+use super::{progress_rows, record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::{InputError, Result};
 use crate::collision::PlanarArmChecker;
 use crate::planner::{self, GoalKind, Planner, Problem};
@@ -177,7 +177,8 @@ impl Study for PlanarStudy {
         let checker: &PlanarArmChecker = &self.checkers[&id];
         let problem = Problem { start: map.spec.q_init_deg.clone(), goal: map.spec.q_goal_deg.clone(), bounds: self.exp.file.world.arm.bounds() };
         let mut rng = Pcg64::seed_from_u64(trial.seed);
-        let outcome = planner::plan_to(algorithm.as_ref(), &problem, &self.exp.file.planner, checker, &mut rng);
+        let planned = planner::plan(algorithm.as_ref(), problem.request(), &self.exp.file.planner, checker, &mut rng);
+        let outcome = planned.outcome;
         let level = map.spec.level;
         let identity = Identity {
             algorithm: algorithm.name(),
@@ -186,7 +187,9 @@ impl Study for PlanarStudy {
             level: level.number(),
             level_name: level.name().to_string(),
         };
-        record_trial(&self.exp, trial, &identity, &outcome, checker, PlanarColumns {})
+        let mut out = record_trial(&self.exp, trial, &identity, &outcome, checker, PlanarColumns {});
+        out.progress = progress_rows(trial.index, &planned.progress);
+        out
     }
 
     fn dof(&self) -> usize {

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, PlannerCache, Trial, WorldKind};
 use super::scene::PlanningScene;
 use super::summary::fmt_opt;
-use super::{record_trial, Identity, RunOptions, Study, TrialOutput};
+use super::{progress_rows, record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::stats::{mean, median};
 use crate::base::JointBounds;
 use crate::base::{InputError, Result};
@@ -294,7 +294,14 @@ impl ReachResources {
         let target = &scene.file.targets[t.target];
         let learned = &self.models[&t.object];
         let object_pose = target.object_pose();
-        let mut sampler = PoseGoalSampler { source: t.pose_source(&learned.model), object_pose, ik: self.solver(t), approach_offset: approach, approach_check };
+        let mut sampler = PoseGoalSampler {
+            source: t.pose_source(&learned.model),
+            object_pose,
+            ik: self.solver(t),
+            approach_offset: approach,
+            approach_check,
+            grader: Some(&learned.object),
+        };
         let mut rng = Pcg64::seed_from_u64(seed);
         let start = &scene.file.q_init_deg;
         let request = Request { start, bounds: &loaded.bounds, goal: Goal::Region(&mut sampler) };
@@ -430,7 +437,9 @@ impl Study for ReachStudy {
         let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let checker = self.res.checker(t);
         let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None);
-        record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns)
+        let mut out = record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns);
+        out.progress = progress_rows(trial.index, &plan.planned.progress);
+        out
     }
 
     fn dof(&self) -> usize {

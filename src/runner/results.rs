@@ -8,7 +8,7 @@ use super::checkpoint;
 use super::study::{OutputOptions, RunOptions, RunReport, Study, Sweep};
 use super::sweep::sweep_durable;
 use crate::base::{write_bytes_atomically, InputError, Result};
-use crate::store::{self, Columns, Format, PathRow, Row};
+use crate::store::{self, Columns, Format, PathRow, ProgressRow, Row};
 
 /// Metadata stored with the results: version, study, the experiment's path and text, and
 /// the resolved settings (shared ones, then the kind's).
@@ -38,10 +38,21 @@ pub fn metadata<S: Study>(study: &S, opts: &RunOptions) -> BTreeMap<String, Stri
 }
 
 /// Writes `runs.<ext>` and `paths.<ext>` into `dir` (Parquet with the metadata in the
-/// footer, or CSV with a `runs.meta.json` beside it); returns the runs file's path.
+/// footer, or CSV with a `runs.meta.json` beside it), and `progress.<ext>` when an anytime
+/// planner recorded progress; returns the runs file's path.
 pub fn write_results<K: Columns>(dir: &Path, format: Format, sweep: &Sweep<K>, meta: &BTreeMap<String, String>, dim: usize) -> Result<PathBuf> {
     let runs = dir.join(format!("runs.{}", format.extension()));
     let paths = dir.join(format!("paths.{}", format.extension()));
+    let progress = dir.join(format!("progress.{}", format.extension()));
+    if sweep.progress.is_empty() {
+        // A stale table of an earlier run of another design must not pass for this one's.
+        let _ = std::fs::remove_file(&progress);
+    } else {
+        match format {
+            Format::Parquet => store::write_parquet(&progress, &mut ProgressRow::to_dataframe(&sweep.progress)?, meta)?,
+            Format::Csv => store::write_records(&progress, &ProgressRow::csv_records(&sweep.progress))?,
+        }
+    }
     match format {
         Format::Parquet => {
             store::write_parquet(&runs, &mut Row::to_dataframe(&sweep.rows)?, meta)?;

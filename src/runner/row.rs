@@ -90,7 +90,24 @@ pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
             Row { core, kind: kind.clone() }
         })
         .collect();
-    TrialOutput { rows, paths }
+    TrialOutput { rows, paths, progress: Vec::new() }
+}
+
+/// An anytime planner's progress samples as rows of trial `trial`.
+pub fn progress_rows(trial: u64, samples: &[crate::planner::anytime::Progress]) -> Vec<crate::store::ProgressRow> {
+    samples
+        .iter()
+        .enumerate()
+        .map(|(i, p)| crate::store::ProgressRow {
+            trial,
+            sample: i as u64,
+            time_s: p.time_s,
+            iterations: p.iterations,
+            best_cost: p.best_cost,
+            best_grade: p.best_grade,
+            best_length_deg: p.best_length_deg,
+        })
+        .collect()
 }
 
 fn push_path(out: &mut Vec<PathRow>, trial: u64, name: &str, p: &CPath) {

@@ -14,7 +14,7 @@ use super::checkpoint;
 use super::experiment::{self, DesignPoint, Experiment, Factor, Trial, WorldKind};
 use crate::base::{InputError, Result};
 use crate::store::schema::ColumnDoc;
-use crate::store::{Columns, Format, PathRow, Row};
+use crate::store::{Columns, Format, PathRow, ProgressRow, Row};
 
 /// A study kind: how its experiment files resolve into trials and how one trial runs.
 pub trait Study: Sized + Sync {
@@ -85,6 +85,8 @@ pub struct TrialOutput<K> {
     pub rows: Vec<Row<K>>,
     /// Raw and smoothed path vertices.
     pub paths: Vec<PathRow>,
+    /// An anytime planner's progress samples (empty for the others).
+    pub progress: Vec<ProgressRow>,
 }
 
 /// Rows and paths of a whole sweep, in design order.
@@ -94,6 +96,8 @@ pub struct Sweep<K> {
     pub rows: Vec<Row<K>>,
     /// Every path vertex.
     pub paths: Vec<PathRow>,
+    /// Every progress sample (anytime planners only).
+    pub progress: Vec<ProgressRow>,
     /// Wall time of the sweep, seconds.
     pub wall_time_s: f64,
 }

@@ -78,12 +78,13 @@ pub fn execution_order(n: usize, study: &str) -> Vec<usize> {
 }
 
 fn assemble<K>(outputs: Vec<TrialOutput<K>>, started: std::time::Instant) -> Sweep<K> {
-    let (mut rows, mut paths) = (Vec::new(), Vec::new());
+    let (mut rows, mut paths, mut progress) = (Vec::new(), Vec::new(), Vec::new());
     for r in outputs {
         rows.extend(r.rows);
         paths.extend(r.paths);
+        progress.extend(r.progress);
     }
-    Sweep { rows, paths, wall_time_s: started.elapsed().as_secs_f64() }
+    Sweep { rows, paths, progress, wall_time_s: started.elapsed().as_secs_f64() }
 }
 
 /// A crash-safe sweep into `dir`: the trials of `shard` not already in its parts, each

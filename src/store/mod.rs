@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::base::{write_atomically, IoContext, Result};
 
-pub use rows::{CoreRow, PathColumns, PathRow, Row};
+pub use rows::{CoreRow, PathColumns, PathRow, ProgressRow, Row};
 pub use schema::{Columns, Raw, Smoothed};
 
 /// Output format of the runner.

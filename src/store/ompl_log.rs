@@ -120,6 +120,50 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>)
 
 /// The log text of the results table `df` (with the Parquet key-value metadata `meta`).
 pub fn to_ompl_log(df: &DataFrame, meta: &BTreeMap<String, String>, ctx: &LogContext) -> Result<String> {
+    to_ompl_log_with_progress(df, None, meta, ctx)
+}
+
+/// OMPL's progress properties, in the order its log lists them (by name, as OMPL's map of
+/// them iterates), with the progress table's column each comes from.
+const PROGRESS: [(&str, &str, &str); 5] = [
+    ("best cost", "REAL", "best_cost"),
+    ("best grade", "REAL", "best_grade"),
+    ("best length", "REAL", "best_length_deg"),
+    ("iterations", "INTEGER", "iterations"),
+    ("time", "REAL", "time_s"),
+];
+
+/// Each trial's progress samples as OMPL writes a run's progress: per sample its values
+/// (PROGRESS order) each followed by `,`, the sample followed by `;`.
+fn progress_lines(progress: &DataFrame) -> Result<BTreeMap<u64, String>> {
+    let bad = |e: PolarsError| Error::Failed(format!("progress table: {e}"));
+    let trial = progress.column("trial").map_err(bad)?.cast(&DataType::UInt64).map_err(bad)?;
+    let trial: Vec<Option<u64>> = trial.u64().map_err(bad)?.iter().collect();
+    let cols: Vec<Values> = PROGRESS.iter().map(|(_, _, c)| progress.column(c).map_err(bad).and_then(values)).collect::<Result<_>>()?;
+    let mut out: BTreeMap<u64, String> = BTreeMap::new();
+    for (i, t) in trial.iter().enumerate() {
+        let Some(t) = t else { continue };
+        let line = out.entry(*t).or_default();
+        for v in &cols {
+            *line += &v.cell(i);
+            *line += ",";
+        }
+        *line += ";";
+    }
+    Ok(out)
+}
+
+/// [`to_ompl_log`] with an anytime planner's progress table (`progress.parquet`): each
+/// planner section whose runs recorded progress gets OMPL's progress properties (best cost,
+/// best grade, best length, iterations, time) and one line of samples per run, which
+/// `ompl_benchmark_statistics.py` reads into Planner Arena's progress plots.
+pub fn to_ompl_log_with_progress(df: &DataFrame, progress: Option<&DataFrame>, meta: &BTreeMap<String, String>, ctx: &LogContext) -> Result<String> {
+    let samples = progress.map(progress_lines).transpose()?.unwrap_or_default();
+    let trial_of: Vec<Option<u64>> = match df.column("trial").ok().map(values).transpose()? {
+        Some(Values::Int(v)) => v.iter().map(|x| x.map(|x| x as u64)).collect(),
+        Some(Values::Unsigned(v)) => v,
+        _ => vec![None; df.height()],
+    };
     let col = |n: &str| df.column(n).map_err(|_| Error::Failed(format!("no `{n}` column: not a reachgrasp runs table")));
     let algorithm = values(col("algorithm")?)?;
     let smoother = values(col("smoother")?)?;
@@ -200,6 +244,17 @@ pub fn to_ompl_log(df: &DataFrame, meta: &BTreeMap<String, String>, ctx: &LogCon
             }
             out += "\n";
         }
+        if rows.iter().any(|&i| trial_of[i].is_some_and(|t| samples.contains_key(&t))) {
+            let _ = writeln!(out, "{} progress properties for each run", PROGRESS.len());
+            for (name, ty, _) in PROGRESS {
+                let _ = writeln!(out, "{name} {ty}");
+            }
+            let _ = writeln!(out, "{} runs", rows.len());
+            for &i in rows {
+                out += trial_of[i].and_then(|t| samples.get(&t)).map_or("", |l| l.as_str());
+                out += "\n";
+            }
+        }
         out += ".\n";
     }
     Ok(out)
@@ -216,7 +271,11 @@ pub fn export(runs: &Path, out: &Path) -> Result<usize> {
     let meta = super::read_parquet_metadata(runs)?;
     let made = std::fs::metadata(runs).and_then(|m| m.modified()).unwrap_or_else(|_| std::time::SystemTime::now());
     let ctx = LogContext { hostname: hostname(), cpu: cpu_description(), date: utc_date(made) };
-    let text = to_ompl_log(&df, &meta, &ctx).map_err(|e| InputError::new(runs, "columns", e.to_string()))?;
+    // An anytime planner's progress table beside the runs.
+    let pf = runs.with_file_name("progress.parquet");
+    let progress =
+        if pf.exists() { Some(super::read_parquet(&pf).map_err(|e| InputError::new(&pf, "file", format!("not a readable Parquet file: {e}")))?) } else { None };
+    let text = to_ompl_log_with_progress(&df, progress.as_ref(), &meta, &ctx).map_err(|e| InputError::new(runs, "columns", e.to_string()))?;
     write_bytes_atomically(out, text.as_bytes())?;
     Ok(df.height())
 }
@@ -253,6 +312,28 @@ mod tests {
         assert!(log.contains("reachgrasp_rrt-connect_triple\n2 common properties\nalgorithm = rrt-connect\nsmoother = triple\n"));
         assert!(log.contains("2 runs\n0; 1; 1; 1; 0.5; 0.5; 10; 10; \n1; 3; 1; 1; 0.25; 0.25; 30; 30; \n.\n"), "{log}");
         assert!(log.ends_with(".\n"));
+    }
+
+    #[test]
+    fn progress_samples_follow_the_runs_of_the_planners_that_recorded_them() {
+        // Trials 0 and 2 (rrt-connect) recorded progress, trial 1 (goal-biased-rrt) none.
+        let mut runs = table();
+        runs.with_column(Column::new("trial".into(), [0u64, 1, 2])).unwrap();
+        let progress = df!(
+            "trial" => [0u64, 0, 2],
+            "sample" => [0u64, 1, 0],
+            "time_s" => [0.1, 0.2, 0.3],
+            "iterations" => [5u64, 9, 4],
+            "best_cost" => [30.0, 20.0, 40.0],
+            "best_grade" => [Some(0.8), Some(0.9), None],
+            "best_length_deg" => [10.0, 15.0, 40.0]
+        )
+        .unwrap();
+        let ctx = LogContext { hostname: "h".into(), cpu: "c".into(), date: "d".into() };
+        let log = to_ompl_log_with_progress(&runs, Some(&progress), &BTreeMap::new(), &ctx).unwrap();
+        let block = "5 progress properties for each run\nbest cost REAL\nbest grade REAL\nbest length REAL\niterations INTEGER\ntime REAL\n2 runs\n";
+        assert!(log.contains(&format!("{block}30.0,0.8,10.0,5,0.1,;20.0,0.9,15.0,9,0.2,;\n40.0,nan,40.0,4,0.3,;\n.\n")), "{log}");
+        assert_eq!(log.matches("progress properties").count(), 1, "goal-biased-rrt recorded none: {log}");
     }
 
     #[test]

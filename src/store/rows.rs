@@ -251,3 +251,83 @@ impl PathRow {
         out
     }
 }
+
+/// One progress sample of an anytime planner's run (`progress.parquet`), as OMPL's benchmark
+/// records a planner's progress properties: taken whenever the best cost improves.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ProgressRow {
+    /// Trial number (joins [`CoreRow::trial`]).
+    pub trial: u64,
+    /// Sample index within the run, from 0.
+    pub sample: u64,
+    /// Seconds since planning began.
+    pub time_s: f64,
+    /// Iterations done.
+    pub iterations: u64,
+    /// Best cost: length + λ·(1 − grade).
+    pub best_cost: f64,
+    /// Grade of the best path's grasp (none for a goal configuration).
+    pub best_grade: Option<f64>,
+    /// Length of the best path, degrees.
+    pub best_length_deg: f64,
+}
+
+impl ProgressRow {
+    /// The columns, in file order.
+    pub const NAMES: [&'static str; 7] = ["trial", "sample", "time_s", "iterations", "best_cost", "best_grade", "best_length_deg"];
+
+    /// Rows → DataFrame.
+    pub fn to_dataframe(rows: &[ProgressRow]) -> polars::prelude::PolarsResult<polars::prelude::DataFrame> {
+        use polars::prelude::*;
+        let cols = vec![
+            Column::new("trial".into(), rows.iter().map(|r| r.trial).collect::<Vec<_>>()),
+            Column::new("sample".into(), rows.iter().map(|r| r.sample).collect::<Vec<_>>()),
+            Column::new("time_s".into(), rows.iter().map(|r| r.time_s).collect::<Vec<_>>()),
+            Column::new("iterations".into(), rows.iter().map(|r| r.iterations).collect::<Vec<_>>()),
+            Column::new("best_cost".into(), rows.iter().map(|r| r.best_cost).collect::<Vec<_>>()),
+            Column::new("best_grade".into(), rows.iter().map(|r| r.best_grade).collect::<Vec<_>>()),
+            Column::new("best_length_deg".into(), rows.iter().map(|r| r.best_length_deg).collect::<Vec<_>>()),
+        ];
+        DataFrame::new(rows.len(), cols)
+    }
+
+    /// A frame written by [`Self::to_dataframe`] → rows.
+    pub fn from_dataframe(df: &polars::prelude::DataFrame) -> polars::prelude::PolarsResult<Vec<ProgressRow>> {
+        use super::schema::ColumnValue;
+        let trial = u64::extract(df.column("trial")?)?;
+        let sample = u64::extract(df.column("sample")?)?;
+        let time = f64::extract(df.column("time_s")?)?;
+        let iters = u64::extract(df.column("iterations")?)?;
+        let cost = f64::extract(df.column("best_cost")?)?;
+        let grade = <Option<f64>>::extract(df.column("best_grade")?)?;
+        let length = f64::extract(df.column("best_length_deg")?)?;
+        Ok((0..df.height())
+            .map(|i| ProgressRow {
+                trial: trial[i],
+                sample: sample[i],
+                time_s: time[i],
+                iterations: iters[i],
+                best_cost: cost[i],
+                best_grade: grade[i],
+                best_length_deg: length[i],
+            })
+            .collect())
+    }
+
+    /// Flat records for CSV, header first.
+    pub fn csv_records(rows: &[ProgressRow]) -> Vec<Vec<String>> {
+        let mut out = vec![Self::NAMES.iter().map(|s| s.to_string()).collect()];
+        for r in rows {
+            out.push(vec![
+                r.trial.to_string(),
+                r.sample.to_string(),
+                format!("{}", r.time_s),
+                r.iterations.to_string(),
+                format!("{}", r.best_cost),
+                r.best_grade.map_or_else(String::new, |g| format!("{g}")),
+                format!("{}", r.best_length_deg),
+            ]);
+        }
+        out
+    }
+}

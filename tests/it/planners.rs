@@ -146,3 +146,40 @@ fn invalid_endpoints_and_trivial_problems_are_statuses() {
         assert!(o.path.is_none());
     }
 }
+
+#[test]
+fn rrt_star_starts_from_rrt_connects_path_and_only_shortens_it() {
+    use reachgrasp::planner::anytime::{AnytimePlanner, AnytimeSettings};
+    use reachgrasp::planner::goal_regions::GoalRegionSettings;
+    let m = common::wall_with_gap(70, 130);
+    let checker = PlanarArmChecker::new(arm(), m);
+    let star =
+        AnytimePlanner { name: "rrt-star".into(), settings: AnytimeSettings::default(), engine: GoalRegionSettings::default(), budget_s: None, poses: None };
+    // An iteration budget: the rows do not depend on the machine's speed.
+    let budget = PlannerSettings { max_iterations: 3_000, ..settings() };
+    let length = |p: &reachgrasp::planner::Path| p.vertices().windows(2).map(|w| reachgrasp::collision::euclidean(w[0], w[1])).sum::<f64>();
+    let mut gains = Vec::new();
+    for seed in 0..5 {
+        let run = || reachgrasp::planner::plan(&star, problem().request(), &budget, &checker, &mut Pcg64::seed_from_u64(seed));
+        let (a, b) = (run(), run());
+        assert_eq!(a.outcome.status, Status::Solved, "seed {seed}");
+        let p = a.outcome.path.clone().unwrap();
+        assert_eq!(p.vertices(), b.outcome.path.unwrap().vertices(), "seed {seed}: same seed, same path");
+        assert_eq!((p.vertex(0), p.vertex(p.len() - 1)), (problem().start.as_slice(), problem().goal.as_slice()));
+        assert!(MotionValidator::new(&CountingChecker::new(&checker), 2.0).check_path(&p.vertices()));
+        assert_eq!(a.outcome.stats.iterations, 3_000, "it spends the whole budget");
+        // Its first path is RRT-Connect's with the same stream; each sample improves on the last.
+        let first = plan(&RrtConnect, &problem(), &settings(), &checker, &mut Pcg64::seed_from_u64(seed)).path.unwrap();
+        let g = &a.progress;
+        assert!((g[0].best_length_deg - length(&first)).abs() < 1e-9, "seed {seed}: {} vs {}", g[0].best_length_deg, length(&first));
+        assert!(g.windows(2).all(|w| w[1].best_cost < w[0].best_cost && w[1].iterations > w[0].iterations), "seed {seed}: {g:?}");
+        assert!(g.iter().all(|s| s.best_grade.is_none() && s.best_cost == s.best_length_deg), "a goal configuration has no grade");
+        let last = g.last().unwrap();
+        assert!((last.best_length_deg - length(&p)).abs() < 1e-9);
+        gains.push(length(&first) / length(&p));
+    }
+    // In 3,000 iterations RRT* shortens RRT-Connect's raw path to about 3/4 (ratio 1.35 over
+    // five seeds), each by at least a sixth.
+    let mean = gains.iter().sum::<f64>() / gains.len() as f64;
+    assert!(mean > 1.3 && gains.iter().all(|g| *g > 1.2), "length ratios first / final: {gains:?}");
+}

@@ -380,3 +380,35 @@ fn gr_rrt_and_ikbirrt_plan_for_the_redundant_panda_drawing_q7() {
     let grasps = |alg: &str| one.rows.iter().filter(|r| r.algorithm == alg && r.kind.grasp_success).count();
     assert!(grasps("gr-rrt") >= grasps("ikbirrt") && grasps("gr-rrt") >= 4, "GR-RRT {} of 6, IKBiRRT {} of 6", grasps("gr-rrt"), grasps("ikbirrt"));
 }
+
+#[test]
+fn grasp_aware_anytime_planner_records_its_progress_and_ends_at_its_best_cost() {
+    // gr-rrt-star with an iteration budget (rows bit for bit at any thread count): GR-RRT's
+    // first path, then RRT* on length + λ·(1 − grade). The row's raw path and grade are the
+    // last progress sample's.
+    let dir = common::tempdir();
+    std::env::set_current_dir(root()).unwrap();
+    let p = mini_study(dir.path(), r#""gr-rrt", "gr-rrt-star""#, r#""location-1", "location-4""#, 2);
+    let text = std::fs::read_to_string(&p).unwrap().replace("max_iterations = 20000", "max_iterations = 1500\np_sample = 0.1\nanytime_lambda_deg = 100.0");
+    std::fs::write(&p, text).unwrap();
+    let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
+    let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let two = runner::sweep(&exp, &RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() }).unwrap();
+    let untimed = |v: &[reachgrasp::store::ProgressRow]| v.iter().map(|r| reachgrasp::store::ProgressRow { time_s: 0.0, ..r.clone() }).collect::<Vec<_>>();
+    assert_eq!(untimed(&one.progress), untimed(&two.progress), "the samples, their times aside, do not depend on the thread count");
+    let star: Vec<_> = one.rows.iter().filter(|r| r.algorithm == "gr-rrt-star" && r.smoother == "triple").collect();
+    assert_eq!(star.len(), 4);
+    for r in &star {
+        let samples: Vec<_> = one.progress.iter().filter(|g| g.trial == r.trial).collect();
+        assert!(!samples.is_empty() && samples.iter().enumerate().all(|(i, g)| g.sample == i as u64), "{}", r.trial_key);
+        assert!(samples.windows(2).all(|w| w[1].best_cost < w[0].best_cost), "{}: the best cost only falls", r.trial_key);
+        let last = samples.last().unwrap();
+        assert_eq!(r.iterations, 1500, "{}: the whole budget", r.trial_key);
+        assert!((last.best_length_deg - r.core.raw.length_deg.unwrap()).abs() < 1e-6, "{}", r.trial_key);
+        assert!((last.best_grade.unwrap() - r.kind.grade).abs() < 1e-6, "{}: {:?} vs {}", r.trial_key, last.best_grade, r.kind.grade);
+        assert!((last.best_cost - (last.best_length_deg + 100.0 * (1.0 - last.best_grade.unwrap()))).abs() < 1e-9);
+    }
+    // GR-RRT records no progress.
+    let gr_trials: Vec<u64> = one.rows.iter().filter(|r| r.algorithm == "gr-rrt").map(|r| r.trial).collect();
+    assert!(one.progress.iter().all(|g| !gr_trials.contains(&g.trial)));
+}

@@ -32,6 +32,12 @@ pub trait GoalSampler {
     fn accept(&mut self, _q_deg: &[f64]) -> bool {
         true
     }
+
+    /// The grade of the grasp a goal configuration reaches, for planners whose cost counts
+    /// it (the grasp-aware anytime planner); `None` when the sampler cannot grade.
+    fn grade(&mut self, _q_deg: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// Counters of the goal tree's roots.
@@ -114,7 +120,7 @@ impl Planner for GoalRegionPlanner {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     start: &[f64],
     bounds: &JointBounds,
     settings: &PlannerSettings,

@@ -14,6 +14,7 @@
 //! the kiddo KD-tree for the dimension inside each planner) and the RNG (every trial draws
 //! from its own [`Pcg64`]); the checker is one virtual call per CD call.
 
+pub mod anytime;
 pub mod entry;
 pub mod goal_regions;
 pub mod nn;
@@ -167,6 +168,8 @@ pub struct Context<'r, 'c> {
     pub stats: &'r mut PlanStats,
     /// Goal-region counters (untouched by configuration planners).
     pub goals: &'r mut GoalStats,
+    /// Progress samples of an anytime planner (others leave it empty).
+    pub progress: &'r mut Vec<anytime::Progress>,
 }
 
 /// A planner: one file with its settings beside it, one line in the [`registry`].
@@ -380,6 +383,8 @@ pub struct Planned {
     pub outcome: PlanOutcome,
     /// Goal poses drawn, their IK solutions and the roots they gave.
     pub goals: GoalStats,
+    /// An anytime planner's progress samples (empty for the others).
+    pub progress: Vec<anytime::Progress>,
 }
 
 /// Plans `request` with `planner`: endpoint checks (an invalid start, or goal configuration,
@@ -391,6 +396,7 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
     let counting = CountingChecker::new(checker);
     let mut stats = PlanStats::default();
     let mut goals = GoalStats::default();
+    let mut progress = Vec::new();
     let kind = match request.goal {
         Goal::Config(_) => GoalKind::Config,
         Goal::Region(_) => GoalKind::Region,
@@ -407,7 +413,7 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
                 (Status::Solved, Some(Path::from_vertices(&[request.start])))
             }
             _ => {
-                let mut ctx = Context { checker: &counting, settings, stop: &stop, rng, stats: &mut stats, goals: &mut goals };
+                let mut ctx = Context { checker: &counting, settings, stop: &stop, rng, stats: &mut stats, goals: &mut goals, progress: &mut progress };
                 let (status, path) = planner.solve(&mut request, &mut ctx);
                 let goal = match request.goal {
                     Goal::Config(g) => Some(g),
@@ -420,7 +426,7 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
     };
     stats.cd_calls = counting.calls();
     stats.planning_time_s = stop.elapsed_s();
-    Planned { outcome: PlanOutcome { status, path, stats }, goals }
+    Planned { outcome: PlanOutcome { status, path, stats }, goals, progress }
 }
 
 /// What a planner returned, held to the seam's contract: a path only with `Solved`, and a

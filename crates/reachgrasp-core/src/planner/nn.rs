@@ -11,6 +11,9 @@ pub trait NearestNeighbors {
     fn add(&mut self, q: &[f64], index: u32);
     /// Index of the configuration nearest `q`, or `None` when empty.
     fn nearest(&self, q: &[f64]) -> Option<u32>;
+    /// The indices of the `k` configurations nearest `q` (all when fewer), nearest first, into
+    /// `out` (cleared first): RRT*'s neighbourhood.
+    fn nearest_k(&self, q: &[f64], k: usize, out: &mut Vec<u32>);
     /// Number of stored configurations.
     fn len(&self) -> usize;
     /// Whether nothing is stored.
@@ -64,6 +67,14 @@ impl<const K: usize> NearestNeighbors for KiddoNn<K> {
         Some(self.tree.nearest_one::<SquaredEuclidean>(&to_array::<K>(q)).item as u32)
     }
 
+    fn nearest_k(&self, q: &[f64], k: usize, out: &mut Vec<u32>) {
+        out.clear();
+        if k == 0 || self.tree.size() == 0 {
+            return;
+        }
+        out.extend(self.tree.nearest_n::<SquaredEuclidean>(&to_array::<K>(q), k).into_iter().map(|n| n.item as u32));
+    }
+
     fn len(&self) -> usize {
         self.tree.size() as usize
     }
@@ -102,6 +113,14 @@ impl NearestNeighbors for LinearNn {
             }
         }
         best.1
+    }
+
+    fn nearest_k(&self, q: &[f64], k: usize, out: &mut Vec<u32>) {
+        let mut all: Vec<(f64, u32)> =
+            self.points.chunks_exact(self.dim).zip(&self.ids).map(|(p, id)| (p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum(), *id)).collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        out.clear();
+        out.extend(all.into_iter().take(k).map(|(_, id)| id));
     }
 
     fn len(&self) -> usize {

@@ -36,6 +36,9 @@ pub struct PoseGoalSampler<'a> {
     pub approach_offset: f64,
     /// The planner's own check of each goal's straight approach (`None`: not checked).
     pub approach_check: Option<ApproachCheck<'a>>,
+    /// The object whose grade a goal configuration's grasp gets, for a planner whose cost
+    /// counts it ([`GoalSampler::grade`]; `None`: ungraded).
+    pub grader: Option<&'a crate::grasp::object::GraspObject>,
 }
 
 /// How a [`PoseGoalSampler`] checks a goal's straight approach over `approach_offset`: in
@@ -122,6 +125,15 @@ impl GoalSampler for PoseGoalSampler<'_> {
         let open = straight_approach(self.ik, q_deg, self.approach_offset, a.step, &mv).is_some();
         a.refused += u64::from(!open);
         open
+    }
+
+    fn grade(&mut self, q_deg: &[f64]) -> Option<f64> {
+        let obj = self.grader?;
+        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
+        // As the reach study grades a plan's last configuration: its TCP in the object frame,
+        // moved forward by the approach offset.
+        let grasp = self.object_pose.inverse() * self.ik.chain().tcp(&q) * Translation3::new(0.0, 0.0, self.approach_offset);
+        Some(crate::grasp::quality::evaluate(obj, &grasp).grade)
     }
 }
 

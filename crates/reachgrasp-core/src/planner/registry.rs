@@ -44,6 +44,8 @@ impl Registry {
                 super::pose_goals::gr_rrt_entry(),
                 super::pose_goals::gr_rrt_all_entry(),
                 super::pose_goals::ikbirrt_entry(),
+                super::anytime::rrt_star_entry(),
+                super::anytime::gr_rrt_star_entry(),
             ],
         }
     }
