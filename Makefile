@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -60,7 +60,7 @@ home-env: build
 	$(BIN) analyze home-env
 
 ## Beyond the thesis (its ch. 6; `make beyond` runs every such study and prints the comparisons).
-beyond: beyond-grasp-inference beyond-reaching beyond-panda
+beyond: beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime
 
 ## GR-RRT against GR-RRT-all, whose goals are weighed against the map's failed grasps too, home x
 ## {mug, pan} and orchard x 6 apples x 100, then its models; `learn` prints the region draws
@@ -94,6 +94,18 @@ beyond-panda: build
 	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
 	$(BIN) run experiments/beyond-panda.toml $(THREAD_FLAG)
 	$(BIN) analyze beyond-panda
+
+## The grasp-aware anytime planner (gr-rrt-star: GR-RRT's first path, then RRT* on length +
+## 100 deg x (1 - grade)) against GR-RRT + triple at budgets of 0.1, 0.5 and 2 s, home x
+## {mug, pan} and orchard x 6 apples x 10; tables, progress curves (results/beyond-anytime/)
+## and its OMPL benchmark log with the progress properties. About 4 minutes on 2 cores.
+beyond-anytime: build
+	$(BIN) learn apple
+	$(BIN) learn mug
+	$(BIN) learn pan
+	$(BIN) run experiments/beyond-anytime.toml $(THREAD_FLAG)
+	$(BIN) analyze beyond-anytime
+	$(BIN) export ompl-log results/beyond-anytime/runs.parquet --out results/beyond-anytime/ompl.log
 
 ## Thesis chapter 5: GR-RRT plans in home environments #3 and #4 (mug, pan) executed through
 ## the simulated UP6 controller over loopback, with and without the final approach and the
@@ -210,4 +222,4 @@ render-maps: build
 	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/maps
 
 clean:
-	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/beyond-grasp-inference results/beyond-reaching results/beyond-panda results/bench
+	rm -rf results/smoothing-study results/maps results/apple-harvest results/home-env results/hardware results/beyond-grasp-inference results/beyond-reaching results/beyond-panda results/beyond-anytime results/bench

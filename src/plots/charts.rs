@@ -173,6 +173,58 @@ pub fn write_categorical(stem: &Path, c: &CategoricalChart) -> crate::base::Resu
     Ok(())
 }
 
+/// Lines over a logarithmic x axis (time): per series its (x, y) points.
+#[derive(Debug, Clone)]
+pub struct LineChart {
+    /// Caption.
+    pub title: String,
+    /// x-axis title.
+    pub x_label: String,
+    /// y-axis title (with unit).
+    pub y_label: String,
+    /// Series: name and points, x ascending.
+    pub lines: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineChart) -> crate::base::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let pts = || c.lines.iter().flat_map(|l| l.1.iter());
+    let (x0, x1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (x0, x1) = if x0.is_finite() && x1 > x0 { (x0, x1) } else { (1e-3, 1.0) };
+    let (y0, y1) = if y0.is_finite() && y1 > y0 { (y0 - 0.05 * (y1 - y0), y1 + 0.05 * (y1 - y0)) } else { (0.0, 1.0) };
+    let mut chart = ChartBuilder::on(root)
+        .caption(&c.title, ("sans-serif", 24))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc(&c.x_label).y_desc(&c.y_label).label_style(("sans-serif", 16)).axis_desc_style(("sans-serif", 18)).draw().map_err(err)?;
+    for (k, (name, points)) in c.lines.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), color.stroke_width(3)))
+            .map_err(err)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(3)));
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 16)).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes `<stem>.png` and `<stem>.svg`.
+pub fn write_lines(stem: &Path, c: &LineChart) -> crate::base::Result<()> {
+    ensure_font();
+    produce_atomically(&stem.with_extension("png"), |p| draw_lines(&BitMapBackend::new(p, (1100, 700)).into_drawing_area(), c))?;
+    produce_atomically(&stem.with_extension("svg"), |p| draw_lines(&SVGBackend::new(p, (1100, 700)).into_drawing_area(), c))?;
+    Ok(())
+}
+
 /// A 3-joint C-space figure: paths (name, colour index, vertices) and shaded configurations.
 #[derive(Debug, Clone)]
 pub struct CSpaceChart {

@@ -82,6 +82,10 @@ pub struct FigureSpec {
     /// Paths drawn per series (`scene-paths`, default 10).
     #[serde(default)]
     pub max_paths: Option<usize>,
+    /// A runs column drawn as a level line (its median) for the series that recorded no
+    /// progress (`progress`: GR-RRT + triple beside the anytime planner's curves).
+    #[serde(default)]
+    pub reference: Option<String>,
 }
 
 fn yes() -> bool {
@@ -104,6 +108,10 @@ pub enum FigureKind {
     ScenePaths,
     /// The most and least convoluted solutions in a 3D scene.
     Solutions,
+    /// An anytime planner's progress (a column of progress.parquet) against time: the median
+    /// over each series' runs of the best value reached by then, from the time every run
+    /// holds a path.
+    Progress,
 }
 
 impl FigureKind {
@@ -116,6 +124,7 @@ impl FigureKind {
             Self::Boxplot => "boxplot",
             Self::ScenePaths => "scene-paths",
             Self::Solutions => "solutions",
+            Self::Progress => "progress",
         }
     }
 }
@@ -290,6 +299,83 @@ fn box_chart(f: &Frame, spec: &FigureSpec, path: &Path) -> Result<charts::BoxCha
     })
 }
 
+/// Time points of the progress curves: 60, log-spaced from 1 ms to the longest run.
+fn time_grid(t_max: f64) -> Vec<f64> {
+    let (a, b) = (1e-3f64.ln(), t_max.max(2e-3).ln());
+    (0..60).map(|i| (a + (b - a) * i as f64 / 59.0).exp()).collect()
+}
+
+fn progress_chart(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path) -> Result<charts::LineChart> {
+    let field = |k: &str| format!("figures[{}].{k}", spec.figure);
+    let resp = spec.response.as_ref().ok_or_else(|| InputError::new(spec_path, field("response"), "is required for kind = \"progress\""))?;
+    let ext = paths_file.extension().and_then(|e| e.to_str()).unwrap_or("parquet");
+    let pfile = paths_file.with_file_name(format!("progress.{ext}"));
+    if !pfile.exists() {
+        return Err(InputError::new(&pfile, "file", "no progress table beside the runs (a study without an anytime planner)").into());
+    }
+    let pf = Frame::read(&pfile, None)?;
+    let (pt, time, value) = (pf.num("trial")?, pf.num("time_s")?, pf.num(resp)?);
+    let mut runs: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
+    for i in 0..pf.len() {
+        if let (Some(t), Some(s), Some(v)) = (pt[i], time[i], value[i]) {
+            runs.entry(t as u64).or_default().push((s, v));
+        }
+    }
+    // The series' trials, from the (filtered) runs.
+    let trial = f.num("trial")?;
+    let labels: Vec<&crate::analysis::frame::Col> = spec.series.iter().map(|c| f.col(c)).collect::<Result<_, _>>()?;
+    let mut series: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for i in 0..f.len() {
+        let name = labels.iter().map(|c| c.label(i).unwrap_or_default()).collect::<Vec<_>>().join(" ");
+        series.entry(name).or_default().push(i);
+    }
+    let t_max = runs.values().flat_map(|v| v.iter().map(|s| s.0)).fold(0.0, f64::max);
+    let grid = time_grid(t_max);
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n == 0 {
+            None
+        } else if n % 2 == 1 {
+            Some(v[n / 2])
+        } else {
+            Some((v[n / 2 - 1] + v[n / 2]) / 2.0)
+        }
+    };
+    let reference = spec.reference.as_ref().map(|c| f.num(c)).transpose()?;
+    let mut lines = Vec::new();
+    for (name, rows) in &series {
+        let samples: Vec<&Vec<(f64, f64)>> = rows.iter().filter_map(|&i| trial[i].and_then(|t| runs.get(&(t as u64)))).collect();
+        let points: Vec<(f64, f64)> = if samples.is_empty() {
+            // No progress: the reference column's median as a level line.
+            let Some(r) = reference else { continue };
+            let Some(m) = median(rows.iter().filter_map(|&i| r[i]).collect()) else { continue };
+            vec![(grid[0], m), (grid[grid.len() - 1], m)]
+        } else {
+            // The best value each run had reached by t, from the time every run holds a path
+            // (earlier, the runs solved first would stand for all).
+            grid.iter()
+                .filter_map(|&t| {
+                    let at: Vec<f64> = samples.iter().filter_map(|s| s.iter().rev().find(|p| p.0 <= t).map(|p| p.1)).collect();
+                    if at.len() == samples.len() {
+                        median(at).map(|m| (t, m))
+                    } else {
+                        None
+                    }
+                })
+                .collect()
+        };
+        let label = if samples.is_empty() { format!("{name} ({})", spec.reference.as_deref().unwrap_or_default()) } else { name.clone() };
+        lines.push((label, points));
+    }
+    Ok(charts::LineChart {
+        title: format!("Fig. {} - {}", spec.figure, spec.title),
+        x_label: spec.x_label.clone().unwrap_or_else(|| "Planning time [s] (log)".into()),
+        y_label: spec.y_label.clone().unwrap_or_else(|| resp.clone()),
+        lines,
+    })
+}
+
 /// Joint paths of `trials` (path kind `which`) from the study's paths file (paths.parquet,
 /// or paths.csv beside a CSV run), in vertex order.
 fn read_paths(paths_file: &Path, trials: &BTreeSet<u64>, which: &str) -> Result<BTreeMap<u64, Vec<Vec<f64>>>> {
@@ -437,6 +523,7 @@ pub fn draw_all(
             FigureKind::Boxplot => charts::write_boxes(&stem, &box_chart(&f, s, spec_path)?)?,
             FigureKind::ScenePaths => scene_paths(&f, s, spec_path, paths_file, &stem)?,
             FigureKind::Solutions => solutions(&f, s, spec_path, paths_file, &stem)?,
+            FigureKind::Progress => charts::write_lines(&stem, &progress_chart(&f, s, spec_path, paths_file)?)?,
         }
         written.push(stem);
     }

@@ -49,7 +49,7 @@ pub struct BeyondStudy {
 }
 
 /// The studies beyond the thesis.
-pub const BEYOND: [BeyondStudy; 3] = [
+pub const BEYOND: [BeyondStudy; 4] = [
     BeyondStudy {
         study: "beyond-grasp-inference",
         title: "Grasp inference from all graspability data (GR-RRT-all)",
@@ -70,6 +70,14 @@ pub const BEYOND: [BeyondStudy; 3] = [
         study: "beyond-panda",
         title: "GR-RRT on a redundant 7-DOF arm (the Franka Panda)",
         what: "Chapter 4's home study on the Franka Panda, whose IK has a one-parameter family of solutions (the thesis, ch. 6: \"adjusting GR-RRT for more-DOF manipulators\"): each goal pose's q7 is drawn from the trial's stream and the analytical solver returns every solution for it, so a draw still gives a finite set of goal roots. The six compositions are scaled by 0.6 for the Panda's reach, the mug and the pan held by the Franka Hand; GR-RRT against IKBiRRT, 100 repetitions, the UP6's home-env rows beside the Panda's (first table), then chapter 4's tables. docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the choices.",
+        goals: None,
+        tables: &["tables.md"],
+        figures: &[],
+    },
+    BeyondStudy {
+        study: "beyond-anytime",
+        title: "Grasp-aware anytime planning (gr-rrt-star)",
+        what: "The thesis's planners stop at their first path (ch. 6: \"trading planning time for better results ... a cost function that accounts for grasp quality, in addition to path length\"). gr-rrt-star takes GR-RRT's first path, then improves it with RRT* on the cost length + λ·(1 − grade) over GR-RRT's goal roots (λ = 100°), until its wall-clock budget of 0.1, 0.5 or 2 s is spent. It is set against GR-RRT + triple smoothing (which uses milliseconds of each budget) on the home compositions and the orchard. Tables A1–A2 give the lengths (the anytime planner's own path is the raw one), A3–A4 the grades and grasp success; the figures show the median best length, cost and grade against time, from progress.parquet. docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method.",
         goals: None,
         tables: &["tables.md"],
         figures: &[],

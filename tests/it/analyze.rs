@@ -181,3 +181,38 @@ fn analyze_rejects_bad_specs() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("models[1].n_agq"), "{err}");
 }
+
+#[test]
+fn progress_figure_draws_the_anytime_curves_beside_the_reference_level() {
+    // rrt-star beside rrt-connect on the tiny maps with an iteration budget of 1,500: the
+    // sweep's progress table goes to progress.parquet, and a `progress` figure draws rrt-star's
+    // median best length over time and rrt-connect's smoothed length as a level line.
+    let dir = common::tempdir();
+    let study = common::small_study(dir.path(), 3);
+    let text = std::fs::read_to_string(&study)
+        .unwrap()
+        .replace("max_iterations = 20000", "max_iterations = 1500")
+        .replace(r#"["goal-biased-rrt", "rrt-connect"]"#, r#"["rrt-connect", "rrt-star"]"#);
+    std::fs::write(&study, text).unwrap();
+    let opts = RunOptions { threads: Some(2), repetitions: None, quiet: true, ..Default::default() };
+    let exp: PlanarStudy = runner::load(&study, &opts).unwrap();
+    let sweep = runner::sweep(&exp, &opts).unwrap();
+    let star: Vec<u64> = sweep.rows.iter().filter(|r| r.core.algorithm == "rrt-star").map(|r| r.core.trial).collect();
+    assert!(!sweep.progress.is_empty() && sweep.progress.iter().all(|g| star.contains(&g.trial)), "only rrt-star records progress");
+    let res = dir.path().join("results");
+    runner::write_results(&res, reachgrasp::store::Format::Parquet, &sweep, &runner::metadata(&exp, &opts), 3).unwrap();
+    let back = reachgrasp::store::ProgressRow::from_dataframe(&reachgrasp::store::read_parquet(&res.join("progress.parquet")).unwrap()).unwrap();
+    assert_eq!(back, sweep.progress, "progress.parquet reads back as written");
+    let spec = dir.path().join("tiny-study.toml");
+    let figure = "study = \"tiny-study\"\n[[figures]]\nfigure = \"P\"\ntitle = \"Best length\"\nkind = \"progress\"\nresponse = \"best_length_deg\"\nreference = \"path_length_deg\"\nseries = [\"algorithm\"]\nfilters = ['smoother == \"triple\"']\n";
+    std::fs::write(&spec, figure).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["analyze", spec.to_str().unwrap(), "--data", res.join("runs.parquet").to_str().unwrap(), "--out", res.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(res.join("figures/fig_P.svg")).unwrap();
+    assert!(svg.contains("rrt-star") && svg.contains("rrt-connect (path_length_deg)"), "both series in the legend");
+    let png = image::open(res.join("figures/fig_P.png")).unwrap().to_rgb8();
+    assert!(png.pixels().filter(|p| !(p.0[0] == p.0[1] && p.0[1] == p.0[2])).count() > 1000, "drawn lines");
+}
