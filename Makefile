@@ -171,6 +171,8 @@ bench-cd: build
 ## libompl-dev, installing it when missing, then `reachgrasp bench ompl` writes the problems,
 ## runs the driver and our planners, and prints (and writes results/bench/ompl/report.md) the
 ## per-map medians, the geometric-mean ratios and each checker's cost per CD call.
+## `make bench-ompl OMPL_FLAGS="--star-budget 1"` adds OMPL's RRTstar beside our rrt-star, each
+## planning 1 s per plan on path length, and compares their final lengths.
 OMPL_DRIVER := results/bench/ompl/bench_ompl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 bench-ompl: build

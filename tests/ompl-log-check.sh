@@ -30,4 +30,17 @@ for study in smoothing-study apple-harvest home-env; do
         status=1
     fi
 done
+# The anytime study's progress samples (when it has been run: make beyond-anytime) load into
+# the database's progress table.
+if [ -f results/beyond-anytime/progress.parquet ]; then
+    "$BIN" export ompl-log results/beyond-anytime/runs.parquet --out "$out/beyond-anytime.log" >/dev/null
+    rm -f "$out/beyond-anytime.db"
+    ompl_benchmark_statistics "$out/beyond-anytime.log" -d "$out/beyond-anytime.db" >/dev/null
+    loaded=$(python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); print(c.execute('select count(*) from progress').fetchone()[0])" "$out/beyond-anytime.db")
+    echo "ompl-log-check: beyond-anytime: $loaded progress samples loaded by ompl_benchmark_statistics"
+    if [ "$loaded" -eq 0 ]; then
+        echo "ompl-log-check: beyond-anytime: no progress samples loaded" >&2
+        status=1
+    fi
+fi
 exit $status

@@ -1,4 +1,5 @@
-// OMPL side of `reachgrasp bench ompl` (make bench-ompl): OMPL's RRTConnect and RRT on the
+// OMPL side of `reachgrasp bench ompl` (make bench-ompl): OMPL's RRTConnect and RRT (and, with
+// a `star_budget` line, RRTstar for that many seconds) on the
 // project's planar maps, with the project's collision model ported line for line
 // (src/world/planar_arm.rs, src/collision/planar.rs, src/collision/mod.rs):
 //   - forward kinematics in degrees, theta += q * (pi / 180), p += len * (cos, sin);
@@ -23,6 +24,9 @@
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/geometric/planners/rrt/RRT.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
+#include <ompl/geometric/PathGeometric.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
@@ -343,7 +347,7 @@ int main(int argc, char **argv) {
         return 2;
     }
     Arm arm;
-    double eps = 0, res = 0, goal_bias = 0, time_limit = 0;
+    double eps = 0, res = 0, goal_bias = 0, time_limit = 0, star_budget = 0;
     std::vector<MapProblem> maps;
     std::string line;
     while (std::getline(in, line)) {
@@ -359,6 +363,7 @@ int main(int argc, char **argv) {
         else if (key == "resolution") ls >> res;
         else if (key == "goal_bias") ls >> goal_bias;
         else if (key == "time_limit") ls >> time_limit;
+        else if (key == "star_budget") ls >> star_budget;
         else if (key == "map") {
             MapProblem m;
             std::string pbm, configs;
@@ -431,6 +436,28 @@ int main(int argc, char **argv) {
                 bool solved = st == ob::PlannerStatus::EXACT_SOLUTION;
                 std::cout << "plan," << m.id << "," << name << "," << r << "," << (solved ? 1 : 0) << "," << secs << "," << checker.calls << "\n";
             }
+        }
+        // RRT* on path length (the state space's Euclidean distance, degrees) for the whole
+        // budget: its length at the end. Goal bias 0.05 (OMPL's default, ours too); k-nearest
+        // rewiring (OMPL's default).
+        for (int r = 0; star_budget > 0 && r < runs; ++r) {
+            auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+            pdef->setStartAndGoalStates(start, goal);
+            auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
+            objective->setCostThreshold(ob::Cost(0.0));  // never satisfied: use the whole budget
+            pdef->setOptimizationObjective(objective);
+            auto p = std::make_shared<og::RRTstar>(si);
+            p->setRange(eps);
+            p->setGoalBias(0.05);
+            p->setProblemDefinition(pdef);
+            p->setup();
+            checker.calls = 0;
+            auto t1 = std::chrono::steady_clock::now();
+            ob::PlannerStatus st = p->solve(ob::timedPlannerTerminationCondition(star_budget));
+            double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+            bool solved = st == ob::PlannerStatus::EXACT_SOLUTION;
+            double length = solved ? pdef->getSolutionPath()->as<og::PathGeometric>()->length() : NAN;
+            std::cout << "star," << m.id << "," << r << "," << (solved ? 1 : 0) << "," << length << "," << secs << "," << checker.calls << "\n";
         }
     }
     return 0;

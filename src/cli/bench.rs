@@ -56,6 +56,10 @@ struct OmplArgs {
     /// Wall-clock limit per plan, seconds.
     #[arg(long, default_value_t = 5.0)]
     time_limit: f64,
+    /// Also OMPL's RRTstar beside our rrt-star, each planning for this many seconds on path
+    /// length; their final lengths compared (off by default).
+    #[arg(long)]
+    star_budget: Option<f64>,
     /// Folder for the problem files and report.md (default: results/bench/ompl).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -84,6 +88,9 @@ impl OmplArgs {
     fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
         // Bad flags are refused before the tree is looked for (and before any file is written).
         ompl::check_flags(&self.driver, self.time_limit)?;
+        if let Some(b) = self.star_budget.filter(|b| !(b.is_finite() && *b > 0.0)) {
+            return Err(reachgrasp::InputError::flag("--star-budget", format!("must be a positive number of seconds, got {b}")).into());
+        }
         let layout = g.tree()?;
         let out = self.out.unwrap_or_else(|| layout.results().join("bench/ompl"));
         let s = ompl::OmplBenchSettings {
@@ -92,6 +99,7 @@ impl OmplArgs {
             configs: self.configs as usize,
             seed: self.seed,
             time_limit_s: self.time_limit,
+            star_budget_s: self.star_budget,
             out,
         };
         print!("{}", ompl::bench_and_report(&layout, &s)?);

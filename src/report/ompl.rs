@@ -72,6 +72,8 @@ pub struct OmplBenchSettings {
     pub seed: u64,
     /// Wall-clock limit per plan, seconds (both sides; no iteration limit on either).
     pub time_limit_s: f64,
+    /// OMPL's RRTstar beside our rrt-star for this budget, seconds (`None`: not run).
+    pub star_budget_s: Option<f64>,
     /// Folder for the problem files and the report.
     pub out: PathBuf,
 }
@@ -116,6 +118,9 @@ pub struct MapBench {
     pub check_cost: (f64, f64, f64),
     /// Per planner (rrt-connect, goal-biased-rrt): OMPL's plans, ours.
     pub planners: Vec<(Algorithm, Side, Side)>,
+    /// RRT* at the budget: OMPL's final path lengths, ours (degrees; unsolved runs left out),
+    /// and the solved counts of each.
+    pub star: Option<(Vec<f64>, Vec<f64>, usize, usize)>,
 }
 
 /// Seeded uniform configurations inside the arm's joint ranges, degrees.
@@ -138,6 +143,8 @@ pub struct DriverOutput {
     pub checks: Vec<(i64, usize, f64, String)>,
     /// (map, planner, solved, seconds, CD calls).
     pub plans: Vec<(i64, Algorithm, bool, f64, u64)>,
+    /// RRT* runs: (map, solved, final path length in degrees).
+    pub stars: Vec<(i64, bool, f64)>,
 }
 
 /// Parses the driver's CSV lines (`check,...` and `plan,...`).
@@ -157,6 +164,7 @@ pub fn parse_driver_output(text: &str) -> std::result::Result<DriverOutput, Stri
                 f[5].parse().map_err(|_| bad())?,
                 f[6].parse().map_err(|_| bad())?,
             )),
+            Some("star") if f.len() == 7 => out.stars.push((f[1].parse().map_err(|_| bad())?, f[3] == "1", f[4].parse().map_err(|_| bad())?)),
             Some("") | None => {}
             _ => return Err(bad()),
         }
@@ -215,6 +223,9 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
         rrt.goal_bias,
         s.time_limit_s
     );
+    if let Some(b) = s.star_budget_s {
+        let _ = writeln!(problem, "star_budget {b:?}");
+    }
     let mut configs = Vec::new();
     for (&id, map) in &study.maps {
         let pbm = s.out.join(format!("map_{id:02}.pbm"));
@@ -284,7 +295,33 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
             }
             planners.push((algorithm, theirs, ours));
         }
+        // RRT* for the budget on each side: OMPL's RRTstar, our rrt-star (RRT-Connect's first
+        // path, then RRT* on length), both on path length.
+        let star = s.star_budget_s.map(|b| {
+            let theirs: Vec<&(i64, bool, f64)> = driver.stars.iter().filter(|p| p.0 == *id).collect();
+            let star = crate::planner::anytime::AnytimePlanner {
+                name: "rrt-star".into(),
+                settings: crate::planner::anytime::AnytimeSettings { anytime_lambda_deg: 0.0, ..Default::default() },
+                engine: Default::default(),
+                budget_s: None,
+                poses: None,
+            };
+            let budget = PlannerSettings { time_limit_s: b, ..settings.clone() };
+            let mut ours = Vec::new();
+            for run in 0..s.runs {
+                let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + 2));
+                let o = planner::plan_to(&star, &problem, &budget, checker, &mut rng);
+                if let Some(p) = o.path.filter(|_| o.status == Status::Solved) {
+                    ours.push(p.vertices().windows(2).map(|w| crate::collision::euclidean(w[0], w[1])).sum::<f64>());
+                }
+            }
+            let solved = theirs.iter().filter(|p| p.1).count();
+            let (t, u) = (theirs.iter().filter(|p| p.1).map(|p| p.2).collect::<Vec<f64>>(), ours);
+            let n = u.len();
+            (t, u, solved, n)
+        });
         rows.push(MapBench {
+            star,
             map: *id,
             configs: qs.len(),
             agree,
@@ -355,6 +392,25 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
             geo_mean(ratios.iter().map(|r| r.2))
         );
     }
+    if let Some(b) = s.star_budget_s {
+        let _ = writeln!(
+            out,
+            "RRT* on path length, {b} s per plan (OMPL RRTstar, goal bias 0.05, k-nearest; ours: rrt-star, RRT-Connect's first path then RRT* with OMPL's k): final path length, degrees\n"
+        );
+        let _ = writeln!(out, "| map | OMPL median length | ours median length | OMPL/ours | solved OMPL/ours |\n|---|---|---|---|---|");
+        let mut ratios = Vec::new();
+        for r in rows {
+            let Some((t, u, ts, us)) = &r.star else { continue };
+            let (a, c) = (median(t), median(u));
+            ratios.push(a / c);
+            let _ = writeln!(out, "| {} | {a:.1} | {c:.1} | {:.3}× | {ts}/{} · {us}/{} |", r.map, a / c, s.runs, s.runs);
+        }
+        let _ = writeln!(
+            out,
+            "\ngeometric mean over maps of OMPL's median final length over ours: {:.3}× (above 1: ours ends shorter)\n",
+            geo_mean(ratios.into_iter())
+        );
+    }
     let _ = writeln!(out, "Checkers alone, the same {} seeded configurations per map:", rows.first().map_or(0, |r| r.configs));
     let _ = writeln!(
         out,
@@ -402,6 +458,10 @@ mod tests {
         assert_eq!(d.plans[1].1, Algorithm::GoalBiasedRrt);
         assert!(!d.plans[1].2);
         assert!(parse_driver_output("plan,6,prm,0,1,0.1,3\n").unwrap_err().contains("line 1"));
+        let d = parse_driver_output("star,3,0,1,412.5,0.5,9000\nstar,3,1,0,nan,0.5,8000\n").unwrap();
+        assert_eq!(d.stars.len(), 2);
+        assert_eq!((d.stars[0].0, d.stars[0].1, d.stars[0].2), (3, true, 412.5));
+        assert!(!d.stars[1].1 && d.stars[1].2.is_nan());
         assert!(parse_driver_output("check,x,3,0.5,101\n").is_err());
     }
 

@@ -49,7 +49,7 @@ fn malformed_experiment_file() {
 #[test]
 fn unknown_algorithm_and_smoother() {
     let dir = common::tempdir();
-    let p = edit(dir.path(), "\"rrt-connect\"]", "\"rrt-star\"]");
+    let p = edit(dir.path(), "\"rrt-connect\"]", "\"prm\"]");
     assert_bad(&p, "study.toml", "blocks[0].factors.algorithm");
     let p = edit(dir.path(), "methods = [\"classical\", \"triple\"]", "methods = [\"classical\", \"quadruple\"]");
     assert_bad(&p, "study.toml", "smoothing.methods");

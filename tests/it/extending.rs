@@ -49,8 +49,8 @@ fn a_planner_outside_the_harness_runs_through_a_sweep_to_parquet() {
 #[test]
 fn the_registry_names_the_planners_and_their_settings() {
     let r = own_planner::registry();
-    assert_eq!(r.known(GoalKind::Config), "greedy-rrt, goal-biased-rrt, rrt-connect");
-    assert_eq!(Registry::builtin().known(GoalKind::Region), "gr-rrt, gr-rrt-all, ikbirrt, ikbirrt-<wgr name>");
+    assert_eq!(r.known(GoalKind::Config), "greedy-rrt, goal-biased-rrt, rrt-connect, rrt-star, rrt-star-<seconds>s");
+    assert_eq!(Registry::builtin().known(GoalKind::Region), "gr-rrt, gr-rrt-all, ikbirrt, ikbirrt-<wgr name>, gr-rrt-star, gr-rrt-star-<seconds>s");
     let own = |t: &str| -> toml::Table { toml::from_str(t).unwrap() };
     assert_eq!(r.resolve("greedy-rrt", GoalKind::Config, &own("greed = 0.9")).unwrap().name(), "greedy-rrt");
     assert_eq!(Registry::builtin().resolve("ikbirrt-bounded", GoalKind::Region, &own("")).unwrap().name(), "ikbirrt-bounded");
@@ -59,7 +59,7 @@ fn the_registry_names_the_planners_and_their_settings() {
     let e = r.resolve("gr-rrt", GoalKind::Config, &own("")).err().unwrap();
     assert_eq!(
         r.describe(&e, GoalKind::Config),
-        "`gr-rrt` plans to sampled goal regions; this study gives a goal configuration (its planners: greedy-rrt, goal-biased-rrt, rrt-connect)"
+        "`gr-rrt` plans to sampled goal regions; this study gives a goal configuration (its planners: greedy-rrt, goal-biased-rrt, rrt-connect, rrt-star, rrt-star-<seconds>s)"
     );
     assert!(r.check_settings(&own("greed = 0.2\ngoal_bias = 0.3\np_sample = 0.5")).is_ok());
     let (k, m) = Registry::builtin().check_settings(&own("greed = 0.2")).unwrap_err();
