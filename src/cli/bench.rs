@@ -87,10 +87,7 @@ impl OmplArgs {
     /// Runs the comparison; prints the report (also written to `<out>/report.md`).
     fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
         // Bad flags are refused before the tree is looked for (and before any file is written).
-        ompl::check_flags(&self.driver, self.time_limit)?;
-        if let Some(b) = self.star_budget.filter(|b| !(b.is_finite() && *b > 0.0)) {
-            return Err(reachgrasp::InputError::flag("--star-budget", format!("must be a positive number of seconds, got {b}")).into());
-        }
+        ompl::check_flags(&self.driver, self.time_limit, self.star_budget)?;
         let layout = g.tree()?;
         let out = self.out.unwrap_or_else(|| layout.results().join("bench/ompl"));
         let s = ompl::OmplBenchSettings {

@@ -306,6 +306,7 @@ fn time_grid(t_max: f64) -> Vec<f64> {
 }
 
 fn progress_chart(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path) -> Result<charts::LineChart> {
+    use crate::base::stats::median;
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let resp = spec.response.as_ref().ok_or_else(|| InputError::new(spec_path, field("response"), "is required for kind = \"progress\""))?;
     let ext = paths_file.extension().and_then(|e| e.to_str()).unwrap_or("parquet");
@@ -331,17 +332,6 @@ fn progress_chart(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &P
     }
     let t_max = runs.values().flat_map(|v| v.iter().map(|s| s.0)).fold(0.0, f64::max);
     let grid = time_grid(t_max);
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n == 0 {
-            None
-        } else if n % 2 == 1 {
-            Some(v[n / 2])
-        } else {
-            Some((v[n / 2 - 1] + v[n / 2]) / 2.0)
-        }
-    };
     let reference = spec.reference.as_ref().map(|c| f.num(c)).transpose()?;
     let mut lines = Vec::new();
     for (name, rows) in &series {
@@ -349,7 +339,10 @@ fn progress_chart(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &P
         let points: Vec<(f64, f64)> = if samples.is_empty() {
             // No progress: the reference column's median as a level line.
             let Some(r) = reference else { continue };
-            let Some(m) = median(rows.iter().filter_map(|&i| r[i]).collect()) else { continue };
+            let m = median(&rows.iter().filter_map(|&i| r[i]).collect::<Vec<f64>>());
+            if !m.is_finite() {
+                continue;
+            }
             vec![(grid[0], m), (grid[grid.len() - 1], m)]
         } else {
             // The best value each run had reached by t, from the time every run holds a path
@@ -357,11 +350,7 @@ fn progress_chart(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &P
             grid.iter()
                 .filter_map(|&t| {
                     let at: Vec<f64> = samples.iter().filter_map(|s| s.iter().rev().find(|p| p.0 <= t).map(|p| p.1)).collect();
-                    if at.len() == samples.len() {
-                        median(at).map(|m| (t, m))
-                    } else {
-                        None
-                    }
+                    (at.len() == samples.len()).then(|| (t, median(&at)))
                 })
                 .collect()
         };

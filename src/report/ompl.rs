@@ -179,11 +179,14 @@ fn verdicts(valid: impl Fn(&[f64]) -> bool, qs: &[Vec<f64>]) -> (String, f64) {
 }
 
 /// Checks the settings that can be wrong before anything is written (bad input, naming the
-/// flags): a finite, positive time limit, and a driver that exists (`make bench-ompl` builds
+/// flags): a finite, positive time limit (and RRT* budget), and a driver that exists (`make bench-ompl` builds
 /// it).
-pub fn check_flags(driver: &Path, time_limit_s: f64) -> Result<(), InputError> {
+pub fn check_flags(driver: &Path, time_limit_s: f64, star_budget_s: Option<f64>) -> Result<(), InputError> {
     if !(time_limit_s.is_finite() && time_limit_s > 0.0) {
         return Err(InputError::flag("--time-limit", format!("must be a positive number of seconds, got {time_limit_s}")));
+    }
+    if let Some(b) = star_budget_s.filter(|b| !(b.is_finite() && *b > 0.0)) {
+        return Err(InputError::flag("--star-budget", format!("must be a positive number of seconds, got {b}")));
     }
     if !driver.is_file() {
         return Err(InputError::flag("--driver", format!("no such file: {} (make bench-ompl builds it)", driver.display())));
@@ -202,7 +205,7 @@ pub fn bench_and_report(layout: &Layout, s: &OmplBenchSettings) -> Result<String
 /// Runs the comparison: problem files, the driver, our plans (after [`check_flags`], so bad
 /// settings leave no problem file behind).
 pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench>> {
-    check_flags(&s.driver, s.time_limit_s)?;
+    check_flags(&s.driver, s.time_limit_s, s.star_budget_s)?;
     let exp_path = layout.experiments().join("smoothing-study.toml");
     let study: PlanarStudy = runner::load(&exp_path, &RunOptions { quiet: true, ..Default::default() })?;
     let arm = &study.exp.file.world.arm;
@@ -297,29 +300,28 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
         }
         // RRT* for the budget on each side: OMPL's RRTstar, our rrt-star (RRT-Connect's first
         // path, then RRT* on length), both on path length.
-        let star = s.star_budget_s.map(|b| {
-            let theirs: Vec<&(i64, bool, f64)> = driver.stars.iter().filter(|p| p.0 == *id).collect();
-            let star = crate::planner::anytime::AnytimePlanner {
-                name: "rrt-star".into(),
-                settings: crate::planner::anytime::AnytimeSettings { anytime_lambda_deg: 0.0, ..Default::default() },
-                engine: Default::default(),
-                budget_s: None,
-                poses: None,
-            };
-            let budget = PlannerSettings { time_limit_s: b, ..settings.clone() };
-            let mut ours = Vec::new();
-            for run in 0..s.runs {
-                let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + 2));
-                let o = planner::plan_to(&star, &problem, &budget, checker, &mut rng);
-                if let Some(p) = o.path.filter(|_| o.status == Status::Solved) {
-                    ours.push(p.vertices().windows(2).map(|w| crate::collision::euclidean(w[0], w[1])).sum::<f64>());
+        let star = match s.star_budget_s {
+            None => None,
+            Some(b) => {
+                let theirs: Vec<f64> = driver.stars.iter().filter(|p| p.0 == *id && p.1).map(|p| p.2).collect();
+                let solved = theirs.len();
+                let star = crate::planner::Registry::builtin()
+                    .resolve("rrt-star", crate::planner::GoalKind::Config, &toml::Table::new())
+                    .map_err(|_| Error::Failed("the registry has no rrt-star".into()))?;
+                let budget = PlannerSettings { time_limit_s: b, ..settings.clone() };
+                let mut ours = Vec::new();
+                for run in 0..s.runs {
+                    // The seeds of the two planners above take offsets 0 and 1; RRT* takes 2.
+                    let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + 2));
+                    let o = planner::plan_to(star.as_ref(), &problem, &budget, checker, &mut rng);
+                    if let Some(p) = o.path.filter(|_| o.status == Status::Solved) {
+                        ours.push(crate::metrics::PathMetrics::of(&p).length_deg);
+                    }
                 }
+                let n = ours.len();
+                Some((theirs, ours, solved, n))
             }
-            let solved = theirs.iter().filter(|p| p.1).count();
-            let (t, u) = (theirs.iter().filter(|p| p.1).map(|p| p.2).collect::<Vec<f64>>(), ours);
-            let n = u.len();
-            (t, u, solved, n)
-        });
+        };
         rows.push(MapBench {
             star,
             map: *id,
@@ -468,13 +470,13 @@ mod tests {
     #[test]
     fn bad_time_limits_and_a_missing_driver_are_flag_errors() {
         let driver = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
-        assert!(check_flags(&driver, 5.0).is_ok());
+        assert!(check_flags(&driver, 5.0, None).is_ok());
         for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let e = check_flags(&driver, t).unwrap_err().to_string();
+            let e = check_flags(&driver, t, None).unwrap_err().to_string();
             assert!(e.contains("--time-limit: must be a positive number of seconds"), "{e}");
         }
         // A folder is no driver.
-        let e = check_flags(Path::new(env!("CARGO_MANIFEST_DIR")), 5.0).unwrap_err().to_string();
+        let e = check_flags(Path::new(env!("CARGO_MANIFEST_DIR")), 5.0, None).unwrap_err().to_string();
         assert!(e.contains("--driver: no such file") && e.contains("make bench-ompl"), "{e}");
     }
 

@@ -262,6 +262,7 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
 /// time, median iterations and mean ND_e (of the solved plans) beside `other`'s for the object
 /// it stands for.
 pub fn beside_table(this: &Frame, other: &Frame, b: &BesideSpec) -> Result<Table, InputError> {
+    use crate::base::stats::{mean, median};
     struct Cols<'a> {
         alg: &'a crate::analysis::frame::Col,
         obj: &'a crate::analysis::frame::Col,
@@ -289,22 +290,13 @@ pub fn beside_table(this: &Frame, other: &Frame, b: &BesideSpec) -> Result<Table
         let idx: Vec<usize> = (0..n).filter(|&i| c.alg.label(i).as_deref() == Some(alg) && c.obj.label(i).as_deref() == Some(obj)).collect();
         let solved: Vec<usize> = idx.iter().copied().filter(|&i| c.ok[i] == Some(1.0)).collect();
         let of = |v: &[Option<f64>], rows: &[usize]| -> Vec<f64> { rows.iter().filter_map(|&i| v[i]).collect() };
-        let mean = |xs: Vec<f64>| if xs.is_empty() { f64::NAN } else { xs.iter().sum::<f64>() / xs.len() as f64 };
-        let median = |mut xs: Vec<f64>| {
-            xs.sort_by(f64::total_cmp);
-            match xs.len() {
-                0 => f64::NAN,
-                k if k % 2 == 1 => xs[k / 2],
-                k => (xs[k / 2 - 1] + xs[k / 2]) / 2.0,
-            }
-        };
         [
             idx.len() as f64,
-            mean(of(c.ok, &idx)),
-            mean(of(c.grasp, &idx)),
-            1e3 * median(of(c.time, &solved)),
-            median(of(c.iters, &solved)),
-            mean(of(c.nd, &solved)),
+            mean(&of(c.ok, &idx)),
+            mean(&of(c.grasp, &idx)),
+            1e3 * median(&of(c.time, &solved)),
+            median(&of(c.iters, &solved)),
+            mean(&of(c.nd, &solved)),
         ]
     };
     let mut algs: Vec<String> = Vec::new();

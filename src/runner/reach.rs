@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -311,10 +311,7 @@ impl ReachResources {
             a.refused
         });
         let p = &planned.outcome;
-        let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| {
-            let q: Vec<f64> = path.vertex(path.len() - 1).iter().map(|v| v.to_radians()).collect();
-            object_pose.inverse() * self.arm_for(t).tcp(&q) * Translation3::new(0.0, 0.0, approach)
-        });
+        let grasp: Option<Isometry3<f64>> = p.path.as_ref().map(|path| sampler.grasp_at(path.vertex(path.len() - 1)));
         let quality = grasp.as_ref().map(|g| evaluate(&learned.object, g));
         let columns = ReachColumns {
             scene: t.scene.0.clone(),

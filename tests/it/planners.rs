@@ -157,7 +157,7 @@ fn rrt_star_starts_from_rrt_connects_path_and_only_shortens_it() {
         AnytimePlanner { name: "rrt-star".into(), settings: AnytimeSettings::default(), engine: GoalRegionSettings::default(), budget_s: None, poses: None };
     // An iteration budget: the rows do not depend on the machine's speed.
     let budget = PlannerSettings { max_iterations: 3_000, ..settings() };
-    let length = |p: &reachgrasp::planner::Path| p.vertices().windows(2).map(|w| reachgrasp::collision::euclidean(w[0], w[1])).sum::<f64>();
+    let length = |p: &reachgrasp::planner::Path| reachgrasp::metrics::PathMetrics::of(p).length_deg;
     let mut gains = Vec::new();
     for seed in 0..5 {
         let run = || reachgrasp::planner::plan(&star, problem().request(), &budget, &checker, &mut Pcg64::seed_from_u64(seed));

@@ -275,8 +275,8 @@ impl AnytimePlanner {
                 continue;
             }
             q_new.clear();
-            let s = (eps / dist).min(1.0);
-            q_new.extend(qn.iter().zip(&q_rand).map(|(a, b)| a + (b - a) * s));
+            let frac = (eps / dist).min(1.0);
+            q_new.extend(qn.iter().zip(&q_rand).map(|(a, b)| a + (b - a) * frac));
             if !checker.check(&q_new) || !motion.check_motion(qn, &q_new) {
                 continue;
             }
@@ -287,11 +287,13 @@ impl AnytimePlanner {
             let mut parent = (tree.cost[nearest as usize] + euclidean(tree.config(nearest), &q_new), nearest);
             for &j in &near {
                 let c = tree.cost[j as usize] + euclidean(tree.config(j), &q_new);
-                if c < parent.0 && j != nearest && motion.check_motion(tree.config(j), &q_new) {
+                if c < parent.0 && motion.check_motion(tree.config(j), &q_new) {
                     parent = (c, j);
                 }
             }
             let new = tree.add(&q_new, parent.1, None);
+            // Costs fall only through a rewire or a goal joining: the best is looked for then.
+            let mut changed = false;
             for &j in &near {
                 if j == parent.1 || j == 0 {
                     continue;
@@ -299,6 +301,7 @@ impl AnytimePlanner {
                 let c = tree.cost[new as usize] + euclidean(&q_new, tree.config(j));
                 if c < tree.cost[j as usize] && motion.check_motion(&q_new, tree.config(j)) {
                     tree.reparent(j, new, c);
+                    changed = true;
                 }
             }
             // Pending goals within ε join the tree through the new node.
@@ -307,9 +310,13 @@ impl AnytimePlanner {
                 if euclidean(&q_new, &pending[p].0) <= eps && motion.check_motion(&q_new, &pending[p].0) {
                     let (g, grade) = pending.swap_remove(p);
                     goal_nodes.push(tree.add(&g, new, Some(grade)));
+                    changed = true;
                 } else {
                     p += 1;
                 }
+            }
+            if !changed {
+                continue;
             }
             let now = goal_nodes.iter().map(|&g| (total(&tree, g), g)).fold(best, |a, b| if b.0 < a.0 { b } else { a });
             if now.0 < best.0 {
@@ -318,6 +325,8 @@ impl AnytimePlanner {
             }
         }
         ctx.stats.iterations = done;
+        // The start tree is the refinement tree (the first path's start tree is left behind);
+        // the goal tree is the first path's.
         ctx.stats.nodes_start_tree = tree.len() as u64;
         ctx.stats.nodes_goal_tree = first_stats.nodes_goal_tree;
         (Status::Solved, Some(tree.branch(best.1)))

@@ -104,6 +104,14 @@ impl PoseGoalSampler<'_> {
     pub fn ik_target(&self, grasp: &Isometry3<f64>) -> Isometry3<f64> {
         self.object_pose * grasp * Translation3::new(0.0, 0.0, -self.approach_offset)
     }
+
+    /// The object-frame grasp a configuration (degrees) reaches: its TCP moved forward by the
+    /// approach offset, the inverse of [`Self::ik_target`]. The reach study grades a plan's
+    /// last configuration by it, and [`GoalSampler::grade`] a goal's.
+    pub fn grasp_at(&self, q_deg: &[f64]) -> Isometry3<f64> {
+        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
+        self.object_pose.inverse() * self.ik.chain().tcp(&q) * Translation3::new(0.0, 0.0, self.approach_offset)
+    }
 }
 
 impl GoalSampler for PoseGoalSampler<'_> {
@@ -129,11 +137,7 @@ impl GoalSampler for PoseGoalSampler<'_> {
 
     fn grade(&mut self, q_deg: &[f64]) -> Option<f64> {
         let obj = self.grader?;
-        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
-        // As the reach study grades a plan's last configuration: its TCP in the object frame,
-        // moved forward by the approach offset.
-        let grasp = self.object_pose.inverse() * self.ik.chain().tcp(&q) * Translation3::new(0.0, 0.0, self.approach_offset);
-        Some(crate::grasp::quality::evaluate(obj, &grasp).grade)
+        Some(crate::grasp::quality::evaluate(obj, &self.grasp_at(q_deg)).grade)
     }
 }
 
