@@ -1,5 +1,6 @@
 //! Criterion benches of the hot paths, one group per stage: the planar checker (map 6), the
-//! point-cloud checker (orchard), nearest-neighbour search (KD-tree against the linear
+//! point-cloud checker (orchard), motion checks one configuration at a time and in lanes
+//! (orchard, home-4), nearest-neighbour search (KD-tree against the linear
 //! scan), RRT-Connect on map 6, and triple smoothing of one seeded raw path.
 //!
 //! `make bench` runs them; results land in `$CARGO_TARGET_DIR/criterion/`. Absolute numbers
@@ -62,6 +63,76 @@ fn checkers(c: &mut Criterion) {
     g.finish();
 }
 
+/// Motions from configurations within 0.01° of contact (the valid ends of bisected pairs):
+/// per configuration a 10° EXTEND step and a 30–120° shortcut in seeded random directions.
+/// A motion's two ends, degrees.
+type Motion = (Vec<f64>, Vec<f64>);
+
+fn motions(kd: &CloudChecker, lims: &[(f64, f64)], seed: u64) -> (Vec<Motion>, Vec<Motion>) {
+    let near = reachgrasp::report::bench::near_contact(kd, &configs(lims, 4000, seed), 300);
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut towards = |a: &Vec<f64>, len: f64| {
+        let dir: Vec<f64> = a.iter().map(|_| rng.random_range(-1.0..1.0)).collect();
+        let n = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+        a.iter().zip(&dir).map(|(x, d)| x + d / n * len).collect::<Vec<f64>>()
+    };
+    let valid: Vec<&Vec<f64>> = near.iter().step_by(2).collect();
+    let steps = valid.iter().map(|a| ((*a).clone(), towards(a, 10.0))).collect();
+    let shortcuts = valid.iter().enumerate().map(|(k, a)| ((*a).clone(), towards(a, 30.0 + (k % 10) as f64 * 10.0))).collect();
+    (steps, shortcuts)
+}
+
+/// Motion checks at the studies' 5° resolution, the same motions one configuration at a time
+/// (the validator before lanes) and in lanes: the ε steps of EXTEND (end, then interior) and
+/// smoothing shortcuts, on the orchard and on the calibrated home-4.
+fn motion_checks(c: &mut Criterion) {
+    let mut g = c.benchmark_group("motion");
+    for scene in ["orchard", "home-4"] {
+        let ps = PlanningScene::load(&Layout::new(root()), &root().join(format!("experiments/scenes/{scene}.toml"))).expect("scene loads");
+        let grid = ps.checker(None).expect("checker");
+        let kd = CloudChecker::new(grid.arm.clone(), &ps.clouds.obstacles);
+        let (steps, shortcuts) = motions(&kd, &kd.arm.chain.limits(), 3);
+        let run = |ms: &[Motion], step: bool, lanes: bool| {
+            let counting = CountingChecker::new(&grid);
+            let mv = MotionValidator::new(&counting, 5.0);
+            let ok = ms
+                .iter()
+                .filter(|(a, b)| match (step, lanes) {
+                    (true, true) => mv.check_step(a, b),
+                    (true, false) => counting.check(b) && mv.check_motion_one_by_one(a, b),
+                    (false, true) => mv.check_motion(a, b),
+                    (false, false) => mv.check_motion_one_by_one(a, b),
+                })
+                .count();
+            (ok, counting.calls())
+        };
+        assert_eq!(run(&steps, true, true), run(&steps, true, false), "{scene}: the same verdicts and CD calls");
+        assert_eq!(run(&shortcuts, false, true), run(&shortcuts, false, false), "{scene}: the same verdicts and CD calls");
+        for (what, ms, step) in [("300 steps", &steps, true), ("300 shortcuts", &shortcuts, false)] {
+            g.bench_function(format!("{scene} {what}, one by one"), |bch| bch.iter(|| run(black_box(ms), step, false)));
+            g.bench_function(format!("{scene} {what}, lanes"), |bch| bch.iter(|| run(black_box(ms), step, true)));
+        }
+    }
+    // The planar arm on map 6: segments between consecutive valid random configurations, at
+    // the smoothing study's resolution.
+    let study = smoothing_study();
+    let planar: &PlanarArmChecker = &study.checkers[&6];
+    let b = study.exp.file.world.arm.bounds();
+    let lims: Vec<(f64, f64)> = b.lo.iter().zip(&b.hi).map(|(l, h)| (l.to_radians(), h.to_radians())).collect();
+    let valid: Vec<Vec<f64>> = configs(&lims, 3000, 4).into_iter().filter(|q| planar.is_valid(q)).take(301).collect();
+    let res = study.exp.file.planner.resolution();
+    let run = |lanes: bool| {
+        let counting = CountingChecker::new(planar);
+        let mv = MotionValidator::new(&counting, res);
+        let ok = valid.windows(2).filter(|w| if lanes { mv.check_motion(&w[0], &w[1]) } else { mv.check_motion_one_by_one(&w[0], &w[1]) }).count();
+        (ok, counting.calls())
+    };
+    assert_eq!(run(true), run(false), "map 6: the same verdicts and CD calls");
+    g.bench_function("planar map 6, 300 segments, one by one", |bch| bch.iter(|| run(black_box(false))));
+    g.bench_function("planar map 6, 300 segments, lanes", |bch| bch.iter(|| run(black_box(true))));
+    g.finish();
+}
+
 fn nearest<N: NearestNeighbors>(pts: &[Vec<f64>], queries: &[Vec<f64>]) -> u64 {
     let mut nn = N::with_dim(pts[0].len());
     for (i, p) in pts.iter().enumerate() {
@@ -117,6 +188,6 @@ fn planning_and_smoothing(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
-    targets = checkers, nearest_neighbours, planning_and_smoothing
+    targets = checkers, motion_checks, nearest_neighbours, planning_and_smoothing
 }
 criterion_main!(benches);

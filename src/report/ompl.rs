@@ -104,6 +104,12 @@ impl Side {
     }
 }
 
+/// A side's own work per CD call: its median time per CD call less its checker's cost per
+/// call, seconds (floored at 1 ns: a side cannot do less than nothing).
+pub fn own_work_per_cd(side: &Side, check_cost: f64) -> f64 {
+    (side.median_time_per_cd() - check_cost).max(1e-9)
+}
+
 /// One map's comparison.
 #[derive(Debug, Clone)]
 pub struct MapBench {
@@ -356,9 +362,9 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
         let _ = writeln!(out, "{}", if k == 0 { "RRT-Connect (OMPL RRTConnect)" } else { "goal-biased RRT, bias 0.1 (OMPL RRT)" });
         let _ = writeln!(
             out,
-            "| map | OMPL median ms | OMPL median CD | OMPL µs/CD | ours median ms | ours median CD | ours µs/CD | time OMPL/ours | per CD OMPL/ours | per CD bound | solved OMPL/ours |"
+            "| map | OMPL median ms | OMPL median CD | OMPL µs/CD | ours median ms | ours median CD | ours µs/CD | time OMPL/ours | per CD OMPL/ours | per CD bound | OMPL own µs/CD | ours own µs/CD | own ours/OMPL | solved OMPL/ours |"
         );
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let mut ratios = Vec::new();
         for r in rows {
             let Some((_, o, u)) = r.planners.iter().find(|p| p.0 == algorithm) else { continue };
@@ -366,10 +372,13 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
             // The per-CD ratio ours would reach if it did nothing but its CD calls, each at
             // the C++ checker's cost: with one checker on both sides, no planner beats it.
             let bound = o.median_time_per_cd() / r.check_cost.0;
-            ratios.push((rt, rc, bound));
+            // The planners' own work per CD call: time per CD call less the side's checker
+            // cost per call (both measured on the same seeded configurations).
+            let (own_o, own_u) = (own_work_per_cd(o, r.check_cost.0), own_work_per_cd(u, r.check_cost.1));
+            ratios.push((rt, rc, bound, own_u / own_o));
             let _ = writeln!(
                 out,
-                "| {} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.2} | {:.2}× | {:.2}× | {:.2}× | {}/{} · {}/{} |",
+                "| {} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.2} | {:.2}× | {:.2}× | {:.2}× | {:.3} | {:.3} | {:.3} | {}/{} · {}/{} |",
                 r.map,
                 o.median_time() * 1e3,
                 o.median_cd(),
@@ -380,6 +389,9 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
                 rt,
                 rc,
                 bound,
+                own_o * 1e6,
+                own_u * 1e6,
+                own_u / own_o,
                 o.solved,
                 o.times.len(),
                 u.solved,
@@ -392,6 +404,12 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
             geo_mean(ratios.iter().map(|r| r.0)),
             geo_mean(ratios.iter().map(|r| r.1)),
             geo_mean(ratios.iter().map(|r| r.2))
+        );
+        let _ = writeln!(
+            out,
+            "planners' own work per CD call (time per CD call less the side's checker cost per call), geometric mean over maps: ours/OMPL {:.3} ({})\n",
+            geo_mean(ratios.iter().map(|r| r.3)),
+            if geo_mean(ratios.iter().map(|r| r.3)) <= 1.0 / 3.0 { "at most a third" } else { "above a third" }
         );
     }
     if let Some(b) = s.star_budget_s {
@@ -486,5 +504,28 @@ mod tests {
         assert_eq!(s.median_time(), 4.0);
         assert_eq!(s.median_time_per_cd(), 0.4);
         assert!((geo_mean([2.0, 8.0].into_iter()) - 4.0).abs() < 1e-12);
+        // Own work: 0.4 s per CD call less a checker cost of 0.1 s.
+        assert!((own_work_per_cd(&s, 0.1) - 0.3).abs() < 1e-12);
+        assert_eq!(own_work_per_cd(&s, 0.5), 1e-9, "floored, never negative");
+    }
+
+    #[test]
+    fn the_report_gives_each_sides_own_work_per_cd_call() {
+        let side = |t: f64| Side { solved: 1, times: vec![t], cd_calls: vec![100.0] };
+        // OMPL: 1 ms over 100 calls = 10 µs/CD, checker 4 µs: own 6 µs. Ours: 0.5 ms = 5 µs/CD,
+        // checker 3 µs: own 2 µs, a third of OMPL's.
+        let row = MapBench {
+            map: 1,
+            configs: 10,
+            agree: 10,
+            check_cost: (4e-6, 3e-6, 6e-6),
+            planners: vec![(Algorithm::RrtConnect, side(1e-3), side(0.5e-3)), (Algorithm::GoalBiasedRrt, side(1e-3), side(0.7e-3))],
+            star: None,
+        };
+        let settings = OmplBenchSettings { driver: PathBuf::new(), runs: 1, configs: 10, seed: 1, time_limit_s: 1.0, star_budget_s: None, out: PathBuf::new() };
+        let text = render_ompl(&[row], &settings);
+        assert!(text.contains("| 6.000 | 2.000 | 0.333 |"), "{text}");
+        assert!(text.contains("ours/OMPL 0.333 (at most a third)"), "{text}");
+        assert!(text.contains("| 6.000 | 4.000 | 0.667 |") && text.contains("ours/OMPL 0.667 (above a third)"), "{text}");
     }
 }

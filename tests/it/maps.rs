@@ -90,3 +90,43 @@ fn render_writes_one_png_per_map() {
     let black = img.pixels().filter(|p| p.0.iter().all(|c| *c < 20)).count();
     assert!(red > 500 && black > 500, "red {red}, black {black}");
 }
+
+/// The planar checker's lanes give the sequential answers: the first invalid configuration of
+/// batches (at every position, and none), and the verdict and CD count of motions, on the
+/// densest maps of each level.
+#[test]
+fn planar_lanes_give_the_sequential_verdicts_and_counts() {
+    use rand::Rng;
+    use reachgrasp::collision::{CountingChecker, MotionValidator, ValidityChecker};
+    let study = study();
+    let b = study.exp.file.world.arm.bounds();
+    let mut rng = Pcg64::seed_from_u64(31);
+    for id in [2, 6, 12] {
+        let checker: &PlanarArmChecker = &study.checkers[&id];
+        let qs: Vec<Vec<f64>> = (0..3000).map(|_| b.lo.iter().zip(&b.hi).map(|(l, h)| rng.random_range(*l..*h)).collect()).collect();
+        let verdicts: Vec<bool> = qs.iter().map(|q| checker.is_valid(q)).collect();
+        let (mut at, mut firsts) = (0, [0usize; 10]);
+        while at + 9 < qs.len() {
+            let n = rng.random_range(1..=9);
+            let flat: Vec<f64> = qs[at..at + n].iter().flat_map(|q| q.iter().copied()).collect();
+            let want = verdicts[at..at + n].iter().position(|v| !v);
+            firsts[want.unwrap_or(9)] += 1;
+            assert_eq!(checker.first_invalid(&flat), want, "map {id}: lanes at {at}+{n}");
+            at += n;
+        }
+        assert!(firsts[..3].iter().all(|&c| c > 10) && firsts[9] > 10, "map {id}: {firsts:?}");
+        let (c_one, c_lanes) = (CountingChecker::new(checker), CountingChecker::new(checker));
+        let (one, lanes) = (MotionValidator::new(&c_one, 1.0), MotionValidator::new(&c_lanes, 1.0));
+        let valid: Vec<&Vec<f64>> = qs.iter().zip(&verdicts).filter(|(_, v)| **v).map(|(q, _)| q).collect();
+        let mut outcomes = [0usize; 2];
+        for (k, w) in valid.windows(2).take(400).enumerate() {
+            // Whole segments between valid configurations, and 10° steps towards the next one.
+            let b: Vec<f64> = if k % 2 == 0 { w[1].clone() } else { w[0].iter().zip(w[1]).map(|(x, y)| x + (y - x) * 0.05).collect() };
+            let v = one.check_motion_one_by_one(w[0], &b);
+            outcomes[usize::from(v)] += 1;
+            assert_eq!(lanes.check_motion(w[0], &b), v, "map {id}: motion {k}");
+            assert_eq!(c_lanes.calls(), c_one.calls(), "map {id}: CD calls after motion {k}");
+        }
+        assert!(outcomes.iter().all(|&c| c > 20), "map {id}: {outcomes:?}");
+    }
+}

@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use reachgrasp::collision::cloud::{CloudChecker, NaiveCloudChecker};
-use reachgrasp::collision::ValidityChecker;
+use reachgrasp::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use reachgrasp::robot::ik::IkSolver;
 use reachgrasp::runner::scene::PlanningScene;
 use reachgrasp::world::scene::SceneFile;
@@ -82,6 +82,68 @@ fn grid_checker_gives_the_kdtree_verdict_at_random_and_near_contact() {
                 assert_eq!(naive.is_valid(q), v, "{name}: naive and KD-tree differ near contact at {q:?}");
             }
         }
+    }
+}
+
+/// Lanes ([`ValidityChecker::first_invalid`], the motion validator's batches) give the
+/// sequential answer and the sequential CD count: on batches of random and near-contact
+/// configurations (the first invalid one at every position), and on short (ε-step) and long
+/// (shortcut) motions from near-contact configurations, with the grid and with the KD-tree
+/// alone, on the UP6's orchard and home scenes and on the Panda's (seven joints).
+#[test]
+fn lanes_give_the_sequential_verdicts_and_counts() {
+    let panda = root().join("experiments/scenes/panda/panda-home-4.toml");
+    for (name, p) in [("orchard", scene("orchard").1), ("home-4", scene("home-4").1), ("panda-home-4", panda)] {
+        let ps = loaded(&p);
+        let grid = ps.checker(None).unwrap();
+        let kd = CloudChecker::new(grid.arm.clone(), &ps.clouds.obstacles);
+        let lims = kd.arm.chain.limits();
+        let mut rng = Pcg64::seed_from_u64(21);
+        let random: Vec<Vec<f64>> = (0..1500).map(|_| lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect()).collect();
+        let near = reachgrasp::report::bench::near_contact(&kd, &random, 150);
+        assert_eq!(near.len(), 300, "{name}: 150 pairs bisected");
+        let all: Vec<&Vec<f64>> = random.iter().chain(&near).collect();
+        let (valid, invalid): (Vec<&Vec<f64>>, Vec<&Vec<f64>>) = all.iter().partition(|q| kd.is_valid(q));
+        let mut firsts = [0usize; 10];
+        for batch in 0..600 {
+            // Each configuration valid with probability 0.8, so the first invalid one falls at
+            // every position.
+            let n = 1 + batch % 9;
+            let picks: Vec<(&Vec<f64>, bool)> =
+                (0..n)
+                    .map(|_| {
+                        if rng.random_bool(0.8) {
+                            (valid[rng.random_range(0..valid.len())], true)
+                        } else {
+                            (invalid[rng.random_range(0..invalid.len())], false)
+                        }
+                    })
+                    .collect();
+            let flat: Vec<f64> = picks.iter().flat_map(|(q, _)| q.iter().copied()).collect();
+            let want = picks.iter().position(|(_, v)| !v);
+            firsts[want.unwrap_or(9)] += 1;
+            assert_eq!(grid.first_invalid(&flat), want, "{name}: grid lanes, batch {batch}");
+            assert_eq!(kd.first_invalid(&flat), want, "{name}: KD-tree lanes, batch {batch}");
+        }
+        assert!(firsts[..5].iter().all(|&c| c > 10) && firsts[9] > 10, "{name}: first invalid at each lane position and none: {firsts:?}");
+        // Motions from the near-contact configurations: ε steps (10°) and shortcuts (30–120°).
+        let (c_one, c_lanes) = (CountingChecker::new(&grid), CountingChecker::new(&grid));
+        let (one, lanes) = (MotionValidator::new(&c_one, 5.0), MotionValidator::new(&c_lanes, 5.0));
+        let mut outcomes = [0usize; 2];
+        for (k, a) in near.iter().enumerate() {
+            let len = if k % 2 == 0 { 10.0 } else { rng.random_range(30.0..120.0) };
+            let dir: Vec<f64> = a.iter().map(|_| rng.random_range(-1.0..1.0)).collect();
+            let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+            let b: Vec<f64> = a.iter().zip(&dir).map(|(x, d)| x + d / norm * len).collect();
+            let v = one.check_motion_one_by_one(a, &b);
+            outcomes[usize::from(v)] += 1;
+            assert_eq!(lanes.check_motion(a, &b), v, "{name}: motion {k}");
+            assert_eq!(c_lanes.calls(), c_one.calls(), "{name}: CD calls after motion {k}");
+            let step = c_one.check(&b) && one.check_motion_one_by_one(a, &b);
+            assert_eq!(lanes.check_step(a, &b), step, "{name}: step {k}");
+            assert_eq!(c_lanes.calls(), c_one.calls(), "{name}: CD calls after step {k}");
+        }
+        assert!(outcomes.iter().all(|&c| c > 20), "{name}: valid and invalid motions both tested: {outcomes:?}");
     }
 }
 

@@ -9,6 +9,7 @@ use kiddo::SquaredEuclidean;
 use nalgebra::Vector3;
 
 use super::grid::DistanceGrid;
+use super::lanes::{self, Segment};
 use super::ValidityChecker;
 pub use crate::base::segment_distance;
 use crate::robot::{segment_point, segment_steps, SerialChain};
@@ -59,52 +60,142 @@ impl ArmInScene {
             self.chain.frames_with(&self.dh_constants, q, frames);
             self.chain.link_segments_into(frames, segs);
             segs.retain(|(a, b, _)| (b - a).norm() > 1e-9);
-            // The points of `crate::robot::sample_segments` must all lie inside the workspace
-            // (checked first: no query is spent on a configuration that leaves it). The box is
-            // convex, so a segment's points are inside when its ends are.
-            let inside = |p: &Vector3<f64>| (0..3).all(|k| p[k] >= self.lo[k] - 1e-9 && p[k] <= self.hi[k] + 1e-9);
-            if !segs.iter().all(|(a, b, _)| inside(a) && inside(b)) {
+            if !self.segments_pass(segs, mids) {
                 return false;
             }
-            // Consecutive segments share a joint and the next pair shares a short offset link;
-            // pairs three or more apart must keep their radii apart. The distance of the
-            // midpoints less the half lengths bounds the segments' distance from below.
-            mids.clear();
-            mids.extend(segs.iter().map(|(a, b, r)| ((a + b) * 0.5, (b - a).norm() * 0.5 + r)));
-            for i in 0..segs.len() {
-                let (ai, bi, ri) = segs[i];
-                let (mi, ei) = mids[i];
-                for (j, &(mj, ej)) in mids.iter().enumerate().skip(i + 3) {
-                    let reach = ei + ej;
-                    if (mj - mi).norm_squared() > reach * reach {
-                        continue;
-                    }
-                    let (aj, bj, rj) = segs[j];
-                    if segment_distance(ai, bi, aj, bj) <= ri + rj {
-                        return false;
-                    }
-                }
-            }
-            for (a, b, r) in segs.iter() {
-                let n = segment_steps((b - a).norm(), self.spacing);
-                // Steps per unit length, shrunk by 1e-12 so that the skip below never passes a
-                // point at or beyond `slack` for a rounding of the product.
-                let per_unit = n as f64 / (b - a).norm() * (1.0 - 1e-12);
-                let mut k = 0;
-                while k <= n {
-                    let slack = clear(&segment_point(a, b, k, n), *r);
-                    if slack < 0.0 {
-                        return false;
-                    }
-                    // Sample points strictly closer than `slack` are clear too: the next m
-                    // with m·step < slack, i.e. ⌈slack/step⌉ − 1 (a product, not a division,
-                    // per point).
-                    k += if slack > 0.0 { segment_steps(slack * per_unit, 1.0) } else { 1 };
-                }
-            }
-            true
+            self.points_clear(segs, &mut clear)
         })
     }
+
+    /// The workspace and self-collision tests of [`Self::for_each_point`] on a configuration's
+    /// link segments (those longer than 1e-9): true when they pass.
+    fn segments_pass(&self, segs: &[Segment], mids: &mut Vec<(Vector3<f64>, f64)>) -> bool {
+        // The points of `crate::robot::sample_segments` must all lie inside the workspace
+        // (checked first: no query is spent on a configuration that leaves it). The box is
+        // convex, so a segment's points are inside when its ends are.
+        let inside = |p: &Vector3<f64>| (0..3).all(|k| p[k] >= self.lo[k] - 1e-9 && p[k] <= self.hi[k] + 1e-9);
+        if !segs.iter().all(|(a, b, _)| inside(a) && inside(b)) {
+            return false;
+        }
+        // Consecutive segments share a joint and the next pair shares a short offset link;
+        // pairs three or more apart must keep their radii apart. The distance of the
+        // midpoints less the half lengths bounds the segments' distance from below.
+        mids.clear();
+        mids.extend(segs.iter().map(|(a, b, r)| ((a + b) * 0.5, (b - a).norm() * 0.5 + r)));
+        for i in 0..segs.len() {
+            let (ai, bi, ri) = segs[i];
+            let (mi, ei) = mids[i];
+            for (j, &(mj, ej)) in mids.iter().enumerate().skip(i + 3) {
+                let reach = ei + ej;
+                if (mj - mi).norm_squared() > reach * reach {
+                    continue;
+                }
+                let (aj, bj, rj) = segs[j];
+                if segment_distance(ai, bi, aj, bj) <= ri + rj {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// The skeleton points of `segs` against the cloud, as in [`Self::for_each_point`].
+    #[inline]
+    fn points_clear(&self, segs: &[Segment], clear: &mut impl FnMut(&Vector3<f64>, f64) -> f64) -> bool {
+        for (a, b, r) in segs.iter() {
+            let n = segment_steps((b - a).norm(), self.spacing);
+            // Steps per unit length, shrunk by 1e-12 so that the skip below never passes a
+            // point at or beyond `slack` for a rounding of the product.
+            let per_unit = n as f64 / (b - a).norm() * (1.0 - 1e-12);
+            let mut k = 0;
+            while k <= n {
+                let slack = clear(&segment_point(a, b, k, n), *r);
+                if slack < 0.0 {
+                    return false;
+                }
+                // Sample points strictly closer than `slack` are clear too: the next m
+                // with m·step < slack, i.e. ⌈slack/step⌉ − 1 (a product, not a division,
+                // per point).
+                k += if slack > 0.0 { segment_steps(slack * per_unit, 1.0) } else { 1 };
+            }
+        }
+        true
+    }
+
+    /// The index of the first configuration of `qs` (degrees, [`SerialChain::dof`] values
+    /// each) that [`Self::for_each_point`] would reject, deciding them [`lanes::WIDTH`] at a
+    /// time: their forward kinematics side by side ([`lanes::segments`], the same segments bit
+    /// for bit), the joint limits, workspace and self-collision per lane, then
+    /// `points(segs, passed, deferred)` for the skeleton points of the group's lanes: given
+    /// each lane's segments and whether it passed those tests, it returns the first lane that
+    /// is invalid (`deferred` is per-lane scratch).
+    pub fn first_invalid_with(&self, qs: &[f64], mut points: impl FnMut(&[Vec<Segment>], &[bool], &mut Deferred) -> Option<usize>) -> Option<usize> {
+        let dof = self.chain.dof();
+        LANE_SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let LaneScratch { segs, mids, deferred } = &mut *s;
+            if dof == 0 || dof > lanes::MAX_JOINTS {
+                return qs.chunks_exact(dof.max(1)).position(|q| {
+                    segs[0] = self.segments_of(q);
+                    points(&segs[..1], &[self.for_each_point(q, |_, _| f64::INFINITY)], deferred).is_some()
+                });
+            }
+            for (g, group) in qs.chunks(lanes::WIDTH * dof).enumerate() {
+                let m = group.len() / dof;
+                let mut q_rad = [[0.0; lanes::WIDTH]; lanes::MAX_JOINTS];
+                let mut passed = [true; lanes::WIDTH];
+                for l in 0..m {
+                    for j in 0..dof {
+                        let v = group[l * dof + j].to_radians();
+                        q_rad[j][l] = v;
+                        let (lo, hi) = self.limits[j];
+                        passed[l] &= v >= lo - 1e-9 && v <= hi + 1e-9;
+                    }
+                }
+                lanes::segments(&self.chain, &self.dh_constants, &q_rad[..dof], m, segs);
+                for l in 0..m {
+                    if !passed[l] || !self.segments_pass(&segs[l], mids) {
+                        // Lanes after an invalid one do not decide anything.
+                        passed[l] = false;
+                        if let Some(i) = points(&segs[..l], &passed[..l], deferred) {
+                            return Some(g * lanes::WIDTH + i);
+                        }
+                        return Some(g * lanes::WIDTH + l);
+                    }
+                }
+                if let Some(i) = points(&segs[..m], &passed[..m], deferred) {
+                    return Some(g * lanes::WIDTH + i);
+                }
+            }
+            None
+        })
+    }
+
+    /// A configuration's link segments longer than 1e-9 (the slow path of long chains).
+    fn segments_of(&self, q_deg: &[f64]) -> Vec<Segment> {
+        let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
+        let mut frames = Vec::new();
+        self.chain.frames_with(&self.dh_constants, &q, &mut frames);
+        let mut segs = self.chain.link_segments(&frames);
+        segs.retain(|(a, b, _)| (b - a).norm() > 1e-9);
+        segs
+    }
+}
+
+/// Per lane, the skeleton points (and their clearances) that a lane's point pass left to an
+/// exact query.
+pub type Deferred = [Vec<([f64; 3], f64)>; lanes::WIDTH];
+
+/// Per-thread buffers of [`ArmInScene::first_invalid_with`].
+#[derive(Default)]
+struct LaneScratch {
+    segs: [Vec<Segment>; lanes::WIDTH],
+    mids: Vec<(Vector3<f64>, f64)>,
+    deferred: Deferred,
+}
+
+thread_local! {
+    static LANE_SCRATCH: std::cell::RefCell<LaneScratch> = std::cell::RefCell::new(LaneScratch::default());
 }
 
 /// Per-thread buffers of [`ArmInScene::for_each_point`].
@@ -200,6 +291,100 @@ impl ValidityChecker for CloudChecker {
             } else {
                 -1.0
             }
+        })
+    }
+
+    /// [`Self::is_valid`]'s verdicts on the configurations of `qs` in lanes
+    /// ([`ArmInScene::first_invalid_with`]). The lanes' skeleton points are walked in lockstep,
+    /// one point of every lane per round, so the grid reads of different lanes (cache misses,
+    /// most of a check's time near obstacles) overlap instead of waiting on each other. Each
+    /// point is decided by the grid where it can: cleared (lower bound above its clearance,
+    /// and the next points within the slack with it, as in [`Self::is_valid`]) or, in the
+    /// cells near the cloud whose code is the exact distance from their centre, proven
+    /// blocked ([`DistanceGrid::upper_bound`] below the clearance); the KD-tree decides the
+    /// rest afterwards, lane by lane in order, while no earlier lane is invalid. A point left
+    /// to the KD-tree is not skipped past, as a clear one found by the KD-tree is not, so the
+    /// points visited are those [`Self::is_valid`] visits and every verdict is the KD-tree's.
+    fn first_invalid(&self, qs: &[f64]) -> Option<usize> {
+        let Some(grid) = self.grid.as_ref().filter(|_| self.n_points > 0) else {
+            return qs.chunks_exact(self.dim().max(1)).position(|q| !self.is_valid(q));
+        };
+        let one = std::num::NonZero::<usize>::MIN;
+        let (d_min, spacing) = (self.arm.d_min, self.arm.spacing);
+        self.arm.first_invalid_with(qs, |segs, passed, deferred| {
+            /// Where a lane's walk stands: segment, its step count and steps per unit, next point.
+            #[derive(Clone, Copy, Default)]
+            struct Walk {
+                seg: usize,
+                n: usize,
+                per_unit: f64,
+                k: usize,
+                active: bool,
+                blocked: bool,
+            }
+            let m = segs.len();
+            let mut walks = [Walk::default(); lanes::WIDTH];
+            let start = |segs: &[Segment], seg: usize, w: &mut Walk| {
+                let (a, b, _) = &segs[seg];
+                let len = (b - a).norm();
+                w.seg = seg;
+                w.n = segment_steps(len, spacing);
+                w.per_unit = w.n as f64 / len * (1.0 - 1e-12);
+                w.k = 0;
+            };
+            for l in 0..m {
+                deferred[l].clear();
+                walks[l].active = passed[l] && !segs[l].is_empty();
+                if walks[l].active {
+                    start(&segs[l], 0, &mut walks[l]);
+                }
+            }
+            while walks[..m].iter().any(|w| w.active) {
+                for l in 0..m {
+                    let w = &mut walks[l];
+                    if !w.active {
+                        continue;
+                    }
+                    let (a, b, r) = &segs[l][w.seg];
+                    let p = segment_point(a, b, w.k, w.n);
+                    let lim = d_min + r;
+                    let at = [p.x, p.y, p.z];
+                    let slack = grid.lower_bound(&at) - lim;
+                    w.k += if slack > 0.0 {
+                        segment_steps(slack * w.per_unit, 1.0)
+                    } else if grid.upper_bound(&at) < lim {
+                        w.blocked = true;
+                        // Lanes after a blocked one decide nothing.
+                        walks[l..m].iter_mut().for_each(|w| w.active = false);
+                        break;
+                    } else if l == 0 {
+                        // The group's first lane is decided first in any case: its undecided
+                        // points go to the KD-tree at once, and a blocked one ends the group.
+                        if self.tree.nearest_n_within::<SquaredEuclidean>(&at, lim * lim, one, false).is_empty() {
+                            1
+                        } else {
+                            w.blocked = true;
+                            walks[..m].iter_mut().for_each(|w| w.active = false);
+                            break;
+                        }
+                    } else {
+                        deferred[l].push((at, lim));
+                        1
+                    };
+                    if w.k > w.n {
+                        if w.seg + 1 == segs[l].len() {
+                            w.active = false;
+                        } else {
+                            start(&segs[l], w.seg + 1, w);
+                        }
+                    }
+                }
+            }
+            (0..m).find(|&l| {
+                !passed[l]
+                    || walks[l].blocked
+                    || deferred[l].iter().any(|(at, lim)| !self.tree.nearest_n_within::<SquaredEuclidean>(at, lim * lim, one, false).is_empty())
+            })
         })
     }
 }

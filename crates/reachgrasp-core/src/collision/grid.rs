@@ -24,14 +24,32 @@ use rayon::prelude::*;
 pub struct DistanceGrid {
     lo: [f64; 3],
     inv_h: f64,
+    /// The cell size, rounded up by 1e-9 relative: a query's offset from its cell's centre in
+    /// cells times this is at least the offset (a product where a division stood).
+    h_up: f64,
     dims: [usize; 3],
-    /// Lower bound per cell (x fastest) as a code of `levels`, rounded down (one byte a cell:
-    /// the grid is read at random, so its size in cache decides the speed).
+    /// Bricks of 4 × 4 × 4 cells along each axis (`dims` rounded up, divided by 4).
+    bricks: [usize; 3],
+    /// Lower bound per cell as a code of `levels`, rounded down (one byte a cell: the grid is
+    /// read at random, so its size in cache decides the speed), stored brick by brick
+    /// ([`Self::index`]): a 64-byte cache line holds a 4 × 4 × 4 block of cells, so the next
+    /// points along a link and the next configurations of a motion, a few cells away in any
+    /// direction, mostly read lines already in cache (in rows of x, a line held one cell of y
+    /// and z).
     bound: Vec<u8>,
     /// The distance each code stands for: eighths of a cell up to 16 cells, where bounds
     /// decide verdicts, then whole cells up to 143 (farther cells keep that bound, still a
     /// lower bound), where they only decide how many sample points are skipped.
     levels: [f64; 256],
+    /// One bit per cell: set where the code is the exact distance from the cell's centre,
+    /// rounded down (refined cells), so that the next level bounds it from above.
+    refined: Vec<u64>,
+    /// Whether every cloud point lies inside the grid's box (none was projected onto it), so
+    /// that an unrefined cell's code bounds the distance from above too (see
+    /// [`Self::upper_bound`]).
+    all_inside: bool,
+    /// Half a cell diagonal.
+    margin: f64,
 }
 
 /// The codes of `DistanceGrid::levels` for cell size `h`.
@@ -170,8 +188,39 @@ impl DistanceGrid {
                     quantise(e - margin)
                 }
             })
-            .collect();
-        Self { lo, inv_h: 1.0 / h, dims, bound, levels: table }
+            .collect::<Vec<u8>>();
+        let bricks = dims.map(|d| d.div_ceil(4));
+        let all_inside = points.iter().all(|p| (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]));
+        let mut grid = Self {
+            lo,
+            inv_h: 1.0 / h,
+            h_up: h * (1.0 + 1e-9),
+            dims,
+            bricks,
+            bound: vec![0; bricks.iter().product::<usize>() * 64],
+            levels: table,
+            refined: Vec::new(),
+            all_inside,
+            margin,
+        };
+        if refine {
+            grid.refined = vec![0u64; grid.bound.len().div_ceil(64)];
+        }
+        for (i, (&code, &e2)) in bound.iter().zip(&g).enumerate() {
+            let at = grid.index([i % nx, (i / nx) % ny, i / (nx * ny)]);
+            grid.bound[at] = code;
+            if refine && in_band(e2.sqrt() * h) {
+                grid.refined[at / 64] |= 1 << (at % 64);
+            }
+        }
+        grid
+    }
+
+    /// Where cell `c` is stored: its brick, then its place in the brick (x, then y, then z).
+    #[inline]
+    fn index(&self, c: [usize; 3]) -> usize {
+        let brick = (c[0] >> 2) + self.bricks[0] * ((c[1] >> 2) + self.bricks[1] * (c[2] >> 2));
+        (brick << 6) | (c[0] & 3) | ((c[1] & 3) << 2) | ((c[2] & 3) << 4)
     }
 
     /// A lower bound on the distance from `p` to the cloud (0 outside the grid).
@@ -189,8 +238,40 @@ impl DistanceGrid {
             off2 += o * o;
         }
         // (The offset in cells, scaled back, rounded up a little against rounding.)
-        let off = off2.sqrt() * (1.0 + 1e-9) / self.inv_h;
-        (self.levels[self.bound[c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])] as usize] - off).max(0.0)
+        let off = off2.sqrt() * self.h_up;
+        (self.levels[self.bound[self.index(c)] as usize] - off).max(0.0)
+    }
+
+    /// An upper bound on the distance from `p` to the cloud, or infinity. Where `p`'s cell is
+    /// a refined one, its code is the exact distance e from its centre rounded down, so e is
+    /// below the next level, and the distance from `p` below that plus `p`'s offset from the
+    /// centre. Elsewhere, when no cloud point lay outside the box, the code is the transform's
+    /// e·h − m (m half a cell diagonal) rounded down: the nearest point-holding cell's centre
+    /// is e·h away and holds a point within m of it, so the centre is within e·h + m of the
+    /// cloud, below the next level plus 2m. Rounded up by 1e-9 relative, far above the
+    /// rounding of either.
+    #[inline]
+    pub fn upper_bound(&self, p: &[f64; 3]) -> f64 {
+        let mut c = [0usize; 3];
+        let mut off2 = 0.0;
+        for k in 0..3 {
+            let t = (p[k] - self.lo[k]) * self.inv_h;
+            if !(t >= 0.0 && t < self.dims[k] as f64) {
+                return f64::INFINITY;
+            }
+            c[k] = t as usize;
+            let o = t - c[k] as f64 - 0.5;
+            off2 += o * o;
+        }
+        let i = self.index(c);
+        let code = self.bound[i] as usize;
+        let refined = self.refined.get(i / 64).is_some_and(|w| w & (1 << (i % 64)) != 0);
+        if code == 255 || !(refined || self.all_inside) {
+            return f64::INFINITY;
+        }
+        let off = off2.sqrt() * self.h_up;
+        let centre = self.levels[code + 1] / (1.0 - 1e-9) + if refined { 0.0 } else { 2.0 * self.margin };
+        (centre + off) * (1.0 + 1e-9)
     }
 
     /// Cell size.
@@ -200,7 +281,7 @@ impl DistanceGrid {
 
     /// Cells.
     pub fn cells(&self) -> usize {
-        self.bound.len()
+        self.dims.iter().product()
     }
 
     /// Memory of the bounds, bytes.
@@ -259,17 +340,29 @@ mod tests {
         // Refined near the cloud with the exact distances: still bounds, and tighter there.
         let exact = |c: &[f64; 3]| nearest(&inside, c);
         let gr = DistanceGrid::build_refined(&inside, [0.0; 3], [100.0, 100.0, 50.0], h, 1 << 20, (0.0, 6.0), &exact);
-        let (mut gap_plain, mut gap_refined, mut near) = (0.0, 0.0, 0);
+        let (mut gap_plain, mut gap_refined, mut near, mut uppers) = (0.0, 0.0, 0, 0);
+        assert!(go.upper_bound(&[50.0, 50.0, 25.0]).is_infinite(), "no upper bound where points were projected");
+        for _ in 0..5000 {
+            let q = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)];
+            let (t, u) = (nearest(&inside, &q), gi.upper_bound(&q));
+            assert!(u >= t && u - t <= 3.0 * diag, "unrefined upper bound {u} vs the distance {t} at {q:?}");
+        }
         for _ in 0..20_000 {
             let q = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(0.0..50.0)];
-            let (t, lr) = (nearest(&inside, &q), gr.lower_bound(&q));
+            let (t, lr, ur) = (nearest(&inside, &q), gr.lower_bound(&q), gr.upper_bound(&q));
             assert!(lr <= t, "refined bound {lr} above the distance {t} at {q:?}");
+            assert!(ur >= t, "refined upper bound {ur} below the distance {t} at {q:?}");
+            if ur.is_finite() {
+                uppers += 1;
+                assert!(ur - t <= 2.0 * diag, "upper bound {ur} within two cell diagonals of {t}");
+            }
             if t < 6.0 {
                 near += 1;
                 gap_plain += t - gi.lower_bound(&q);
                 gap_refined += t - lr;
             }
         }
+        assert!(uppers > 1000, "refined cells bound from above: {uppers}");
         assert!(
             near > 1000 && gap_refined < 0.6 * gap_plain,
             "{near} points near the cloud: mean gaps {} vs {}",

@@ -20,6 +20,7 @@
 //! configuration, only faster (test `clearance_walk_gives_the_traversal_verdict`).
 
 use super::grid::dt1d;
+use super::lanes;
 use super::ValidityChecker;
 use crate::base::JointBounds;
 use crate::world::{OccupancyMap, PlanarArm};
@@ -234,6 +235,45 @@ impl ValidityChecker for PlanarArmChecker {
 
     fn is_valid(&self, q: &[f64]) -> bool {
         self.violation(q).is_none()
+    }
+
+    /// [`Self::violation`]'s verdicts in lanes of [`lanes::WIDTH`] configurations: their joint
+    /// positions side by side (the same sums, products and `sin`/`cos` as
+    /// [`PlanarArm::forward_into`], lane by lane, so the same points bit for bit), then per
+    /// lane, in order, the clearance walk of every link and the crossing test.
+    fn first_invalid(&self, qs: &[f64]) -> Option<usize> {
+        const W: usize = lanes::WIDTH;
+        let dof = self.arm.dof();
+        if dof == 0 || dof >= 8 {
+            return qs.chunks_exact(dof.max(1)).position(|q| !self.is_valid(q));
+        }
+        for (g, group) in qs.chunks(W * dof).enumerate() {
+            let m = group.len() / dof;
+            // pts[i][l]: point i (base, joints, tip) of lane l.
+            let mut pts = [[[0.0f64; 2]; W]; 8];
+            let mut theta = [0.0f64; W];
+            pts[0] = [self.arm.base; W];
+            for (i, len) in self.arm.link_lengths.iter().enumerate() {
+                for l in 0..m {
+                    theta[l] += group[l * dof + i].to_radians();
+                    let (s, c) = (theta[l].sin(), theta[l].cos());
+                    let p = pts[i][l];
+                    pts[i + 1][l] = [p[0] + len * c, p[1] + len * s];
+                }
+            }
+            for l in 0..m {
+                let q = &group[l * dof..(l + 1) * dof];
+                let mut chain = [[0.0f64; 2]; 8];
+                for (i, c) in chain.iter_mut().enumerate().take(dof + 1) {
+                    *c = pts[i][l];
+                }
+                let chain = &chain[..dof + 1];
+                if !self.bounds.contains(q) || chain.windows(2).any(|w| !self.link_free(w[0], w[1])) || links_cross(chain) {
+                    return Some(g * W + l);
+                }
+            }
+        }
+        None
     }
 }
 

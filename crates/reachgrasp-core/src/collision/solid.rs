@@ -95,6 +95,15 @@ impl<C: ValidityChecker> ValidityChecker for WithSolid<C> {
     fn is_valid(&self, q: &[f64]) -> bool {
         self.base.is_valid(q) && self.clear_of_solid(q)
     }
+
+    /// The base checker's lanes, then the solid for the configurations before its first
+    /// invalid one, in order.
+    fn first_invalid(&self, qs: &[f64]) -> Option<usize> {
+        let base = self.base.first_invalid(qs);
+        let dim = self.dim().max(1);
+        let before = base.map_or(qs.len() / dim, |i| i);
+        qs.chunks_exact(dim).take(before).position(|q| !self.clear_of_solid(q)).or(base)
+    }
 }
 
 #[cfg(test)]

@@ -277,7 +277,7 @@ impl AnytimePlanner {
             q_new.clear();
             let frac = (eps / dist).min(1.0);
             q_new.extend(qn.iter().zip(&q_rand).map(|(a, b)| a + (b - a) * frac));
-            if !checker.check(&q_new) || !motion.check_motion(qn, &q_new) {
+            if !motion.check_step(qn, &q_new) {
                 continue;
             }
             // Choose the parent among the k nearest, then rewire them through the new node.

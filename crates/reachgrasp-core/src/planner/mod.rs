@@ -315,7 +315,7 @@ pub fn extend<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
         let s = epsilon / d;
         scratch.extend(qn.iter().zip(q).map(|(a, b)| a + (b - a) * s));
     }
-    if !motion.checker().check(scratch) || !motion.check_motion(qn, scratch) {
+    if !motion.check_step(qn, scratch) {
         return Extend::Trapped;
     }
     let idx = tree.add(scratch, near);

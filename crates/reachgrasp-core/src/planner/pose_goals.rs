@@ -90,7 +90,7 @@ pub fn straight_approach<V: ValidityChecker + ?Sized>(
             .map(|q| q.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>())
             .map(|q| (q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), q))
             .min_by(|a, b| a.0.total_cmp(&b.0))?;
-        if best.0 > 15.0 || !mv.checker().check(&best.1) || !mv.check_motion(&prev, &best.1) {
+        if best.0 > 15.0 || !mv.check_step(&prev, &best.1) {
             return None;
         }
         prev = best.1.clone();
