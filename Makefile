@@ -7,7 +7,7 @@ BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -148,6 +148,13 @@ bench-reach: build
 	$(BIN) learn apple >/dev/null && $(BIN) learn mug >/dev/null && $(BIN) learn pan >/dev/null
 	$(BIN) run experiments/home-env.toml --quiet --out results/bench/home-env $(THREAD_FLAG)
 	$(BIN) run experiments/apple-harvest.toml --quiet --out results/bench/apple-harvest $(THREAD_FLAG)
+
+## Cost as designs grow: home-env at 1x and 10x its repetitions (24,000 plans), plans/s, the
+## time factor, peak RSS, output per 1,000 plans, and the share spent writing and merging
+## shards (benches/scale.sh; results/bench/scale/report.md). `make bench-scale SCALE=100`.
+SCALE ?= 10
+bench-scale: build
+	benches/scale.sh $(BIN) $(SCALE)
 
 ## Regenerate the R golden values of the statistics tests (needs R with lme4, car, jsonlite).
 fixtures:

@@ -430,8 +430,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
     Ok(format!("merged {} shards: {} trials, {height} rows into {}\n", dirs.len(), trials.len(), out.display()))
 }
 
-/// The rows of frames each in design order, with disjoint trials, in design order: runs of
-/// consecutive rows of one frame, sliced and stacked by their `trial`.
+/// The rows of frames each in design order, with disjoint trials, in design order (by their
+/// `trial`, the rows of one trial in their order).
 fn interleave(frames: &[&polars::prelude::DataFrame], file: &Path) -> Result<polars::prelude::DataFrame> {
     let bad = |e: polars::prelude::PolarsError| -> Error { InputError::new(file, "columns", e.to_string()).into() };
     let mut order: Vec<(u64, usize, usize)> = Vec::new();
@@ -442,22 +442,18 @@ fn interleave(frames: &[&polars::prelude::DataFrame], file: &Path) -> Result<pol
     }
     // Stable: rows of one trial keep their order.
     order.sort_by_key(|o| o.0);
-    let mut out: Option<polars::prelude::DataFrame> = None;
-    let mut i = 0;
-    while i < order.len() {
-        let (_, k, start) = order[i];
-        let mut j = i + 1;
-        while j < order.len() && order[j].1 == k && order[j].2 == order[j - 1].2 + 1 {
-            j += 1;
-        }
-        let piece = frames[k].slice(start as i64, j - i);
-        match out.as_mut() {
-            None => out = Some(piece),
-            Some(a) => {
-                a.vstack_mut(&piece).map_err(bad)?;
-            }
-        }
-        i = j;
+    // One gather from the stacked frames (shards alternate trial by trial, so stacking the
+    // runs of consecutive rows one by one left a frame of thousands of chunks, slow to build
+    // and to write).
+    let Some((first, rest)) = frames.split_first() else { return Ok(polars::prelude::DataFrame::default()) };
+    let mut all = (*first).clone();
+    let mut offsets = vec![0usize];
+    for df in rest {
+        offsets.push(all.height());
+        all.vstack_mut(df).map_err(bad)?;
     }
-    Ok(out.unwrap_or_default())
+    let idx: Vec<polars::prelude::IdxSize> = order.iter().map(|&(_, k, i)| (offsets[k] + i) as polars::prelude::IdxSize).collect();
+    let mut out = all.take(&polars::prelude::IdxCa::from_vec("idx".into(), idx)).map_err(bad)?;
+    out.rechunk_mut();
+    Ok(out)
 }

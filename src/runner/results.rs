@@ -104,14 +104,17 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
         meta.insert("reachgrasp.design_keys".into(), study.trials().iter().map(|t| t.key.as_str()).collect::<Vec<_>>().join("\n"));
     }
     let (sweep, ckpt) = sweep_durable(study, opts, output, &dir, &meta)?;
+    let writing = std::time::Instant::now();
     let file = write_results(&dir, output.format, &sweep, &meta, study.dof())?;
     ckpt.finish();
+    let write_time_s = writing.elapsed().as_secs_f64();
     Ok(RunReport {
         study: exp.file.study.name.clone(),
         rows: sweep.rows.len(),
         trials: study.trials().len(),
         file,
         wall_time_s: sweep.wall_time_s,
+        write_time_s,
         summary: S::summary(&sweep.rows),
     })
 }

@@ -126,13 +126,24 @@ pub struct RunReport {
     pub file: PathBuf,
     /// Wall time of the sweep, seconds.
     pub wall_time_s: f64,
+    /// Wall time of writing the results files after the sweep (the parts are written during
+    /// it, by a thread of their own), seconds.
+    pub write_time_s: f64,
     /// The summary table.
     pub summary: String,
 }
 
 impl std::fmt::Display for RunReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "wrote {} rows to {} in {:.2} s ({} plans)", self.rows, self.file.display(), self.wall_time_s, self.trials)?;
+        writeln!(
+            f,
+            "wrote {} rows to {} in {:.2} s ({} plans; results written in {:.2} s after the sweep)",
+            self.rows,
+            self.file.display(),
+            self.wall_time_s,
+            self.trials,
+            self.write_time_s
+        )?;
         write!(f, "{}", self.summary)
     }
 }
