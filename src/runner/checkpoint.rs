@@ -226,7 +226,7 @@ impl Checkpoint {
     /// Opens (or creates) the parts of `out` for a run with fingerprint `fp`: reads every
     /// complete part, or refuses one from another experiment, build or shard (unless
     /// `mode` is Restart, which discards them).
-    pub fn open<K: Columns>(out: &Path, fp: &Fingerprint, mode: ResumeMode) -> Result<(Self, Found<K>)> {
+    pub fn open<K: Columns>(out: &Path, fp: &Fingerprint, mode: ResumeMode, load_paths: bool) -> Result<(Self, Found<K>)> {
         let dir = out.join(PARTS_DIR);
         let manifest = manifest_path(&dir);
         if mode == ResumeMode::Restart && dir.exists() {
@@ -256,7 +256,12 @@ impl Checkpoint {
                 let paths = PathBuf::from(runs.to_string_lossy().replace(".runs.parquet", ".paths.parquet"));
                 let bad = |e: String| -> Error { InputError::new(&runs, "file", format!("unreadable part ({e}); use --restart")).into() };
                 let rows = Row::<K>::from_dataframe(&store::read_parquet(&runs).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?;
-                let path_rows = PathRow::from_dataframe(&store::read_parquet(&paths).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?;
+                // (Not read when the results' paths are streamed from the parts.)
+                let path_rows = if load_paths {
+                    PathRow::from_dataframe(&store::read_parquet(&paths).map_err(|e| bad(e.to_string()))?).map_err(|e| bad(e.to_string()))?
+                } else {
+                    Vec::new()
+                };
                 // A part has a progress file only when an anytime planner recorded some.
                 let progress = PathBuf::from(runs.to_string_lossy().replace(".runs.parquet", ".progress.parquet"));
                 let progress_rows = if progress.exists() {
@@ -301,23 +306,117 @@ impl Checkpoint {
         while self.dir.join(format!("part-{n:06}.runs.parquet")).exists() {
             n = self.next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         }
-        let rows: Vec<Row<K>> = outputs.iter().flat_map(|o| o.rows.iter().cloned()).collect();
-        let paths: Vec<PathRow> = outputs.iter().flat_map(|o| o.paths.iter().cloned()).collect();
-        let progress: Vec<ProgressRow> = outputs.iter().flat_map(|o| o.progress.iter().cloned()).collect();
+        // In trial order, so that the results' paths can be gathered from the parts in design
+        // order a slice at a time ([`Self::stream_paths`]).
+        let mut sorted: Vec<&TrialOutput<K>> = outputs.iter().collect();
+        sorted.sort_by_key(|o| o.rows.first().map_or(u64::MAX, |r| r.core.trial));
+        let rows: Vec<Row<K>> = sorted.iter().flat_map(|o| o.rows.iter().cloned()).collect();
+        let paths: Vec<PathRow> = sorted.iter().flat_map(|o| o.paths.iter().cloned()).collect();
+        let progress: Vec<ProgressRow> = sorted.iter().flat_map(|o| o.progress.iter().cloned()).collect();
         let none = BTreeMap::new();
         if !progress.is_empty() {
             store::write_parquet(&self.dir.join(format!("part-{n:06}.progress.parquet")), &mut ProgressRow::to_dataframe(&progress)?, &none)?;
         }
-        store::write_parquet(&self.dir.join(format!("part-{n:06}.paths.parquet")), &mut PathRow::to_dataframe(&paths, dim)?, &none)?;
+        store::write_parquet_grouped(&self.dir.join(format!("part-{n:06}.paths.parquet")), &mut PathRow::to_dataframe(&paths, dim)?, PATH_GROUP_ROWS)?;
         store::write_parquet(&self.dir.join(format!("part-{n:06}.runs.parquet")), &mut Row::to_dataframe(&rows)?, &none)?;
         sync_dir(&self.dir);
         Ok(())
+    }
+
+    /// Writes the paths of every trial in the parts to `out` (Parquet, with `meta`), in trial
+    /// order and each trial's vertices in their order, as the in-memory results would have
+    /// them: a batch of [`STREAM_TRIALS`] trials at a time, each part read only in the slice
+    /// holding the batch's trials (parts are in trial order; a part of an older binary, not
+    /// sorted, is read in a wider slice, as correctly). A trial found in two parts (two runs
+    /// into one folder) keeps the first part's paths, as its rows do. Memory: the index (three
+    /// numbers a trial) and one batch, whatever the number of trials. Only trials `keep`
+    /// accepts (those with rows in the results) are written.
+    pub fn stream_paths(&self, out: &Path, dim: usize, meta: &BTreeMap<String, String>, keep: &dyn Fn(u64) -> bool) -> Result<()> {
+        self.stream_paths_batched(out, dim, meta, keep, STREAM_TRIALS)
+    }
+
+    /// [`Self::stream_paths`] in batches of `batch` trials.
+    pub fn stream_paths_batched(&self, out: &Path, dim: usize, meta: &BTreeMap<String, String>, keep: &dyn Fn(u64) -> bool, batch: usize) -> Result<()> {
+        use polars::prelude::{DataFrame, IdxCa, IdxSize};
+        let files = part_files(&self.dir, ".paths.parquet")?;
+        // trial → (part, first row, rows), the first part holding the trial.
+        let mut index: BTreeMap<u64, (usize, usize, usize)> = BTreeMap::new();
+        for (k, f) in files.iter().enumerate() {
+            let t = store::read_parquet_slice(f, Some(&["trial"][..]), None)?;
+            let t = <u64 as crate::store::schema::ColumnValue>::extract(t.column("trial").map_err(|e| Error::Failed(e.to_string()))?)
+                .map_err(|e| InputError::new(f, "columns", e.to_string()))?;
+            let mut i = 0;
+            while i < t.len() {
+                let mut j = i + 1;
+                while j < t.len() && t[j] == t[i] {
+                    j += 1;
+                }
+                if keep(t[i]) {
+                    index.entry(t[i]).or_insert((k, i, j - i));
+                }
+                i = j;
+            }
+        }
+        let empty = PathRow::to_dataframe(&[], dim)?;
+        let trials: Vec<(u64, (usize, usize, usize))> = index.into_iter().collect();
+        store::write_parquet_batches(out, &empty, meta, |sink| {
+            for batch in trials.chunks(batch.max(1)) {
+                // Per part, the rows the batch needs: one slice from the first to the last.
+                let mut span: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
+                for (_, (k, start, len)) in batch {
+                    let e = span.entry(*k).or_insert((*start, start + len));
+                    e.0 = e.0.min(*start);
+                    e.1 = e.1.max(start + len);
+                }
+                let mut stacked: Option<DataFrame> = None;
+                // Per part: where its slice starts in the stacked frame, and its first row.
+                let mut offset: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
+                for (k, (lo, hi)) in &span {
+                    let piece = store::read_parquet_slice(&files[*k], None, Some((*lo, hi - lo)))?;
+                    let at = stacked.as_ref().map_or(0, |d| d.height());
+                    offset.insert(*k, (at, *lo));
+                    match stacked.as_mut() {
+                        None => stacked = Some(piece),
+                        Some(d) => {
+                            d.vstack_mut(&piece).map_err(|e| Error::Failed(e.to_string()))?;
+                        }
+                    }
+                }
+                let Some(all) = stacked else { continue };
+                let idx: Vec<IdxSize> = batch
+                    .iter()
+                    .flat_map(|(_, (k, start, len))| {
+                        let (at, lo) = offset[k];
+                        (*start..start + len).map(move |r| (at + r - lo) as IdxSize)
+                    })
+                    .collect();
+                sink(all.take(&IdxCa::from_vec("idx".into(), idx)).map_err(|e| Error::Failed(e.to_string()))?)?;
+            }
+            Ok(())
+        })
     }
 
     /// Removes the parts once the results are written.
     pub fn finish(self) {
         let _ = std::fs::remove_dir_all(&self.dir);
     }
+}
+
+/// Trials per batch of [`Checkpoint::stream_paths`].
+pub const STREAM_TRIALS: usize = 4096;
+
+/// Rows per row group of a part's paths file (a slice decodes the groups it touches).
+const PATH_GROUP_ROWS: usize = 8192;
+
+/// The part files of `dir` whose names end in `suffix`, in name (= writing) order.
+fn part_files(dir: &Path, suffix: &str) -> Result<Vec<PathBuf>> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| InputError::new(dir, "output", e.to_string()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("part-") && n.ends_with(suffix)))
+        .collect();
+    names.sort();
+    Ok(names)
 }
 
 /// Makes the renames in `dir` durable (best effort: not every file system syncs folders).

@@ -40,7 +40,21 @@ pub fn metadata<S: Study>(study: &S, opts: &RunOptions) -> BTreeMap<String, Stri
 /// Writes `runs.<ext>` and `paths.<ext>` into `dir` (Parquet with the metadata in the
 /// footer, or CSV with a `runs.meta.json` beside it), and `progress.<ext>` when an anytime
 /// planner recorded progress; returns the runs file's path.
+/// Writes a sweep's results into `dir`: runs, paths and (for anytime planners) progress.
 pub fn write_results<K: Columns>(dir: &Path, format: Format, sweep: &Sweep<K>, meta: &BTreeMap<String, String>, dim: usize) -> Result<PathBuf> {
+    write_results_with(dir, format, sweep, meta, dim, None)
+}
+
+/// [`write_results`]; with `streamed` (the checkpoint of a Parquet run) the paths come from
+/// its parts, not from `sweep` (whose outputs dropped them).
+fn write_results_with<K: Columns>(
+    dir: &Path,
+    format: Format,
+    sweep: &Sweep<K>,
+    meta: &BTreeMap<String, String>,
+    dim: usize,
+    streamed: Option<&super::checkpoint::Checkpoint>,
+) -> Result<PathBuf> {
     let runs = dir.join(format!("runs.{}", format.extension()));
     let paths = dir.join(format!("paths.{}", format.extension()));
     let progress = dir.join(format!("progress.{}", format.extension()));
@@ -56,7 +70,13 @@ pub fn write_results<K: Columns>(dir: &Path, format: Format, sweep: &Sweep<K>, m
     match format {
         Format::Parquet => {
             store::write_parquet(&runs, &mut Row::to_dataframe(&sweep.rows)?, meta)?;
-            store::write_parquet(&paths, &mut PathRow::to_dataframe(&sweep.paths, dim)?, meta)?;
+            match streamed {
+                Some(c) => {
+                    let trials: std::collections::BTreeSet<u64> = sweep.rows.iter().map(|r| r.core.trial).collect();
+                    c.stream_paths(&paths, dim, meta, &|t| trials.contains(&t))?
+                }
+                None => store::write_parquet(&paths, &mut PathRow::to_dataframe(&sweep.paths, dim)?, meta)?,
+            }
         }
         Format::Csv => {
             let mut recs = vec![Row::<K>::names().into_iter().map(str::to_string).collect::<Vec<_>>()];
@@ -105,7 +125,7 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
     }
     let (sweep, ckpt) = sweep_durable(study, opts, output, &dir, &meta)?;
     let writing = std::time::Instant::now();
-    let file = write_results(&dir, output.format, &sweep, &meta, study.dof())?;
+    let file = write_results_with(&dir, output.format, &sweep, &meta, study.dof(), (output.format == Format::Parquet).then_some(&ckpt))?;
     ckpt.finish();
     let write_time_s = writing.elapsed().as_secs_f64();
     Ok(RunReport {

@@ -19,19 +19,22 @@ use crate::base::{Error, Result};
 pub fn sweep<S: Study>(study: &S, opts: &RunOptions) -> Result<Sweep<S::Columns>> {
     let all: Vec<&Trial<S::Levels>> = study.trials().iter().collect();
     let started = std::time::Instant::now();
-    let out = run_trials(study, opts, &all, 0, &|_| Ok(()))?;
+    let out = run_trials(study, opts, &all, 0, &|_| Ok(()), true)?;
     Ok(assemble(out, started))
 }
 
 /// Runs `trials` in parallel; `done` trials were finished before (the progress counts
 /// them); `on_done` sees each output as it completes (checkpointing). Outputs come back in
-/// the order of `trials`.
+/// the order of `trials`, without their paths unless `keep_paths` (a checkpointed sweep's
+/// paths are in its parts, and the results stream them from there: an output kept whole
+/// would make memory grow with the design).
 fn run_trials<S: Study>(
     study: &S,
     opts: &RunOptions,
     trials: &[&Trial<S::Levels>],
     done: usize,
     on_done: &(dyn Fn(&TrialOutput<S::Columns>) -> Result<()> + Sync),
+    keep_paths: bool,
 ) -> Result<Vec<TrialOutput<S::Columns>>> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
@@ -46,9 +49,12 @@ fn run_trials<S: Study>(
         order
             .par_iter()
             .map(|&i| {
-                let r = study.run_trial(trials[i]);
+                let mut r = study.run_trial(trials[i]);
                 if let Err(e) = on_done(&r) {
                     failed.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
+                }
+                if !keep_paths {
+                    r.paths = Vec::new();
                 }
                 progress.inc();
                 (i, r)
@@ -99,7 +105,10 @@ pub(super) fn sweep_durable<S: Study>(
 ) -> Result<(Sweep<S::Columns>, checkpoint::Checkpoint)> {
     let trials = study.trials();
     let fp = checkpoint::Fingerprint::of(meta, trials.len(), output.shard);
-    let (ckpt, found) = checkpoint::Checkpoint::open::<S::Columns>(dir, &fp, output.resume)?;
+    // Parquet results take their paths from the parts (`Checkpoint::stream_paths`); CSV ones
+    // are written from memory.
+    let keep_paths = output.format != crate::store::Format::Parquet;
+    let (ckpt, found) = checkpoint::Checkpoint::open::<S::Columns>(dir, &fp, output.resume, keep_paths)?;
     let keys: Vec<&str> = trials.iter().map(|t| t.key.as_str()).collect();
     let members = checkpoint::shard_members(&keys, output.shard);
     let mine: Vec<&Trial<S::Levels>> = trials.iter().zip(&members).filter(|(_, m)| **m).map(|(t, _)| t).collect();
@@ -136,11 +145,18 @@ pub(super) fn sweep_durable<S: Study>(
             ckpt_ref.write(&buf, dim)
         });
         let send = std::sync::Mutex::new(tx);
-        let new = run_trials(study, opts, &todo, done.len(), &|r| {
-            // A writer that stopped (a failed write) reports its error below.
-            let _ = send.lock().unwrap_or_else(|p| p.into_inner()).send(r.clone());
-            Ok(())
-        });
+        let new = run_trials(
+            study,
+            opts,
+            &todo,
+            done.len(),
+            &|r| {
+                // A writer that stopped (a failed write) reports its error below.
+                let _ = send.lock().unwrap_or_else(|p| p.into_inner()).send(r.clone());
+                Ok(())
+            },
+            keep_paths,
+        );
         drop(send);
         (new, writer.join().unwrap_or_else(|_| Err(Error::Failed("the part writer panicked".into()))))
     });

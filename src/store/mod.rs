@@ -55,6 +55,44 @@ pub fn write_parquet(path: &Path, df: &mut DataFrame, metadata: &BTreeMap<String
     })
 }
 
+/// Writes a DataFrame as Parquet in row groups of at most `rows` rows (no metadata),
+/// atomically: a file read back in slices ([`read_parquet_slice`]) decodes only the groups a
+/// slice touches.
+pub fn write_parquet_grouped(path: &Path, df: &mut DataFrame, rows: usize) -> Result<()> {
+    write_atomically(path, |w| {
+        ParquetWriter::new(w).with_row_group_size(Some(rows.max(1))).finish(df)?;
+        Ok(())
+    })
+}
+
+/// Reads rows `offset .. offset + len` of a Parquet file, only `columns` if given.
+pub fn read_parquet_slice(path: &Path, columns: Option<&[&str]>, slice: Option<(usize, usize)>) -> Result<DataFrame> {
+    let f = File::open(path).at(path)?;
+    let columns = columns.map(|c| c.iter().map(|s| s.to_string()).collect());
+    Ok(ParquetReader::new(f).with_columns(columns).with_slice(slice).finish()?)
+}
+
+/// Writes a Parquet file with file-level key-value metadata from batches of rows of the
+/// schema of `empty`, atomically: `produce` is handed a sink and calls it once per batch, so
+/// the file is written without ever holding all of it.
+pub fn write_parquet_batches(
+    path: &Path,
+    empty: &DataFrame,
+    metadata: &BTreeMap<String, String>,
+    produce: impl FnOnce(&mut dyn FnMut(DataFrame) -> Result<()>) -> Result<()>,
+) -> Result<()> {
+    let kv = KeyValueMetadata::from_static(metadata.iter().map(|(k, v)| (k.clone(), v.clone())).collect());
+    write_atomically(path, |w| {
+        let mut writer = ParquetWriter::new(w).with_key_value_metadata(Some(kv)).batched(empty.schema())?;
+        produce(&mut |mut df: DataFrame| {
+            df.rechunk_mut();
+            Ok(writer.write_batch(&df)?)
+        })?;
+        writer.finish()?;
+        Ok(())
+    })
+}
+
 /// Writes serde rows as CSV, atomically.
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     write_atomically(path, |w| {

@@ -186,3 +186,56 @@ fn the_slurm_command_writes_an_array_and_a_dependent_merge() {
     assert_eq!(task.status.code(), Some(2), "{e}");
     assert!(e.contains("pinned binary") && e.contains("missing"), "{e}");
 }
+
+/// The paths a Parquet run writes are gathered from its parts (each in trial order), a batch
+/// of trials at a time: in every batch size they are the in-memory sweep's paths, in the same
+/// order; only the trials asked for are written; and a trial found in two parts keeps the
+/// first part's paths.
+#[test]
+fn paths_streamed_from_the_parts_are_the_sweeps_paths_in_order() {
+    use reachgrasp::runner::checkpoint::{Checkpoint, Fingerprint, ResumeMode};
+    use reachgrasp::runner::planar::{PlanarColumns, PlanarStudy};
+    use reachgrasp::runner::{self, RunOptions, TrialOutput};
+    use std::collections::BTreeMap;
+    let dir = common::tempdir();
+    let opts = RunOptions { quiet: true, threads: Some(2), ..Default::default() };
+    let study: PlanarStudy = runner::load(&common::small_study(dir.path(), 6), &opts).unwrap();
+    let sweep = runner::sweep(&study, &opts).unwrap();
+    let mut outputs: BTreeMap<u64, TrialOutput<PlanarColumns>> = BTreeMap::new();
+    for r in &sweep.rows {
+        outputs.entry(r.core.trial).or_insert_with(|| TrialOutput { rows: Vec::new(), paths: Vec::new(), progress: Vec::new() }).rows.push(r.clone());
+    }
+    for p in &sweep.paths {
+        outputs.get_mut(&p.trial).unwrap().paths.push(p.clone());
+    }
+    let n = outputs.len();
+    assert!(n >= 12 && sweep.paths.len() > 10 * n, "{n} trials, {} path vertices", sweep.paths.len());
+    // Parts of five trials, completed out of order as a parallel sweep completes them.
+    let mut list: Vec<TrialOutput<PlanarColumns>> = outputs.into_values().collect();
+    list.rotate_left(n / 3);
+    list.swap(0, n - 1);
+    let meta = runner::metadata(&study, &opts);
+    let out = dir.path().join("streamed");
+    let (ckpt, _) = Checkpoint::open::<PlanarColumns>(&out, &Fingerprint::of(&meta, n, None), ResumeMode::Restart, false).unwrap();
+    for chunk in list.chunks(5) {
+        ckpt.write(chunk, 3).unwrap();
+    }
+    let read = |f: &Path| PathRow::from_dataframe(&reachgrasp::store::read_parquet(f).unwrap()).unwrap();
+    for batch in [1, 4, 4096] {
+        let f = dir.path().join(format!("paths-{batch}.parquet"));
+        ckpt.stream_paths_batched(&f, 3, &meta, &|_| true, batch).unwrap();
+        assert!(read(&f) == sweep.paths, "batches of {batch}: the sweep's paths in its order");
+        assert_eq!(reachgrasp::store::read_parquet_metadata(&f).unwrap().get("reachgrasp.study").map(String::as_str), Some("tiny-study"));
+    }
+    let even = dir.path().join("even.parquet");
+    ckpt.stream_paths_batched(&even, 3, &meta, &|t| t % 2 == 0, 3).unwrap();
+    let want: Vec<PathRow> = sweep.paths.iter().filter(|p| p.trial % 2 == 0).cloned().collect();
+    assert!(read(&even) == want && !want.is_empty(), "only the trials asked for");
+    // A later part holding trial 0 again, with other paths: the first part's paths stay.
+    let mut again = list.iter().find(|o| o.rows[0].core.trial == 0).unwrap().clone();
+    again.paths.iter_mut().for_each(|p| p.q_deg.iter_mut().for_each(|q| *q += 1.0));
+    ckpt.write(std::slice::from_ref(&again), 3).unwrap();
+    let f = dir.path().join("dup.parquet");
+    ckpt.stream_paths_batched(&f, 3, &meta, &|_| true, 4).unwrap();
+    assert!(read(&f) == sweep.paths, "the first part's paths of a trial written twice");
+}

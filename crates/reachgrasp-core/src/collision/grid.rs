@@ -223,23 +223,32 @@ impl DistanceGrid {
         (brick << 6) | (c[0] & 3) | ((c[1] & 3) << 2) | ((c[2] & 3) << 4)
     }
 
-    /// A lower bound on the distance from `p` to the cloud (0 outside the grid).
+    /// The storage index of `p`'s cell and `p`'s distance from the cell's centre (rounded up a
+    /// little against rounding), or `None` outside the grid.
     #[inline]
-    pub fn lower_bound(&self, p: &[f64; 3]) -> f64 {
+    fn locate(&self, p: &[f64; 3]) -> Option<(usize, f64)> {
         let mut c = [0usize; 3];
         let mut off2 = 0.0;
         for k in 0..3 {
             let t = (p[k] - self.lo[k]) * self.inv_h;
             if !(t >= 0.0 && t < self.dims[k] as f64) {
-                return 0.0;
+                return None;
             }
             c[k] = t as usize;
             let o = t - c[k] as f64 - 0.5;
             off2 += o * o;
         }
-        // (The offset in cells, scaled back, rounded up a little against rounding.)
-        let off = off2.sqrt() * self.h_up;
-        (self.levels[self.bound[self.index(c)] as usize] - off).max(0.0)
+        // (The offset in cells, scaled back.)
+        Some((self.index(c), off2.sqrt() * self.h_up))
+    }
+
+    /// A lower bound on the distance from `p` to the cloud (0 outside the grid).
+    #[inline]
+    pub fn lower_bound(&self, p: &[f64; 3]) -> f64 {
+        match self.locate(p) {
+            Some((i, off)) => (self.levels[self.bound[i] as usize] - off).max(0.0),
+            None => 0.0,
+        }
     }
 
     /// An upper bound on the distance from `p` to the cloud, or infinity. Where `p`'s cell is
@@ -252,24 +261,12 @@ impl DistanceGrid {
     /// rounding of either.
     #[inline]
     pub fn upper_bound(&self, p: &[f64; 3]) -> f64 {
-        let mut c = [0usize; 3];
-        let mut off2 = 0.0;
-        for k in 0..3 {
-            let t = (p[k] - self.lo[k]) * self.inv_h;
-            if !(t >= 0.0 && t < self.dims[k] as f64) {
-                return f64::INFINITY;
-            }
-            c[k] = t as usize;
-            let o = t - c[k] as f64 - 0.5;
-            off2 += o * o;
-        }
-        let i = self.index(c);
+        let Some((i, off)) = self.locate(p) else { return f64::INFINITY };
         let code = self.bound[i] as usize;
         let refined = self.refined.get(i / 64).is_some_and(|w| w & (1 << (i % 64)) != 0);
         if code == 255 || !(refined || self.all_inside) {
             return f64::INFINITY;
         }
-        let off = off2.sqrt() * self.h_up;
         let centre = self.levels[code + 1] / (1.0 - 1e-9) + if refined { 0.0 } else { 2.0 * self.margin };
         (centre + off) * (1.0 + 1e-9)
     }
