@@ -201,8 +201,9 @@ reproduce: build
 	$(BIN) reproduce $(if $(FRESH),--fresh,) $(THREAD_FLAG)
 
 ## The report rendered in headless Chromium (Debian's chromium, installed when missing):
-## fails on an image that did not load, a console error or an empty table; saves a
-## full-page screenshot to results/report/screenshot.png.
+## fails on an image that did not load, a console error, an empty table, an in-page link
+## without its target or a heading without an anchor; saves a full-page screenshot to
+## results/report/screenshot.png.
 report-check:
 	tests/report-check.sh
 

@@ -303,6 +303,106 @@ fn md_to_html(md: &str) -> String {
     html
 }
 
+/// The page with an anchor on every `<h2>` and `<h3>` (a thesis table's is `table-<n>`, the
+/// others a slug of their text, made unique), a way back to the contents on each `<h2>`, and
+/// the contents (every `<h2>`, its `<h3>`s under it) after the page's introduction, before
+/// its first `<h2>`.
+fn with_contents(html: &str) -> String {
+    let mut out = String::with_capacity(html.len() + 16 * 1024);
+    let mut toc: Vec<(u8, String, String)> = Vec::new();
+    let mut used = std::collections::BTreeSet::new();
+    let mut rest = html;
+    loop {
+        let next = [("<h2>", 2u8), ("<h3>", 3u8)].into_iter().filter_map(|(tag, level)| rest.find(tag).map(|i| (i, level))).min();
+        let Some((at, level)) = next else { break };
+        let close = format!("</h{level}>");
+        let Some(end) = rest[at..].find(&close).map(|e| at + e) else { break };
+        let inner = &rest[at + 4..end];
+        let text = strip_tags(inner);
+        let base = match text.strip_prefix("Table ").and_then(|t| t.split(':').next()).filter(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit())) {
+            Some(n) => format!("table-{n}"),
+            None => slug(&text),
+        };
+        let mut id = base.clone();
+        let mut k = 2;
+        while !used.insert(id.clone()) {
+            id = format!("{base}-{k}");
+            k += 1;
+        }
+        out.push_str(&rest[..at]);
+        let back = if level == 2 { " <a class=\"top\" href=\"#contents\" title=\"back to the contents\">↑</a>" } else { "" };
+        let _ = write!(out, "<h{level} id=\"{id}\">{inner}{back}{close}");
+        toc.push((level, id, text));
+        rest = &rest[end + close.len()..];
+    }
+    out.push_str(rest);
+    let mut nav = String::from("<nav id=\"contents\"><h2 id=\"contents-heading\">Contents</h2><ol>");
+    let mut open_sub = false;
+    for (i, (level, id, text)) in toc.iter().enumerate() {
+        if *level == 2 {
+            if open_sub {
+                nav += "</ol>";
+                open_sub = false;
+            }
+            if i > 0 {
+                nav += "</li>";
+            }
+            let _ = write!(nav, "<li><a href=\"#{id}\">{}</a>", escape(text));
+        } else {
+            if !open_sub {
+                nav += "<ol>";
+                open_sub = true;
+            }
+            let _ = write!(nav, "<li><a href=\"#{id}\">{}</a></li>", escape(text));
+        }
+    }
+    if open_sub {
+        nav += "</ol>";
+    }
+    if !toc.is_empty() {
+        nav += "</li>";
+    }
+    nav += "</ol></nav>";
+    match out.find("<h2 id=") {
+        Some(i) => out.insert_str(i, &nav),
+        None => out.push_str(&nav),
+    }
+    out
+}
+
+/// The text of an HTML fragment: tags dropped, the entities [`escape`] writes decoded.
+fn strip_tags(html: &str) -> String {
+    let mut text = String::new();
+    let mut in_tag = false;
+    for c in html.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' => in_tag = false,
+            c if !in_tag => text.push(c),
+            _ => {}
+        }
+    }
+    text.replace("&lt;", "<").replace("&gt;", ">").replace("&quot;", "\"").replace("&amp;", "&").trim().to_string()
+}
+
+/// An anchor name: lower-case letters and digits, other runs as one `-`.
+fn slug(text: &str) -> String {
+    let mut s = String::new();
+    for c in text.chars().flat_map(char::to_lowercase) {
+        if c.is_ascii_alphanumeric() {
+            s.push(c);
+        } else if !s.ends_with('-') && !s.is_empty() {
+            s.push('-');
+        }
+    }
+    let s = s.trim_end_matches('-').to_string();
+    if s.is_empty() {
+        "section".into()
+    } else {
+        s
+    }
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
@@ -360,6 +460,7 @@ table{border-collapse:collapse;margin:.5em 0;font-size:.85em;display:block;overf
 th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
 figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
 span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}p.erratum{background:#fdf1dc;padding:.3em .5em;border-left:3px solid #d9a030}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
+nav#contents ol{margin:.2em 0;padding-left:1.4em}nav#contents>ol>li{margin:.2em 0}a.top{font-size:.6em;text-decoration:none;margin-left:.4em}\
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
 impl Document {
@@ -374,15 +475,24 @@ impl Document {
         md += "## Findings\n\n";
         md += &fmd;
         html += "<h2>Findings</h2><div class=\"wrap\"><table><tr><th>finding</th><th>claim (thesis)</th><th>verdict</th><th>checks passed</th></tr>";
+        let shown: std::collections::BTreeSet<u32> = tables.iter().map(|t| t.entry.number).collect();
         for j in judged {
             let passed = j.checks.iter().filter(|c| c.verdict == Verdict::Reproduced).count();
+            // The verdict links to the finding's checks, the source to the tables judged.
+            let on: Vec<String> = tables_in_source(&j.finding.source)
+                .into_iter()
+                .filter(|n| shown.contains(n))
+                .map(|n| format!("<a href=\"#table-{n}\">Table {n}</a>"))
+                .collect();
             let _ = write!(
                 html,
-                "<tr><td>{}</td><td>{} ({})</td><td class=\"v-{}\"><b>{}</b></td><td>{}/{}</td></tr>",
+                "<tr><td>{}</td><td>{} ({}){}</td><td class=\"v-{}\"><b><a href=\"#checks-{}\">{}</a></b></td><td>{}/{}</td></tr>",
                 escape(&j.display_id()),
                 escape(&j.finding.claim),
                 escape(&j.finding.source),
+                if on.is_empty() { String::new() } else { format!("<br>judged on: {}", on.join(", ")) },
                 j.verdict.name().replace(' ', "-"),
+                slug(&j.finding.id),
                 j.verdict.name(),
                 passed,
                 j.checks.iter().filter(|c| c.verdict != Verdict::Context).count()
@@ -400,13 +510,15 @@ impl Document {
             }
             html += "</ul>";
         }
-        html += "<details><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
+        html += "<details id=\"checks\"><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
         for j in judged {
-            for c in &j.checks {
+            for (k, c) in j.checks.iter().enumerate() {
                 let ours = &c.shown;
+                // The finding's first check row is where its verdict links to.
+                let anchor = if k == 0 { format!(" id=\"checks-{}\"", slug(&j.finding.id)) } else { String::new() };
                 let _ = write!(
                     html,
-                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"v-{}\">{}</td></tr>",
+                    "<tr{anchor}><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"v-{}\">{}</td></tr>",
                     escape(&j.finding.id),
                     escape(&if c.timing { format!("{} (timing)", c.label) } else { c.label.clone() }),
                     escape(ours),
@@ -482,7 +594,9 @@ impl Document {
                     escape(&t.entry.title),
                     escape(&t.entry.section),
                     t.entry.line,
-                    md_to_html(&ours)
+                    // Our table's own title below the h4 (the h3 above names it; the contents
+                    // list each table once).
+                    md_to_html(&ours.lines().map(|l| if l.starts_with('#') { format!("###{l}") } else { l.to_string() }).collect::<Vec<_>>().join("\n"))
                 );
             }
             let figs = figures(&dir.join("figures"));
@@ -574,7 +688,7 @@ impl Document {
         md += &prov;
         html += &md_to_html(&prov);
         html += "</body></html>\n";
-        Ok(Self { markdown: md, html })
+        Ok(Self { markdown: md, html: with_contents(&html) })
     }
 }
 
@@ -603,6 +717,27 @@ mod tests {
         assert!(html.contains("<td>0.001</td>"), "times are not marked");
         assert!(md.contains("| GR-RRT | 1200 | 100.0 % | 100.0 % | 28.7 % ≠ | 85.5 % | 0.001 | 1.656 |"), "{md}");
         assert_eq!(headline_tables("a,b\n1,2\n"), None);
+    }
+
+    #[test]
+    fn every_heading_gets_an_anchor_and_the_contents_link_to_them() {
+        let page = "<h1>t</h1><p>intro</p><h2>Findings</h2><p><a href=\"#table-7\">Table 7</a></p><h2>Smoothing study</h2><h3>Table 7: time &amp; CD</h3>\
+                    <h3>Figures</h3><h2>Home</h2><h3>Figures</h3><h2>Findings</h2>";
+        let out = with_contents(page);
+        // Ids: thesis tables by number, the rest by slug, repeats numbered.
+        for id in ["findings", "smoothing-study", "table-7", "figures", "home", "figures-2", "findings-2"] {
+            assert!(out.contains(&format!(" id=\"{id}\">")), "{id} in {out}");
+        }
+        // The contents come after the introduction, before the first section, nested.
+        let nav = out.find("<nav id=\"contents\">").unwrap();
+        assert!(out.find("<p>intro</p>").unwrap() < nav && nav < out.find("<h2 id=\"findings\">").unwrap());
+        assert!(out.contains("<li><a href=\"#smoothing-study\">Smoothing study</a><ol><li><a href=\"#table-7\">Table 7: time &amp; CD</a></li>"), "{out}");
+        // Every section leads back to the contents; every in-page link has its target.
+        assert_eq!(out.matches("href=\"#contents\"").count(), 4);
+        for href in out.split("href=\"#").skip(1).map(|h| &h[..h.find('"').unwrap()]) {
+            assert!(out.contains(&format!("id=\"{href}\"")), "no target for #{href}");
+        }
+        assert_eq!(slug("F7: GR-RRT ≈ 85.5 %"), "f7-gr-rrt-85-5");
     }
 
     #[test]
