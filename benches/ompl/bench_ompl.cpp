@@ -330,6 +330,18 @@ struct MapProblem {
     std::vector<double> configs;  // n × dof
 };
 
+// One timed plan: the checker's count zeroed, `planner` set up on `pdef` and solved for
+// `seconds`; whether it found an exact solution and how long it took.
+static std::pair<bool, double> timed_solve(const ob::PlannerPtr &planner, const ob::ProblemDefinitionPtr &pdef, Checker &checker, double seconds) {
+    planner->setProblemDefinition(pdef);
+    planner->setup();
+    checker.calls = 0;
+    auto t1 = std::chrono::steady_clock::now();
+    ob::PlannerStatus st = planner->solve(ob::timedPlannerTerminationCondition(seconds));
+    double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    return {st == ob::PlannerStatus::EXACT_SOLUTION, secs};
+}
+
 int main(int argc, char **argv) {
     if (argc != 4) {
         std::cerr << "usage: bench_ompl <problem file> <runs> <seed>\n";
@@ -427,13 +439,9 @@ int main(int argc, char **argv) {
                     p->setGoalBias(goal_bias);
                     planner = p;
                 }
-                planner->setProblemDefinition(pdef);
-                planner->setup();
-                checker.calls = 0;
-                auto t1 = std::chrono::steady_clock::now();
-                ob::PlannerStatus st = planner->solve(ob::timedPlannerTerminationCondition(time_limit));
-                double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-                bool solved = st == ob::PlannerStatus::EXACT_SOLUTION;
+                std::pair<bool, double> res = timed_solve(planner, pdef, checker, time_limit);
+                bool solved = res.first;
+                double secs = res.second;
                 std::cout << "plan," << m.id << "," << name << "," << r << "," << (solved ? 1 : 0) << "," << secs << "," << checker.calls << "\n";
             }
         }
@@ -449,13 +457,9 @@ int main(int argc, char **argv) {
             auto p = std::make_shared<og::RRTstar>(si);
             p->setRange(eps);
             p->setGoalBias(0.05);
-            p->setProblemDefinition(pdef);
-            p->setup();
-            checker.calls = 0;
-            auto t1 = std::chrono::steady_clock::now();
-            ob::PlannerStatus st = p->solve(ob::timedPlannerTerminationCondition(star_budget));
-            double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-            bool solved = st == ob::PlannerStatus::EXACT_SOLUTION;
+            std::pair<bool, double> res = timed_solve(p, pdef, checker, star_budget);
+            bool solved = res.first;
+            double secs = res.second;
             double length = solved ? pdef->getSolutionPath()->as<og::PathGeometric>()->length() : NAN;
             std::cout << "star," << m.id << "," << r << "," << (solved ? 1 : 0) << "," << length << "," << secs << "," << checker.calls << "\n";
         }

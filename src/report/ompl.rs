@@ -405,11 +405,11 @@ pub fn render_ompl(rows: &[MapBench], s: &OmplBenchSettings) -> String {
             geo_mean(ratios.iter().map(|r| r.1)),
             geo_mean(ratios.iter().map(|r| r.2))
         );
+        let own = geo_mean(ratios.iter().map(|r| r.3));
         let _ = writeln!(
             out,
-            "planners' own work per CD call (time per CD call less the side's checker cost per call), geometric mean over maps: ours/OMPL {:.3} ({})\n",
-            geo_mean(ratios.iter().map(|r| r.3)),
-            if geo_mean(ratios.iter().map(|r| r.3)) <= 1.0 / 3.0 { "at most a third" } else { "above a third" }
+            "planners' own work per CD call (time per CD call less the side's checker cost per call), geometric mean over maps: ours/OMPL {own:.3} ({})\n",
+            if own <= 1.0 / 3.0 { "at most a third" } else { "above a third" }
         );
     }
     if let Some(b) = s.star_budget_s {

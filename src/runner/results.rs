@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::checkpoint;
 use super::study::{OutputOptions, RunOptions, RunReport, Study, Sweep};
-use super::sweep::sweep_durable;
+use super::sweep::{streams_paths, sweep_durable};
 use crate::base::{write_bytes_atomically, InputError, Result};
 use crate::store::{self, Columns, Format, PathRow, ProgressRow, Row};
 
@@ -125,7 +125,7 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
     }
     let (sweep, ckpt) = sweep_durable(study, opts, output, &dir, &meta)?;
     let writing = std::time::Instant::now();
-    let file = write_results_with(&dir, output.format, &sweep, &meta, study.dof(), (output.format == Format::Parquet).then_some(&ckpt))?;
+    let file = write_results_with(&dir, output.format, &sweep, &meta, study.dof(), streams_paths(output.format).then_some(&ckpt))?;
     ckpt.finish();
     let write_time_s = writing.elapsed().as_secs_f64();
     Ok(RunReport {

@@ -93,6 +93,12 @@ fn assemble<K>(outputs: Vec<TrialOutput<K>>, started: std::time::Instant) -> Swe
     Sweep { rows, paths, progress, wall_time_s: started.elapsed().as_secs_f64() }
 }
 
+/// Whether a durable sweep's results take their paths from its parts
+/// (`Checkpoint::stream_paths`, Parquet) rather than from memory (CSV).
+pub(super) fn streams_paths(format: crate::store::Format) -> bool {
+    format == crate::store::Format::Parquet
+}
+
 /// A crash-safe sweep into `dir`: the trials of `shard` not already in its parts, each
 /// persisted as it completes (in parts of `every` trials, or every two seconds), then every
 /// output of the shard in design order.
@@ -105,9 +111,7 @@ pub(super) fn sweep_durable<S: Study>(
 ) -> Result<(Sweep<S::Columns>, checkpoint::Checkpoint)> {
     let trials = study.trials();
     let fp = checkpoint::Fingerprint::of(meta, trials.len(), output.shard);
-    // Parquet results take their paths from the parts (`Checkpoint::stream_paths`); CSV ones
-    // are written from memory.
-    let keep_paths = output.format != crate::store::Format::Parquet;
+    let keep_paths = !streams_paths(output.format);
     let (ckpt, found) = checkpoint::Checkpoint::open::<S::Columns>(dir, &fp, output.resume, keep_paths)?;
     let keys: Vec<&str> = trials.iter().map(|t| t.key.as_str()).collect();
     let members = checkpoint::shard_members(&keys, output.shard);

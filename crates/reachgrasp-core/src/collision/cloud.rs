@@ -103,20 +103,14 @@ impl ArmInScene {
     #[inline]
     fn points_clear(&self, segs: &[Segment], clear: &mut impl FnMut(&Vector3<f64>, f64) -> f64) -> bool {
         for (a, b, r) in segs.iter() {
-            let n = segment_steps((b - a).norm(), self.spacing);
-            // Steps per unit length, shrunk by 1e-12 so that the skip below never passes a
-            // point at or beyond `slack` for a rounding of the product.
-            let per_unit = n as f64 / (b - a).norm() * (1.0 - 1e-12);
+            let (n, per_unit) = sample_steps(a, b, self.spacing);
             let mut k = 0;
             while k <= n {
                 let slack = clear(&segment_point(a, b, k, n), *r);
                 if slack < 0.0 {
                     return false;
                 }
-                // Sample points strictly closer than `slack` are clear too: the next m
-                // with m·step < slack, i.e. ⌈slack/step⌉ − 1 (a product, not a division,
-                // per point).
-                k += if slack > 0.0 { segment_steps(slack * per_unit, 1.0) } else { 1 };
+                k += steps_past(slack, per_unit);
             }
         }
         true
@@ -179,6 +173,29 @@ impl ArmInScene {
         let mut segs = self.chain.link_segments(&frames);
         segs.retain(|(a, b, _)| (b - a).norm() > 1e-9);
         segs
+    }
+}
+
+/// A segment's sample steps at spacing ≤ `spacing` (points at k/n for k in 0..=n) and the
+/// steps per unit length, shrunk by 1e-12 so that [`steps_past`] never passes a point at or
+/// beyond the slack for a rounding of its product.
+#[inline]
+fn sample_steps(a: &Vector3<f64>, b: &Vector3<f64>, spacing: f64) -> (usize, f64) {
+    let len = (b - a).norm();
+    let n = segment_steps(len, spacing);
+    (n, n as f64 / len * (1.0 - 1e-12))
+}
+
+/// How far the walk along a segment moves on from a point with clearance `slack` (negative:
+/// blocked, never asked): sample points strictly closer than `slack` are clear too, so the
+/// next one to ask about is the first m with m·step ≥ slack, ⌈slack/step⌉ (a product, not a
+/// division, per point); at zero slack, the next point.
+#[inline]
+fn steps_past(slack: f64, per_unit: f64) -> usize {
+    if slack > 0.0 {
+        segment_steps(slack * per_unit, 1.0)
+    } else {
+        1
     }
 }
 
@@ -326,10 +343,8 @@ impl ValidityChecker for CloudChecker {
             let mut walks = [Walk::default(); lanes::WIDTH];
             let start = |segs: &[Segment], seg: usize, w: &mut Walk| {
                 let (a, b, _) = &segs[seg];
-                let len = (b - a).norm();
+                (w.n, w.per_unit) = sample_steps(a, b, spacing);
                 w.seg = seg;
-                w.n = segment_steps(len, spacing);
-                w.per_unit = w.n as f64 / len * (1.0 - 1e-12);
                 w.k = 0;
             };
             for l in 0..m {
@@ -351,7 +366,7 @@ impl ValidityChecker for CloudChecker {
                     let at = [p.x, p.y, p.z];
                     let slack = grid.lower_bound(&at) - lim;
                     w.k += if slack > 0.0 {
-                        segment_steps(slack * w.per_unit, 1.0)
+                        steps_past(slack, w.per_unit)
                     } else if grid.upper_bound(&at) < lim {
                         w.blocked = true;
                         // Lanes after a blocked one decide nothing.

@@ -23,6 +23,9 @@ pub const WIDTH: usize = 4;
 /// Most joints the lanes handle (longer chains are checked one configuration at a time).
 pub const MAX_JOINTS: usize = 8;
 
+/// Most tool-body segments whose ends stay on the stack.
+const MAX_TOOL: usize = 8;
+
 /// One value per lane.
 type L = [f64; WIDTH];
 
@@ -159,7 +162,21 @@ fn segments_lanes(chain: &SerialChain, constants: &[Isometry3<f64>], q_rad: &[L]
         frames[i + 1] = imul(&frames[i], &step);
     }
     let n = rows.len();
-    let ends: Vec<V> = chain.tool_body.iter().flat_map(|(a, b, _)| [ipoint(&frames[n], &splat_v(a)), ipoint(&frames[n], &splat_v(b))]).collect();
+    // The tool body's ends in every lane, on the stack for up to MAX_TOOL segments (a heap
+    // buffer per batch otherwise).
+    let zero = V { x: [0.0; WIDTH], y: [0.0; WIDTH], z: [0.0; WIDTH] };
+    let mut stack = [zero; 2 * MAX_TOOL];
+    let mut heap = Vec::new();
+    let ends: &mut [V] = if chain.tool_body.len() <= MAX_TOOL {
+        &mut stack[..2 * chain.tool_body.len()]
+    } else {
+        heap.resize(2 * chain.tool_body.len(), zero);
+        &mut heap
+    };
+    for (k, (a, b, _)) in chain.tool_body.iter().enumerate() {
+        ends[2 * k] = ipoint(&frames[n], &splat_v(a));
+        ends[2 * k + 1] = ipoint(&frames[n], &splat_v(b));
+    }
     for (l, segs) in out.iter_mut().enumerate().take(m) {
         segs.clear();
         let at = |v: &V| Vector3::new(v.x[l], v.y[l], v.z[l]);

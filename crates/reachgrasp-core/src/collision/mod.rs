@@ -84,6 +84,7 @@ impl<'a, V: ValidityChecker + ?Sized> CountingChecker<'a, V> {
     #[inline]
     pub fn check_lanes(&self, qs: &[f64]) -> Option<usize> {
         let n = qs.len() / self.inner.dim().max(1);
+        // One configuration is no batch: the plain check skips the lanes' set-up.
         let first = if n == 1 { (!self.inner.is_valid(qs)).then_some(0) } else { self.inner.first_invalid(qs) };
         self.calls.set(self.calls.get() + first.map_or(n as u64, |i| i as u64 + 1));
         first
