@@ -3,6 +3,9 @@
 # Chromium; fails on an image that did not load, a console or page error, a failed request
 # or an empty table, or a page wider than a phone's 390 px, and saves
 # results/report/screenshot.png (full page) and screenshot-phone.png for a person to look at.
+# Then the trial viewers of the report and of a `reachgrasp view` page: drawn, the time
+# slider and the trial picker change the picture, a phone's width works (screenshots
+# results/report/viewer-*.png), the report under 25 MB and a one-trial page under 3 MB.
 # Installs Debian's chromium and playwright-core (npm, into ~/.cache) when missing.
 set -euo pipefail
 page=$PWD/results/report/index.html
@@ -17,4 +20,13 @@ if [ ! -d "$PLAYWRIGHT_DIR/node_modules/playwright-core" ]; then
     mkdir -p "$PLAYWRIGHT_DIR"
     (cd "$PLAYWRIGHT_DIR" && { [ -f package.json ] || npm init -y >/dev/null; } && npm install playwright-core@1 --no-audit --no-fund >/dev/null)
 fi
-timeout 300 node tests/report-check.mjs "$page" "$PWD/results/report/screenshot.png"
+# A page of `reachgrasp view` (the home environment's chosen trials), and one of one trial
+# for the size limit; three.js is installed into ~/.cache by the first.
+BIN=${BIN:-${CARGO_TARGET_DIR:-$HOME/.cache/reachgrasp-target}/release/reachgrasp}
+view=$PWD/results/report/view-home-env.html
+one=$PWD/results/report/view-one-trial.html
+"$BIN" view results/home-env/runs.parquet --out "$view"
+"$BIN" view results/home-env/runs.parquet --json --out "$PWD/results/report/view-home-env.json" >/dev/null
+key=$(node -e 'console.log(JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"))[0].key)' "$PWD/results/report/view-home-env.json")
+"$BIN" view results/home-env/runs.parquet --trial "$key" --out "$one"
+timeout 600 node tests/report-check.mjs "$page" "$PWD/results/report/screenshot.png" "$view" "$one"

@@ -24,6 +24,7 @@ mod schema;
 mod sensitivity;
 mod slurm;
 mod summary;
+mod view;
 
 use std::path::{Path, PathBuf};
 
@@ -97,6 +98,9 @@ enum Command {
     /// Compare two Parquet result files column by column (wall-clock columns aside); exit 1
     /// when they differ.
     Compare(compare::CompareArgs),
+    /// Watch trials move: chosen trials of a runs file re-run (their trees recorded) and
+    /// drawn in a self-contained 3D page (three.js inlined; planar studies from above).
+    View(view::ViewArgs),
 }
 
 /// What every command's `exec` gets besides its own flags: the global `--root`.
@@ -197,6 +201,7 @@ fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
         Command::Calibrate(a) => a.exec(&g),
         Command::Sensitivity(a) => a.exec(&g),
         Command::Compare(a) => a.exec(&g),
+        Command::View(a) => a.exec(&g),
     }
 }
 

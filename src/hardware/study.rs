@@ -29,7 +29,9 @@ use crate::grasp::quality::{evaluate, gripper_parts};
 use crate::planner::pose_goals::{straight_approach, ApproachCheck};
 use crate::runner::experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 use crate::runner::reach::ReachColumns;
+use crate::runner::reach::ReachPlan;
 use crate::runner::reach::{ReachLevels, ReachResources};
+use crate::runner::view::{self, TrialView};
 use crate::runner::{record_trial, RunOptions, Study, TrialOutput};
 use crate::store::Row;
 
@@ -341,6 +343,113 @@ impl HardwareStudy {
     }
 }
 
+impl HardwareStudy {
+    /// One trial's rows and paths, each row's path executed; with `view`, the planner's trees
+    /// and each execution's controller trace are kept (for the viewer).
+    #[allow(clippy::type_complexity)]
+    fn trial_output(&self, trial: &Trial<HardwareLevels>, view: bool) -> (TrialOutput<(ReachColumns, HardwareColumns)>, ReachPlan, Vec<(String, Executed)>) {
+        let t = &trial.levels;
+        let learned = &self.res.models[&t.reach.object];
+        let approach = if t.approach.backs_off() { learned.object.gripper.approach_offset() } else { 0.0 };
+        let checker = self.checker(t);
+        let check = (t.approach == Approach::ObjectAware)
+            .then(|| ApproachCheck::new(self.approach_checker(t), self.exp.file.world.approach_step, self.exp.file.planner.resolution()));
+        let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach, check, view);
+        let refused = plan.approaches_refused;
+        let placeholder = (plan.columns.clone(), not_executed(t, "no_path"));
+        let mut executions = Vec::new();
+        let mut out = record_trial(&self.exp, trial, &self.res.identity(&t.reach), &plan.planned.outcome, checker, placeholder);
+        // Each row executes its own smoother's path.
+        for row in &mut out.rows {
+            let path: Vec<Vec<f64>> = out.paths.iter().filter(|p| p.path == row.core.smoother).map(|p| p.q_deg.clone()).collect();
+            if path.is_empty() {
+                continue;
+            }
+            let Some(q) = self.executed_path(t, &path) else {
+                row.kind.1 = not_executed(t, "approach_blocked");
+                continue;
+            };
+            if t.approach.backs_off() {
+                let name = format!("{}+approach", row.core.smoother);
+                for (i, v) in q.iter().enumerate().skip(path.len()) {
+                    out.paths.push(crate::store::PathRow { trial: trial.index, path: name.clone(), vertex: (i - path.len()) as u64, q_deg: v.clone() });
+                }
+            }
+            row.kind.1 = match self.execute(t, &q, view) {
+                Ok(e) => {
+                    let columns = e.columns.clone();
+                    if view {
+                        executions.push((row.core.smoother.clone(), e));
+                    }
+                    columns
+                }
+                Err(e) => {
+                    eprintln!("{}: trial {}: {e}", self.exp.file.study.name, trial.key);
+                    not_executed(t, "client_error")
+                }
+            };
+        }
+        // The plan's refusals hold for every row, whatever its execution.
+        for row in &mut out.rows {
+            row.kind.1.approaches_refused = refused;
+        }
+        (out, plan, executions)
+    }
+
+    /// Each execution as a motion on the controller's clock: the commanded arm (see-through)
+    /// and the executed one, with the contact point of an alarm marked.
+    fn draw_executions(&self, t: &HardwareLevels, v: &mut TrialView, executions: &[(String, Executed)]) {
+        let learned = &self.res.models[&t.reach.object];
+        let chain = self.res.arm_for(&t.reach);
+        let arm = view::SerialArm { chain, gripper: Some(&learned.object.gripper) };
+        let world = &self.worlds[&(t.reach.scene.0.clone(), t.reach.target)];
+        let mut motions = Vec::new();
+        for (smoother, e) in executions {
+            let every = e.trace.len().div_ceil(view::MAX_FRAMES).max(1);
+            let mut samples: Vec<&super::controller::TraceSample> = e.trace.iter().step_by(every).collect();
+            if let Some(last) = e.trace.last().filter(|l| samples.last().is_none_or(|s| !std::ptr::eq(*s, *l))) {
+                samples.push(last);
+            }
+            let commanded: Vec<Vec<f64>> = samples.iter().map(|s| s.commanded_deg.clone()).collect();
+            let executed: Vec<Vec<f64>> = samples.iter().map(|s| s.executed_deg.clone()).collect();
+            let outcome = match (&e.columns.contact, &e.columns.alarm) {
+                (Some(c), Some(a)) => format!("alarm, {c}: {a}"),
+                _ => e.columns.execution.clone(),
+            };
+            motions.push(view::Motion {
+                name: format!("execution ({smoother}): {outcome}"),
+                times: samples.iter().map(|s| s.time_s as f32).collect(),
+                arms: vec![view::track(&arm, "commanded", true, &commanded), view::track(&arm, "executed", false, &executed)],
+            });
+            v.traces.push(view::Polyline {
+                name: format!("TCP, executed ({smoother})"),
+                color: "#ff7f0e",
+                points: motions.last().map(|m: &view::Motion| m.arms[1].tcp.clone()).unwrap_or_default(),
+            });
+            if let Some(q) = &e.alarm_q_deg {
+                let rad: Vec<f64> = q.iter().map(|d| d.to_radians()).collect();
+                if let Some(p) = world.contact_point(&rad) {
+                    let mut points = Vec::new();
+                    view::push_point(&mut points, &p);
+                    v.markers.push(view::Markers {
+                        name: format!("contact ({smoother}): {}", e.columns.alarm.clone().unwrap_or_default()),
+                        color: "#ff0000",
+                        size: 22.0,
+                        points,
+                        dirs: Vec::new(),
+                    });
+                }
+            }
+            v.facts.push([format!("execution ({smoother})"), outcome]);
+        }
+        // The executions play first: they are what the hardware stage is about.
+        let planned = std::mem::take(&mut v.motions);
+        v.motions = motions;
+        v.motions.extend(planned);
+        v.frame_bounds();
+    }
+}
+
 /// The columns of a trial whose path was not executed (`why`): its settings, nulls.
 fn not_executed(t: &HardwareLevels, why: &str) -> HardwareColumns {
     HardwareColumns {
@@ -470,45 +579,17 @@ impl Study for HardwareStudy {
     }
 
     fn run_trial(&self, trial: &Trial<HardwareLevels>) -> TrialOutput<(ReachColumns, HardwareColumns)> {
+        self.trial_output(trial, false).0
+    }
+
+    fn view(&self, trial: &Trial<HardwareLevels>) -> Option<(TrialView, Vec<HardwareRow>)> {
+        let (out, plan, executions) = self.trial_output(trial, true);
         let t = &trial.levels;
-        let learned = &self.res.models[&t.reach.object];
-        let approach = if t.approach.backs_off() { learned.object.gripper.approach_offset() } else { 0.0 };
-        let checker = self.checker(t);
-        let check = (t.approach == Approach::ObjectAware)
-            .then(|| ApproachCheck::new(self.approach_checker(t), self.exp.file.world.approach_step, self.exp.file.planner.resolution()));
-        let plan = self.res.plan(&self.exp.file.planner, &t.reach, trial.seed, checker, approach, check);
-        let refused = plan.approaches_refused;
-        let placeholder = (plan.columns, not_executed(t, "no_path"));
-        let mut out = record_trial(&self.exp, trial, &self.res.identity(&t.reach), &plan.planned.outcome, checker, placeholder);
-        // Each row executes its own smoother's path.
-        for row in &mut out.rows {
-            let path: Vec<Vec<f64>> = out.paths.iter().filter(|p| p.path == row.core.smoother).map(|p| p.q_deg.clone()).collect();
-            if path.is_empty() {
-                continue;
-            }
-            let Some(q) = self.executed_path(t, &path) else {
-                row.kind.1 = not_executed(t, "approach_blocked");
-                continue;
-            };
-            if t.approach.backs_off() {
-                let name = format!("{}+approach", row.core.smoother);
-                for (i, v) in q.iter().enumerate().skip(path.len()) {
-                    out.paths.push(crate::store::PathRow { trial: trial.index, path: name.clone(), vertex: (i - path.len()) as u64, q_deg: v.clone() });
-                }
-            }
-            row.kind.1 = match self.execute(t, &q, false) {
-                Ok(e) => e.columns,
-                Err(e) => {
-                    eprintln!("{}: trial {}: {e}", self.exp.file.study.name, trial.key);
-                    not_executed(t, "client_error")
-                }
-            };
-        }
-        // The plan's refusals hold for every row, whatever its execution.
-        for row in &mut out.rows {
-            row.kind.1.approaches_refused = refused;
-        }
-        out
+        let core = &out.rows.first()?.core;
+        let mut v = self.res.view(&t.reach, trial.seed, core, &out.paths, &plan);
+        v.title = format!("{} · {}", v.title, t.approach_name());
+        self.draw_executions(t, &mut v, &executions);
+        Some((v, out.rows))
     }
 
     fn dof(&self) -> usize {

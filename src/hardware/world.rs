@@ -92,21 +92,25 @@ impl SceneWorld {
         Ok(Self { arm, gripper, obstacles, target })
     }
 
-    fn hits(&self, pose: &Isometry3<f64>, shape: &dyn ParryShape) -> Option<&str> {
-        self.obstacles.iter().find(|(_, p, s)| intersection_test(pose, shape, p, s.as_ref()).unwrap_or(true)).map(|(n, _, _)| n.as_str())
+    fn hits(&self, pose: &Isometry3<f64>, shape: &dyn ParryShape) -> Option<(&str, &Isometry3<f64>, &dyn ParryShape)> {
+        self.obstacles.iter().find(|(_, p, s)| intersection_test(pose, shape, p, s.as_ref()).unwrap_or(true)).map(|(n, p, s)| (n.as_str(), p, s.as_ref()))
     }
 
-    fn hits_target(&self, pose: &Isometry3<f64>, shape: &dyn ParryShape) -> Option<&str> {
+    fn hits_target(&self, pose: &Isometry3<f64>, shape: &dyn ParryShape) -> Option<(&str, &Isometry3<f64>, &dyn ParryShape)> {
         let (n, p, s) = self.target.as_ref()?;
-        intersection_test(pose, shape, p, s.as_ref()).unwrap_or(true).then_some(n.as_str())
+        intersection_test(pose, shape, p, s.as_ref()).unwrap_or(true).then_some((n.as_str(), p, s.as_ref() as &dyn ParryShape))
     }
-}
 
-impl PhysicalWorld for SceneWorld {
-    fn contact(&self, q: &[f64]) -> Option<Contact> {
+    /// The first contact of the arm at `q` (radians), in the order the alarms are checked
+    /// (links, gripper, attachments), handed to `found` as (alarm number, part, the part's
+    /// pose and shape, the touched thing's name, pose and shape).
+    fn first_touch<T>(
+        &self,
+        q: &[f64],
+        found: impl Fn(i32, &str, &Isometry3<f64>, &dyn ParryShape, (&str, &Isometry3<f64>, &dyn ParryShape)) -> T,
+    ) -> Option<T> {
         let frames = self.arm.frames(q);
         let id = Isometry3::identity();
-        let touched = |code: i32, part: &str, thing: &str| Some(Contact { code, text: format!("{part} touched {thing}") });
         // The links (each DH row's two segments) as capsules of their radius.
         for (k, (a, b, r)) in self.arm.link_segments(&frames).into_iter().enumerate() {
             if (b - a).norm() < 1e-9 || r <= 0.0 {
@@ -115,11 +119,11 @@ impl PhysicalWorld for SceneWorld {
             let link = k / 2 + 1;
             let cap = Capsule::new(Point3::from(a), Point3::from(b), r);
             if let Some(o) = self.hits(&id, &cap) {
-                return touched(4010 + link as i32, &format!("link {link}"), o);
+                return Some(found(4010 + link as i32, &format!("link {link}"), &id, &cap, o));
             }
             // The first links stand far from any target; the wrist and forearm may not.
             if let Some(t) = self.hits_target(&id, &cap) {
-                return touched(4020 + link as i32, &format!("link {link}"), t);
+                return Some(found(4020 + link as i32, &format!("link {link}"), &id, &cap, t));
             }
         }
         let flange = frames.last().copied().unwrap_or(self.arm.base);
@@ -127,22 +131,41 @@ impl PhysicalWorld for SceneWorld {
             let tcp = flange * self.arm.tool;
             for (k, (name, pose, b)) in gripper_parts(g, &tcp).iter().enumerate() {
                 if let Some(t) = self.hits_target(pose, b) {
-                    return touched(4031 + k as i32, name, t);
+                    return Some(found(4031 + k as i32, name, pose, b, t));
                 }
                 if let Some(o) = self.hits(pose, b) {
-                    return touched(4041 + k as i32, name, o);
+                    return Some(found(4041 + k as i32, name, pose, b, o));
                 }
             }
         }
         for (k, ((a, b, r), part)) in self.arm.unmodelled_segments(&frames).into_iter().zip(&self.arm.file.unmodelled).enumerate() {
             let cap = Capsule::new(Point3::from(a), Point3::from(b), r);
             if let Some(o) = self.hits(&id, &cap) {
-                return touched(4051 + k as i32, &part.name, o);
+                return Some(found(4051 + k as i32, &part.name, &id, &cap, o));
             }
             if let Some(t) = self.hits_target(&id, &cap) {
-                return touched(4061 + k as i32, &part.name, t);
+                return Some(found(4061 + k as i32, &part.name, &id, &cap, t));
             }
         }
         None
+    }
+
+    /// Where the arm at `q` (radians) touches what its first contact names: the midpoint of
+    /// the two closest points of the part and the thing (inside both when they overlap), for
+    /// the viewer's marker of an alarm.
+    pub fn contact_point(&self, q: &[f64]) -> Option<Vector3<f64>> {
+        self.first_touch(q, |_, _, pa, sa, (_, pb, sb)| {
+            parry3d_f64::query::contact(pa, sa, pb, sb, 0.0)
+                .ok()
+                .flatten()
+                .map(|c| (c.point1.coords + c.point2.coords) / 2.0)
+                .unwrap_or_else(|| pa.translation.vector)
+        })
+    }
+}
+
+impl PhysicalWorld for SceneWorld {
+    fn contact(&self, q: &[f64]) -> Option<Contact> {
+        self.first_touch(q, |code, part, _, _, (thing, _, _)| Contact { code, text: format!("{part} touched {thing}") })
     }
 }

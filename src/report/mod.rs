@@ -13,6 +13,7 @@ pub mod ompl;
 pub mod render;
 pub mod run;
 pub mod spec;
+pub mod viewer;
 
 use std::path::{Path, PathBuf};
 

@@ -192,7 +192,8 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     let tables = load_tables(&layout.experiments().join("thesis"))?;
     let errata = load_errata(&layout.experiments().join("thesis"))?;
     let out = layout.results().join("report");
-    let doc = Document::build(layout, &runs, &judged, &tables, &errata)?;
+    let viewers = Viewers::draw(layout, opts);
+    let doc = Document::build(layout, &runs, &judged, &tables, &errata, &viewers)?;
     write_bytes_atomically(&out.join("findings.md"), findings::render(&judged).as_bytes())?;
     write_bytes_atomically(&out.join("report.md"), doc.markdown.as_bytes())?;
     write_bytes_atomically(&out.join("index.html"), doc.html.as_bytes())?;
@@ -212,6 +213,59 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
         out.join("index.html").display()
     );
     Ok((out.join("index.html"), summary))
+}
+
+/// The report's views of chosen trials ([`crate::report::viewer::choose`]), one viewer per
+/// study, three.js inlined once in the page's head. A study whose trials cannot be drawn, or
+/// a machine where three.js cannot be installed, gets a line saying why instead (and one on
+/// stderr); the rest of the report does not depend on it.
+struct Viewers {
+    /// The page head's import map and style; `None` without three.js.
+    head: Option<String>,
+    /// Per study: the section's HTML, or why there is none.
+    sections: std::collections::BTreeMap<String, std::result::Result<(String, usize), String>>,
+}
+
+impl Viewers {
+    fn draw(layout: &Layout, opts: &ReproduceOptions) -> Self {
+        use crate::report::viewer;
+        let mut sections = std::collections::BTreeMap::new();
+        let three = match viewer::ThreeJs::locate_or_install() {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("reproduce: the report goes without its trial viewers: {e}");
+                for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)) {
+                    sections.insert(study.to_string(), Err(format!("not drawn: {e}")));
+                }
+                return Self { head: None, sections };
+            }
+        };
+        let run_opts = RunOptions { quiet: true, kinds: opts.kinds.clone(), ..Default::default() };
+        for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)) {
+            let runs = layout.study_runs(study);
+            let drawn = viewer::choose(&runs)
+                .and_then(|chosen| viewer::draw_chosen(Some(layout), &runs, &chosen, &run_opts))
+                .and_then(|views| Ok((viewer::widget(&format!("rgv-{study}"), &views)?, views.len())));
+            if let Err(e) = &drawn {
+                eprintln!("reproduce: {study}: no trial viewer: {e}");
+            }
+            sections.insert(study.to_string(), drawn.map_err(|e| format!("not drawn: {e}")));
+        }
+        Self { head: Some(three.head()), sections }
+    }
+
+    /// The section of `study` under a heading of `level`, and its line in the Markdown.
+    fn section(&self, study: &str, level: u8) -> (String, String) {
+        let what = "the median and the slowest plan, one trial per hardware outcome, and in the home environment Fig. 29's two solutions, each re-run (deterministic) with its trees recorded: play, pause or scrub the motion, drag to orbit, wheel to zoom, pick a trial and switch the legend's layers";
+        match self.sections.get(study) {
+            Some(Ok((html, n))) => (
+                format!("<h{level}>Motion: chosen trials</h{level}><p>{n} trials: {what}.</p>{html}"),
+                format!("\n*Motion: {n} chosen trials are drawn in the HTML report's 3D viewer ({what}).*\n"),
+            ),
+            Some(Err(why)) => (format!("<h{level}>Motion: chosen trials</h{level}><p><em>{}</em></p>", escape(why)), format!("\n*Motion: {why}*\n")),
+            None => (String::new(), String::new()),
+        }
+    }
 }
 
 /// Points by which a rate of ours may differ from the thesis's before the report marks it
@@ -464,11 +518,18 @@ nav#contents ol{margin:.2em 0;padding-left:1.4em}nav#contents>ol>li{margin:.2em 
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
 impl Document {
-    fn build(layout: &Layout, runs: &[StudyRun], judged: &[findings::JudgedFinding], tables: &[ThesisTable], errata: &[Erratum]) -> Result<Self> {
+    fn build(
+        layout: &Layout,
+        runs: &[StudyRun],
+        judged: &[findings::JudgedFinding],
+        tables: &[ThesisTable],
+        errata: &[Erratum],
+        viewers: &Viewers,
+    ) -> Result<Self> {
         let mut md = String::from(
             "# reachgrasp: the thesis reproduced\n\nThesis: *Planning Reach-to-Grasp Motion for a Robotic Arm using Rapid-exploring Random Trees* (M.Sc.).\n\n",
         );
-        let mut html = format!("<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>reachgrasp: the thesis reproduced</title><style>{STYLE}</style></head><body><h1>reachgrasp: the thesis reproduced</h1><p>Thesis: <em>Planning Reach-to-Grasp Motion for a Robotic Arm using Rapid-exploring Random Trees</em> (M.Sc.).</p>");
+        let mut html = format!("<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>reachgrasp: the thesis reproduced</title><style>{STYLE}</style>{}</head><body><h1>reachgrasp: the thesis reproduced</h1><p>Thesis: <em>Planning Reach-to-Grasp Motion for a Robotic Arm using Rapid-exploring Random Trees</em> (M.Sc.).</p>", viewers.head.as_deref().unwrap_or(""));
 
         // Findings first: what held.
         let fmd = findings::render(judged);
@@ -609,6 +670,9 @@ impl Document {
                     html += &inline_figure(&f)?;
                 }
             }
+            let (vhtml, vmd) = viewers.section(study, 3);
+            html += &vhtml;
+            md += &vmd;
         }
 
         // The studies beyond the thesis: what each compares, its tables and figures.
@@ -648,6 +712,9 @@ impl Document {
                 let _ = write!(md, "\n#### Goals\n\n{goals}\n");
                 let _ = write!(html, "<h4>Goals</h4><div class=\"wrap\">{}</div>", md_to_html(&goals));
             }
+            let (vhtml, vmd) = viewers.section(study, 4);
+            html += &vhtml;
+            md += &vmd;
         }
 
         // Which findings depend on what the thesis left open (make sensitivity), when run.
@@ -687,6 +754,9 @@ impl Document {
         }
         md += &prov;
         html += &md_to_html(&prov);
+        if viewers.head.is_some() {
+            html += &crate::report::viewer::script();
+        }
         html += "</body></html>\n";
         Ok(Self { markdown: md, html: with_contents(&html) })
     }

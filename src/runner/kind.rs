@@ -11,6 +11,7 @@ use polars::prelude::DataFrame;
 use super::experiment::Experiment;
 use super::study::{resolve, OutputOptions, RunOptions, RunReport, Study};
 pub use super::study::{Kinds, StudyKind};
+use super::view::{rerun_differences, TrialView};
 use super::{planar, reach, read_meta, read_rows, run_study, sweep};
 use crate::base::{InputError, Result};
 use crate::store::schema::{markdown_table, ColumnDoc, Columns};
@@ -45,12 +46,64 @@ impl<S: Study + 'static> StudyKind for KindOf<S> {
     fn columns(&self) -> Vec<ColumnDoc> {
         <S::Columns as Columns>::docs()
     }
+    fn view(&self, path: &Path, source: String, opts: &RunOptions, runs: &Path, keys: &[String]) -> Result<Vec<TrialView>> {
+        let study: S = resolve(Experiment::parse(path, source, S::FACTORS)?, opts)?;
+        let stored = read_rows::<S::Columns>(runs)?;
+        let mut out = Vec::with_capacity(keys.len());
+        for key in keys {
+            let trial = study.trials().iter().find(|t| &t.key == key).ok_or_else(|| {
+                InputError::flag("--trial", format!("no trial `{key}` in the design of {} (the runs file's trial_key column lists them)", path.display()))
+            })?;
+            let (mut view, rows) =
+                study.view(trial).ok_or_else(|| InputError::new(runs, "reachgrasp.kind", format!("study kind `{}` draws no trials", S::KIND.name())))?;
+            for r in &rows {
+                if let Some(s) = stored.iter().find(|s| s.core.trial_key == r.core.trial_key && s.core.smoother == r.core.smoother) {
+                    view.rerun_differs.extend(rerun_differences(&s.core, &r.core).into_iter().map(|d| format!("{}: {d}", r.core.smoother)));
+                }
+            }
+            out.push(view);
+        }
+        Ok(out)
+    }
 }
 
 impl Kinds {
     /// The runner's own kinds: `planar-arm` and `reach-to-grasp`.
     pub fn runner() -> Self {
         Self::new(vec![KindOf::<planar::PlanarStudy>::boxed(), KindOf::<reach::ReachStudy>::boxed()])
+    }
+
+    /// The trials `keys` of the runs file `runs` re-run and drawn by its kind (the experiment
+    /// as the file recorded it: its text, and its repetitions override; the scenes and maps
+    /// it names are read from where the file was run, or else from `layout`'s experiments).
+    pub fn view_file(&self, layout: Option<&crate::base::Layout>, runs: &Path, keys: &[String], opts: &RunOptions) -> Result<Vec<TrialView>> {
+        let meta = read_meta(runs)?;
+        let kind = kind_of(runs, &meta)?;
+        let source = meta
+            .get("reachgrasp.experiment")
+            .cloned()
+            .ok_or_else(|| InputError::new(runs, "reachgrasp.experiment", "the file's metadata holds no experiment text"))?;
+        let recorded = std::path::PathBuf::from(meta.get("reachgrasp.experiment_file").cloned().unwrap_or_default());
+        let path = if recorded.is_file() {
+            recorded
+        } else {
+            let missing = || {
+                InputError::new(
+                    runs,
+                    "reachgrasp.experiment_file",
+                    format!("`{}` is not there (run from the tree the results were made in, or name it with --root)", recorded.display()),
+                )
+            };
+            let name = recorded.file_name().ok_or_else(missing)?;
+            layout.map(|l| l.experiments().join(name)).filter(|p| p.is_file()).ok_or_else(missing)?
+        };
+        let repetitions = meta
+            .get("reachgrasp.resolved_settings")
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(t).ok())
+            .and_then(|v| v.get("repetitions_override")?.as_u64())
+            .map(|r| r as u32);
+        let opts = RunOptions { repetitions, ..opts.clone() };
+        self.get(runs, "reachgrasp.kind", &kind)?.view(&path, source, &opts, runs, keys)
     }
 
     /// The summary of a runs file, its kind from the file's metadata.

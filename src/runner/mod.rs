@@ -24,6 +24,7 @@ pub mod slurm;
 pub mod study;
 pub mod summary;
 pub mod sweep;
+pub mod view;
 
 pub use experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
 pub use results::{metadata, read_meta, read_rows, run_experiment, run_study, write_results};

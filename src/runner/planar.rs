@@ -14,9 +14,11 @@ use serde::{Deserialize, Serialize};
 
 use super::experiment::PlannerCache;
 use super::experiment::{check_no_grasp, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
+use super::view::{self, DrawnArm, TrialView};
 use super::{progress_rows, record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::{InputError, Result};
 use crate::collision::PlanarArmChecker;
+use crate::planner::tree::TreeSnapshot;
 use crate::planner::{self, GoalKind, Planner, Problem};
 use crate::store::Row;
 use crate::world::map_file::LoadedMap;
@@ -130,6 +132,31 @@ pub fn read_planar(path: &Path) -> Result<Experiment<PlanarWorld>, InputError> {
     Ok(exp)
 }
 
+impl PlanarStudy {
+    /// One trial's rows and paths; with `record`, the planner's trees too (for the viewer).
+    fn trial_output(&self, trial: &Trial<PlanarLevels>, record: bool) -> (TrialOutput<PlanarColumns>, Vec<TreeSnapshot>) {
+        let PlanarLevels { algorithm, map: id } = &trial.levels;
+        let id = *id;
+        let map = &self.maps[&id];
+        let checker: &PlanarArmChecker = &self.checkers[&id];
+        let problem = Problem { start: map.spec.q_init_deg.clone(), goal: map.spec.q_goal_deg.clone(), bounds: self.exp.file.world.arm.bounds() };
+        let mut rng = Pcg64::seed_from_u64(trial.seed);
+        let planned = planner::plan_recording(algorithm.as_ref(), problem.request(), &self.exp.file.planner, checker, &mut rng, record);
+        let outcome = planned.outcome;
+        let level = map.spec.level;
+        let identity = Identity {
+            algorithm: algorithm.name(),
+            environment: format!("map-{id:02}"),
+            environment_id: id,
+            level: level.number(),
+            level_name: level.name().to_string(),
+        };
+        let mut out = record_trial(&self.exp, trial, &identity, &outcome, checker, PlanarColumns {});
+        out.progress = progress_rows(trial.index, &planned.progress);
+        (out, planned.trees)
+    }
+}
+
 impl Study for PlanarStudy {
     type World = PlanarWorld;
     type Levels = PlanarLevels;
@@ -171,25 +198,31 @@ impl Study for PlanarStudy {
     }
 
     fn run_trial(&self, trial: &Trial<PlanarLevels>) -> TrialOutput<PlanarColumns> {
-        let PlanarLevels { algorithm, map: id } = &trial.levels;
-        let id = *id;
-        let map = &self.maps[&id];
-        let checker: &PlanarArmChecker = &self.checkers[&id];
-        let problem = Problem { start: map.spec.q_init_deg.clone(), goal: map.spec.q_goal_deg.clone(), bounds: self.exp.file.world.arm.bounds() };
-        let mut rng = Pcg64::seed_from_u64(trial.seed);
-        let planned = planner::plan(algorithm.as_ref(), problem.request(), &self.exp.file.planner, checker, &mut rng);
-        let outcome = planned.outcome;
-        let level = map.spec.level;
-        let identity = Identity {
-            algorithm: algorithm.name(),
-            environment: format!("map-{id:02}"),
-            environment_id: id,
-            level: level.number(),
-            level_name: level.name().to_string(),
-        };
-        let mut out = record_trial(&self.exp, trial, &identity, &outcome, checker, PlanarColumns {});
-        out.progress = progress_rows(trial.index, &planned.progress);
-        out
+        self.trial_output(trial, false).0
+    }
+
+    fn view(&self, trial: &Trial<PlanarLevels>) -> Option<(TrialView, Vec<RunRow>)> {
+        let (out, trees) = self.trial_output(trial, true);
+        let map = &self.maps[&trial.levels.map];
+        let arm = view::PlanarDrawn(&self.exp.file.world.arm);
+        let core = &out.rows.first()?.core;
+        let mut v = view::planned_view(core, &arm, &out.paths, &trees, &|_| None);
+        // A goal configuration: the goal tree's one root is the goal, marked below.
+        v.markers.retain(|m| m.name != "goal roots");
+        v.planar = true;
+        v.unit = "px".into();
+        let mut goal = Vec::new();
+        view::push_point(&mut goal, &arm.tcp(&map.spec.q_goal_deg));
+        v.markers.push(view::Markers { name: "goal".into(), color: "#d62728", size: 14.0, points: goal, dirs: Vec::new() });
+        v.facts.insert(0, ["map".into(), format!("{} ({}, density {:.1} %)", map.spec.id, map.spec.level.name(), 100.0 * map.grid.density())]);
+        use base64::Engine as _;
+        v.scene.map = Some(view::MapImage {
+            png: base64::engine::general_purpose::STANDARD.encode(map.grid.to_png_bytes()),
+            width: map.grid.width(),
+            height: map.grid.height(),
+        });
+        v.frame_bounds();
+        Some((v, out.rows))
     }
 
     fn dof(&self) -> usize {

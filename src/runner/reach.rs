@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::experiment::{DesignPoint, Experiment, Factor, FactorValues, GraspSection, PlannerCache, Trial, WorldKind};
 use super::scene::PlanningScene;
 use super::summary::fmt_opt;
+use super::view::{self, TrialView};
 use super::{progress_rows, record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::stats::{mean, median};
 use crate::base::JointBounds;
@@ -37,7 +38,7 @@ use crate::planner::{self, Goal, GoalKind, Planner, PoseGoalSampler, Request};
 use crate::robot::ik::IkSolver;
 use crate::robot::SerialChain;
 use crate::store::models::{load_or_learn_with, Learned};
-use crate::store::Row;
+use crate::store::{CoreRow, PathRow, Row};
 
 crate::row_schema! {
     /// The reach-to-grasp columns of a row (IKBiRRT or GR-RRT runs of the apple-harvest and
@@ -159,6 +160,12 @@ pub struct ReachResources {
     planners: PlannerCache,
 }
 
+/// The stream of a trial's seed the viewer's sample of grasp draws comes from (the plan
+/// draws from the seed's default stream, so the sample changes nothing of the plan).
+pub const VIEW_STREAM: u128 = 0x7669_6577;
+/// Grasp draws the viewer shows per trial.
+pub const VIEW_DRAWS: usize = 150;
+
 /// What one reach plan produced: the planner's outcome and the row's reach columns.
 pub struct ReachPlan {
     /// The plan.
@@ -279,7 +286,9 @@ impl ReachResources {
     /// backed off by `approach` along its approach axis; the grasp is the path's final TCP in
     /// the object frame moved forward by `approach`, graded by the evaluator. With
     /// `approach_check` the planner checks each goal's straight approach itself and refuses
-    /// the blocked ones; those checks count among the plan's CD calls.
+    /// the blocked ones; those checks count among the plan's CD calls. With `record_trees` the
+    /// planner's trees are kept ([`planner::Planned::trees`], for the viewer).
+    #[allow(clippy::too_many_arguments)]
     pub fn plan(
         &self,
         planner_settings: &planner::PlannerSettings,
@@ -288,6 +297,7 @@ impl ReachResources {
         checker: &dyn ValidityChecker,
         approach: f64,
         approach_check: Option<ApproachCheck<'_>>,
+        record_trees: bool,
     ) -> ReachPlan {
         let loaded = &self.scenes[&t.scene.0];
         let scene = &loaded.scene;
@@ -305,7 +315,7 @@ impl ReachResources {
         let mut rng = Pcg64::seed_from_u64(seed);
         let start = &scene.file.q_init_deg;
         let request = Request { start, bounds: &loaded.bounds, goal: Goal::Region(&mut sampler) };
-        let mut planned = planner::plan(t.algorithm.as_ref(), request, planner_settings, checker, &mut rng);
+        let mut planned = planner::plan_recording(t.algorithm.as_ref(), request, planner_settings, checker, &mut rng, record_trees);
         let approaches_refused = sampler.approach_check.as_ref().map_or(0, |a| {
             planned.outcome.stats.cd_calls += a.checker.calls();
             a.refused
@@ -332,6 +342,71 @@ impl ReachResources {
             grasp_success: quality.is_some_and(|q| q.grade >= self.grasp.success_grade),
         };
         ReachPlan { planned, columns, grasp, approaches_refused }
+    }
+
+    /// A reach trial drawn ([`super::view`]): the plan's parts shared by every kind, the
+    /// scene's cloud (subsampled) and solids, the target object's cloud, the grasp regions'
+    /// boxes, a sample of draws from the trial's pose source (its own stream of the trial's
+    /// seed, apart from the plan's) and the grasp the path reached.
+    pub fn view(&self, t: &ReachLevels, seed: u64, core: &CoreRow, paths: &[PathRow], plan: &ReachPlan) -> TrialView {
+        let loaded = &self.scenes[&t.scene.0];
+        let scene = &loaded.scene;
+        let target = &scene.file.targets[t.target];
+        let learned = &self.models[&t.object];
+        let chain = self.arm_for(t);
+        let arm = view::SerialArm { chain, gripper: Some(&learned.object.gripper) };
+        let approach = |q: &[f64]| Some(chain.tcp(&q.iter().map(|v| v.to_radians()).collect::<Vec<_>>()).rotation * Vector3::z());
+        let mut v = view::planned_view(core, &arm, paths, &plan.planned.trees, &approach);
+        v.title = format!("{} · trial {} · {} · {} · {} · rep {}", core.study, core.trial, core.algorithm, t.scene.0, target.name, core.repetition);
+        v.scene.points = view::subsample(&scene.clouds.obstacles);
+        v.scene.target_points = view::subsample(&scene.clouds.targets[t.target]);
+        let mut shapes = scene.file.obstacles.clone();
+        shapes.extend(target.shapes.iter().cloned());
+        v.scene.solids = view::solids(&shapes);
+        let object_pose = target.object_pose();
+        for (i, r) in learned.model.regions.iter().enumerate() {
+            v.boxes.push(view::obb_box(&format!("grasp region {}", i + 1), "#e377c2", &object_pose, r.obb.center, r.obb.axes, r.obb.half_extents));
+        }
+        let source = t.pose_source(&learned.model);
+        let mut rng = Pcg64::new(seed as u128, VIEW_STREAM);
+        let mut draws = view::Markers {
+            name: format!("draws of {} (a sample)", t.algorithm.pose_source().map_or_else(|| "its source".into(), |s| s.name())),
+            color: "#bcbd22",
+            size: 6.0,
+            points: Vec::new(),
+            dirs: Vec::new(),
+        };
+        for _ in 0..VIEW_DRAWS {
+            if let Some(g) = source.draw(&mut rng) {
+                let w = object_pose * g;
+                view::push_point(&mut draws.points, &w.translation.vector);
+                let z = w.rotation * Vector3::z();
+                draws.dirs.extend([z.x as f32, z.y as f32, z.z as f32]);
+            }
+        }
+        if !draws.points.is_empty() {
+            v.markers.push(draws);
+        }
+        if let Some(g) = &plan.grasp {
+            let w = object_pose * g;
+            let mut points = Vec::new();
+            view::push_point(&mut points, &w.translation.vector);
+            let z = w.rotation * Vector3::z();
+            v.markers.push(view::Markers {
+                name: "grasp reached".into(),
+                color: "#17becf",
+                size: 16.0,
+                points,
+                dirs: vec![z.x as f32, z.y as f32, z.z as f32],
+            });
+        }
+        v.facts.push([
+            "goal poses drawn / IK solutions / roots".into(),
+            format!("{} / {} / {}", plan.columns.goal_samples, plan.columns.ik_solutions, plan.columns.goal_roots),
+        ]);
+        v.facts.push(["grasp".into(), format!("{} (grade {:.2})", plan.columns.grasp_verdict, plan.columns.grade)]);
+        v.frame_bounds();
+        v
     }
 
     /// The identity columns of a reach trial.
@@ -433,10 +508,21 @@ impl Study for ReachStudy {
         let learned = &self.res.models[&t.object];
         let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
         let checker = self.res.checker(t);
-        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None);
+        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None, false);
         let mut out = record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns);
         out.progress = progress_rows(trial.index, &plan.planned.progress);
         out
+    }
+
+    fn view(&self, trial: &Trial<ReachLevels>) -> Option<(TrialView, Vec<ReachRow>)> {
+        let t = &trial.levels;
+        let learned = &self.res.models[&t.object];
+        let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
+        let checker = self.res.checker(t);
+        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None, true);
+        let out = record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns.clone());
+        let v = self.res.view(t, trial.seed, &out.rows.first()?.core, &out.paths, &plan);
+        Some((v, out.rows))
     }
 
     fn dof(&self) -> usize {

@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use super::checkpoint;
 use super::experiment::{self, DesignPoint, Experiment, Factor, Trial, WorldKind};
+use super::view::TrialView;
 use crate::base::{InputError, Result};
 use crate::store::schema::ColumnDoc;
 use crate::store::{Columns, Format, PathRow, ProgressRow, Row};
@@ -46,6 +47,12 @@ pub trait Study: Sized + Sync {
     }
     /// The plain-text summary of a sweep's rows.
     fn summary(rows: &[Row<Self::Columns>]) -> String;
+    /// The trial re-run with its planner's trees recorded and drawn for `reachgrasp view`
+    /// ([`super::view`]), its rows beside it (to compare with the stored ones); `None` for a
+    /// kind that draws nothing (the default).
+    fn view(&self, _trial: &Trial<Self::Levels>) -> Option<(TrialView, Vec<Row<Self::Columns>>)> {
+        None
+    }
 }
 
 /// Options of a sweep.
@@ -184,6 +191,13 @@ pub trait StudyKind: Send + Sync {
     fn summarize(&self, runs: &Path) -> Result<String>;
     /// Its own columns (after the core's), documented.
     fn columns(&self) -> Vec<ColumnDoc>;
+    /// The trials with keys `keys` of the experiment `source` (of `path`, as the runs file
+    /// `runs` recorded it) re-run and drawn ([`Study::view`]), each with the differences
+    /// between its re-run and its row in `runs`. A kind without views refuses.
+    fn view(&self, path: &Path, source: String, opts: &RunOptions, runs: &Path, keys: &[String]) -> Result<Vec<TrialView>> {
+        let _ = (path, source, opts, keys);
+        Err(InputError::new(runs, "reachgrasp.kind", format!("study kind `{}` draws no trials", self.name())).into())
+    }
 }
 
 /// The study kinds experiment files can name.

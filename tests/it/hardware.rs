@@ -714,3 +714,58 @@ fn the_object_aware_approach_refuses_blocked_approaches_while_planning() {
         assert_eq!(goals.lines().filter(|l| l.starts_with(&format!("| {d} |"))).count(), 3, "{goals}");
     }
 }
+
+#[test]
+fn hardware_trials_are_drawn_with_the_commanded_and_the_executed_arm() {
+    use reachgrasp::hardware::study::HardwareRow;
+    use std::process::Command;
+    let dir = common::tempdir();
+    let p = mini(dir.path());
+    let run =
+        Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(dir.path()).args(["run", p.to_str().unwrap(), "--quiet", "--out", "out"]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let runs = dir.path().join("out/runs.parquet");
+    let json = dir.path().join("view.json");
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_reachgrasp")).current_dir(dir.path()).arg("view").arg(&runs).args(["--json", "--out"]).arg(&json).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let views: Vec<serde_json::Value> = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows: Vec<HardwareRow> = reachgrasp::runner::read_rows(&runs).unwrap();
+    // The median and slowest plans, then one trial per outcome of the rows.
+    let mut outcomes: Vec<String> =
+        rows.iter().map(|r| format!("{}{}", r.kind.1.execution, r.kind.1.contact.as_ref().map(|c| format!(", {c}")).unwrap_or_default())).collect();
+    outcomes.dedup();
+    outcomes.sort();
+    outcomes.dedup();
+    for o in &outcomes {
+        assert!(views.iter().any(|v| v["label"].as_str().unwrap().split("; ").any(|l| l.starts_with(&format!("{o} (")))), "no view of outcome {o}");
+    }
+    for v in &views {
+        let row = rows.iter().find(|r| r.core.trial_key == v["key"].as_str().unwrap()).unwrap();
+        assert_eq!(v["rerun_differs"].as_array().unwrap().len(), 0, "{}", v["rerun_differs"]);
+        let m = &v["motions"][0];
+        assert!(m["name"].as_str().unwrap().starts_with("execution (triple): "), "{}", m["name"]);
+        let arms = m["arms"].as_array().unwrap();
+        assert_eq!(
+            arms.iter().map(|a| (a["name"].as_str().unwrap(), a["ghost"].as_bool().unwrap())).collect::<Vec<_>>(),
+            [("commanded", true), ("executed", false)]
+        );
+        let frames = m["times"].as_array().unwrap().len();
+        assert!(frames > 10);
+        for a in arms {
+            assert_eq!(a["poses"].as_array().unwrap().len(), frames * 7 * 7, "the UP6's base and 6 joint frames per frame");
+        }
+        // The goal roots are the goal tree's, as many as the row counts.
+        let roots = v["markers"].as_array().unwrap().iter().find(|m| m["name"] == "goal roots").unwrap();
+        assert_eq!(roots["points"].as_array().unwrap().len() as u64, 3 * row.kind.0.goal_roots);
+        assert!(!v["boxes"].as_array().unwrap().is_empty(), "the can's grasp regions");
+        // An alarm's contact is marked where the executed arm stopped: near the can for a finger.
+        let contact = v["markers"].as_array().unwrap().iter().find(|m| m["name"].as_str().unwrap().starts_with("contact (triple)"));
+        assert_eq!(contact.is_some(), row.kind.1.execution == "alarm", "{}", v["label"]);
+        if let (Some(c), Some("finger-object")) = (contact, row.kind.1.contact.as_deref()) {
+            let p: Vec<f64> = c["points"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            let d = ((p[0] - 780.0).powi(2) + (p[1] + 150.0).powi(2)).sqrt();
+            assert!(d < 60.0 && p[2] > 715.0 && p[2] < 850.0, "{p:?}");
+        }
+    }
+}

@@ -20,3 +20,4 @@ mod shift_vs_scipy;
 mod stats_vs_r;
 mod sweep;
 mod thesis_tables;
+mod view;

@@ -27,6 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::entry::{OwnSettings, PlannerEntry};
 use super::goal_regions::{self, GoalRegionSettings, GoalSampler};
+use super::tree::TreeSnapshot;
 use super::{
     rrt_connect, sample_uniform, with_nn_for_dim, Context, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
     StopCondition, WithNn,
@@ -203,8 +204,20 @@ impl AnytimePlanner {
         // 1. The first path, as the thesis's planner finds it.
         let mut first_stats = PlanStats::default();
         let (status, first) = match goal {
-            Goal::Config(g) => rrt_connect::solve::<N, _, _>(start, g, bounds, settings, checker, &stop, rng, &mut first_stats),
-            Goal::Region(s) => goal_regions::grow::<N, _, _>(start, bounds, settings, &self.engine, &mut **s, checker, &stop, rng, &mut first_stats, ctx.goals),
+            Goal::Config(g) => rrt_connect::solve::<N, _, _>(start, g, bounds, settings, checker, &stop, rng, &mut first_stats, ctx.trees.as_deref_mut()),
+            Goal::Region(s) => goal_regions::grow::<N, _, _>(
+                start,
+                bounds,
+                settings,
+                &self.engine,
+                &mut **s,
+                checker,
+                &stop,
+                rng,
+                &mut first_stats,
+                ctx.goals,
+                ctx.trees.as_deref_mut(),
+            ),
         };
         let Some(first) = first else {
             *ctx.stats = first_stats;
@@ -325,6 +338,9 @@ impl AnytimePlanner {
             }
         }
         ctx.stats.iterations = done;
+        if let Some(out) = ctx.trees.as_deref_mut() {
+            out.push(TreeSnapshot { role: "refinement".into(), dim: tree.dim, configs: tree.configs.clone(), parents: tree.parent.clone() });
+        }
         // The start tree is the refinement tree (the first path's start tree is left behind);
         // the goal tree is the first path's.
         ctx.stats.nodes_start_tree = tree.len() as u64;

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::entry::OwnSettings;
 use super::rrt_connect::{iterate, Scratch};
-use super::tree::Tree;
+use super::tree::{keep, Tree, TreeSink};
 use super::{with_nn_for_dim, Context, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status, StopCondition, WithNn};
 use crate::base::JointBounds;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
@@ -110,7 +110,19 @@ impl Planner for GoalRegionPlanner {
             type Output = (Status, Option<Path>);
             fn run<N: NearestNeighbors>(self) -> Self::Output {
                 let c = self.ctx;
-                grow::<N, _, _>(self.start, self.bounds, c.settings, self.own, self.sampler, c.checker, c.stop, &mut *c.rng, c.stats, c.goals)
+                grow::<N, _, _>(
+                    self.start,
+                    self.bounds,
+                    c.settings,
+                    self.own,
+                    self.sampler,
+                    c.checker,
+                    c.stop,
+                    &mut *c.rng,
+                    c.stats,
+                    c.goals,
+                    c.trees.as_deref_mut(),
+                )
             }
         }
         let (start, bounds) = (request.start, request.bounds);
@@ -131,6 +143,7 @@ pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     rng: &mut R,
     stats: &mut PlanStats,
     goals: &mut GoalStats,
+    mut sink: TreeSink<'_>,
 ) -> (Status, Option<Path>) {
     let eps = settings.epsilon_deg;
     let motion = MotionValidator::new(checker, settings.resolution());
@@ -169,5 +182,6 @@ pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     stats.nodes_start_tree = trees[0].len() as u64;
     stats.nodes_goal_tree = trees[1].len() as u64;
     debug_assert!(trees[0].well_formed() && trees[1].well_formed_with_roots(goals.roots as usize));
+    keep(&mut sink, &[("start", &trees[0]), ("goal", &trees[1])]);
     result
 }

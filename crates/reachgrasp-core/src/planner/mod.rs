@@ -170,6 +170,9 @@ pub struct Context<'r, 'c> {
     pub goals: &'r mut GoalStats,
     /// Progress samples of an anytime planner (others leave it empty).
     pub progress: &'r mut Vec<anytime::Progress>,
+    /// Where the planner leaves its trees when it stops, when they are recorded
+    /// ([`plan_recording`]; `None` in a sweep). [`tree::keep`] fills it.
+    pub trees: tree::TreeSink<'r>,
 }
 
 /// A planner: one file with its settings beside it, one line in the [`registry`].
@@ -385,18 +388,35 @@ pub struct Planned {
     pub goals: GoalStats,
     /// An anytime planner's progress samples (empty for the others).
     pub progress: Vec<anytime::Progress>,
+    /// The trees as they stood at the end (only from [`plan_recording`] with `record`).
+    pub trees: Vec<tree::TreeSnapshot>,
 }
 
 /// Plans `request` with `planner`: endpoint checks (an invalid start, or goal configuration,
 /// is a status), timing, the CD count of every check through `checker`, and the path
 /// verified at the segment resolution before it is called solved. A goal of the other kind
 /// than the planner's is `InvalidGoal` (studies refuse such a pairing when they load).
-pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerSettings, checker: &dyn ValidityChecker, rng: &mut Pcg64) -> Planned {
+pub fn plan(planner: &dyn Planner, request: Request<'_>, settings: &PlannerSettings, checker: &dyn ValidityChecker, rng: &mut Pcg64) -> Planned {
+    plan_recording(planner, request, settings, checker, rng, false)
+}
+
+/// [`plan`], keeping the planner's trees in [`Planned::trees`] when `record` is set (for
+/// `reachgrasp view`). Recording draws nothing from `rng` and checks nothing, so the plan is
+/// the one [`plan`] makes with the same seed.
+pub fn plan_recording(
+    planner: &dyn Planner,
+    mut request: Request<'_>,
+    settings: &PlannerSettings,
+    checker: &dyn ValidityChecker,
+    rng: &mut Pcg64,
+    record: bool,
+) -> Planned {
     let stop = StopCondition::new(settings);
     let counting = CountingChecker::new(checker);
     let mut stats = PlanStats::default();
     let mut goals = GoalStats::default();
     let mut progress = Vec::new();
+    let mut trees = Vec::new();
     let kind = match request.goal {
         Goal::Config(_) => GoalKind::Config,
         Goal::Region(_) => GoalKind::Region,
@@ -413,7 +433,16 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
                 (Status::Solved, Some(Path::from_vertices(&[request.start])))
             }
             _ => {
-                let mut ctx = Context { checker: &counting, settings, stop: &stop, rng, stats: &mut stats, goals: &mut goals, progress: &mut progress };
+                let mut ctx = Context {
+                    checker: &counting,
+                    settings,
+                    stop: &stop,
+                    rng,
+                    stats: &mut stats,
+                    goals: &mut goals,
+                    progress: &mut progress,
+                    trees: record.then_some(&mut trees),
+                };
                 let (status, path) = planner.solve(&mut request, &mut ctx);
                 let goal = match request.goal {
                     Goal::Config(g) => Some(g),
@@ -426,7 +455,7 @@ pub fn plan(planner: &dyn Planner, mut request: Request<'_>, settings: &PlannerS
     };
     stats.cd_calls = counting.calls();
     stats.planning_time_s = stop.elapsed_s();
-    Planned { outcome: PlanOutcome { status, path, stats }, goals, progress }
+    Planned { outcome: PlanOutcome { status, path, stats }, goals, progress, trees }
 }
 
 /// What a planner returned, held to the seam's contract: a path only with `Solved`, and a

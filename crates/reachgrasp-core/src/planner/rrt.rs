@@ -5,7 +5,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::entry::{Named, OwnSettings, PlannerEntry};
-use super::tree::Tree;
+use super::tree::{keep, Tree, TreeSink};
 use super::{
     extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request,
     Status, StopCondition,
@@ -59,7 +59,7 @@ impl Planner for GoalBiasedRrt {
 
 impl ConfigLoop for GoalBiasedRrt {
     fn grow<N: NearestNeighbors>(&self, start: &[f64], goal: &[f64], bounds: &JointBounds, c: &mut Context<'_, '_>) -> (Status, Option<Path>) {
-        solve::<N, _, _>(start, goal, bounds, c.settings, &self.0, c.checker, c.stop, &mut *c.rng, c.stats)
+        solve::<N, _, _>(start, goal, bounds, c.settings, &self.0, c.checker, c.stop, &mut *c.rng, c.stats, c.trees.as_deref_mut())
     }
 }
 
@@ -76,6 +76,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     stop: &StopCondition,
     rng: &mut R,
     stats: &mut PlanStats,
+    mut sink: TreeSink<'_>,
 ) -> (Status, Option<Path>) {
     let eps = settings.epsilon_deg;
     let motion = MotionValidator::new(checker, settings.resolution());
@@ -113,6 +114,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     stats.iterations = done;
     stats.nodes_start_tree = tree.len() as u64;
     debug_assert!(tree.well_formed());
+    keep(&mut sink, &[("start", &tree)]);
     result
 }
 

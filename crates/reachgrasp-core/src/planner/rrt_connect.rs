@@ -5,7 +5,7 @@
 use rand::Rng;
 
 use super::entry::{Named, PlannerEntry};
-use super::tree::Tree;
+use super::tree::{keep, Tree, TreeSink};
 use super::{
     extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request,
     Status, StopCondition,
@@ -77,6 +77,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     stop: &StopCondition,
     rng: &mut R,
     stats: &mut PlanStats,
+    mut sink: TreeSink<'_>,
 ) -> (Status, Option<Path>) {
     let eps = settings.epsilon_deg;
     let motion = MotionValidator::new(checker, settings.resolution());
@@ -98,6 +99,7 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     stats.nodes_start_tree = trees[0].len() as u64;
     stats.nodes_goal_tree = trees[1].len() as u64;
     debug_assert!(trees[0].well_formed() && trees[1].well_formed());
+    keep(&mut sink, &[("start", &trees[0]), ("goal", &trees[1])]);
     result
 }
 
@@ -134,6 +136,6 @@ impl Planner for RrtConnect {
 
 impl ConfigLoop for RrtConnect {
     fn grow<N: NearestNeighbors>(&self, start: &[f64], goal: &[f64], bounds: &JointBounds, c: &mut Context<'_, '_>) -> (Status, Option<Path>) {
-        solve::<N, _, _>(start, goal, bounds, c.settings, c.checker, c.stop, &mut *c.rng, c.stats)
+        solve::<N, _, _>(start, goal, bounds, c.settings, c.checker, c.stop, &mut *c.rng, c.stats, c.trees.as_deref_mut())
     }
 }

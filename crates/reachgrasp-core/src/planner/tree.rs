@@ -6,6 +6,50 @@ use super::nn::NearestNeighbors;
 /// Parent index of a root node.
 pub const NO_PARENT: u32 = u32::MAX;
 
+/// A tree as it stood when its planner stopped, for drawing (`reachgrasp view`): every
+/// node's configuration (degrees, `dim` values each, in the order they were added) and its
+/// parent's index ([`NO_PARENT`] for a root).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TreeSnapshot {
+    /// What the tree grew from: `start`, `goal` (the goal configuration or the goal roots)
+    /// or `refinement` (the anytime planner's).
+    pub role: String,
+    /// Values per configuration.
+    pub dim: usize,
+    /// Configurations, node after node.
+    pub configs: Vec<f64>,
+    /// Parent of each node.
+    pub parents: Vec<u32>,
+}
+
+impl TreeSnapshot {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// Whether it holds no node.
+    pub fn is_empty(&self) -> bool {
+        self.parents.is_empty()
+    }
+
+    /// Configuration of node `i`.
+    pub fn config(&self, i: usize) -> &[f64] {
+        &self.configs[i * self.dim..(i + 1) * self.dim]
+    }
+}
+
+/// Where a planner leaves its trees when they are recorded ([`super::plan_recording`]):
+/// `None` in a sweep, so recording costs a sweep nothing.
+pub type TreeSink<'r> = Option<&'r mut Vec<TreeSnapshot>>;
+
+/// Copies `trees` into `sink` when there is one.
+pub fn keep<N: NearestNeighbors>(sink: &mut TreeSink<'_>, trees: &[(&str, &Tree<N>)]) {
+    if let Some(out) = sink.as_deref_mut() {
+        out.extend(trees.iter().map(|(role, t)| t.snapshot(role)));
+    }
+}
+
 /// An RRT: nodes with parents, plus a nearest-neighbour index over them.
 pub struct Tree<N: NearestNeighbors> {
     dim: usize,
@@ -80,6 +124,11 @@ impl<N: NearestNeighbors> Tree<N> {
         }
         out.reverse();
         out
+    }
+
+    /// The nodes and parents, without the nearest-neighbour index.
+    pub fn snapshot(&self, role: &str) -> TreeSnapshot {
+        TreeSnapshot { role: role.to_string(), dim: self.dim, configs: self.configs.clone(), parents: self.parents.clone() }
     }
 
     /// Structural check used by tests: every parent precedes its child, node 0 is a root, and
