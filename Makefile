@@ -203,9 +203,12 @@ reproduce: build
 ## The report rendered in headless Chromium (Debian's chromium, installed when missing):
 ## fails on an image that did not load, a console error, an empty table, an in-page link
 ## without its target or a heading without an anchor; saves a full-page screenshot to
-## results/report/screenshot.png.
-report-check:
-	tests/report-check.sh
+## results/report/screenshot.png. Then every trial viewer of the report and of a
+## `reachgrasp view` page: not blank, the time slider and the trial picker change the
+## picture, a phone's width works (screenshots results/report/viewer-*.png); the report under
+## 25 MB, a one-trial viewer page under 3 MB.
+report-check: build
+	BIN=$(BIN) tests/report-check.sh
 
 ## The thesis's findings (experiments/thesis/findings.toml) judged on the studies' results:
 ## writes results/report/findings.md. Needs the studies' results (missing ones: "not run").

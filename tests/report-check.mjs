@@ -58,6 +58,18 @@ async function checkViewers(page, where, prefix) {
     await v.locator('.rgv-time').evaluate((s) => { s.value = '600'; s.dispatchEvent(new Event('input')); });
     const later = await canvas.screenshot({ path: join(shots, `${prefix}-${i + 1}.png`) });
     if (first.equals(later)) problems.push(`${name}: moving the time slider did not change the picture`);
+    // Play runs the clock and moves the arm.
+    await v.locator('.rgv-time').evaluate((s) => { s.value = '0'; s.dispatchEvent(new Event('input')); });
+    const atStart = await canvas.screenshot();
+    await v.locator('.rgv-play').click();
+    await page.waitForTimeout(700);
+    const clock = parseFloat(await v.locator('.rgv-clock').textContent());
+    const playing = await canvas.screenshot();
+    await v.locator('.rgv-play').click();
+    if (!(clock > 0) || atStart.equals(playing)) problems.push(`${name}: play did not move the motion (clock ${clock})`);
+    // A hardware study's trials show the executed arm beside the commanded one.
+    const legend = await v.locator('.rgv-legend').textContent();
+    if (/hardware|reaching/.test(name) && !legend.includes('executed')) problems.push(`${name}: no executed arm in the legend`);
     const options = await v.locator('.rgv-trial option').count();
     if (options > 1) {
       await v.locator('.rgv-trial').selectOption('1');
@@ -113,6 +125,9 @@ try {
   const size = statSync(page_path).size;
   if (size > 25 * MB) problems.push(`the report is ${(size / MB).toFixed(1)} MB (at most 25)`);
   viewers = await checkViewers(page, 'report', 'viewer-report');
+  // One viewer per study: as many as there are Motion sections.
+  const sections = await page.evaluate(() => [...document.querySelectorAll('h3, h4')].filter((h) => h.textContent.startsWith('Motion: chosen trials')).length);
+  if (sections !== viewers) problems.push(`${sections} Motion sections but ${viewers} viewers (a study without its viewer?)`);
   await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: shot, fullPage: true });
   await checkPhone(page, 'report', shot.replace(/\.png$/, '-phone.png'));

@@ -43,7 +43,11 @@ impl ViewArgs {
         let views = viewer::draw_chosen(layout.as_ref(), &self.runs, &chosen, &opts)?;
         for v in &views {
             if !v.rerun_differs.is_empty() {
-                eprintln!("view: {}: the re-run differs from the stored row (results of another version?): {}", v.key, v.rerun_differs.join("; "));
+                eprintln!(
+                    "view: {}: the re-run differs from the stored row (a planner stopped by the clock plans differently each run; otherwise the results came from another version): {}",
+                    v.key,
+                    v.rerun_differs.join("; ")
+                );
             }
         }
         let default = if self.json { "view.json" } else { "view.html" };

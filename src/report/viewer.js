@@ -84,7 +84,10 @@ function buildTrial(t) {
     const g = new THREE.Group();
     const n = mk.points.length / 3;
     const r = Math.max(mk.size, span / 140) / 2;
-    const inst = new THREE.InstancedMesh(new THREE.SphereGeometry(r, 12, 8), new THREE.MeshStandardMaterial({ color: mk.color }), n);
+    // A contact lies inside what touched: drawn over everything.
+    const onTop = mk.name.startsWith('contact');
+    const inst = new THREE.InstancedMesh(new THREE.SphereGeometry(r, 12, 8), new THREE.MeshStandardMaterial({ color: mk.color, depthTest: !onTop, transparent: onTop }), n);
+    if (onTop) inst.renderOrder = 10;
     const m4 = new THREE.Matrix4();
     for (let i = 0; i < n; i++) inst.setMatrixAt(i, m4.makeTranslation(mk.points[3 * i], mk.points[3 * i + 1], mk.points[3 * i + 2]));
     g.add(inst);
@@ -224,7 +227,7 @@ function makeViewer(div, trials) {
     $('.rgv-legend').innerHTML = cur.layers.map((l, k) => `<label><input type="checkbox" data-k="${k}" ${l.obj.visible ? 'checked' : ''}><span class="rgv-sw" style="background:${l.color}"></span>${esc(l.name)}</label>`).join('')
       + `<label><span class="rgv-sw" style="background:#e87722"></span>arm (${t.motions[0]?.arms.some((a) => a.ghost) ? 'executed; see-through blue: commanded' : 'planned'})</label>`;
     $('.rgv-facts').innerHTML = `<tr><th colspan="2">${esc(t.title)}</th></tr><tr><td>key</td><td><code>${esc(t.key)}</code></td></tr>` + t.facts.map(([k, v]) => `<tr><td>${esc(k)}</td><td>${esc(v)}</td></tr>`).join('');
-    $('.rgv-warn').textContent = t.rerun_differs.length ? `The re-run differs from the stored row (results from another version?): ${t.rerun_differs.join('; ')}` : '';
+    $('.rgv-warn').textContent = t.rerun_differs.length ? `The re-run differs from the stored row (a planner stopped by the clock, such as an anytime planner's budget, plans differently each run; otherwise the results came from another version): ${t.rerun_differs.join('; ')}` : '';
     chooseMotion(t.first_motion || 0);
     return t._textureReady || Promise.resolve();
   };
