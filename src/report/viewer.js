@@ -40,7 +40,7 @@ function buildTrial(t) {
     root.add(obj);
     layers.push({ name, color, obj });
   };
-  const span = Math.max(t.scene.bounds[3] - t.scene.bounds[0], t.scene.bounds[4] - t.scene.bounds[1], t.scene.bounds[5] - t.scene.bounds[2], 1);
+  const span = Math.max(t.bounds[3] - t.bounds[0], t.bounds[4] - t.bounds[1], t.bounds[5] - t.bounds[2], 1);
   const dot = t.planar ? 3 : span / 220;
   if (t.scene.map) {
     const img = new Image();
@@ -197,7 +197,7 @@ function makeViewer(div, trials) {
     cur = built[i] || (built[i] = buildTrial(trials[i]));
     const t = cur.t;
     scene.add(cur.root);
-    const b = t.scene.bounds;
+    const b = t.bounds;
     const c = new THREE.Vector3((b[0] + b[3]) / 2, (b[1] + b[4]) / 2, (b[2] + b[5]) / 2);
     const span = Math.max(b[3] - b[0], b[4] - b[1], b[5] - b[2], 1);
     if (controls) controls.dispose();

@@ -46,8 +46,10 @@ pub struct TrialView {
     pub planar: bool,
     /// `mm` or `px`.
     pub unit: String,
-    /// What stands still.
+    /// What stands still (the same for every trial in one scene: a page holds it once).
     pub scene: SceneView,
+    /// Lower and upper corner of what the camera frames: the scene, the traces and the arm.
+    pub bounds: [f32; 6],
     /// Link frames of the arm (each motion frame poses this many).
     pub links: usize,
     /// The arm's parts, each in one link frame.
@@ -79,8 +81,6 @@ pub struct SceneView {
     pub solids: Vec<Solid>,
     /// The planar map.
     pub map: Option<MapImage>,
-    /// Lower and upper corner of what the camera frames.
-    pub bounds: [f32; 6],
 }
 
 /// A solid of the scene.
@@ -599,6 +599,7 @@ pub fn planned_view(
         planar: false,
         unit: "mm".into(),
         scene: SceneView::default(),
+        bounds: [0.0; 6],
         links: arm.links(),
         bodies: arm.bodies(),
         motions,
@@ -621,7 +622,7 @@ impl TrialView {
         if let Some(m) = &self.scene.map {
             b = [0.0, 0.0, 0.0, m.width as f32, m.height as f32, 0.0];
         }
-        self.scene.bounds = b;
+        self.bounds = b;
     }
 }
 

@@ -146,8 +146,10 @@ fn the_page_inlines_three_js_and_carries_the_trials_it_was_asked_for() {
     let mut payload: Value = serde_json::from_str(&json).unwrap();
     // Each scene once: the trials name theirs by index.
     let scenes = payload["scenes"].as_array().unwrap().clone();
-    let n = payload["trials"].as_array().unwrap().len();
-    assert!(!scenes.is_empty() && scenes.len() <= n && scenes.iter().all(|s| s["map"]["width"] == 200), "{} scenes for {n} trials", scenes.len());
+    let maps: std::collections::BTreeSet<&str> =
+        payload["trials"].as_array().unwrap().iter().map(|t| t["key"].as_str().unwrap().split(';').find(|f| f.starts_with("map=")).unwrap()).collect();
+    assert_eq!(scenes.len(), maps.len(), "one scene per map drawn");
+    assert!(scenes.iter().all(|s| s["map"]["width"] == 200));
     let inline: Vec<Value> = payload["trials"]
         .as_array_mut()
         .unwrap()
