@@ -160,8 +160,8 @@ fn strs(f: &Frame, name: &str) -> Option<Vec<String>> {
 /// The trials a study is shown by, from its runs file: the median and the slowest plan by
 /// planning time (among solved trials; the slowest of all when none solved), for a hardware
 /// study one row per outcome (execution and contact class, the first in design order), and
-/// in the home environment the most and least convoluted GR-RRT solutions for the mug in
-/// scene 5 (ND_e of the triple-smoothed path; thesis Fig. 29). Each trial once, in that order.
+/// in the home-env study the most and least convoluted GR-RRT solutions for the mug in scene
+/// 5 (ND_e of the triple-smoothed path; thesis Fig. 29). Each trial once, in that order.
 pub fn choose(runs: &Path) -> Result<Vec<Chosen>> {
     let f = Frame::read(runs, None)?;
     let missing = |c: &str| InputError::new(runs, c, "no such column (not a runs file of reachgrasp?)");
@@ -206,9 +206,10 @@ pub fn choose(runs: &Path) -> Result<Vec<Chosen>> {
             }
         }
     }
+    let study = strs(&f, "study").ok_or_else(|| missing("study"))?;
     if let (Some(alg), Some(env), Some(target), Ok(nde)) = (strs(&f, "algorithm"), strs(&f, "environment"), strs(&f, "target"), f.num("nd_e")) {
         let fig: Vec<(usize, f64)> = (0..keys.len())
-            .filter(|&i| alg[i] == "gr-rrt" && env[i] == "home-5" && target[i] == "mug" && smoother[i] == "triple")
+            .filter(|&i| study[i] == "home-env" && alg[i] == "gr-rrt" && env[i] == "home-5" && target[i] == "mug" && smoother[i] == "triple")
             .filter_map(|i| Some((i, nde[i]?)))
             .collect();
         let hi = fig.iter().max_by(|a, b| a.1.total_cmp(&b.1));
@@ -254,6 +255,43 @@ mod tests {
         let mut json = String::new();
         flate2::read::GzDecoder::new(&bytes[..]).read_to_string(&mut json).unwrap();
         assert_eq!(json, r#"{"scenes":[],"trials":[]}"#);
+    }
+
+    fn chosen_from(csv: &str) -> Vec<(String, String)> {
+        let dir = std::env::temp_dir().join(format!("rg-choose-{}-{}", std::process::id(), csv.len()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("runs.csv");
+        std::fs::write(&p, csv).unwrap();
+        let out = choose(&p).unwrap().into_iter().map(|c| (c.key, c.label)).collect();
+        std::fs::remove_dir_all(&dir).unwrap();
+        out
+    }
+
+    #[test]
+    fn the_chosen_trials_are_the_median_the_slowest_each_outcome_and_fig_29s_two() {
+        // Home-env rows: k4 is the slowest but unsolved, so the slowest solved is k3; k1, k2
+        // and k5 are GR-RRT in home-5 with the mug (triple), ND_e 0.8, 0 and 2.5.
+        let head = "study,trial_key,status,smoother,planning_time_s,algorithm,environment,target,nd_e\n";
+        let rows = "home-env,k1,solved,triple,0.2,gr-rrt,home-5,mug,0.8\nhome-env,k2,solved,triple,0.1,gr-rrt,home-5,mug,0\nhome-env,k3,solved,triple,0.9,gr-rrt,home-1,mug,1.0\n\
+                    home-env,k4,iteration_limit,triple,5.0,gr-rrt,home-5,mug,\nhome-env,k5,solved,triple,0.3,gr-rrt,home-5,mug,2.5\n";
+        let got = chosen_from(&format!("{head}{rows}"));
+        // Solved by time: k2 0.1, k1 0.2, k5 0.3, k3 0.9; the median is the lower middle one.
+        let want = [
+            ("k1", "median plan (0.200 s); Fig. 29, the least convoluted solution (ND_e 0.80)"),
+            ("k3", "slowest plan (0.900 s)"),
+            ("k5", "Fig. 29, the most convoluted solution (ND_e 2.50)"),
+        ];
+        assert_eq!(got, want.map(|(k, l)| (k.to_string(), l.to_string())));
+        // The same rows in another study are no Fig. 29.
+        assert_eq!(chosen_from(&format!("{head}{}", rows.replace("home-env,", "beyond-x,"))).len(), 2);
+        // Hardware rows: one per outcome class (row by row), under both labels when shared.
+        let hw = "study,trial_key,status,smoother,planning_time_s,execution,contact\nhw,a,solved,triple,0.1,completed,\nhw,b,solved,triple,0.2,alarm,finger-object\n\
+                  hw,c,solved,triple,0.3,alarm,finger-object\nhw,d,no_path,triple,0.4,no_path,\n";
+        let labels: Vec<String> = chosen_from(hw).into_iter().map(|(k, l)| format!("{k}: {l}")).collect();
+        assert_eq!(
+            labels,
+            ["b: median plan (0.200 s); alarm, finger-object (triple)", "c: slowest plan (0.300 s)", "a: completed (triple)", "d: no_path (triple)"]
+        );
     }
 
     #[test]
