@@ -416,15 +416,12 @@ impl HardwareStudy {
                 (Some(c), Some(a)) => format!("alarm, {c}: {a}"),
                 _ => e.columns.execution.clone(),
             };
+            let executed = view::track(&arm, "executed", false, &executed);
+            v.traces.push(view::Polyline { name: format!("TCP, executed ({smoother})"), color: "#ff7f0e", points: executed.tcp.clone() });
             motions.push(view::Motion {
                 name: format!("execution ({smoother}): {outcome}"),
                 times: samples.iter().map(|s| s.time_s as f32).collect(),
-                arms: vec![view::track(&arm, "commanded", true, &commanded), view::track(&arm, "executed", false, &executed)],
-            });
-            v.traces.push(view::Polyline {
-                name: format!("TCP, executed ({smoother})"),
-                color: "#ff7f0e",
-                points: motions.last().map(|m: &view::Motion| m.arms[1].tcp.clone()).unwrap_or_default(),
+                arms: vec![view::track(&arm, "commanded", true, &commanded), executed],
             });
             if let Some(q) = &e.alarm_q_deg {
                 let rad: Vec<f64> = q.iter().map(|d| d.to_radians()).collect();

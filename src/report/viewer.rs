@@ -12,7 +12,7 @@ use std::process::Command;
 
 use base64::Engine as _;
 
-use crate::analysis::frame::{Col, Frame};
+use crate::analysis::frame::Frame;
 use crate::base::{Error, InputError, Result};
 use crate::runner::view::TrialView;
 
@@ -150,11 +150,10 @@ pub struct Chosen {
     pub smoother: Option<String>,
 }
 
+/// Column `name` as labels (numbers as R prints them), `""` for a missing value.
 fn strs(f: &Frame, name: &str) -> Option<Vec<String>> {
-    match f.col(name).ok()? {
-        Col::Str(v) => Some(v.iter().map(|s| s.clone().unwrap_or_default()).collect()),
-        Col::Num(v) => Some(v.iter().map(|x| x.map(crate::analysis::frame::fmt_num).unwrap_or_default()).collect()),
-    }
+    let col = f.col(name).ok()?;
+    Some((0..f.len()).map(|i| col.label(i).unwrap_or_default()).collect())
 }
 
 /// The trials a study is shown by, from its runs file: the median and the slowest plan by

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::experiment::PlannerCache;
 use super::experiment::{check_no_grasp, DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
-use super::view::{self, DrawnArm, TrialView};
+use super::view::{self, TrialView};
 use super::{progress_rows, record_trial, Identity, RunOptions, Study, TrialOutput};
 use crate::base::{InputError, Result};
 use crate::collision::PlanarArmChecker;
@@ -206,14 +206,9 @@ impl Study for PlanarStudy {
         let map = &self.maps[&trial.levels.map];
         let arm = view::PlanarDrawn(&self.exp.file.world.arm);
         let core = &out.rows.first()?.core;
-        let mut v = view::planned_view(core, &arm, &out.paths, &trees, &|_| None);
-        // A goal configuration: the goal tree's one root is the goal, marked below.
-        v.markers.retain(|m| m.name != "goal roots");
+        let mut v = view::planned_view(core, &arm, &out.paths, &trees, Some(&map.spec.q_goal_deg), &|_| None);
         v.planar = true;
         v.unit = "px".into();
-        let mut goal = Vec::new();
-        view::push_point(&mut goal, &arm.tcp(&map.spec.q_goal_deg));
-        v.markers.push(view::Markers { name: "goal".into(), color: "#d62728", size: 14.0, points: goal, dirs: Vec::new() });
         v.facts.insert(0, ["map".into(), format!("{} ({}, density {:.1} %)", map.spec.id, map.spec.level.name(), 100.0 * map.grid.density())]);
         use base64::Engine as _;
         v.scene.map = Some(view::MapImage {

@@ -356,7 +356,7 @@ impl ReachResources {
         let chain = self.arm_for(t);
         let arm = view::SerialArm { chain, gripper: Some(&learned.object.gripper) };
         let approach = |q: &[f64]| Some(chain.tcp(&q.iter().map(|v| v.to_radians()).collect::<Vec<_>>()).rotation * Vector3::z());
-        let mut v = view::planned_view(core, &arm, paths, &plan.planned.trees, &approach);
+        let mut v = view::planned_view(core, &arm, paths, &plan.planned.trees, None, &approach);
         v.title = format!("{} · trial {} · {} · {} · {} · rep {}", core.study, core.trial, core.algorithm, t.scene.0, target.name, core.repetition);
         v.scene.points = view::subsample(&scene.clouds.obstacles);
         v.scene.target_points = view::subsample(&scene.clouds.targets[t.target]);
@@ -365,7 +365,7 @@ impl ReachResources {
         v.scene.solids = view::solids(&shapes);
         let object_pose = target.object_pose();
         for (i, r) in learned.model.regions.iter().enumerate() {
-            v.boxes.push(view::obb_box(&format!("grasp region {}", i + 1), "#e377c2", &object_pose, r.obb.center, r.obb.axes, r.obb.half_extents));
+            v.boxes.push(view::obb_box(&format!("grasp region {}", i + 1), "#e377c2", &object_pose, &r.obb));
         }
         let source = t.pose_source(&learned.model);
         let mut rng = Pcg64::new(seed as u128, VIEW_STREAM);
@@ -473,6 +473,21 @@ pub struct ReachStudy {
     pub trials: Vec<Trial<ReachLevels>>,
 }
 
+impl ReachStudy {
+    /// One trial's rows and paths, and its plan; with `record_trees`, the planner's trees
+    /// too (for the viewer).
+    fn trial_output(&self, trial: &Trial<ReachLevels>, record_trees: bool) -> (TrialOutput<ReachColumns>, ReachPlan) {
+        let t = &trial.levels;
+        let learned = &self.res.models[&t.object];
+        let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
+        let checker = self.res.checker(t);
+        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None, record_trees);
+        let mut out = record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns.clone());
+        out.progress = progress_rows(trial.index, &plan.planned.progress);
+        (out, plan)
+    }
+}
+
 impl Study for ReachStudy {
     type World = ReachWorld;
     type Levels = ReachLevels;
@@ -504,24 +519,12 @@ impl Study for ReachStudy {
     }
 
     fn run_trial(&self, trial: &Trial<ReachLevels>) -> TrialOutput<ReachColumns> {
-        let t = &trial.levels;
-        let learned = &self.res.models[&t.object];
-        let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
-        let checker = self.res.checker(t);
-        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None, false);
-        let mut out = record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns);
-        out.progress = progress_rows(trial.index, &plan.planned.progress);
-        out
+        self.trial_output(trial, false).0
     }
 
     fn view(&self, trial: &Trial<ReachLevels>) -> Option<(TrialView, Vec<ReachRow>)> {
-        let t = &trial.levels;
-        let learned = &self.res.models[&t.object];
-        let approach = if self.res.grasp.final_approach { learned.object.gripper.approach_offset() } else { 0.0 };
-        let checker = self.res.checker(t);
-        let plan = self.res.plan(&self.exp.file.planner, t, trial.seed, checker, approach, None, true);
-        let out = record_trial(&self.exp, trial, &self.res.identity(t), &plan.planned.outcome, checker, plan.columns.clone());
-        let v = self.res.view(t, trial.seed, &out.rows.first()?.core, &out.paths, &plan);
+        let (out, plan) = self.trial_output(trial, true);
+        let v = self.res.view(&trial.levels, trial.seed, &out.rows.first()?.core, &out.paths, &plan);
         Some((v, out.rows))
     }
 

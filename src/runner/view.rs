@@ -12,6 +12,7 @@
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use crate::grasp::mvbb::Obb;
 use crate::grasp::object::Gripper;
 use crate::grasp::quality::gripper_parts;
 use crate::planner::tree::{TreeSnapshot, NO_PARENT};
@@ -237,8 +238,9 @@ pub trait DrawnArm {
     fn bodies(&self) -> Vec<Body>;
     /// Link frames.
     fn links(&self) -> usize;
-    /// Appends every link frame's world pose at `q_deg` (7 values each).
-    fn frames_into(&self, q_deg: &[f64], out: &mut Vec<f32>);
+    /// Appends every link frame's world pose at `q_deg` (7 values each) and returns the TCP
+    /// there (from the same kinematics, so a frame's TCP costs nothing more).
+    fn frames_into(&self, q_deg: &[f64], out: &mut Vec<f32>) -> Vector3<f64>;
     /// The TCP (or the planar arm's tip) at `q_deg`.
     fn tcp(&self, q_deg: &[f64]) -> Vector3<f64>;
 }
@@ -298,11 +300,13 @@ impl DrawnArm for SerialArm<'_> {
         self.chain.dof() + 1
     }
 
-    fn frames_into(&self, q_deg: &[f64], out: &mut Vec<f32>) {
+    fn frames_into(&self, q_deg: &[f64], out: &mut Vec<f32>) -> Vector3<f64> {
         let q: Vec<f64> = q_deg.iter().map(|v| v.to_radians()).collect();
-        for f in self.chain.frames(&q) {
-            out.extend(pose7(&f));
+        let frames = self.chain.frames(&q);
+        for f in &frames {
+            out.extend(pose7(f));
         }
+        frames.last().map_or(self.chain.base, |f| *f * self.chain.tool).translation.vector
     }
 
     fn tcp(&self, q_deg: &[f64]) -> Vector3<f64> {
@@ -313,6 +317,11 @@ impl DrawnArm for SerialArm<'_> {
 /// The planar arm: its links as capsules in the map's plane (z = 0), one frame per link at
 /// its joint, x along the link.
 pub struct PlanarDrawn<'a>(pub &'a PlanarArm);
+
+/// The last of the planar arm's joint positions, in the map's plane.
+fn tip(joints: &[[f64; 2]]) -> Vector3<f64> {
+    joints.last().map_or_else(Vector3::zeros, |p| Vector3::new(p[0], p[1], 0.0))
+}
 
 /// Drawn thickness of the planar arm's links, pixels (the checker's links are lines).
 const PLANAR_LINK_RADIUS: f64 = 5.0;
@@ -338,17 +347,17 @@ impl DrawnArm for PlanarDrawn<'_> {
         self.0.link_lengths.len()
     }
 
-    fn frames_into(&self, q_deg: &[f64], out: &mut Vec<f32>) {
+    fn frames_into(&self, q_deg: &[f64], out: &mut Vec<f32>) -> Vector3<f64> {
         let joints = self.0.forward(q_deg);
         for w in joints.windows(2) {
             let angle = (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]);
             out.extend(pose7(&Isometry3::new(Vector3::new(w[0][0], w[0][1], 0.0), Vector3::z() * angle)));
         }
+        tip(&joints)
     }
 
     fn tcp(&self, q_deg: &[f64]) -> Vector3<f64> {
-        let j = self.0.forward(q_deg);
-        j.last().map_or_else(Vector3::zeros, |p| Vector3::new(p[0], p[1], 0.0))
+        tip(&self.0.forward(q_deg))
     }
 }
 
@@ -381,8 +390,8 @@ pub fn track(arm: &dyn DrawnArm, name: &str, ghost: bool, qs: &[Vec<f64>]) -> Ar
     let mut poses = Vec::new();
     let mut tcp = Vec::new();
     for q in qs {
-        arm.frames_into(q, &mut poses);
-        push_point(&mut tcp, &arm.tcp(q));
+        let at = arm.frames_into(q, &mut poses);
+        push_point(&mut tcp, &at);
     }
     ArmTrack { name: name.to_string(), ghost, poses, tcp }
 }
@@ -502,13 +511,11 @@ pub fn bounds_of(lists: &[&[f32]]) -> [f32; 6] {
     b
 }
 
-/// A box in the object frame `obb` (centre, axes, half extents) moved into the world by
-/// `object_pose`.
-pub fn obb_box(name: &str, color: &'static str, object_pose: &Isometry3<f64>, center: [f64; 3], axes: [[f64; 3]; 3], half: [f64; 3]) -> BoxView {
-    let m = nalgebra::Matrix3::from_columns(&[Vector3::from(axes[0]), Vector3::from(axes[1]), Vector3::from(axes[2])]);
-    let rot = UnitQuaternion::from_matrix(&m);
-    let local = Isometry3::from_parts(Point3::from(center).coords.into(), rot);
-    BoxView { name: name.to_string(), color, pose: pose7(&(object_pose * local)), size: half.map(|h| r1(2.0 * h)) }
+/// A box `obb` of the object frame (a grasp region's) moved into the world by `object_pose`.
+pub fn obb_box(name: &str, color: &'static str, object_pose: &Isometry3<f64>, obb: &Obb) -> BoxView {
+    let m = nalgebra::Matrix3::from_columns(&obb.axes.map(Vector3::from));
+    let local = Isometry3::from_parts(Vector3::from(obb.center).into(), UnitQuaternion::from_matrix(&m));
+    BoxView { name: name.to_string(), color, pose: pose7(&(object_pose * local)), size: obb.half_extents.map(|h| r1(2.0 * h)) }
 }
 
 /// The headline facts of a row.
@@ -559,22 +566,26 @@ pub fn rerun_differences(stored: &CoreRow, rerun: &CoreRow) -> Vec<String> {
 const PATH_COLORS: [&str; 4] = ["#2ca02c", "#1f77b4", "#9467bd", "#8c564b"];
 
 /// The parts every kind shares: the trial's identity and facts, the arm's bodies, a motion
-/// per smoothed path and one for the raw path, their TCP traces, the trees and goal roots,
-/// and the start's TCP. `approach` gives a goal root's approach axis. The caller adds the
-/// scene and what is its own.
+/// per smoothed path (the raw path's when nothing smoothed it), their TCP traces, the trees,
+/// and the start's TCP. A goal configuration `goal` (the planar studies) is marked as the
+/// goal; without one the goal tree's roots are, with `approach` giving each root's approach
+/// axis. The caller adds the scene and what is its own.
 pub fn planned_view(
     core: &CoreRow,
     arm: &dyn DrawnArm,
     paths: &[PathRow],
     snaps: &[TreeSnapshot],
+    goal: Option<&[f64]>,
     approach: &dyn Fn(&[f64]) -> Option<Vector3<f64>>,
 ) -> TrialView {
     let named = paths_by_name(paths);
     let mut motions = Vec::new();
     let mut traces = Vec::new();
     for (k, (name, q)) in named.iter().filter(|(n, _)| n != "raw").enumerate() {
-        motions.push(path_motion(arm, &format!("smoothed ({name})"), q));
-        traces.push(tcp_trace(arm, &format!("TCP, smoothed ({name})"), PATH_COLORS[k % PATH_COLORS.len()], q));
+        let m = path_motion(arm, &format!("smoothed ({name})"), q);
+        // The played frames are the trace's points.
+        traces.push(Polyline { name: format!("TCP, smoothed ({name})"), color: PATH_COLORS[k % PATH_COLORS.len()], points: m.arms[0].tcp.clone() });
+        motions.push(m);
     }
     // The raw path is drawn as its trace; it plays only when nothing smoothed it.
     if let Some((_, q)) = named.iter().find(|(n, _)| n == "raw") {
@@ -584,11 +595,19 @@ pub fn planned_view(
         traces.push(tcp_trace(arm, "TCP, raw path", "#7f7f7f", q));
     }
     let (trees, roots) = trees(arm, snaps, approach);
-    let mut markers: Vec<Markers> = roots.into_iter().collect();
-    if let Some(start) = snaps.first().filter(|s| !s.is_empty()) {
+    let mut markers: Vec<Markers> = if goal.is_none() { roots.into_iter().collect() } else { Vec::new() };
+    let mut at = |name: &str, color: &'static str, q: &[f64]| {
         let mut points = Vec::new();
-        push_point(&mut points, &arm.tcp(start.config(0)));
-        markers.push(Markers { name: "start".into(), color: "#111111", size: 14.0, points, dirs: Vec::new() });
+        push_point(&mut points, &arm.tcp(q));
+        markers.push(Markers { name: name.into(), color, size: 14.0, points, dirs: Vec::new() });
+    };
+    // The start tree's root, or a path's first vertex when no tree was recorded.
+    let start = snaps.first().filter(|s| !s.is_empty()).map(|s| s.config(0)).or_else(|| named.first().and_then(|(_, q)| q.first()).map(Vec::as_slice));
+    if let Some(start) = start {
+        at("start", "#111111", start);
+    }
+    if let Some(g) = goal {
+        at("goal", "#d62728", g);
     }
     TrialView {
         study: core.study.clone(),
