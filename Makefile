@@ -1,27 +1,52 @@
-# reachgrasp — the studies and the tests. Build artefacts live outside the clone so later
-# runs (and CI on the same machine) build incrementally.
-CARGO_TARGET_DIR ?= $(HOME)/.cache/reachgrasp-target
-export CARGO_TARGET_DIR
+# reachgrasp — the studies and the tests. Each clone builds into its own ./target (plain
+# cargo does the same), so a build here never changes what another clone runs; a compiler
+# cache shared by the clones (sccache, installed by `make tools` and used through
+# .cargo/rustc-wrapper) spares a second clone the ~250 registry crates.
 CARGO ?= cargo
-BIN := $(CARGO_TARGET_DIR)/release/reachgrasp
+BIN := $(or $(CARGO_TARGET_DIR),$(CURDIR)/target)/release/reachgrasp
 THREADS ?=
 THREAD_FLAG := $(if $(THREADS),--threads $(THREADS),)
+# REPS=N: the study targets run N repetitions per design cell into results/<study>-repsN/,
+# beside the full design's results (never over them), and analyse them there.
+REPS ?=
+# FORCE=1: a run may replace finished results of another design in its folder (it is refused
+# otherwise, naming the difference).
+FORCE ?=
+FORCE_FLAG := $(if $(FORCE),--force,)
+run_study = $(BIN) run experiments/$(1).toml $(THREAD_FLAG) $(FORCE_FLAG) $(if $(REPS),--repetitions $(REPS) --out results/$(1)-reps$(REPS),)
+analyze_study = $(BIN) analyze $(1) $(if $(REPS),--data results/$(1)-reps$(REPS)/runs.parquet --out results/$(1)-reps$(REPS),)
+# sccache, from its official PyPI wheel, into a venv shared by the clones.
+TOOLS := $(HOME)/.cache/reachgrasp-tools
+SCCACHE_VERSION := 0.16.0
 
-.PHONY: all build test bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build tools test test-full bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
-build:
+build: tools
 	$(CARGO) build --release --locked
 
-## The tests (the same command CI runs through .ci/run).
-test:
+## The compiler cache the clones share (SCCACHE=0 skips it; builds then take the full time).
+tools:
+	@if [ "$${SCCACHE:-1}" != 0 ] && [ ! -x $(TOOLS)/venv/bin/sccache ] && ! command -v sccache >/dev/null; then \
+	  echo "installing sccache $(SCCACHE_VERSION) into $(TOOLS)/venv (the clones' shared compiler cache)"; \
+	  python3 -m venv $(TOOLS)/venv && $(TOOLS)/venv/bin/pip install -q sccache==$(SCCACHE_VERSION) \
+	    || echo "could not install sccache: building without a compiler cache"; \
+	fi
+
+## The contributor's loop: every test but the few that learn the apple's grasp model
+## (about 100 s of CPU each time); under 2 minutes on 2 cores after the build.
+test: tools
 	$(CARGO) test --release --locked --workspace
+
+## Every test, the apple's included: what CI runs (.ci/run).
+test-full: tools
+	$(CARGO) test --release --locked --workspace -- --include-ignored
 
 ## Criterion benches of the hot paths (the planar, KD-tree and grid checkers, nearest
 ## neighbours, RRT-Connect on map 6 and goal-biased RRT on map 7, triple and classical
-## smoothing); reports under $(CARGO_TARGET_DIR)/criterion/.
-bench:
+## smoothing); reports under target/criterion/.
+bench: tools
 	$(CARGO) bench --locked --bench pipeline
 
 ## Rows of the three studies from commit REF against this tree, column by column (timing
@@ -33,9 +58,9 @@ compare-rows:
 ## Thesis Appendix I: 2 planners × 2 smoothers × 12 maps × 10 reps + the map-6 follow-up,
 ## then Tables 4–15 and Figs 38–46 (analysis/smoothing-study.toml) and the map renders.
 smoothing-study: build
-	$(BIN) run experiments/smoothing-study.toml $(THREAD_FLAG)
-	$(BIN) analyze smoothing-study
-	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/smoothing-study/maps
+	$(call run_study,smoothing-study)
+	$(call analyze_study,smoothing-study)
+	$(BIN) maps render --experiment experiments/smoothing-study.toml --out results/smoothing-study$(if $(REPS),-reps$(REPS),)/maps
 
 ## Grasp knowledge of the three objects (cached under results/grasp-models/ until an object,
 ## gripper or learning setting changes): map, regions, mixtures, WGRs and their figures.
@@ -48,16 +73,16 @@ learn: build
 ## 100 reps, then Tables 17–19, Figs 52–54 and the comparison with the thesis.
 apple-harvest: build
 	$(BIN) learn apple
-	$(BIN) run experiments/apple-harvest.toml $(THREAD_FLAG)
-	$(BIN) analyze apple-harvest
+	$(call run_study,apple-harvest)
+	$(call analyze_study,apple-harvest)
 
 ## Thesis chapter 4: GR-RRT vs IKBiRRT × 6 compositions × mug and pan × 100 reps, then
 ## Tables 1–3 and the ND models, Figs 28–29 and the comparison with the thesis.
 home-env: build
 	$(BIN) learn mug
 	$(BIN) learn pan
-	$(BIN) run experiments/home-env.toml $(THREAD_FLAG)
-	$(BIN) analyze home-env
+	$(call run_study,home-env)
+	$(call analyze_study,home-env)
 
 ## Beyond the thesis (its ch. 6; `make beyond` runs every such study and prints the comparisons).
 beyond: beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime
@@ -70,8 +95,8 @@ beyond-grasp-inference: build
 	$(BIN) learn apple
 	$(BIN) learn mug
 	$(BIN) learn pan
-	$(BIN) run experiments/beyond-grasp-inference.toml $(THREAD_FLAG)
-	$(BIN) analyze beyond-grasp-inference
+	$(call run_study,beyond-grasp-inference)
+	$(call analyze_study,beyond-grasp-inference)
 
 ## The hardware stage with the object-aware approach beside none and final (x d_min), GR-RRT
 ## and GR-RRT-all: the approach comparison with the issue's goals, the account, the executed
@@ -79,9 +104,9 @@ beyond-grasp-inference: build
 beyond-reaching: build
 	$(BIN) learn mug
 	$(BIN) learn pan
-	$(BIN) run experiments/beyond-reaching.toml $(THREAD_FLAG)
-	$(BIN) hardware report --experiment experiments/beyond-reaching.toml
-	$(BIN) analyze beyond-reaching
+	$(call run_study,beyond-reaching)
+	$(BIN) hardware report --experiment experiments/beyond-reaching.toml $(if $(REPS),--results results/beyond-reaching-reps$(REPS),)
+	$(call analyze_study,beyond-reaching)
 
 ## GR-RRT against IKBiRRT on the 7-DOF Franka Panda (each goal's q7 drawn from the trial's
 ## stream): the six home compositions scaled for its reach x {mug, pan} held by the Franka Hand
@@ -103,9 +128,9 @@ beyond-anytime: build
 	$(BIN) learn apple
 	$(BIN) learn mug
 	$(BIN) learn pan
-	$(BIN) run experiments/beyond-anytime.toml $(THREAD_FLAG)
-	$(BIN) analyze beyond-anytime
-	$(BIN) export ompl-log results/beyond-anytime/runs.parquet --out results/beyond-anytime/ompl.log
+	$(call run_study,beyond-anytime)
+	$(call analyze_study,beyond-anytime)
+	$(BIN) export ompl-log results/beyond-anytime$(if $(REPS),-reps$(REPS),)/runs.parquet --out results/beyond-anytime$(if $(REPS),-reps$(REPS),)/ompl.log
 
 ## Thesis chapter 5: GR-RRT plans in home environments #3 and #4 (mug, pan) executed through
 ## the simulated UP6 controller over loopback, with and without the final approach and the
@@ -113,8 +138,8 @@ beyond-anytime: build
 hardware: build
 	$(BIN) learn mug
 	$(BIN) learn pan
-	$(BIN) run experiments/hardware.toml $(THREAD_FLAG)
-	$(BIN) hardware report
+	$(call run_study,hardware)
+	$(BIN) hardware report $(if $(REPS),--results results/hardware-reps$(REPS),)
 
 ## The simulated controller for any MotoROS client, in real time on 127.0.0.1:50240/50241.
 controller: build
@@ -198,7 +223,7 @@ ompl-log-check: build
 ## when neither the binary nor any file under experiments/ changed; FRESH=1 reruns them all),
 ## analysed, its findings judged, and results/report/index.html + report.md written.
 reproduce: build
-	$(BIN) reproduce $(if $(FRESH),--fresh,) $(THREAD_FLAG)
+	$(BIN) reproduce $(if $(FRESH),--fresh,) $(FORCE_FLAG) $(THREAD_FLAG)
 
 ## The report rendered in headless Chromium (Debian's chromium, installed when missing):
 ## fails on an image that did not load, a console error, an empty table, an in-page link

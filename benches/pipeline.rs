@@ -3,7 +3,7 @@
 //! (orchard, home-4), nearest-neighbour search (KD-tree against the linear
 //! scan), RRT-Connect on map 6, and triple smoothing of one seeded raw path.
 //!
-//! `make bench` runs them; results land in `$CARGO_TARGET_DIR/criterion/`. Absolute numbers
+//! `make bench` runs them; results land in `target/criterion/`. Absolute numbers
 //! depend on the machine: compare runs on one machine (criterion reports the change).
 
 use std::hint::black_box;

@@ -4,7 +4,7 @@
 # with one run per row of our results. Needs the studies' results (make smoothing-study
 # apple-harvest home-env); installs ompl-demos when missing.
 set -euo pipefail
-BIN=${BIN:-${CARGO_TARGET_DIR:-$HOME/.cache/reachgrasp-target}/release/reachgrasp}
+BIN=${BIN:-${CARGO_TARGET_DIR:-$PWD/target}/release/reachgrasp}
 if ! command -v ompl_benchmark_statistics >/dev/null; then
     SUDO=$([ "$(id -u)" = 0 ] || echo sudo)
     $SUDO apt-get install -y ompl-demos || { $SUDO apt-get update && $SUDO apt-get install -y ompl-demos; }

@@ -22,7 +22,7 @@ if [ ! -d "$PLAYWRIGHT_DIR/node_modules/playwright-core" ]; then
 fi
 # A page of `reachgrasp view` (the home environment's chosen trials), and one of one trial
 # for the size limit; three.js is installed into ~/.cache by the first.
-BIN=${BIN:-${CARGO_TARGET_DIR:-$HOME/.cache/reachgrasp-target}/release/reachgrasp}
+BIN=${BIN:-${CARGO_TARGET_DIR:-$PWD/target}/release/reachgrasp}
 view=$PWD/results/report/view-home-env.html
 one=$PWD/results/report/view-one-trial.html
 "$BIN" view results/home-env/runs.parquet --out "$view"

@@ -519,6 +519,10 @@ impl Study for HardwareStudy {
             }
             hw.push((approach, d_min));
         }
+        // Every level checked before any grasp model is learned.
+        for p in &design {
+            res.check_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
+        }
         for (p, &(approach, d_min)) in design.iter().zip(&hw) {
             let f = |k: &str| format!("blocks[{}].factors.{k}", p.block);
             let reach = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
@@ -738,10 +742,10 @@ impl ApproachTally {
     }
 }
 
-/// The approaches compared (beyond the thesis, issue 28 II), per planner × approach × d_min
-/// over scenes and objects: executed share, finger–object and wire alarms, every alarm,
-/// approaches blocked after planning, goals the planner refused itself, grasp success at the
-/// executed pose and median planning time. Text and Markdown.
+/// The approaches compared (beyond the thesis: object-aware reaching beside none and final), per
+/// planner × approach × d_min over scenes and objects: executed share, finger–object and wire
+/// alarms, every alarm, approaches blocked after planning, goals the planner refused itself,
+/// grasp success at the executed pose and median planning time. Text and Markdown.
 pub fn approach_comparison(rows: &[HardwareRow]) -> (String, String) {
     let mut by: BTreeMap<(String, String, i64), Vec<&HardwareRow>> = BTreeMap::new();
     for r in per_trial(rows) {
@@ -787,7 +791,7 @@ pub fn approach_comparison(rows: &[HardwareRow]) -> (String, String) {
     text_and_markdown("Approaches compared: executions through the simulated UP6 controller, scenes and objects pooled", &head, &lines)
 }
 
-/// The issue's goals for the object-aware reach (GR-RRT), judged per d_min against the final
+/// The goals set for the object-aware reach (GR-RRT), judged per d_min against the final
 /// approach on the same trials' levels: executed grasp success at least the final approach's,
 /// fewer alarms, and no approach blocked after planning (no second planning step). A
 /// Markdown table; `None` when the rows hold no `final` and `object-aware` pair.

@@ -190,33 +190,12 @@ impl ReachResources {
     /// Resolves the (algorithm, scene, target) levels of design point `p` (its first three
     /// levels), loading what they name; errors name the experiment file's field.
     pub fn resolve_levels<W>(&mut self, exp: &Experiment<W>, scenes_dir: &str, p: &DesignPoint, opts: &RunOptions) -> Result<ReachLevels> {
+        let (algorithm, ti, obj) = self.check_levels(exp, scenes_dir, p, opts)?;
         let path = exp.path.clone();
         let bad = |field: &str, msg: String| -> crate::base::Error { InputError::new(&path, field, msg).into() };
         let f = |k: &str| format!("blocks[{}].{k}", p.block);
-        let (a, (scene, scene_pos), target) = (&p.levels[0].0, &p.levels[1], &p.levels[2].0);
-        let algorithm = self.planners.get(exp, &opts.planners, p)?;
-        if algorithm.pose_source().is_none() {
-            return Err(bad(
-                &f("factors.algorithm"),
-                format!("`{a}` draws no goal poses from a grasp model; a reach-to-grasp study needs a planner with a pose source"),
-            ));
-        }
-        if !self.scenes.contains_key(scene) {
-            let sp = exp.path.parent().unwrap_or(Path::new(".")).join(scenes_dir).join(format!("{scene}.toml"));
-            let ls = load_scene(&exp.layout, &exp.path, &sp, &self.grasp, &f("factors.scene"))?;
-            self.scenes.insert(scene.clone(), ls);
-        }
+        let (a, (scene, scene_pos)) = (&p.levels[0].0, &p.levels[1]);
         let ls = &self.scenes[scene].scene;
-        let ti = ls
-            .file
-            .targets
-            .iter()
-            .position(|x| &x.name == target)
-            .ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
-        let obj = ls.file.targets[ti]
-            .object
-            .clone()
-            .ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
         // A source that draws against the graspability map (GR-RRT-all) gets the model's map
         // indexed by region, once per object; the map itself is not kept.
         let needs_map = algorithm.pose_source().is_some_and(|s| s.needs_map());
@@ -245,6 +224,41 @@ impl ReachResources {
             slot.insert(IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?);
         }
         Ok(ReachLevels { algorithm, scene: (scene.clone(), *scene_pos as i64 + 1), target: ti, object: obj })
+    }
+
+    /// The cheap part of [`Self::resolve_levels`]: the planner (one of a reach study's kind,
+    /// with a pose source), the scene (loaded once) and the target in it, with the target's
+    /// object. A study checks every design point this way before any grasp model is learned,
+    /// so a misspelt level is reported at once rather than after minutes of learning.
+    pub fn check_levels<W>(&mut self, exp: &Experiment<W>, scenes_dir: &str, p: &DesignPoint, opts: &RunOptions) -> Result<(Arc<dyn Planner>, usize, String)> {
+        let path = exp.path.clone();
+        let bad = |field: &str, msg: String| -> crate::base::Error { InputError::new(&path, field, msg).into() };
+        let f = |k: &str| format!("blocks[{}].{k}", p.block);
+        let (a, (scene, _), target) = (&p.levels[0].0, &p.levels[1], &p.levels[2].0);
+        let algorithm = self.planners.get(exp, &opts.planners, p)?;
+        if algorithm.pose_source().is_none() {
+            return Err(bad(
+                &f("factors.algorithm"),
+                format!("`{a}` draws no goal poses from a grasp model; a reach-to-grasp study needs a planner with a pose source"),
+            ));
+        }
+        if !self.scenes.contains_key(scene) {
+            let sp = exp.path.parent().unwrap_or(Path::new(".")).join(scenes_dir).join(format!("{scene}.toml"));
+            let ls = load_scene(&exp.layout, &exp.path, &sp, &self.grasp, &f("factors.scene"))?;
+            self.scenes.insert(scene.clone(), ls);
+        }
+        let ls = &self.scenes[scene].scene;
+        let ti = ls
+            .file
+            .targets
+            .iter()
+            .position(|x| &x.name == target)
+            .ok_or_else(|| bad(&f("factors.target"), format!("scene `{scene}` has no target `{target}`")))?;
+        let obj = ls.file.targets[ti]
+            .object
+            .clone()
+            .ok_or_else(|| InputError::new(&ls.path, format!("targets.{target}.object"), "a reach-to-grasp target needs an object model"))?;
+        Ok((algorithm, ti, obj))
     }
 
     /// Checks that every scene's arm has the same joint count.
@@ -502,6 +516,9 @@ impl Study for ReachStudy {
     fn resolve(exp: Experiment<ReachWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {
         let mut res = ReachResources::new(&exp, exp.file.grasp.clone().unwrap_or_default(), opts)?;
         let mut trials = Vec::with_capacity(design.len());
+        for p in &design {
+            res.check_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
+        }
         for p in &design {
             let levels = res.resolve_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
             trials.push(exp.trial(p, levels));

@@ -43,6 +43,7 @@ fn off_centre_grasps_grade_lower_and_penetration_scores_zero() {
 }
 
 #[test]
+#[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
 fn apple_map_regions_and_wgrs() {
     let a = apple();
     let map = learn::graspability_map(&a);

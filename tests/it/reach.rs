@@ -128,6 +128,7 @@ factors = {{ algorithm = [{algorithms}], scene = ["orchard"], target = [{targets
 }
 
 #[test]
+#[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
 fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
     let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
@@ -175,12 +176,18 @@ fn apple_rows_grade_the_final_pose_and_do_not_depend_on_threads() {
 fn bad_reach_files_name_file_and_field() {
     let dir = common::tempdir();
     let bin = env!("CARGO_BIN_EXE_reachgrasp");
+    // Every level is checked before a grasp model is learned: the first two fail at once
+    // (the apple's model is not needed); a WGR name is checked against the model, the mug's.
     for (algs, targets, field) in [
         (r#""gr-rrt", "rrt-star""#, r#""location-1""#, "blocks[0].factors.algorithm"),
         (r#""gr-rrt""#, r#""location-9""#, "blocks[0].factors.target"),
-        (r#""ikbirrt-cone""#, r#""location-1""#, "factors.algorithm"),
+        (r#""ikbirrt-cone""#, r#""mug""#, "factors.algorithm"),
     ] {
         let p = mini_study(dir.path(), algs, targets, 1);
+        if targets.contains("mug") {
+            let text = std::fs::read_to_string(&p).unwrap().replace(r#"scene = ["orchard"]"#, r#"scene = ["home-3"]"#);
+            std::fs::write(&p, text).unwrap();
+        }
         let out = dir.path().join("out");
         let o = Command::new(bin).current_dir(root()).args(["run", p.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
@@ -192,6 +199,7 @@ fn bad_reach_files_name_file_and_field() {
 }
 
 #[test]
+#[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
 fn apple_grasp_success_distribution_guard() {
     // A regression guard on the study's headline metric: with the committed grasp models and
     // seeds, GR-RRT's final grasps succeed far more often than IKBiRRT|Bounding's at an easy
@@ -212,6 +220,7 @@ fn apple_grasp_success_distribution_guard() {
 }
 
 #[test]
+#[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
 fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
     // Thesis ch. 5: the goal is the grasp backed off by twice the finger length along the
     // approach axis; the row's grasp (and grade) is the pose the straight final motion reaches.
@@ -241,8 +250,9 @@ fn final_approach_plans_to_the_backed_off_pose_and_grades_the_grasp() {
 }
 
 #[test]
+#[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
 fn gr_rrt_all_weighs_goals_against_the_map_and_grasps_better() {
-    // Beyond the thesis (issue 28): GR-RRT-all's goals, kept by their probability of success
+    // Beyond the thesis: GR-RRT-all's goals, kept by their probability of success
     // estimated from the map's successes and failures, grasp the apple more often than
     // GR-RRT's on the same locations; the map index is built once per object and the rows do
     // not depend on the thread count.
@@ -268,6 +278,7 @@ fn gr_rrt_all_weighs_goals_against_the_map_and_grasps_better() {
 }
 
 #[test]
+#[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
 fn the_report_judges_gr_rrt_all_region_draws_against_the_issue_goals() {
     // The report's "Beyond the thesis" goals, on the committed apple model and its map: 4,000
     // seeded draws of each sampler, GR-RRT-all's successful share and its kept TCP spread.
@@ -276,9 +287,9 @@ fn the_report_judges_gr_rrt_all_region_draws_against_the_issue_goals() {
     assert!(md.contains("| apple | 88.1 % | 94.9 % | not met | 93 % | met |"), "{md}");
 }
 
-/// A tree of its own for the Panda (beyond the thesis, issue 29): the robot file and the
-/// Franka Hand, a can the hand's 80 mm stroke closes on, a table in front of the arm, and a
-/// reach-to-grasp study of it.
+/// A tree of its own for the Panda (beyond the thesis: a redundant 7-DOF arm): the robot file
+/// and the Franka Hand, a can the hand's 80 mm stroke closes on, a table in front of the arm,
+/// and a reach-to-grasp study of it.
 fn panda_tree(dir: &Path, reps: u32) -> PathBuf {
     let e = dir.join("experiments");
     for sub in ["robots", "grippers", "objects", "scenes"] {
@@ -388,8 +399,13 @@ fn grasp_aware_anytime_planner_records_its_progress_and_ends_at_its_best_cost() 
     // last progress sample's.
     let dir = common::tempdir();
     std::env::set_current_dir(root()).unwrap();
-    let p = mini_study(dir.path(), r#""gr-rrt", "gr-rrt-star""#, r#""location-1", "location-4""#, 2);
-    let text = std::fs::read_to_string(&p).unwrap().replace("max_iterations = 20000", "max_iterations = 1500\np_sample = 0.1\nanytime_lambda_deg = 100.0");
+    // On the home scene with the mug and the pan (the apple's model takes the full suite's
+    // minutes to learn).
+    let p = mini_study(dir.path(), r#""gr-rrt", "gr-rrt-star""#, r#""mug", "pan""#, 2);
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace(r#"scene = ["orchard"]"#, r#"scene = ["home-3"]"#)
+        .replace("max_iterations = 20000", "max_iterations = 1500\np_sample = 0.1\nanytime_lambda_deg = 100.0");
     std::fs::write(&p, text).unwrap();
     let exp: ReachStudy = runner::load(&p, &RunOptions { quiet: true, ..Default::default() }).unwrap();
     let one = runner::sweep(&exp, &RunOptions { threads: Some(1), repetitions: None, quiet: true, ..Default::default() }).unwrap();

@@ -5,8 +5,7 @@
 # are missing (needs root and the package registry). Not part of .ci/run: `make slurm-test`.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/reachgrasp-target}"
-bin="$CARGO_TARGET_DIR/release/reachgrasp"
+bin="${CARGO_TARGET_DIR:-$PWD/target}/release/reachgrasp"
 limit="${SLURM_TEST_TIMEOUT:-600}"
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
