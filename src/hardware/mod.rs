@@ -9,6 +9,7 @@ pub mod client;
 pub mod controller;
 pub mod protocol;
 pub mod report;
+pub mod send;
 pub mod serve;
 pub mod server;
 pub mod study;

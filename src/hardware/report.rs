@@ -107,6 +107,7 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         write_traces(&figs.join(&ts), &traces)?;
         written.push(format!("{ts}.png"));
     }
+    let mut omitted: Vec<String> = Vec::new();
     for (stem, class, title) in [
         ("fig33-wire-collision", "wire-obstacle", "Fig. 33 — the unmodelled cable loop (red) touches an obstacle"),
         ("finger-object-collision", "finger-object", "Without the final approach: a finger runs into the object"),
@@ -115,6 +116,12 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         let Some(r) = find(&|r| {
             r.kind.1.contact.as_deref() == Some(class) && (class != "finger-object" || r.kind.1.alarm.as_deref().is_some_and(|a| a.starts_with("finger")))
         }) else {
+            // Said, not silently left out: the figure needs an execution with that contact.
+            let fig = title.split(" — ").next().unwrap_or(title);
+            omitted.push(format!(
+                "{stem} ({fig}): no execution of these {} rows ended in a {class} contact (rare at few repetitions; the full design has them)",
+                rows.len()
+            ));
             continue;
         };
         let t = levels[r.core.trial_key.as_str()];
@@ -141,6 +148,9 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         written.push(format!("{stem}.png"));
     }
     out += &format!("wrote {} figures to {}: {}\n", written.len(), figs.display(), written.join(", "));
+    for o in &omitted {
+        out += &format!("not drawn: {o}\n");
+    }
     Ok(out)
 }
 

@@ -93,7 +93,18 @@ pub fn serve(layout: &Layout, o: &ServeOptions) -> Result<String> {
     let ctrl = build(layout, o)?;
     let clock = if o.step { ClockMode::Step } else { ClockMode::RealTime { speedup: o.speedup } };
     let cfg = ServerConfig { bind: o.bind, motion_port: o.motion_port, state_port: o.state_port, clock };
-    let server = Server::start(ctrl, &cfg).map_err(|e| Error::Failed(format!("cannot listen on {}:{}/{}: {e}", o.bind, o.motion_port, o.state_port)))?;
+    let server = Server::start(ctrl, &cfg).map_err(|e| -> Error {
+        let what = format!("cannot listen on {}:{}/{}: {e}", o.bind, o.motion_port, o.state_port);
+        match e.kind() {
+            // A port another program holds, or one this user may not bind: move it with the flags.
+            std::io::ErrorKind::AddrInUse | std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::AddrNotAvailable => crate::base::InputError::flag(
+                "--motion-port/--state-port",
+                format!("{what} (choose free ports with --motion-port and --state-port, or another --bind)"),
+            )
+            .into(),
+            _ => Error::Failed(what),
+        }
+    })?;
     stop_on_signals();
     eprintln!(
         "controller `{}`: motion {} state {} ({})",

@@ -11,7 +11,7 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use crate::analysis::fit::ModelRecord;
 use crate::analysis::frame::{Col, Frame};
-use crate::base::{InputError, Result};
+use crate::base::{InputError, Layout, Result};
 use crate::collision::ValidityChecker;
 use crate::plots::charts::{self, CSpaceChart, CategoricalChart, Estimate};
 use crate::plots::scene_render;
@@ -67,7 +67,8 @@ pub struct FigureSpec {
     /// Which path: `raw` or a smoother name (`cspace`, default `triple`).
     #[serde(default)]
     pub path: Option<String>,
-    /// Experiment file giving the world (`cspace`).
+    /// Experiment file giving the world (`cspace`, `scene-paths`, `solutions`), relative to
+    /// the tree's root.
     #[serde(default)]
     pub experiment: Option<String>,
     /// Half-width of the shaded box around the goal, degrees (`cspace`, default 40).
@@ -218,10 +219,10 @@ fn emm_chart(models: &[ModelRecord], spec: &FigureSpec, path: &Path) -> Result<C
     })
 }
 
-fn cspace_chart(runs: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path) -> Result<CSpaceChart> {
+fn cspace_chart(layout: &Layout, runs: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path) -> Result<CSpaceChart> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let map = spec.map.ok_or_else(|| InputError::new(spec_path, field("map"), "is required for kind = \"cspace\""))?;
-    let exp_path = PathBuf::from(spec.experiment.clone().ok_or_else(|| InputError::new(spec_path, field("experiment"), "is required for kind = \"cspace\""))?);
+    let exp_path = layout.at(spec.experiment.as_deref().ok_or_else(|| InputError::new(spec_path, field("experiment"), "is required for kind = \"cspace\""))?);
     // Only this map is needed, not the whole study.
     let exp = read_planar(&exp_path)?;
     let mp = map_path(&maps_dir(&exp_path, &exp.file.world), map);
@@ -396,12 +397,12 @@ struct FigureScene {
     target: usize,
 }
 
-fn scene_of(spec: &FigureSpec, spec_path: &Path) -> Result<(FigureScene, String, String)> {
+fn scene_of(layout: &Layout, spec: &FigureSpec, spec_path: &Path) -> Result<(FigureScene, String, String)> {
     let field = |k: &str| format!("figures[{}].{k}", spec.figure);
     let need =
         |v: &Option<String>, k: &str| v.clone().ok_or_else(|| InputError::new(spec_path, field(k), format!("is required for kind = \"{}\"", spec.kind.name())));
     let (exp, scene, target) = (need(&spec.experiment, "experiment")?, need(&spec.scene, "scene")?, need(&spec.target, "target")?);
-    let exp = read_as::<ReachWorld>(Path::new(&exp), &WorldKind::REACH_TO_GRASP, ReachStudy::FACTORS)?;
+    let exp = read_as::<ReachWorld>(&layout.at(&exp), &WorldKind::REACH_TO_GRASP, ReachStudy::FACTORS)?;
     let layout = &exp.layout;
     let ps = PlanningScene::load(layout, &exp.scene_path(&scene))?;
     let ti = ps.target(&target)?;
@@ -426,8 +427,8 @@ fn reach_trials(f: &Frame, scene: &str, target: &str) -> Result<Vec<(u64, String
     Ok(out)
 }
 
-fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, out: &Path) -> Result<()> {
-    let (fs, scene, target) = scene_of(spec, spec_path)?;
+fn scene_paths(layout: &Layout, f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, out: &Path) -> Result<()> {
+    let (fs, scene, target) = scene_of(layout, spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
     let names = sorted_levels(rows.iter().map(|r| r.1.clone()));
@@ -456,8 +457,8 @@ fn scene_paths(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path
     crate::base::fs::produce_atomically(&out.with_extension("svg"), |p| scene_render::render_scene_svg(&view, p))
 }
 
-fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, out: &Path) -> Result<()> {
-    let (fs, scene, target) = scene_of(spec, spec_path)?;
+fn solutions(layout: &Layout, f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, out: &Path) -> Result<()> {
+    let (fs, scene, target) = scene_of(layout, spec, spec_path)?;
     let which = spec.path.clone().unwrap_or_else(|| "triple".into());
     let rows = reach_trials(f, &scene, &target)?;
     let (nde, ndcb) = (f.num("nd_e")?, f.num("nd_cb")?);
@@ -491,6 +492,7 @@ fn solutions(f: &Frame, spec: &FigureSpec, spec_path: &Path, paths_file: &Path, 
 /// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
 /// Returns the stems written.
 pub fn draw_all(
+    layout: &Layout,
     specs: &[FigureSpec],
     spec_path: &Path,
     base: &Frame,
@@ -508,10 +510,10 @@ pub fn draw_all(
         match s.kind {
             FigureKind::Means => charts::write_categorical(&stem, &means_chart(&f, s, spec_path)?)?,
             FigureKind::Emm => charts::write_categorical(&stem, &emm_chart(models, s, spec_path)?)?,
-            FigureKind::Cspace => charts::write_cspace(&stem, &cspace_chart(&f, s, spec_path, paths_file)?)?,
+            FigureKind::Cspace => charts::write_cspace(&stem, &cspace_chart(layout, &f, s, spec_path, paths_file)?)?,
             FigureKind::Boxplot => charts::write_boxes(&stem, &box_chart(&f, s, spec_path)?)?,
-            FigureKind::ScenePaths => scene_paths(&f, s, spec_path, paths_file, &stem)?,
-            FigureKind::Solutions => solutions(&f, s, spec_path, paths_file, &stem)?,
+            FigureKind::ScenePaths => scene_paths(layout, &f, s, spec_path, paths_file, &stem)?,
+            FigureKind::Solutions => solutions(layout, &f, s, spec_path, paths_file, &stem)?,
             FigureKind::Progress => charts::write_lines(&stem, &progress_chart(&f, s, spec_path, paths_file)?)?,
         }
         written.push(stem);

@@ -74,16 +74,32 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
     let spec = AnalysisSpec::read(&spec_path)?;
     let data = data.unwrap_or_else(|| spec.data_path(layout));
     let frame = Frame::read(&data, None)?;
-    let base = frame.apply_filters(&spec.filters, &spec_path, "filters")?;
-    let mut result = run::run(&spec, &spec_path, &base)?;
+    // Rows of another study may still fit this spec (a copy of a study under a new name);
+    // when they do not, say whose rows they are before what failed.
+    let studies: std::collections::BTreeSet<String> = frame.col("study").map(|c| (0..frame.len()).filter_map(|i| c.label(i)).collect()).unwrap_or_default();
+    let other_study = |e: crate::base::Error| -> crate::base::Error {
+        if studies.is_empty() || studies.contains(&spec.study) {
+            return e;
+        }
+        let held = studies.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", ");
+        let why = format!(
+            "holds rows of study {held}, but {} analyses study `{}` (`reachgrasp analyze <study>` with that study's spec, or a spec of its own); the spec then failed: {e}",
+            spec_path.display(),
+            spec.study
+        );
+        InputError::new(&data, "study", why).into()
+    };
+    let base = frame.apply_filters(&spec.filters, &spec_path, "filters").map_err(|e| other_study(e.into()))?;
+    let mut result = run::run(&spec, &spec_path, &base).map_err(other_study)?;
     let headline = match &spec.headlines {
         Some(h) => {
-            let t = run::headline_table(&base, h)?;
+            let t = run::headline_table(&base, h).map_err(|e| other_study(e.into()))?;
             result.tables.push(t.clone());
             Some(t)
         }
         None => None,
     };
+    let provenance = Provenance::of(&data, &frame, base.len(), &spec_path)?;
     if let Some(b) = &spec.beside {
         let path = spec::study_rows(layout, &b.study);
         if !path.exists() {
@@ -99,7 +115,8 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
     let staging = dir.join(format!(".analyze-partial-{}", std::process::id()));
     let made = (|| -> Result<Option<usize>> {
         let tables = staging.join("tables");
-        let mut all = format!("# {} — tables\n\nData: `{}` ({} rows).\n\n", spec.study, data.display(), frame.len());
+        let mut all = format!("# {} — tables\n\n{}\n\n", spec.study, provenance.markdown());
+        write_bytes_atomically(&tables.join("provenance.json"), serde_json::to_string_pretty(&provenance)?.as_bytes())?;
         for t in &result.tables {
             write_bytes_atomically(&tables.join(format!("{}.md", t.name)), t.markdown().as_bytes())?;
             write_bytes_atomically(&tables.join(format!("{}.csv", t.name)), t.csv().as_bytes())?;
@@ -113,7 +130,9 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
         }
         let ext = data.extension().and_then(|e| e.to_str()).filter(|e| *e == "csv").unwrap_or("parquet");
         let paths_file = data.with_file_name(format!("paths.{ext}"));
-        let figs = figures::draw_all(&spec.figures, &spec_path, &base, &frame, &result.models, &paths_file, &staging.join("figures"))?;
+        let figs =
+            figures::draw_all(layout, &spec.figures, &spec_path, &base, &frame, &result.models, &paths_file, &staging.join("figures")).map_err(other_study)?;
+        write_bytes_atomically(&staging.join("figures/provenance.json"), serde_json::to_string_pretty(&provenance)?.as_bytes())?;
         Ok(Some(figs.len()))
     })();
     let moved = made.and_then(|n| {
@@ -134,6 +153,62 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
     };
     let figures = n_figures.map(|n| (n, dir.join("figures")));
     Ok(AnalysisReport { tables: result.tables.len(), tables_dir: dir.join("tables"), figures, headline })
+}
+
+/// What a set of tables and figures was made from: the runs file by its SHA-256 (so that
+/// `sha256sum runs.parquet` tells whether they still describe the file beside them), its
+/// rows before and after the spec's filters, and the spec by its SHA-256. Written as
+/// `provenance.json` into `tables/` and `figures/`, and at the head of `tables.md`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Provenance {
+    /// The runs file read.
+    pub data: String,
+    /// Its SHA-256, hex.
+    pub data_sha256: String,
+    /// Its rows.
+    pub rows: usize,
+    /// Rows left after the spec's global filters (what the tables without filters of their
+    /// own describe).
+    pub rows_after_filters: usize,
+    /// The analysis spec.
+    pub spec: String,
+    /// Its SHA-256, hex.
+    pub spec_sha256: String,
+    /// The build that analysed them.
+    pub reachgrasp: String,
+}
+
+impl Provenance {
+    fn of(data: &Path, frame: &Frame, rows_after_filters: usize, spec: &Path) -> Result<Self> {
+        use crate::base::IoContext;
+        use sha2::Digest;
+        let sha = |p: &Path| -> Result<String> {
+            let bytes = std::fs::read(p).at(p)?;
+            Ok(sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+        };
+        Ok(Self {
+            data: data.display().to_string(),
+            data_sha256: sha(data)?,
+            rows: frame.len(),
+            rows_after_filters,
+            spec: spec.display().to_string(),
+            spec_sha256: sha(spec)?,
+            reachgrasp: format!("{} ({})", env!("CARGO_PKG_VERSION"), crate::runner::checkpoint::COMMIT),
+        })
+    }
+
+    /// The lines at the head of `tables.md`.
+    pub fn markdown(&self) -> String {
+        let filtered = if self.rows_after_filters == self.rows {
+            String::new()
+        } else {
+            format!(", {} after the spec's filters (tables with filters of their own use fewer)", self.rows_after_filters)
+        };
+        format!(
+            "Data: `{}` ({} rows{filtered}), SHA-256 `{}`.\nSpec: `{}`, SHA-256 `{}`; analysed by reachgrasp {}.",
+            self.data, self.rows, self.data_sha256, self.spec, self.spec_sha256, self.reachgrasp
+        )
+    }
 }
 
 /// Moves every file of `from` (when it exists) into `to`, replacing files of the same name.

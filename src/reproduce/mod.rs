@@ -94,6 +94,9 @@ pub struct ReproduceOptions {
     /// The study kinds the studies are run through (every kind of the harness: the CLI
     /// passes `crate::kinds::all()`).
     pub kinds: std::sync::Arc<crate::runner::kind::Kinds>,
+    /// Replace results of another design found in a study's folder (a run with
+    /// `--repetitions`, say); without it such a study is refused, as `run` refuses it.
+    pub force: bool,
 }
 
 /// What happened to one study.
@@ -160,7 +163,7 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
             crate::runner::run_experiment(
                 &exp,
                 &RunOptions { threads: opts.threads, repetitions: None, quiet: true, kinds: opts.kinds.clone(), ..Default::default() },
-                &OutputOptions::new(None, Format::Parquet),
+                &OutputOptions { replace: opts.force, ..OutputOptions::new(None, Format::Parquet) },
             )?;
             if let Some(s) = stamp_of() {
                 write_bytes_atomically(&stamp, s.as_bytes())?;
@@ -355,6 +358,28 @@ fn md_to_html(md: &str) -> String {
     let mut html = String::new();
     pulldown_cmark::html::push_html(&mut html, pulldown_cmark::Parser::new_ext(md, o));
     html
+}
+
+/// docs/RECONSTRUCTION.md as the report's appendix: its `# ` title dropped (the appendix has
+/// its own), every other heading one level down (`## Sensitivity` becomes an `<h3>` under the
+/// appendix), lines inside code fences left alone.
+fn appendix_notes(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 64);
+    let mut fenced = false;
+    for line in text.lines() {
+        if line.starts_with("```") {
+            fenced = !fenced;
+        }
+        if !fenced && line.starts_with("# ") {
+            continue;
+        }
+        if !fenced && line.starts_with("##") {
+            out.push('#');
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
 }
 
 /// The page with an anchor on every `<h2>` and `<h3>` (a thesis table's is `table-<n>`, the
@@ -735,7 +760,10 @@ impl Document {
             }
         }
 
-        let recon = std::fs::read_to_string(layout.at("docs/RECONSTRUCTION.md")).unwrap_or_default();
+        // The notes' own title is the appendix's heading; their sections go one level down,
+        // so the contents list them under the appendix, apart from the report's own
+        // "Sensitivity" and "Beyond the thesis" sections.
+        let recon = appendix_notes(&std::fs::read_to_string(layout.at("docs/RECONSTRUCTION.md")).unwrap_or_default());
         md += "\n## Appendix: what we chose where the thesis is silent\n\n(docs/RECONSTRUCTION.md)\n\n";
         md += &recon;
         html += "<h2>Appendix: what we chose where the thesis is silent</h2><p>(docs/RECONSTRUCTION.md)</p>";
@@ -787,6 +815,12 @@ mod tests {
         assert!(html.contains("<td>0.001</td>"), "times are not marked");
         assert!(md.contains("| GR-RRT | 1200 | 100.0 % | 100.0 % | 28.7 % ≠ | 85.5 % | 0.001 | 1.656 |"), "{md}");
         assert_eq!(headline_tables("a,b\n1,2\n"), None);
+    }
+
+    #[test]
+    fn the_notes_sit_under_the_appendix_one_level_down() {
+        let notes = "# Reconstruction notes\n\nintro\n\n## Sensitivity\n\ntext\n\n### Detail\n\n```sh\n# a shell comment\n## not a heading\n```\n";
+        assert_eq!(appendix_notes(notes), "\nintro\n\n### Sensitivity\n\ntext\n\n#### Detail\n\n```sh\n# a shell comment\n## not a heading\n```\n");
     }
 
     #[test]

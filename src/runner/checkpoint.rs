@@ -155,8 +155,9 @@ impl Fingerprint {
         }
     }
 
-    /// The first field in which `self` and `other` differ, if any.
-    pub fn difference(&self, other: &Self) -> Option<String> {
+    /// The first field of the design (study, kind, settings, design size, shard) in which
+    /// `self` and `other` differ, if any; the build that made them is not compared.
+    pub fn design_difference(&self, other: &Self) -> Option<String> {
         let pairs = [("study", &self.study, &other.study), ("kind", &self.kind, &other.kind)];
         for (what, a, b) in pairs {
             if a != b {
@@ -175,12 +176,6 @@ impl Fingerprint {
                 return Some(format!("{}{more}", changed[..changed.len().min(6)].join("; ")));
             }
         }
-        let pairs = [("version", &self.version, &other.version), ("commit", &self.commit, &other.commit)];
-        for (what, a, b) in pairs {
-            if a != b {
-                return Some(format!("{what}: `{a}` then, `{b}` now"));
-            }
-        }
         if self.design_trials != other.design_trials {
             return Some(format!("design size: {} trials then, {} now", self.design_trials, other.design_trials));
         }
@@ -189,6 +184,17 @@ impl Fingerprint {
             return Some(format!("shard: {} then, {} now", s(&self.shard), s(&other.shard)));
         }
         None
+    }
+
+    /// The first field in which `self` and `other` differ, if any: the design's, then the
+    /// build's (version, commit).
+    pub fn difference(&self, other: &Self) -> Option<String> {
+        self.design_difference(other).or_else(|| {
+            [("version", &self.version, &other.version), ("commit", &self.commit, &other.commit)]
+                .into_iter()
+                .find(|(_, a, b)| a != b)
+                .map(|(what, a, b)| format!("{what}: `{a}` then, `{b}` now"))
+        })
     }
 }
 
@@ -223,6 +229,11 @@ fn manifest_path(dir: &Path) -> PathBuf {
 }
 
 impl Checkpoint {
+    /// The parts folder (`<out>/.parts`).
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// Opens (or creates) the parts of `out` for a run with fingerprint `fp`: reads every
     /// complete part, or refuses one from another experiment, build or shard (unless
     /// `mode` is Restart, which discards them).
@@ -269,17 +280,24 @@ impl Checkpoint {
                 } else {
                     Vec::new()
                 };
+                // A trial found in an earlier part too (two runs into one folder) keeps that
+                // part's rows, paths and progress, as the streamed paths do.
+                let mut fresh = BTreeSet::new();
                 for r in rows {
-                    done.entry(r.core.trial).or_insert_with(|| TrialOutput { rows: Vec::new(), paths: Vec::new(), progress: Vec::new() }).rows.push(r);
+                    let t = r.core.trial;
+                    if fresh.contains(&t) || !done.contains_key(&t) {
+                        fresh.insert(t);
+                        done.entry(t).or_insert_with(|| TrialOutput { rows: Vec::new(), paths: Vec::new(), progress: Vec::new() }).rows.push(r);
+                    }
                 }
                 for p in path_rows {
-                    if let Some(o) = done.get_mut(&p.trial) {
-                        o.paths.push(p);
+                    if fresh.contains(&p.trial) {
+                        done.get_mut(&p.trial).expect("a fresh trial has its entry").paths.push(p);
                     }
                 }
                 for p in progress_rows {
-                    if let Some(o) = done.get_mut(&p.trial) {
-                        o.progress.push(p);
+                    if fresh.contains(&p.trial) {
+                        done.get_mut(&p.trial).expect("a fresh trial has its entry").progress.push(p);
                     }
                 }
                 parts += 1;

@@ -107,13 +107,21 @@ fn is_default_grade(g: &f64) -> bool {
     *g == crate::grasp::quality::SUCCESS_GRADE
 }
 
+/// A block's repetitions: any integer is read, so that a negative or huge one is told what
+/// it must be rather than that it is not a `u32`.
+fn repetitions<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let v = i64::deserialize(d)?;
+    u32::try_from(v).ok().filter(|&n| n >= 1).ok_or_else(|| serde::de::Error::custom(format!("must be a whole number from 1 to {}, got {v}", u32::MAX)))
+}
+
 /// `[[blocks]]`: one full-factorial design block.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BlockSection {
     /// Block name, recorded in every row.
     pub name: String,
-    /// Repetitions of every factor combination.
+    /// Repetitions of every factor combination (a whole number, at least 1).
+    #[serde(deserialize_with = "repetitions")]
     pub repetitions: u32,
     /// Factors and their levels; which factors a kind takes is its [`Factor`] list.
     pub factors: BTreeMap<String, toml::Value>,
@@ -473,6 +481,10 @@ mod tests {
         assert_eq!((e.field.as_str(), e.message.as_str()), ("blocks[0].factors.map", "is required"));
         let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = 0\nfactors = { algorithm = [\"x\"], map = [1] }\n").unwrap_err();
         assert_eq!(e.field, "blocks[0].repetitions");
+        // A negative count is told what it must be, not that it is no u32.
+        let e = exp("[[blocks]]\nname = \"a\"\nrepetitions = -5\nfactors = { algorithm = [\"x\"], map = [1] }\n").unwrap_err();
+        assert_eq!(e.field, "blocks[0].repetitions");
+        assert!(e.message.starts_with("must be a whole number from 1 to 4294967295, got -5"), "{}", e.message);
         let e = exp("").unwrap_err();
         assert_eq!(e.field, "blocks");
     }

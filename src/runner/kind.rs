@@ -75,8 +75,10 @@ impl Kinds {
 
     /// The trials `keys` of the runs file `runs` re-run and drawn by its kind (the experiment
     /// as the file recorded it: its text, and its repetitions override; the scenes and maps
-    /// it names are read from where the file was run, or else from `layout`'s experiments).
+    /// it names are read from where the file was run, or else from `layout`'s experiments,
+    /// also when the experiment file itself is gone).
     pub fn view_file(&self, layout: Option<&crate::base::Layout>, runs: &Path, keys: &[String], opts: &RunOptions) -> Result<Vec<TrialView>> {
+        not_a_side_file(runs)?;
         let meta = read_meta(runs)?;
         let kind = kind_of(runs, &meta)?;
         let source = meta
@@ -94,8 +96,10 @@ impl Kinds {
                     format!("`{}` is not there (run from the tree the results were made in, or name it with --root)", recorded.display()),
                 )
             };
+            // The text is stored; only the folder its scenes and maps are named from is
+            // needed: the tree's experiments folder, whether or not the file is still there.
             let name = recorded.file_name().ok_or_else(missing)?;
-            layout.map(|l| l.experiments().join(name)).filter(|p| p.is_file()).ok_or_else(missing)?
+            layout.map(|l| l.experiments().join(name)).ok_or_else(missing)?
         };
         let repetitions = meta
             .get("reachgrasp.resolved_settings")
@@ -108,6 +112,7 @@ impl Kinds {
 
     /// The summary of a runs file, its kind from the file's metadata.
     pub fn summarize_file(&self, runs: &Path) -> Result<String> {
+        not_a_side_file(runs)?;
         let kind = kind_of(runs, &read_meta(runs)?)?;
         self.get(runs, "reachgrasp.kind", &kind)?.summarize(runs)
     }
@@ -137,6 +142,21 @@ impl Default for Kinds {
     fn default() -> Self {
         Self::runner()
     }
+}
+
+/// The paths and progress files a run writes beside its runs file carry the same metadata
+/// but other columns: a command that reads a runs file says which file it wants instead of
+/// failing on a missing column.
+fn not_a_side_file(file: &Path) -> Result<(), InputError> {
+    let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+    let what = match stem {
+        "paths" => "the paths (one row per path vertex)",
+        "progress" => "an anytime planner's progress (one row per improvement)",
+        _ => return Ok(()),
+    };
+    let ext = file.extension().and_then(|e| e.to_str()).unwrap_or("parquet");
+    let runs = file.with_file_name(format!("runs.{ext}"));
+    Err(InputError::new(file, "file", format!("holds {what}, not the runs: give the runs file beside it, {}", runs.display())))
 }
 
 /// The study kind recorded in a runs file's metadata (files written before `reachgrasp.kind`

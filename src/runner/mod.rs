@@ -12,6 +12,7 @@
 
 pub mod checkpoint;
 pub mod experiment;
+pub mod interrupt;
 pub mod kind;
 pub mod map_generation;
 pub mod planar;

@@ -169,6 +169,10 @@ impl Study for PlanarStudy {
         check_no_grasp(&exp)?;
         validate_arm(&path, &exp.file.world.arm)?;
         let dir = maps_dir(&path, &exp.file.world);
+        if !dir.is_dir() {
+            let why = format!("`{}` is not a folder ({}; relative to the experiment file's folder)", exp.file.world.maps_dir, dir.display());
+            return Err(InputError::new(&path, "world.maps_dir", why).into());
+        }
         let (mut maps, mut checkers) = (BTreeMap::new(), BTreeMap::new());
         let mut trials = Vec::with_capacity(design.len());
         let mut planners = PlannerCache::new(&exp, &opts.planners, GoalKind::Config)?;

@@ -16,7 +16,10 @@ pub struct Progress {
     /// Units done before this run (resumed): counted, but not in the rate.
     before: AtomicU64,
     started: Instant,
-    last_line: Mutex<Instant>,
+    /// When the last plain line was printed (`None`: not yet, so the first trial done prints
+    /// one at once); plain lines are off with a bar or `quiet`.
+    last_line: Mutex<Option<Instant>>,
+    lines: bool,
     label: String,
 }
 
@@ -32,15 +35,15 @@ impl Progress {
             b.set_message(label.to_string());
             b
         });
-        let quiet_lines = quiet || bar.is_some();
+        let lines = !quiet && bar.is_none();
         Self {
             bar,
             total,
             done: AtomicU64::new(0),
             before: AtomicU64::new(0),
             started: Instant::now(),
-            // Far in the past = print the first line promptly; quiet = never print.
-            last_line: Mutex::new(if quiet_lines { Instant::now() + Duration::from_secs(u32::MAX as u64) } else { Instant::now() }),
+            last_line: Mutex::new(None),
+            lines,
             label: label.to_string(),
         }
     }
@@ -61,10 +64,14 @@ impl Progress {
             b.inc(1);
             return;
         }
+        if !self.lines {
+            return;
+        }
         let mut last = self.last_line.lock().unwrap_or_else(|p| p.into_inner());
         let now = Instant::now();
-        if now >= *last + Duration::from_secs(5) || (done == self.total && now >= *last) {
-            *last = now;
+        // The first trial done, then every 5 s, and the last.
+        if last.is_none_or(|l| now >= l + Duration::from_secs(5)) || done == self.total {
+            *last = Some(now);
             let el = self.started.elapsed().as_secs_f64();
             let rate = (done - self.before.load(Ordering::Relaxed)) as f64 / el.max(1e-9);
             let eta = (self.total - done) as f64 / rate.max(1e-9);

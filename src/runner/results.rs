@@ -123,10 +123,12 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
         // So that a merge can name the trials a missing shard would have held.
         meta.insert("reachgrasp.design_keys".into(), study.trials().iter().map(|t| t.key.as_str()).collect::<Vec<_>>().join("\n"));
     }
+    guard_finished(&dir, &meta, study.trials().len(), output.replace)?;
     let (sweep, ckpt) = sweep_durable(study, opts, output, &dir, &meta)?;
     let writing = std::time::Instant::now();
     let file = write_results_with(&dir, output.format, &sweep, &meta, study.dof(), streams_paths(output.format).then_some(&ckpt))?;
     ckpt.finish();
+    let cleared = clear_derived(&dir)?;
     let write_time_s = writing.elapsed().as_secs_f64();
     Ok(RunReport {
         study: exp.file.study.name.clone(),
@@ -136,7 +138,58 @@ pub fn run_study<S: Study>(study: &S, opts: &RunOptions, output: &OutputOptions)
         wall_time_s: sweep.wall_time_s,
         write_time_s,
         summary: S::summary(&sweep.rows),
+        cleared,
     })
+}
+
+/// Finished results in `dir` (`runs.parquet` or `runs.csv`) must be of the design about to
+/// run (study, kind, settings, design size and shard; a rerun of the same design by another
+/// build is fine): otherwise the run is refused before it starts, naming the first
+/// difference and the flags that write beside the results or replace them.
+fn guard_finished(dir: &Path, meta: &BTreeMap<String, String>, design_trials: usize, replace: bool) -> Result<()> {
+    if replace {
+        return Ok(());
+    }
+    for ext in ["parquet", "csv"] {
+        let file = dir.join(format!("runs.{ext}"));
+        if !file.is_file() {
+            continue;
+        }
+        let old = read_meta(&file)?;
+        let recorded = old.get("reachgrasp.design_trials").and_then(|v| v.parse().ok()).unwrap_or(0);
+        let shard = |m: &BTreeMap<String, String>| m.get("reachgrasp.shard").cloned().unwrap_or_else(|| "none".into());
+        let difference = if old.is_empty() {
+            Some("its design is not recorded".to_string())
+        } else {
+            checkpoint::Fingerprint::of(&old, recorded, None)
+                .design_difference(&checkpoint::Fingerprint::of(meta, design_trials, None))
+                .or_else(|| (shard(&old) != shard(meta)).then(|| format!("shard: {} then, {} now", shard(&old), shard(meta))))
+        };
+        if let Some(d) = difference {
+            let why = format!("holds the results of another design ({d}); write beside them with --out DIR, or replace them with --force");
+            return Err(InputError::new(&file, "reachgrasp.experiment", why).into());
+        }
+    }
+    Ok(())
+}
+
+/// Removes from `dir` what was made from the rows just replaced: `tables/`, `figures/` and
+/// the viewer's `view.html`/`view.json`. Returns what it removed.
+fn clear_derived(dir: &Path) -> Result<Vec<PathBuf>> {
+    use crate::base::IoContext;
+    let mut out = Vec::new();
+    for name in ["tables", "figures", "view.html", "view.json"] {
+        let p = dir.join(name);
+        if p.is_dir() {
+            std::fs::remove_dir_all(&p).at(&p)?;
+        } else if p.is_file() {
+            std::fs::remove_file(&p).at(&p)?;
+        } else {
+            continue;
+        }
+        out.push(p);
+    }
+    Ok(out)
 }
 
 /// Reads a runs file (Parquet or CSV) back into rows of kind `K`.

@@ -138,6 +138,9 @@ pub struct RunReport {
     pub write_time_s: f64,
     /// The summary table.
     pub summary: String,
+    /// What the new rows made stale and was removed: the tables, figures and viewer pages
+    /// of the results this run replaced (`analyze` and `view` make them again).
+    pub cleared: Vec<PathBuf>,
 }
 
 impl std::fmt::Display for RunReport {
@@ -151,6 +154,15 @@ impl std::fmt::Display for RunReport {
             self.trials,
             self.write_time_s
         )?;
+        if !self.cleared.is_empty() {
+            let names: Vec<String> = self.cleared.iter().map(|p| p.display().to_string()).collect();
+            writeln!(
+                f,
+                "removed what described the replaced rows: {} (`reachgrasp analyze {}` makes the tables and figures again)",
+                names.join(", "),
+                self.study
+            )?;
+        }
         write!(f, "{}", self.summary)
     }
 }
@@ -168,12 +180,15 @@ pub struct OutputOptions {
     pub shard: Option<checkpoint::Shard>,
     /// Persist completed trials in parts of this many (default: every two seconds).
     pub checkpoint_every: Option<usize>,
+    /// `--force`: replace finished results of another design in the output folder (without
+    /// it such a run is refused before it starts).
+    pub replace: bool,
 }
 
 impl OutputOptions {
     /// Results in `out` (or the default folder) in `format`, resumable, unsharded.
     pub fn new(out: Option<PathBuf>, format: Format) -> Self {
-        Self { out, format, resume: checkpoint::ResumeMode::Auto, shard: None, checkpoint_every: None }
+        Self { out, format, resume: checkpoint::ResumeMode::Auto, shard: None, checkpoint_every: None, replace: false }
     }
 }
 

@@ -130,8 +130,10 @@ pub(super) fn sweep_durable<S: Study>(
     let started = std::time::Instant::now();
     let ckpt_ref = &ckpt;
     let (new, written) = std::thread::scope(|scope| {
+        let (name, before, total) = (study.experiment().file.study.name.clone(), done.len(), mine.len());
         let writer = scope.spawn(move || -> Result<()> {
             let mut buf = Vec::new();
+            let mut saved = 0usize;
             let mut last = std::time::Instant::now();
             loop {
                 match rx.recv_timeout(std::time::Duration::from_millis(200)) {
@@ -141,8 +143,23 @@ pub(super) fn sweep_durable<S: Study>(
                 }
                 if !buf.is_empty() && (buf.len() >= every || last.elapsed() >= std::time::Duration::from_secs(2)) {
                     ckpt_ref.write(&buf, dim)?;
+                    saved += buf.len();
                     buf.clear();
                     last = std::time::Instant::now();
+                }
+                if super::interrupt::requested() {
+                    // Ctrl-C: what is done is saved, and the process ends here.
+                    while let Ok(o) = rx.try_recv() {
+                        buf.push(o);
+                    }
+                    ckpt_ref.write(&buf, dim)?;
+                    saved += buf.len();
+                    eprintln!(
+                        "\n{name}: interrupted; {saved} trial(s) of this run saved in {} ({} of {total} done in all); run the same command again to resume",
+                        ckpt_ref.dir().display(),
+                        before + saved,
+                    );
+                    std::process::exit(130);
                 }
             }
             // The last trials' part, so that a failure writing the results loses nothing.

@@ -8,7 +8,6 @@ use std::path::Path;
 
 use polars::prelude::*;
 
-use super::read_parquet;
 use crate::base::{Error, InputError, Result};
 
 /// The wall-clock columns, which differ between any two runs.
@@ -157,9 +156,17 @@ fn unique(keys: &[String]) -> bool {
     set.len() == keys.len()
 }
 
-/// Compares two Parquet files, wall-clock columns aside.
+/// Compares two results files (Parquet, or CSV by extension), wall-clock columns aside.
 pub fn compare_files(a: &Path, b: &Path) -> Result<Comparison> {
-    let read = |p: &Path| read_parquet(p).map_err(|e| InputError::new(p, "file", format!("not a readable Parquet file: {e}")));
+    let read = |p: &Path| -> Result<DataFrame> {
+        if !p.exists() {
+            return Err(InputError::new(p, "file", "does not exist").into());
+        }
+        super::read_table(p).map_err(|e| match e {
+            crate::base::Error::Input(i) => i.into(),
+            e => InputError::new(p, "file", format!("not a readable results file: {e}")).into(),
+        })
+    };
     Ok(compare_frames(&read(a)?, &read(b)?, TIMING_COLUMNS))
 }
 

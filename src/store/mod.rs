@@ -123,6 +123,58 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame> {
     Ok(ParquetReader::new(f).finish()?)
 }
 
+/// Reads a results table in the format its extension names: Parquet, or CSV as the runner
+/// writes it (a header, `true`/`false`, empty cells for missing values), each CSV column
+/// typed as the narrowest of integer, float, boolean and text that holds every value.
+/// (polars reads CSV only with its `csv` feature, which would rebuild it with a larger
+/// feature set for the two commands that need this; the `csv` crate is already built.)
+pub fn read_table(path: &Path) -> Result<DataFrame> {
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        return read_parquet(path);
+    }
+    let bad = |e: String| crate::base::InputError::new(path, "file", format!("not a readable CSV file: {e}"));
+    let mut r = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let names: Vec<String> = r.headers().map_err(|e| bad(e.to_string()))?.iter().map(str::to_string).collect();
+    let mut cells: Vec<Vec<Option<String>>> = vec![Vec::new(); names.len()];
+    for rec in r.records() {
+        let rec = rec.map_err(|e| bad(e.to_string()))?;
+        for (i, col) in cells.iter_mut().enumerate() {
+            col.push(rec.get(i).filter(|v| !v.is_empty()).map(str::to_string));
+        }
+    }
+    let height = cells.first().map_or(0, Vec::len);
+    let columns: Vec<Column> = names.iter().zip(cells).map(|(n, v)| typed_column(n, &v)).collect();
+    Ok(DataFrame::new(height, columns)?)
+}
+
+/// A CSV column as the narrowest type that parses every present value.
+fn typed_column(name: &str, v: &[Option<String>]) -> Column {
+    fn all<T>(v: &[Option<String>], f: impl Fn(&str) -> Option<T>) -> Option<Vec<Option<T>>> {
+        v.iter().map(|x| x.as_deref().map_or(Some(None), |s| f(s).map(Some))).collect()
+    }
+    let name = PlSmallStr::from(name);
+    if let Some(x) = all(v, |s| s.parse::<i64>().ok()) {
+        Column::new(name, x)
+    } else if let Some(x) = all(v, |s| s.parse::<f64>().ok()) {
+        Column::new(name, x)
+    } else if let Some(x) = all(v, |s| s.parse::<bool>().ok()) {
+        Column::new(name, x)
+    } else {
+        Column::new(name, v.to_vec())
+    }
+}
+
+/// The metadata of a results table: a Parquet file's key-value metadata, or the
+/// `<stem>.meta.json` the runner writes beside a CSV file (empty when there is none).
+pub fn read_table_metadata(path: &Path) -> Result<BTreeMap<String, String>> {
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        return read_parquet_metadata(path);
+    }
+    let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let m = path.with_file_name(format!("{stem}.meta.json"));
+    Ok(std::fs::read_to_string(&m).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default())
+}
+
 /// Reads a Parquet file's key-value metadata.
 pub fn read_parquet_metadata(path: &Path) -> Result<BTreeMap<String, String>> {
     let f = File::open(path).at(path)?;

@@ -267,14 +267,18 @@ pub fn export(runs: &Path, out: &Path) -> Result<usize> {
     if !runs.exists() {
         return Err(InputError::new(runs, "file", "does not exist").into());
     }
-    let df = super::read_parquet(runs).map_err(|e| InputError::new(runs, "file", format!("not a readable Parquet file: {e}")))?;
-    let meta = super::read_parquet_metadata(runs)?;
+    let df = super::read_table(runs).map_err(|e| match e {
+        crate::base::Error::Input(i) => i,
+        e => InputError::new(runs, "file", format!("not a readable results file: {e}")),
+    })?;
+    let meta = super::read_table_metadata(runs)?;
     let made = std::fs::metadata(runs).and_then(|m| m.modified()).unwrap_or_else(|_| std::time::SystemTime::now());
     let ctx = LogContext { hostname: hostname(), cpu: cpu_description(), date: utc_date(made) };
     // An anytime planner's progress table beside the runs.
-    let pf = runs.with_file_name("progress.parquet");
+    let ext = runs.extension().and_then(|e| e.to_str()).unwrap_or("parquet");
+    let pf = runs.with_file_name(format!("progress.{ext}"));
     let progress =
-        if pf.exists() { Some(super::read_parquet(&pf).map_err(|e| InputError::new(&pf, "file", format!("not a readable Parquet file: {e}")))?) } else { None };
+        if pf.exists() { Some(super::read_table(&pf).map_err(|e| InputError::new(&pf, "file", format!("not a readable results file: {e}")))?) } else { None };
     let text = to_ompl_log_with_progress(&df, progress.as_ref(), &meta, &ctx).map_err(|e| InputError::new(runs, "columns", e.to_string()))?;
     write_bytes_atomically(out, text.as_bytes())?;
     Ok(df.height())

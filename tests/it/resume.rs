@@ -238,4 +238,13 @@ fn paths_streamed_from_the_parts_are_the_sweeps_paths_in_order() {
     let f = dir.path().join("dup.parquet");
     ckpt.stream_paths_batched(&f, 3, &meta, &|_| true, 4).unwrap();
     assert!(read(&f) == sweep.paths, "the first part's paths of a trial written twice");
+    // Resuming from the same parts: trial 0 once, with the first part's rows and paths.
+    let (_, found) = Checkpoint::open::<PlanarColumns>(&out, &Fingerprint::of(&meta, n, None), ResumeMode::Resume, true).unwrap();
+    assert_eq!(found.done.len(), n);
+    let first = list.iter().find(|o| o.rows[0].core.trial == 0).unwrap();
+    let got = &found.done[&0];
+    assert_eq!(got.rows.len(), first.rows.len(), "a trial in two parts is counted once");
+    assert!(got.paths == first.paths && got.paths != again.paths, "the first part's paths");
+    let total: usize = found.done.values().map(|o| o.rows.len()).sum();
+    assert_eq!(total, sweep.rows.len(), "every row once");
 }

@@ -1,6 +1,7 @@
 //! The runner end to end: design expansion, thread-count independence, Parquet round trip.
 
 use crate::common;
+use std::path::Path;
 use std::process::Command;
 
 use reachgrasp::runner::planar::PlanarStudy;
@@ -119,7 +120,43 @@ fn binary_runs_a_small_experiment_and_writes_readable_output() {
     assert!(stdout.contains("rrt-connect") && stdout.contains("PIC"), "{stdout}");
     let rows = runner::read_rows::<PlanarColumns>(&out.join("runs.parquet")).unwrap();
     assert_eq!(rows.len(), 16);
-    // --repetitions and --format csv.
+    // Another design into the same folder is refused before it starts, naming the
+    // difference and the flags; the results stay as they were.
+    let a = dir.path().join("res/tables");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("tables.md"), "made from the 16 rows").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["run", study.to_str().unwrap(), "--quiet", "--repetitions", "1", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("runs.parquet: reachgrasp.experiment: holds the results of another design (resolved.repetitions_override: null then, 1 now)")
+            && err.contains("--out DIR")
+            && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(runner::read_rows::<PlanarColumns>(&out.join("runs.parquet")).unwrap().len(), 16);
+    assert!(a.join("tables.md").exists());
+    // With --force it replaces them, and removes the tables made from the old rows.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["run", study.to_str().unwrap(), "--repetitions", "1", "--force", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("removed what described the replaced rows"), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(!a.exists(), "the stale tables are gone");
+    assert_eq!(runner::read_rows::<PlanarColumns>(&out.join("runs.parquet")).unwrap().len(), 8);
+    // The same design again is a rerun, not refused.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["run", study.to_str().unwrap(), "--quiet", "--repetitions", "1", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // --repetitions and --format csv, beside them.
+    let out = dir.path().join("res-csv");
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
         .args(["run", study.to_str().unwrap(), "--quiet", "--repetitions", "1", "--format", "csv", "--out", out.to_str().unwrap()])
         .output()
@@ -137,9 +174,48 @@ fn binary_runs_a_small_experiment_and_writes_readable_output() {
         );
     }
     assert!(out.join("runs.meta.json").exists() && out.join("paths.csv").exists());
-    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["summary", out.join("runs.parquet").to_str().unwrap()]).output().unwrap();
+    let parquet = dir.path().join("res/runs.parquet");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["summary", parquet.to_str().unwrap()]).output().unwrap();
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("goal-biased-rrt"));
+    // compare and export read CSV too: the CSV rows against the Parquet rows of the same
+    // design (repetition 1 only, wall clock aside) are equal.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["compare", out.join("runs.csv").to_str().unwrap(), out.join("runs.csv").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let log = dir.path().join("csv.log");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["export", "ompl-log", out.join("runs.csv").to_str().unwrap(), "--out", log.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plog = dir.path().join("parquet.log");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
+        .args(["export", "ompl-log", parquet.to_str().unwrap(), "--out", plog.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The same 8 runs in both logs, the timing values and the date aside.
+    let body = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.contains("time") && !l.contains("date") && !l.starts_with("Experiment"))
+            .map(str::to_string)
+            .collect()
+    };
+    let (c, p) = (body(&log), body(&plog));
+    let runs = |v: &[String]| v.iter().filter(|l| l.ends_with(" runs")).cloned().collect::<Vec<_>>();
+    assert_eq!(runs(&c), runs(&p));
+    assert_eq!(runs(&c).iter().map(|l| l.trim_end_matches(" runs").parse::<usize>().unwrap()).sum::<usize>(), 8, "{c:?}");
+    assert_eq!(c.len(), p.len());
+    // A paths file given where a runs file is wanted says so.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp")).args(["summary", dir.path().join("res/paths.parquet").to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("paths.parquet: file: holds the paths (one row per path vertex), not the runs: give the runs file beside it"), "{err}");
 }
 
 #[test]
