@@ -11,7 +11,8 @@
 //! controller, its MotoROS client, and the hardware study kind) → [`regress`] (the regression
 //! check on metric distributions over every kind) → [`calibrate`] (recorded searches for what
 //! the thesis left open) → [`reproduce`] (every study, judged, in one report) → [`kinds`] (the
-//! study-kind registry). The binary (`main.rs`, `cli/`) is a thin CLI over it.
+//! study-kind registry) → [`cli`] (the command line, a thin layer over the rest; the binary
+//! `main.rs` calls it, and a crate of one's own can call it with its own planners).
 
 pub use reachgrasp_core::{collision, grasp, metrics, planner, robot, smoothing, world};
 
@@ -28,6 +29,7 @@ pub use reachgrasp_core::from_str_by_serde;
 
 pub mod analysis;
 pub mod calibrate;
+pub mod cli;
 pub mod hardware;
 pub mod kinds;
 pub mod plots;

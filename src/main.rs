@@ -1,14 +1,6 @@
-//! The `reachgrasp` binary: the command line ([`cli`]) over the library.
-
-mod cli;
+//! The `reachgrasp` binary: the library's command line ([`reachgrasp::cli`]) with the
+//! harness's own planners and study kinds.
 
 fn main() {
-    // Like any Unix filter: a closed pipe (`reachgrasp learn mug | head`) ends the process
-    // quietly instead of panicking inside `println!`.
-    #[cfg(unix)]
-    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
-    std::process::exit(cli::main_exit_code(std::env::args().collect()));
+    reachgrasp::cli::main()
 }

@@ -1,10 +1,10 @@
 //! `reachgrasp analyze`: a study's analysis spec run into tables and figures
-//! ([`reachgrasp::report::analyze`]).
+//! ([`crate::report::analyze`]).
 
 use std::path::PathBuf;
 
+use crate::report;
 use clap::Args;
-use reachgrasp::report;
 
 use super::Globals;
 
@@ -25,7 +25,7 @@ pub struct AnalyzeArgs {
 
 impl AnalyzeArgs {
     /// Runs the spec and prints what was written (and the headline table).
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         let layout = report::analysis_layout(g.root(), &self.study)?;
         print!("{}", report::analyze(&layout, &self.study, self.data, self.out)?);
         Ok(())

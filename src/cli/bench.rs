@@ -1,10 +1,10 @@
 //! `reachgrasp bench cd|ompl`: the collision checkers' speed, and OMPL's planners beside ours
-//! ([`reachgrasp::report::bench`], [`reachgrasp::report::ompl`]).
+//! ([`crate::report::bench`], [`crate::report::ompl`]).
 
 use std::path::PathBuf;
 
+use crate::report::{bench, ompl};
 use clap::{Args, Subcommand};
-use reachgrasp::report::{bench, ompl};
 
 use super::Globals;
 
@@ -67,7 +67,7 @@ struct OmplArgs {
 
 impl BenchArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             BenchCommand::Cd(a) => a.exec(g),
             BenchCommand::Ompl(a) => a.exec(g),
@@ -77,7 +77,7 @@ impl BenchArgs {
 
 impl CdArgs {
     /// Benchmarks the checkers; prints the table.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         print!("{}", bench::render_cd(&bench::bench_cd(&g.tree()?, &self.scenes, self.configs as usize, self.naive_configs as usize)?));
         Ok(())
     }
@@ -85,7 +85,7 @@ impl CdArgs {
 
 impl OmplArgs {
     /// Runs the comparison; prints the report (also written to `<out>/report.md`).
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         // Bad flags are refused before the tree is looked for (and before any file is written).
         ompl::check_flags(&self.driver, self.time_limit, self.star_budget)?;
         let layout = g.tree()?;

@@ -1,12 +1,12 @@
 //! `reachgrasp calibrate smoothing|grasp|home`: the recorded searches for what the thesis left
-//! open ([`reachgrasp::calibrate`]); each file defaults to its experiments/calibration/ one.
+//! open ([`crate::calibrate`]); each file defaults to its experiments/calibration/ one.
 
 use std::path::PathBuf;
 
+use crate::calibrate;
 use clap::{Args, Subcommand};
-use reachgrasp::calibrate;
 
-use super::{run_options, Globals};
+use super::Globals;
 
 /// The subcommand of `reachgrasp calibrate`.
 #[derive(Debug, Args)]
@@ -75,7 +75,7 @@ struct HomeArgs {
 
 impl CalibrateArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             CalibrateCommand::Smoothing(a) => a.exec(g),
             CalibrateCommand::Grasp(a) => a.exec(g),
@@ -86,9 +86,9 @@ impl CalibrateArgs {
 
 impl SmoothingArgs {
     /// Runs the sweep; prints its report.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let layout = g.tree()?;
-        let run = run_options(self.threads, None, self.quiet);
+        let run = g.run_options(self.threads, None, self.quiet);
         run.validate()?;
         let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/triple-k.toml"));
         let (_, _, report) = calibrate::smoothing::run(&layout, &file, self.write, &run)?;
@@ -99,7 +99,7 @@ impl SmoothingArgs {
 
 impl GraspArgs {
     /// Runs the sweep; prints its report.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let layout = g.tree()?;
         let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/home-grasp.toml"));
         let (_, _, report) = calibrate::grasp::run(&layout, &file, self.write, self.quiet)?;
@@ -110,9 +110,9 @@ impl GraspArgs {
 
 impl HomeArgs {
     /// Runs the search; prints its report.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let layout = g.tree()?;
-        let run = run_options(self.threads, None, self.quiet);
+        let run = g.run_options(self.threads, None, self.quiet);
         run.validate()?;
         let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/home-difficulty.toml"));
         let (_, report) = calibrate::home::run(&layout, &file, self.write, &run)?;

@@ -1,10 +1,10 @@
 //! `reachgrasp compare`: two result files compared column by column, exit 1 when they differ
-//! ([`reachgrasp::store::compare`]).
+//! ([`crate::store::compare`]).
 
 use std::path::PathBuf;
 
+use crate::store::compare;
 use clap::Args;
-use reachgrasp::store::compare;
 
 use super::Globals;
 
@@ -19,7 +19,7 @@ pub struct CompareArgs {
 
 impl CompareArgs {
     /// Prints the comparison; fails when the files differ.
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, _: &Globals) -> crate::Result<()> {
         let c = compare::compare_files(&self.before, &self.after)?;
         print!("{c}");
         c.failure(&self.before, &self.after).map_or(Ok(()), Err)

@@ -1,8 +1,8 @@
 //! `reachgrasp controller serve`: the simulated robot controller of the hardware stage
-//! ([`reachgrasp::hardware::serve`]).
+//! ([`crate::hardware::serve`]).
 
+use crate::hardware::serve::{self, ServeOptions};
 use clap::{Args, Subcommand};
-use reachgrasp::hardware::serve::{self, ServeOptions};
 
 use super::Globals;
 
@@ -54,7 +54,7 @@ struct ServeArgs {
 
 impl ControllerArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             ControllerCommand::Serve(a) => a.exec(g),
         }
@@ -63,7 +63,7 @@ impl ControllerArgs {
 
 impl ServeArgs {
     /// Serves until stopped; its account goes to stderr.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let o = ServeOptions {
             bind: self.bind,
             motion_port: self.motion_port,

@@ -1,5 +1,5 @@
 //! `reachgrasp export ompl-log`: a runs table in OMPL's benchmark-log format
-//! ([`reachgrasp::store::ompl_log`]).
+//! ([`crate::store::ompl_log`]).
 
 use std::path::PathBuf;
 
@@ -33,7 +33,7 @@ struct OmplLogArgs {
 
 impl ExportArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             ExportCommand::OmplLog(a) => a.exec(g),
         }
@@ -42,8 +42,8 @@ impl ExportArgs {
 
 impl OmplLogArgs {
     /// Writes the log; prints how many runs went into it.
-    fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
-        println!("wrote {} runs to {}", reachgrasp::store::ompl_log::export(&self.runs, &self.out)?, self.out.display());
+    fn exec(self, _: &Globals) -> crate::Result<()> {
+        println!("wrote {} runs to {}", crate::store::ompl_log::export(&self.runs, &self.out)?, self.out.display());
         Ok(())
     }
 }

@@ -1,10 +1,10 @@
 //! `reachgrasp findings`: the thesis's findings judged on our results, written as Markdown
-//! ([`reachgrasp::report::findings::write_judged`]).
+//! ([`crate::report::findings::write_judged`]).
 
 use std::path::PathBuf;
 
+use crate::report::findings;
 use clap::Args;
-use reachgrasp::report::findings;
 
 use super::Globals;
 
@@ -21,7 +21,7 @@ pub struct FindingsArgs {
 
 impl FindingsArgs {
     /// Judges the findings, writes the Markdown and prints it.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         print!("{}", findings::write_judged(&g.tree()?, self.file.as_deref(), self.out.as_deref())?);
         Ok(())
     }

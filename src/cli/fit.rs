@@ -1,10 +1,10 @@
 //! `reachgrasp fit`: one model (GLM, GLMM, or OLS with a Type III ANOVA) on any Parquet or
-//! CSV table ([`reachgrasp::analysis::fit`]), printed as text or JSON.
+//! CSV table ([`crate::analysis::fit`]), printed as text or JSON.
 
 use std::path::PathBuf;
 
+use crate::analysis::{fit, Coding, Contrasts, Family, Link};
 use clap::Args;
-use reachgrasp::analysis::{fit, Coding, Contrasts, Family, Link};
 
 use super::Globals;
 
@@ -14,7 +14,9 @@ pub struct FitArgs {
     /// The table (Parquet, or CSV by extension).
     #[arg(long)]
     data: PathBuf,
-    /// Formula in R notation, e.g. "planning_time_s ~ algorithm * level".
+    /// Formula in R notation, e.g. "planning_time_s ~ algorithm * level"; a random
+    /// intercept makes it a mixed model (GLMM, as lme4's glmer), e.g.
+    /// "grasp_success ~ algorithm + (1 | environment_id)".
     #[arg(long)]
     formula: String,
     /// Response family: gaussian, gamma or binomial.
@@ -46,7 +48,7 @@ pub struct FitArgs {
 
 impl FitArgs {
     /// Fits the model and prints its report.
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, _: &Globals) -> crate::Result<()> {
         let coding = Coding { factors: self.factor.into_iter().collect(), ..Default::default() };
         let req = fit::ModelRequest {
             formula: self.formula,

@@ -1,5 +1,6 @@
 //! `reachgrasp hardware report`: the hardware study's account table and figures
-//! ([`reachgrasp::hardware::report`]).
+//! ([`crate::hardware::report`]); `reachgrasp hardware send`: one planned trial executed on a
+//! running controller ([`crate::hardware::send`]).
 
 use std::path::PathBuf;
 
@@ -18,6 +19,54 @@ pub struct HardwareArgs {
 enum HardwareCommand {
     /// The account table and the figures of a hardware study's rows.
     Report(ReportArgs),
+    /// Execute one planned trial of a runs file on a running controller (`reachgrasp
+    /// controller serve --scene <its scene> --target <its target>`, or a real one through
+    /// MotoROS), in real time.
+    Send(SendArgs),
+}
+
+/// The flags of `reachgrasp hardware send`.
+#[derive(Debug, Args)]
+struct SendArgs {
+    /// A runs.parquet (or runs.csv) of a reach-to-grasp or hardware study; its paths file
+    /// beside it holds the trial's path.
+    runs: PathBuf,
+    /// The trial's key (its trial_key column).
+    #[arg(long, value_name = "KEY")]
+    trial: String,
+    /// Which path: a smoother's name or `raw` (default: the trial's first row's smoother).
+    #[arg(long)]
+    path: Option<String>,
+    /// The controller's host.
+    #[arg(long, default_value = "127.0.0.1")]
+    host: std::net::IpAddr,
+    /// Its motion port.
+    #[arg(long, default_value_t = 50240)]
+    motion_port: u16,
+    /// Its state port.
+    #[arg(long, default_value_t = 50241)]
+    state_port: u16,
+    /// The robot whose maximum speeds time the path (experiments/robots/<name>.toml).
+    #[arg(long, default_value = "up6")]
+    robot: String,
+    /// Share of each axis's maximum speed, in (0, 1].
+    #[arg(long, default_value_t = 0.25)]
+    speed_scale: f64,
+}
+
+impl SendArgs {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
+        let o = crate::hardware::send::SendOptions {
+            trial: self.trial,
+            path: self.path,
+            motion: (self.host, self.motion_port).into(),
+            state: (self.host, self.state_port).into(),
+            robot: self.robot,
+            speed_scale: self.speed_scale,
+        };
+        print!("{}", crate::hardware::send::send(&g.tree()?, &self.runs, &o)?);
+        Ok(())
+    }
 }
 
 /// The flags of `reachgrasp hardware report`.
@@ -34,21 +83,22 @@ struct ReportArgs {
 
 impl HardwareArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             HardwareCommand::Report(a) => a.exec(g),
+            HardwareCommand::Send(a) => a.exec(g),
         }
     }
 }
 
 impl ReportArgs {
     /// Writes the report; prints what it wrote.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let experiment = match self.experiment {
             Some(e) => e,
             None => g.tree()?.experiments().join("hardware.toml"),
         };
-        print!("{}", reachgrasp::hardware::report::report(&experiment, self.results)?);
+        print!("{}", crate::hardware::report::report(&experiment, self.results)?);
         Ok(())
     }
 }

@@ -1,11 +1,11 @@
 //! `reachgrasp maps generate|render`: the twelve planar maps written from a seed, or drawn
-//! with the arm ([`reachgrasp::runner::map_generation`], [`reachgrasp::report::render`]).
+//! with the arm ([`crate::runner::map_generation`], [`crate::report::render`]).
 
 use std::path::PathBuf;
 
+use crate::report;
+use crate::runner::map_generation;
 use clap::{Args, Subcommand};
-use reachgrasp::report;
-use reachgrasp::runner::map_generation;
 
 use super::Globals;
 
@@ -56,7 +56,7 @@ struct RenderArgs {
 
 impl MapsArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             MapsCommand::Generate(a) => a.exec(g),
             MapsCommand::Render(a) => a.exec(g),
@@ -66,7 +66,7 @@ impl MapsArgs {
 
 impl GenerateArgs {
     /// Writes the maps; prints a line per map.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let exp = match self.experiment {
             Some(e) => e,
             None => g.tree()?.default_experiment(),
@@ -78,7 +78,7 @@ impl GenerateArgs {
 
 impl RenderArgs {
     /// Draws the maps; prints each file written.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let layout = g.tree()?;
         let exp = self.experiment.unwrap_or_else(|| layout.default_experiment());
         let out = self.out.unwrap_or_else(|| layout.map_renders());

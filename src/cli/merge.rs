@@ -1,5 +1,5 @@
 //! `reachgrasp merge`: shard folders merged into the results an unsharded run writes
-//! ([`reachgrasp::runner::merge`]).
+//! ([`crate::runner::merge`]).
 
 use std::path::PathBuf;
 
@@ -20,8 +20,8 @@ pub struct MergeArgs {
 
 impl MergeArgs {
     /// Merges the shards and prints what was written.
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
-        print!("{}", reachgrasp::runner::merge(&self.dirs, &self.out)?);
+    pub fn exec(self, _: &Globals) -> crate::Result<()> {
+        print!("{}", crate::runner::merge(&self.dirs, &self.out)?);
         Ok(())
     }
 }

@@ -1,7 +1,12 @@
-//! The command line: flags parsed with clap, then one library call per command, each command
-//! a module of its own (its args struct and one `exec`). Bad input (a
-//! [`reachgrasp::Error::Input`]) ends with one line on stderr and exit code 2; any other
-//! failure with exit code 1.
+//! The command line, as a library entry point: flags parsed with clap, then one library call
+//! per command, each command a module of its own (its args struct and one `exec`). Bad input
+//! (a [`crate::Error::Input`]) ends with one line on stderr and exit code 2; any other failure
+//! with exit code 1.
+//!
+//! The `reachgrasp` binary is [`main`]. A crate of one's own gets the same command line with
+//! its own planners and study kinds through [`main_with`]: every command that runs, re-runs
+//! or checks a study (`run`, `view`, `regress`, `calibrate`, `sensitivity`, `summary`) then
+//! knows them (docs/EXTENDING.md, examples/own_home_planner.rs).
 
 mod analyze;
 mod bench;
@@ -28,9 +33,14 @@ mod view;
 
 use std::path::{Path, PathBuf};
 
+use std::sync::Arc;
+
 use clap::{Parser, Subcommand};
-use reachgrasp::runner::RunOptions;
-use reachgrasp::{InputError, Layout};
+
+use crate::planner::Registry;
+use crate::runner::kind::Kinds;
+use crate::runner::RunOptions;
+use crate::{InputError, Layout};
 
 /// reachgrasp: reproducible RRT reach-to-grasp planning experiments.
 #[derive(Debug, Parser)]
@@ -103,9 +113,28 @@ enum Command {
     View(view::ViewArgs),
 }
 
-/// What every command's `exec` gets besides its own flags: the global `--root`.
+/// What the command line knows beyond its flags: the planners experiment files may name and
+/// the study kinds they may be. [`Extensions::default`] is the harness's own (the built-in
+/// planners, every study kind); one's own adds to them before [`main_with`].
+pub struct Extensions {
+    /// The planners (`factors.algorithm`).
+    pub planners: Registry,
+    /// The study kinds (`world.kind`).
+    pub kinds: Kinds,
+}
+
+impl Default for Extensions {
+    fn default() -> Self {
+        Self { planners: Registry::builtin(), kinds: crate::kinds::all() }
+    }
+}
+
+/// What every command's `exec` gets besides its own flags: the global `--root`, and the
+/// planners and study kinds of this command line.
 pub struct Globals {
     root: Option<PathBuf>,
+    planners: Arc<Registry>,
+    kinds: Arc<Kinds>,
 }
 
 impl Globals {
@@ -120,10 +149,45 @@ impl Globals {
     pub fn root(&self) -> Option<&Path> {
         self.root.as_deref()
     }
+
+    /// The options of a sweep from the flags, with this command line's planners and kinds.
+    pub fn run_options(&self, threads: Option<usize>, repetitions: Option<u32>, quiet: bool) -> RunOptions {
+        RunOptions { threads, repetitions, quiet, planners: self.planners.clone(), kinds: self.kinds.clone() }
+    }
+
+    /// This command line's study kinds.
+    pub fn kinds(&self) -> &Arc<Kinds> {
+        &self.kinds
+    }
 }
 
-/// Parses `args`, runs the command and returns the process exit code.
+/// The `reachgrasp` binary: [`main_with`] the harness's own planners and kinds.
+pub fn main() -> ! {
+    main_with(Extensions::default())
+}
+
+/// The command line over `ext`'s planners and study kinds, on the process's arguments; exits
+/// with the command's code (0, 1 for a failure, 2 for bad input).
+pub fn main_with(ext: Extensions) -> ! {
+    // Like any Unix filter: a closed pipe (`reachgrasp learn mug | head`) ends the process
+    // quietly instead of panicking inside `println!`.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    std::process::exit(exit_code_with(std::env::args().collect(), ext))
+}
+
+/// Parses `args` (the program name first), runs the command with the harness's own planners
+/// and kinds and returns the process exit code.
 pub fn main_exit_code(args: Vec<String>) -> i32 {
+    exit_code_with(args, Extensions::default())
+}
+
+/// Parses `args` (the program name first), runs the command over `ext` and returns the
+/// process exit code; what a test of one's own command line calls.
+pub fn exit_code_with(args: Vec<String>, ext: Extensions) -> i32 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
@@ -136,9 +200,10 @@ pub fn main_exit_code(args: Vec<String>) -> i32 {
             return 2;
         }
     };
-    match dispatch(cli) {
+    let g = Globals { root: cli.root, planners: Arc::new(ext.planners), kinds: Arc::new(ext.kinds) };
+    match dispatch(cli.command, &g) {
         Ok(()) => 0,
-        Err(e @ reachgrasp::Error::Input(_)) => {
+        Err(e @ crate::Error::Input(_)) => {
             eprintln!("{e}");
             e.exit_code()
         }
@@ -177,37 +242,31 @@ pub fn one_line(rendered: &str) -> String {
 }
 
 /// Runs the parsed command.
-fn dispatch(cli: Cli) -> reachgrasp::Result<()> {
-    let g = Globals { root: cli.root };
-    match cli.command {
-        Command::Run(a) => a.exec(&g),
-        Command::Slurm(a) => a.exec(&g),
-        Command::Merge(a) => a.exec(&g),
-        Command::Maps(a) => a.exec(&g),
-        Command::Fit(a) => a.exec(&g),
-        Command::Analyze(a) => a.exec(&g),
-        Command::Robot(a) => a.exec(&g),
-        Command::Scene(a) => a.exec(&g),
-        Command::Reproduce(a) => a.exec(&g),
-        Command::Findings(a) => a.exec(&g),
-        Command::Export(a) => a.exec(&g),
-        Command::Bench(a) => a.exec(&g),
-        Command::Learn(a) => a.exec(&g),
-        Command::Controller(a) => a.exec(&g),
-        Command::Hardware(a) => a.exec(&g),
-        Command::Summary(a) => a.exec(&g),
-        Command::Schema(a) => a.exec(&g),
-        Command::Regress(a) => a.exec(&g),
-        Command::Calibrate(a) => a.exec(&g),
-        Command::Sensitivity(a) => a.exec(&g),
-        Command::Compare(a) => a.exec(&g),
-        Command::View(a) => a.exec(&g),
+fn dispatch(command: Command, g: &Globals) -> crate::Result<()> {
+    match command {
+        Command::Run(a) => a.exec(g),
+        Command::Slurm(a) => a.exec(g),
+        Command::Merge(a) => a.exec(g),
+        Command::Maps(a) => a.exec(g),
+        Command::Fit(a) => a.exec(g),
+        Command::Analyze(a) => a.exec(g),
+        Command::Robot(a) => a.exec(g),
+        Command::Scene(a) => a.exec(g),
+        Command::Reproduce(a) => a.exec(g),
+        Command::Findings(a) => a.exec(g),
+        Command::Export(a) => a.exec(g),
+        Command::Bench(a) => a.exec(g),
+        Command::Learn(a) => a.exec(g),
+        Command::Controller(a) => a.exec(g),
+        Command::Hardware(a) => a.exec(g),
+        Command::Summary(a) => a.exec(g),
+        Command::Schema(a) => a.exec(g),
+        Command::Regress(a) => a.exec(g),
+        Command::Calibrate(a) => a.exec(g),
+        Command::Sensitivity(a) => a.exec(g),
+        Command::Compare(a) => a.exec(g),
+        Command::View(a) => a.exec(g),
     }
-}
-
-/// The options of a sweep from the flags, with every study kind of the harness.
-fn run_options(threads: Option<usize>, repetitions: Option<u32>, quiet: bool) -> RunOptions {
-    reachgrasp::kinds::with_all(RunOptions { threads, repetitions, quiet, ..Default::default() })
 }
 
 #[cfg(test)]

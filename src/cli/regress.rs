@@ -1,12 +1,12 @@
 //! `reachgrasp regress`: the regression check on metric distributions, its self-test, and the
-//! rewriting of its baselines ([`reachgrasp::regress`]).
+//! rewriting of its baselines ([`crate::regress`]).
 
 use std::path::{Path, PathBuf};
 
+use crate::regress::{self, selftest, CheckOptions, Override};
 use clap::Args;
-use reachgrasp::regress::{self, selftest, CheckOptions, Override};
 
-use super::{run_options, Globals};
+use super::Globals;
 
 /// The flags of `reachgrasp regress`.
 #[derive(Debug, Args)]
@@ -51,8 +51,8 @@ pub struct RegressArgs {
 impl RegressArgs {
     /// Rewrites the baselines, runs the self-test, or checks (the default); exit 1 when the
     /// check or the self-test fails.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
-        let run = run_options(self.threads, None, self.quiet);
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
+        let run = g.run_options(self.threads, None, self.quiet);
         run.validate()?;
         let layout = g.tree()?;
         let config = self.config.unwrap_or_else(|| layout.at(regress::CONFIG));

@@ -1,10 +1,8 @@
 //! `reachgrasp reproduce`: every study run (or reused), analysed and judged in one report
-//! ([`reachgrasp::reproduce`]).
+//! ([`crate::reproduce`]).
 
-use std::sync::Arc;
-
+use crate::reproduce::{self, ReproduceOptions};
 use clap::Args;
-use reachgrasp::reproduce::{self, ReproduceOptions};
 
 use super::Globals;
 
@@ -17,12 +15,17 @@ pub struct ReproduceArgs {
     /// Worker threads.
     #[arg(long)]
     threads: Option<usize>,
+    /// Replace results of another design in a study's folder (from a `run --repetitions`,
+    /// say); without it reproduce stops at such a folder and names the difference.
+    #[arg(long)]
+    force: bool,
 }
 
 impl ReproduceArgs {
     /// Reproduces every study with every study kind of the harness; prints the summary.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
-        let o = ReproduceOptions { fresh: self.fresh, threads: self.threads, kinds: Arc::new(reachgrasp::kinds::all()) };
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
+        let o = ReproduceOptions { fresh: self.fresh, threads: self.threads, kinds: g.kinds().clone(), force: self.force };
+        crate::runner::interrupt::install();
         let (_, summary) = reproduce::reproduce(&g.tree()?, &o)?;
         print!("{summary}");
         Ok(())

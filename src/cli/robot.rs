@@ -1,8 +1,8 @@
 //! `reachgrasp robot fk|ik`: a robot's forward and inverse kinematics
-//! ([`reachgrasp::report::kinematics`]).
+//! ([`crate::report::kinematics`]).
 
+use crate::report::kinematics;
 use clap::{Args, Subcommand};
-use reachgrasp::report::kinematics;
 
 use super::Globals;
 
@@ -50,7 +50,7 @@ struct IkArgs {
 
 impl RobotArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             RobotCommand::Fk(a) => a.exec(g),
             RobotCommand::Ik(a) => a.exec(g),
@@ -60,7 +60,7 @@ impl RobotArgs {
 
 impl FkArgs {
     /// Prints the TCP pose.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         kinematics::forward_kinematics(&g.tree()?, &self.robot, &self.q)?.print();
         Ok(())
     }
@@ -68,7 +68,7 @@ impl FkArgs {
 
 impl IkArgs {
     /// Prints every solution.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         kinematics::inverse_kinematics(&g.tree()?, &self.robot, &self.pose, self.free)?.print();
         Ok(())
     }

@@ -1,14 +1,14 @@
 //! `reachgrasp run`: an experiment file's full design swept and written, resumable and
-//! shardable; the sweep itself is [`reachgrasp::runner::run_experiment`].
+//! shardable; the sweep itself is [`crate::runner::run_experiment`].
 
 use std::path::PathBuf;
 
+use crate::runner::checkpoint::{ResumeMode, Shard};
+use crate::runner::{self, OutputOptions};
+use crate::store::Format;
 use clap::Args;
-use reachgrasp::runner::checkpoint::{ResumeMode, Shard};
-use reachgrasp::runner::{self, OutputOptions};
-use reachgrasp::store::Format;
 
-use super::{run_options, Globals};
+use super::Globals;
 
 /// The flags of `reachgrasp run`.
 #[derive(Debug, Args)]
@@ -21,8 +21,8 @@ pub struct RunArgs {
     /// Output folder (default: results/<study name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Override every block's repetition count.
-    #[arg(long)]
+    /// Override every block's repetition count (at least 1).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_repetitions)]
     repetitions: Option<u32>,
     /// Output format: parquet or csv.
     #[arg(long, default_value = "parquet")]
@@ -38,6 +38,10 @@ pub struct RunArgs {
     /// Persist completed trials in parts of this many (default: every two seconds).
     #[arg(long)]
     checkpoint_every: Option<usize>,
+    /// Replace finished results of another design in the output folder (without it such a
+    /// run is refused; --out DIR writes beside them instead).
+    #[arg(long)]
+    force: bool,
 }
 
 /// What to do with partial results in the output folder: one clap group, so `--resume` and
@@ -64,12 +68,28 @@ impl ResumeArgs {
     }
 }
 
+/// `--repetitions N`: a whole number of at least 1; a negative one (`-1`) is read as a value
+/// and refused with that, not taken for a flag.
+fn parse_repetitions(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if n >= 1 && n <= i64::from(u32::MAX) => Ok(n as u32),
+        _ => Err(format!("must be a whole number from 1 to {}, got `{s}`", u32::MAX)),
+    }
+}
+
 impl RunArgs {
     /// Runs the experiment and prints its report (the flags are checked by the runner first).
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
-        let output =
-            OutputOptions { out: self.out, format: self.format, resume: self.resume.mode(), shard: self.shard, checkpoint_every: self.checkpoint_every };
-        print!("{}", runner::run_experiment(&self.experiment, &run_options(self.threads, self.repetitions, self.quiet), &output)?);
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
+        let output = OutputOptions {
+            out: self.out,
+            format: self.format,
+            resume: self.resume.mode(),
+            shard: self.shard,
+            checkpoint_every: self.checkpoint_every,
+            replace: self.force,
+        };
+        runner::interrupt::install();
+        print!("{}", runner::run_experiment(&self.experiment, &g.run_options(self.threads, self.repetitions, self.quiet), &output)?);
         Ok(())
     }
 }

@@ -1,10 +1,10 @@
 //! `reachgrasp scene render`: a 3D scene's cloud drawn with the arm as PNG
-//! ([`reachgrasp::report::render`]).
+//! ([`crate::report::render`]).
 
 use std::path::PathBuf;
 
+use crate::report;
 use clap::{Args, Subcommand};
-use reachgrasp::report;
 
 use super::Globals;
 
@@ -39,7 +39,7 @@ struct RenderArgs {
 
 impl SceneArgs {
     /// Runs the subcommand.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         match self.command {
             SceneCommand::Render(a) => a.exec(g),
         }
@@ -48,7 +48,7 @@ impl SceneArgs {
 
 impl RenderArgs {
     /// Draws the scene; prints the file written.
-    fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    fn exec(self, g: &Globals) -> crate::Result<()> {
         let file = report::render::render_scene_file(&g.tree()?, &self.scene, &self.config, self.target.as_deref(), self.out)?;
         println!("wrote {}", file.display());
         Ok(())

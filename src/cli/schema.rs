@@ -1,5 +1,5 @@
 //! `reachgrasp schema`: the columns of every study kind's runs files, from the row
-//! declarations ([`reachgrasp::kinds::schema`]).
+//! declarations ([`crate::kinds::schema`]).
 
 use clap::Args;
 
@@ -15,8 +15,8 @@ pub struct SchemaArgs {
 
 impl SchemaArgs {
     /// Prints the columns.
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
-        print!("{}", reachgrasp::kinds::schema(self.markdown));
+    pub fn exec(self, _: &Globals) -> crate::Result<()> {
+        print!("{}", crate::kinds::schema(self.markdown));
         Ok(())
     }
 }

@@ -1,11 +1,11 @@
 //! `reachgrasp sensitivity`: every finding's verdict at the ends of each unpublished choice's
-//! range ([`reachgrasp::calibrate::sensitivity`]).
+//! range ([`crate::calibrate::sensitivity`]).
 
 use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{run_options, Globals};
+use super::Globals;
 
 /// The flags of `reachgrasp sensitivity`.
 #[derive(Debug, Args)]
@@ -22,12 +22,12 @@ pub struct SensitivityArgs {
 
 impl SensitivityArgs {
     /// Runs the analysis; prints its table.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         let layout = g.tree()?;
-        let run = run_options(self.threads, None, self.quiet);
+        let run = g.run_options(self.threads, None, self.quiet);
         run.validate()?;
         let file = self.file.unwrap_or_else(|| layout.experiments().join("sensitivity.toml"));
-        let (_, table) = reachgrasp::calibrate::sensitivity::run(&layout, &file, &run)?;
+        let (_, table) = crate::calibrate::sensitivity::run(&layout, &file, &run)?;
         print!("{table}");
         Ok(())
     }

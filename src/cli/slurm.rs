@@ -1,10 +1,10 @@
 //! `reachgrasp slurm`: the Slurm job array of an experiment's shards and the merge job after
-//! it ([`reachgrasp::runner::slurm`]).
+//! it ([`crate::runner::slurm`]).
 
 use std::path::PathBuf;
 
+use crate::runner::slurm::{self, SlurmOptions};
 use clap::Args;
-use reachgrasp::runner::slurm::{self, SlurmOptions};
 
 use super::Globals;
 
@@ -35,7 +35,7 @@ pub struct SlurmArgs {
 
 impl SlurmArgs {
     /// Writes (and with `--submit`, submits) the jobs; prints what was done.
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, _: &Globals) -> crate::Result<()> {
         let o = SlurmOptions { shards: self.shards, partition: self.partition, time: self.time, cpus_per_task: self.cpus_per_task, submit: self.submit };
         print!("{}", slurm::write_jobs(&self.experiment, self.out, &o)?);
         Ok(())

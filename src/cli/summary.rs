@@ -1,5 +1,5 @@
 //! `reachgrasp summary`: the summary of a runs file of any study kind
-//! ([`reachgrasp::kinds::all`]).
+//! ([`crate::kinds::all`]).
 
 use std::path::PathBuf;
 
@@ -16,8 +16,8 @@ pub struct SummaryArgs {
 
 impl SummaryArgs {
     /// Prints the summary, its kind read from the file's metadata.
-    pub fn exec(self, _: &Globals) -> reachgrasp::Result<()> {
-        print!("{}", reachgrasp::kinds::all().summarize_file(&self.runs)?);
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
+        print!("{}", g.kinds().summarize_file(&self.runs)?);
         Ok(())
     }
 }

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
+use crate::report::viewer::{self, Chosen, ThreeJs};
+use crate::InputError;
 use clap::Args;
-use reachgrasp::report::viewer::{self, Chosen, ThreeJs};
-use reachgrasp::InputError;
 
 use super::Globals;
 
@@ -28,7 +28,7 @@ pub struct ViewArgs {
 
 impl ViewArgs {
     /// Re-runs the trials, draws them and writes the page.
-    pub fn exec(self, g: &Globals) -> reachgrasp::Result<()> {
+    pub fn exec(self, g: &Globals) -> crate::Result<()> {
         // The tree is needed only when the experiment file is not where the run recorded it.
         let layout = g.tree().ok();
         let chosen: Vec<Chosen> = if self.trials.is_empty() {
@@ -39,7 +39,7 @@ impl ViewArgs {
         if chosen.is_empty() {
             return Err(InputError::new(&self.runs, "trial_key", "holds no trial").into());
         }
-        let opts = super::run_options(None, None, true);
+        let opts = g.run_options(None, None, true);
         let views = viewer::draw_chosen(layout.as_ref(), &self.runs, &chosen, &opts)?;
         for v in &views {
             if !v.rerun_differs.is_empty() {
@@ -58,7 +58,7 @@ impl ViewArgs {
             let study = views.first().map(|v| v.study.clone()).unwrap_or_default();
             viewer::page(&format!("reachgrasp view: {study}, {} trial(s)", views.len()), &views, &ThreeJs::locate_or_install()?)?.into_bytes()
         };
-        reachgrasp::base::write_bytes_atomically(&out, &bytes)?;
+        crate::base::write_bytes_atomically(&out, &bytes)?;
         println!("{} ({} trial(s), {:.2} MB)", out.display(), views.len(), bytes.len() as f64 / 1e6);
         Ok(())
     }

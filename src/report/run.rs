@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::spec::{AnalysisSpec, BesideSpec, HeadlineSpec, ModelKind, SeparationRule, TwoSampleSpec};
+use super::spec::{AnalysisSpec, BesideSpec, HeadlineSpec, ModelKind, SeparationRule, ThesisHeadline, TwoSampleSpec};
 use crate::analysis::design::Contrasts;
 use crate::analysis::fit::{fit_firth, fit_frame, prepare_frame, random_intercept_test, ModelRecord, ModelRequest};
 use crate::analysis::formula::Formula;
@@ -207,7 +207,20 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
     let (ok, grasp, time) = (f.num("success")?, f.num("grasp_success")?, f.num("planning_time_s")?);
     let mut rows = Vec::new();
     let mut reference: Option<(f64, f64)> = None;
-    for t in &h.thesis {
+    // Every planner of the rows is listed: the thesis's first, in its order, then the others
+    // (a planner of one's own beside them) by their first row, with no thesis figures.
+    let mut others: Vec<String> = Vec::new();
+    for i in 0..f.len() {
+        if let Some(a) = alg.label(i) {
+            if !h.thesis.iter().any(|t| t.algorithm == a) && !others.contains(&a) {
+                others.push(a);
+            }
+        }
+    }
+    let unpublished =
+        |a: &String| ThesisHeadline { algorithm: a.clone(), label: a.clone(), path_success: f64::NAN, grasp_success: f64::NAN, planning_time_s: f64::NAN };
+    let listed: Vec<ThesisHeadline> = h.thesis.iter().cloned().chain(others.iter().map(unpublished)).collect();
+    for t in &listed {
         let idx: Vec<usize> = (0..f.len()).filter(|&i| alg.label(i).as_deref() == Some(t.algorithm.as_str())).collect();
         let mean = |v: &[Option<f64>]| {
             let xs: Vec<f64> = idx.iter().filter_map(|&i| v[i]).collect();
@@ -221,17 +234,18 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
         // Times compare machines (thesis: MATLAB on an i7-3770K); the ratio to the first
         // algorithm's compares the algorithms, on each side.
         let (r_ours, r_thesis) = *reference.get_or_insert((ours_s, thesis_s));
+        let thesis = |v: f64, text: String| if v.is_nan() { "—".to_string() } else { text };
         rows.push(vec![
-            format!("{} ({})", t.label, t.algorithm),
+            if t.label == t.algorithm { t.algorithm.clone() } else { format!("{} ({})", t.label, t.algorithm) },
             idx.len().to_string(),
             format!("{:.1} %", 100.0 * mean(ok)),
-            format!("{:.1} %", 100.0 * t.path_success),
+            thesis(t.path_success, format!("{:.1} %", 100.0 * t.path_success)),
             format!("{:.1} %", 100.0 * mean(grasp)),
-            format!("{:.1} %", 100.0 * t.grasp_success),
+            thesis(t.grasp_success, format!("{:.1} %", 100.0 * t.grasp_success)),
             significant(1e3 * ours_s),
-            significant(1e3 * thesis_s),
+            thesis(thesis_s, significant(1e3 * thesis_s)),
             format!("{:.2}", ours_s / r_ours),
-            format!("{:.2}", thesis_s / r_thesis),
+            thesis(thesis_s, format!("{:.2}", thesis_s / r_thesis)),
         ]);
     }
     let first = h.thesis.first().map(|t| t.label.clone()).unwrap_or_default();
@@ -254,7 +268,10 @@ pub fn headline_table(f: &Frame, h: &HeadlineSpec) -> Result<Table, InputError> 
         notes: vec![
             format!("Thesis values: {}", h.source),
             "Planning times are not comparable across machines and implementations (thesis: MATLAB, i7-3770K); the time ratios between algorithms are.".into(),
-        ],
+        ]
+        .into_iter()
+        .chain((!others.is_empty()).then(|| format!("Not in the thesis (—): {}.", others.join(", "))))
+        .collect(),
     })
 }
 

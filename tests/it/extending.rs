@@ -49,8 +49,18 @@ fn a_planner_outside_the_harness_runs_through_a_sweep_to_parquet() {
 #[test]
 fn the_registry_names_the_planners_and_their_settings() {
     let r = own_planner::registry();
-    assert_eq!(r.known(GoalKind::Config), "greedy-rrt, goal-biased-rrt, rrt-connect, rrt-star, rrt-star-<seconds>s");
-    assert_eq!(Registry::builtin().known(GoalKind::Region), "gr-rrt, gr-rrt-all, ikbirrt, ikbirrt-<wgr name>, gr-rrt-star, gr-rrt-star-<seconds>s");
+    // A registered planner answers first, before the built-in ones (whatever they are: a
+    // planner added to the harness does not break this test).
+    let builtin = Registry::builtin().known(GoalKind::Config);
+    assert_eq!(r.known(GoalKind::Config), format!("greedy-rrt, {builtin}"));
+    let names = |kind| Registry::builtin().known(kind).split(", ").map(str::to_string).collect::<Vec<_>>();
+    for n in ["goal-biased-rrt", "rrt-connect"] {
+        assert!(names(GoalKind::Config).contains(&n.to_string()), "{n}");
+    }
+    for n in ["gr-rrt", "ikbirrt", "ikbirrt-<wgr name>"] {
+        assert!(names(GoalKind::Region).contains(&n.to_string()), "{n}");
+    }
+    assert!(!names(GoalKind::Region).contains(&"rrt-connect".to_string()));
     let own = |t: &str| -> toml::Table { toml::from_str(t).unwrap() };
     assert_eq!(r.resolve("greedy-rrt", GoalKind::Config, &own("greed = 0.9")).unwrap().name(), "greedy-rrt");
     assert_eq!(Registry::builtin().resolve("ikbirrt-bounded", GoalKind::Region, &own("")).unwrap().name(), "ikbirrt-bounded");
@@ -59,7 +69,7 @@ fn the_registry_names_the_planners_and_their_settings() {
     let e = r.resolve("gr-rrt", GoalKind::Config, &own("")).err().unwrap();
     assert_eq!(
         r.describe(&e, GoalKind::Config),
-        "`gr-rrt` plans to sampled goal regions; this study gives a goal configuration (its planners: greedy-rrt, goal-biased-rrt, rrt-connect, rrt-star, rrt-star-<seconds>s)"
+        format!("`gr-rrt` plans to sampled goal regions; this study gives a goal configuration (its planners: greedy-rrt, {builtin})")
     );
     assert!(r.check_settings(&own("greed = 0.2\ngoal_bias = 0.3\np_sample = 0.5")).is_ok());
     let (k, m) = Registry::builtin().check_settings(&own("greed = 0.2")).unwrap_err();
@@ -272,4 +282,79 @@ fn a_metric_of_ones_own_is_a_column_of_the_smoothing_study_and_in_its_docs() {
     assert!(md.contains("| longest_segment_deg | float64? | Longest segment of the smoothed path, Euclidean, degrees. |"));
     assert_eq!(md.matches("`world.kind = \"planar-arm\"`").count(), 1);
     assert_eq!(own_metric::kinds().known(), "planar-arm, reach-to-grasp");
+}
+
+#[path = "../../examples/own_home_planner.rs"]
+mod own_home_planner;
+
+/// The example's command line (the harness's with one more planner), run in this process.
+fn own_cli(args: &[&str]) -> i32 {
+    let mut all = vec!["own_home_planner".to_string(), "--root".into(), root().display().to_string()];
+    all.extend(args.iter().map(|a| a.to_string()));
+    reachgrasp::cli::exit_code_with(all, own_home_planner::extensions())
+}
+
+/// docs/EXTENDING.md's home-scene example, as a user runs it: a goal-region planner of one's
+/// own beside GR-RRT through `run`, `analyze`, `view` and `regress` of the example's command
+/// line, from the example file alone.
+#[test]
+fn a_goal_region_planner_of_ones_own_runs_on_the_home_scenes_through_the_command_line() {
+    use reachgrasp::runner::reach::ReachRow;
+    let dir = common::tempdir();
+    let res = dir.path().join("res");
+    let exp = root().join("experiments/home-own-planner.toml");
+    let out = res.display().to_string();
+    assert_eq!(own_cli(&["run", exp.to_str().unwrap(), "--repetitions", "2", "--out", &out, "--quiet"]), 0);
+    // 2 planners x 2 scenes x 2 targets x 2 repetitions, one smoother.
+    let rows: Vec<ReachRow> = runner::read_rows(&res.join("runs.parquet")).unwrap();
+    assert_eq!(rows.len(), 16);
+    let own: Vec<&ReachRow> = rows.iter().filter(|r| r.core.algorithm == "gr-rrt-biased").collect();
+    assert_eq!((own.len(), rows.iter().filter(|r| r.core.algorithm == "gr-rrt").count()), (8, 8));
+    let solved: Vec<&&ReachRow> = own.iter().filter(|r| r.core.success).collect();
+    assert!(solved.len() >= 6, "gr-rrt-biased solved {} of 8", solved.len());
+    for r in &own {
+        // Its goal roots came from the grasp regions and were counted; solved plans are graded.
+        assert!(r.kind.goal_samples >= 1 && r.kind.goal_roots >= 1 && r.core.cd_calls_planning > r.kind.goal_roots, "{r:?}");
+        assert_eq!(r.kind.grasp_verdict == "no_path", !r.core.success, "{r:?}");
+        assert_eq!(r.kind.tcp_x.is_some(), r.core.success, "{r:?}");
+    }
+    let meta = runner::read_meta(&res.join("runs.parquet")).unwrap();
+    assert!(meta["reachgrasp.experiment"].contains("root_bias = 0.2"));
+
+    // analyze: the example's spec on these rows.
+    assert_eq!(own_cli(&["analyze", "home-own-planner", "--data", &format!("{out}/runs.parquet"), "--out", &out]), 0);
+    let s1 = std::fs::read_to_string(res.join("tables/table_S1.md")).unwrap();
+    assert!(s1.contains("gr-rrt-biased") && s1.contains("gr-rrt"), "{s1}");
+    assert!(res.join("figures/fig_O1.png").is_file() && res.join("figures/fig_O2.png").is_file());
+
+    // view: a solved trial of the planner re-run with its trees recorded.
+    let key = solved[0].core.trial_key.clone();
+    let json = dir.path().join("view.json");
+    assert_eq!(own_cli(&["view", &format!("{out}/runs.parquet"), "--trial", &key, "--json", "--out", json.to_str().unwrap()]), 0);
+    let views: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(views[0]["key"], key.as_str());
+    let trees: Vec<String> = views[0]["trees"].as_array().unwrap().iter().map(|t| t["name"].as_str().unwrap().to_string()).collect();
+    assert!(trees.iter().any(|t| t.starts_with("start tree (")) && trees.iter().any(|t| t.starts_with("goal tree (")), "{trees:?}");
+
+    // regress: a baseline of its own, then the check with another seed passes.
+    let config = dir.path().join("regress.toml");
+    let cfg = std::fs::read_to_string(root().join("experiments/regress/home-own-planner.toml")).unwrap().replace("repetitions = 10", "repetitions = 3");
+    std::fs::write(&config, cfg).unwrap();
+    let reports = dir.path().join("regress").display().to_string();
+    let c = config.to_str().unwrap();
+    assert_eq!(own_cli(&["regress", "--config", c, "--update-baseline", "--quiet", "--out", &reports]), 0);
+    assert!(dir.path().join("home-own-planner.parquet").is_file(), "the baseline beside the config");
+    assert_eq!(own_cli(&["regress", "--config", c, "--quiet", "--out", &reports]), 0);
+
+    // The harness's own command line does not know the planner: bad input, exit 2.
+    let plain = reachgrasp::cli::main_exit_code(vec![
+        "reachgrasp".into(),
+        "run".into(),
+        exp.display().to_string(),
+        "--out".into(),
+        dir.path().join("plain").display().to_string(),
+        "--quiet".into(),
+    ]);
+    assert_eq!(plain, 2);
+    assert!(!dir.path().join("plain/runs.parquet").exists());
 }

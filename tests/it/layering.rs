@@ -121,7 +121,8 @@ struct Graph {
 /// The roots of the two crates, relative to the harness's manifest.
 const ROOTS: &[&str] = &["crates/reachgrasp-core/src", "src"];
 
-/// Files outside the layering: the crates' roots and the binary.
+/// Files outside the layering: the crates' roots, the binary and the command line over
+/// every stage (`cli/`, the library's top).
 fn outside(rel: &str) -> bool {
     rel == "main.rs" || rel == "cli.rs" || rel == "lib.rs" || rel.starts_with("cli/")
 }

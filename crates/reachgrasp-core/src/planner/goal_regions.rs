@@ -131,6 +131,34 @@ impl Planner for GoalRegionPlanner {
     }
 }
 
+/// Draws one goal pose from `sampler` and adds each of its IK solutions that is collision
+/// free (one CD call each, through `checker`) and accepted by the sampler as a root of
+/// `goal_tree`, counting the draw, the solutions and the roots in `goals`. `drawn` is a
+/// reusable buffer. Returns the roots added. The goal-region engine's step, public so a
+/// planner of one's own grows its goal tree the same way (docs/EXTENDING.md).
+pub fn add_goal_roots<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+    goal_tree: &mut Tree<N>,
+    sampler: &mut dyn GoalSampler,
+    checker: &CountingChecker<V>,
+    rng: &mut R,
+    goals: &mut GoalStats,
+    drawn: &mut Vec<Vec<f64>>,
+) -> u64 {
+    drawn.clear();
+    sampler.sample_goals(rng, drawn);
+    goals.samples += 1;
+    goals.ik_solutions += drawn.len() as u64;
+    let mut added = 0;
+    for g in drawn.iter() {
+        if checker.check(g) && sampler.accept(g) {
+            goal_tree.add_root(g);
+            added += 1;
+        }
+    }
+    goals.roots += added;
+    added
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     start: &[f64],
@@ -159,16 +187,7 @@ pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
         done += 1;
         // New goal roots: always while there are none, then with probability p_sample.
         if trees[1].is_empty() || rng.random::<f64>() < own.p_sample {
-            drawn.clear();
-            sampler.sample_goals(rng, &mut drawn);
-            goals.samples += 1;
-            goals.ik_solutions += drawn.len() as u64;
-            for g in &drawn {
-                if checker.check(g) && sampler.accept(g) {
-                    trees[1].add_root(g);
-                    goals.roots += 1;
-                }
-            }
+            add_goal_roots(&mut trees[1], sampler, checker, rng, goals, &mut drawn);
             if trees[1].is_empty() {
                 continue;
             }

@@ -35,12 +35,12 @@ pub use crate::base::path::Path;
 use crate::base::{InputError, JointBounds};
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
 pub use entry::{Named, OwnSettings, PlannerEntry};
-pub use goal_regions::{GoalRegionPlanner, GoalSampler, GoalStats};
+pub use goal_regions::{add_goal_roots, GoalRegionPlanner, GoalRegionSettings, GoalSampler, GoalStats};
 pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
 pub use pose_goals::PoseGoalSampler;
 pub use registry::Registry;
 pub use rrt::{GoalBiasedRrt, RrtSettings};
-pub use rrt_connect::RrtConnect;
+pub use rrt_connect::{connect, iterate, join, RrtConnect, Scratch};
 use tree::Tree;
 
 /// A single-query problem: start, goal and the joint limits to sample within.

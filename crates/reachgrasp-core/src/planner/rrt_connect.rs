@@ -13,8 +13,10 @@ use super::{
 use crate::base::JointBounds;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
-/// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped.
-pub(super) fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
+/// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped (thesis Fig. 13). A building
+/// block of any bidirectional planner: GR-RRT's and IKBiRRT's engine and RRT-Connect use it
+/// through [`iterate`].
+pub fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
     tree: &mut Tree<N>,
     q: &[f64],
     eps: f64,
@@ -29,9 +31,9 @@ pub(super) fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
     }
 }
 
-/// Reusable buffers of one planning run.
-#[derive(Default)]
-pub(super) struct Scratch {
+/// Reusable buffers of one planning run of [`iterate`].
+#[derive(Debug, Default)]
+pub struct Scratch {
     q_rand: Vec<f64>,
     q_new: Vec<f64>,
     step: Vec<f64>,
@@ -39,8 +41,9 @@ pub(super) struct Scratch {
 
 /// One RRT-Connect iteration: sample uniformly, EXTEND τ_a (2.2), CONNECT τ_b to the new node
 /// (2.2.1; a Reached joins the trees and returns the start-to-goal path), SWAP (2.2.2).
-/// `trees[0]` grows from the start; `a` is the tree extended this iteration.
-pub(super) fn iterate<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+/// `trees[0]` grows from the start; `a` is the tree extended this iteration. The goal tree may
+/// have many roots (a goal region's): the path ends at the root of the branch it joined.
+pub fn iterate<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     trees: &mut [Tree<N>; 2],
     a: &mut usize,
     bounds: &JointBounds,
@@ -104,8 +107,9 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
 }
 
 /// Start-tree branch to `s`, then the goal-tree branch from `g` back to its root; `s` and `g`
-/// hold the same configuration, which appears once.
-pub(super) fn join<N: NearestNeighbors>(start: &Tree<N>, s: u32, goal: &Tree<N>, g: u32) -> Path {
+/// hold the same configuration, which appears once. With a many-rooted goal tree the path
+/// ends at `g`'s root.
+pub fn join<N: NearestNeighbors>(start: &Tree<N>, s: u32, goal: &Tree<N>, g: u32) -> Path {
     let mut verts: Vec<&[f64]> = start.branch_to(s).iter().map(|&i| start.config(i)).collect();
     let mut back = goal.branch_to(g);
     back.reverse();
