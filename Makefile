@@ -99,7 +99,7 @@ beyond-grasp-inference: build
 	$(call analyze_study,beyond-grasp-inference)
 
 ## The hardware stage with the object-aware approach beside none and final (x d_min), GR-RRT
-## and GR-RRT-all: the approach comparison with the issue's goals, the account, the executed
+## and GR-RRT-all: the approach comparison with the goals set for it, the account, the executed
 ## grasps figure and the models (results/beyond-reaching/).
 beyond-reaching: build
 	$(BIN) learn mug

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cost as designs grow (issue 30): home-env at its own 100 repetitions (2,400 plans) and at
+# Cost as designs grow: home-env at its own 100 repetitions (2,400 plans) and at
 # SCALE times that, each run timed and its peak memory read by /usr/bin/time; the larger one
 # also as two shards merged. Prints, and writes to results/bench/scale/report.md: plans per
 # second, the time factor, peak RSS, the output size per 1,000 plans, and the share of the
@@ -8,7 +8,7 @@
 #   benches/scale.sh [BIN] [SCALE]     (make bench-scale: the release binary, SCALE 10)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BIN=${1:-${CARGO_TARGET_DIR:-$HOME/.cache/reachgrasp-target}/release/reachgrasp}
+BIN=${1:-${CARGO_TARGET_DIR:-$PWD/target}/release/reachgrasp}
 SCALE=${2:-10}
 OUT=results/bench/scale
 mkdir -p "$OUT"

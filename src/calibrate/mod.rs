@@ -1,5 +1,5 @@
 //! Calibration of what the thesis left open, against *named* targets only, by recorded
-//! searches (issue 26). Each search is a data file under `experiments/calibration/`; running
+//! searches. Each search is a data file under `experiments/calibration/`; running
 //! it writes every candidate with its score and the chosen values under
 //! `results/calibration/<name>/`, so the choice committed as data can be traced to the run
 //! that made it. Held-out figures (findings the search does not score) are never read here.

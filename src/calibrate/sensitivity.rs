@@ -1,4 +1,4 @@
-//! Which of the thesis's conclusions depend on what it left open (issue 26, part 7): every
+//! Which of the thesis's conclusions depend on what it left open: every
 //! unpublished choice of docs/RECONSTRUCTION.md named in `experiments/sensitivity.toml` is set
 //! to the ends of a documented range, the studies it affects are rerun at reduced repetitions
 //! in a copy of the tree, analysed and judged, and each finding's verdict is tabulated at

@@ -239,9 +239,9 @@ pub fn stems(object: &str) -> [String; 6] {
 /// Positions in the object frame, each marked by whether its grasp succeeds.
 pub type GradedPoints = Vec<(Vector3<f64>, bool)>;
 
-/// Goal draws of two samplers over the map they were learned from (beyond the thesis, issue
-/// 28 I): TCP positions in the object frame, each draw marked by whether it grades as a
-/// successful grasp.
+/// Goal draws of two samplers over the map they were learned from (beyond the thesis: GR-RRT's
+/// and GR-RRT-all's): TCP positions in the object frame, each draw marked by whether it grades
+/// as a successful grasp.
 pub struct DrawsFigure {
     /// Caption.
     pub title: String,

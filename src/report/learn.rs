@@ -160,7 +160,7 @@ pub fn compare_draws(obj: &GraspObject, model: &GraspModel, map: &[MapRow]) -> D
     DrawComparison { plain, informed: drawn, map_successes: ok, map_failures: bad }
 }
 
-/// The goals of issue 28's first item, judged on the objects' region draws: draws ≥ 95 %
+/// The goals set for GR-RRT-all, judged on the objects' region draws: draws ≥ 95 %
 /// successful, with a TCP spread of at least half of GR-RRT's. A Markdown table, one row per
 /// object, each goal marked met or not.
 pub fn beyond_draws_table(layout: &Layout, objects: &[&str]) -> Result<String> {

@@ -89,7 +89,7 @@ pub fn small_study(dir: &Path, repetitions: u32) -> PathBuf {
 
 /// A folder under the system temp dir, unique per call, removed (with its contents) on drop.
 /// Written here rather than taken from `tempfile`: that dev-dependency turned on features of
-/// crates the binary shares with polars, so `cargo test` rebuilt polars (issue 10).
+/// crates the binary shares with polars, so `cargo test` rebuilt polars.
 pub struct TempDir(PathBuf);
 
 impl TempDir {

@@ -279,7 +279,7 @@ fn gr_rrt_all_weighs_goals_against_the_map_and_grasps_better() {
 
 #[test]
 #[ignore = "full suite (make test-full, CI): learns the apple's grasp model, about 100 s of CPU"]
-fn the_report_judges_gr_rrt_all_region_draws_against_the_issue_goals() {
+fn the_report_judges_gr_rrt_all_region_draws_against_the_goals_set_for_it() {
     // The report's "Beyond the thesis" goals, on the committed apple model and its map: 4,000
     // seeded draws of each sampler, GR-RRT-all's successful share and its kept TCP spread.
     std::env::set_current_dir(root()).unwrap();

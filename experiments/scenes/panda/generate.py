@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes panda-home-<k>.toml: the thesis's six home compositions (experiments/scenes/home-<k>.toml,
-for the Motoman UP6) scaled and placed for the Franka Panda's reach (beyond the thesis, issue 29;
+for the Motoman UP6) scaled and placed for the Franka Panda's reach (beyond the thesis;
 docs/RECONSTRUCTION.md, "Beyond the thesis").
 
 The Panda stands on a pedestal level with the table top (its base at z = 720 mm, 0 mm in front of
