@@ -19,12 +19,16 @@ pub struct ReproduceArgs {
     /// say); without it reproduce stops at such a folder and names the difference.
     #[arg(long)]
     force: bool,
+    /// Only this study (repeatable; default: every one): it is run or reused and drawn, and
+    /// the report judges the results there are.
+    #[arg(long = "study", value_name = "NAME")]
+    only: Vec<String>,
 }
 
 impl ReproduceArgs {
     /// Reproduces every study with every study kind of the harness; prints the summary.
     pub fn exec(self, g: &Globals) -> crate::Result<()> {
-        let o = ReproduceOptions { fresh: self.fresh, threads: self.threads, kinds: g.kinds().clone(), force: self.force };
+        let o = ReproduceOptions { fresh: self.fresh, threads: self.threads, kinds: g.kinds().clone(), force: self.force, only: self.only };
         crate::runner::interrupt::install();
         let (_, summary) = reproduce::reproduce(&g.tree()?, &o)?;
         print!("{summary}");

@@ -489,14 +489,13 @@ fn solutions(layout: &Layout, f: &Frame, spec: &FigureSpec, spec_path: &Path, pa
     crate::base::fs::produce_atomically(&out.with_extension("svg"), |p| scene_render::render_solutions_svg(&title, &sols, obstacles, targets, p))
 }
 
-/// Draws every figure into `out`; `base` has the spec's global filters applied, `all` not.
-/// Returns the stems written.
+/// Draws every figure into `out`; of the frames `(base, all)`, `base` has the spec's global
+/// filters applied, `all` not. Returns the stems written.
 pub fn draw_all(
     layout: &Layout,
     specs: &[FigureSpec],
     spec_path: &Path,
-    base: &Frame,
-    all: &Frame,
+    (base, all): (&Frame, &Frame),
     models: &[ModelRecord],
     paths_file: &Path,
     out: &Path,

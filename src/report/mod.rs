@@ -130,8 +130,8 @@ pub fn analyze(layout: &Layout, study: &str, data: Option<PathBuf>, out: Option<
         }
         let ext = data.extension().and_then(|e| e.to_str()).filter(|e| *e == "csv").unwrap_or("parquet");
         let paths_file = data.with_file_name(format!("paths.{ext}"));
-        let figs =
-            figures::draw_all(layout, &spec.figures, &spec_path, &base, &frame, &result.models, &paths_file, &staging.join("figures")).map_err(other_study)?;
+        let figs = figures::draw_all(layout, &spec.figures, &spec_path, (&base, &frame), &result.models, &paths_file, &staging.join("figures"))
+            .map_err(other_study)?;
         write_bytes_atomically(&staging.join("figures/provenance.json"), serde_json::to_string_pretty(&provenance)?.as_bytes())?;
         Ok(Some(figs.len()))
     })();
@@ -202,7 +202,7 @@ impl Provenance {
         let filtered = if self.rows_after_filters == self.rows {
             String::new()
         } else {
-            format!(", {} after the spec's filters (tables with filters of their own use fewer)", self.rows_after_filters)
+            format!("; {} after the spec's filters, fewer in tables with filters of their own", self.rows_after_filters)
         };
         format!(
             "Data: `{}` ({} rows{filtered}), SHA-256 `{}`.\nSpec: `{}`, SHA-256 `{}`; analysed by reachgrasp {}.",

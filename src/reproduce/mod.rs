@@ -17,7 +17,7 @@ use crate::analysis::tables::Table;
 use crate::analysis::thesis::{load_errata, load_tables, Erratum, ThesisTable};
 use crate::base::provenance::experiment_seed;
 use crate::base::seed::fnv1a;
-use crate::base::{write_bytes_atomically, Error, IoContext, Layout, Result};
+use crate::base::{write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
 use crate::report::findings::{self, Verdict};
 use crate::runner::{OutputOptions, RunOptions};
 use crate::store::Format;
@@ -39,7 +39,7 @@ pub struct BeyondStudy {
     pub title: &'static str,
     /// What it compares, one paragraph.
     pub what: &'static str,
-    /// The goals judged on the study's inputs (a Markdown table), when it has some.
+    /// The goals set for the study's method, judged on the study's inputs (a Markdown table), when it has some.
     pub goals: Option<fn(&Layout) -> Result<String>>,
     /// Its tables: Markdown files in `results/<study>/tables/`, in the order shown.
     pub tables: &'static [&'static str],
@@ -97,6 +97,25 @@ pub struct ReproduceOptions {
     /// Replace results of another design found in a study's folder (a run with
     /// `--repetitions`, say); without it such a study is refused, as `run` refuses it.
     pub force: bool,
+    /// Only these studies are run (or reused) and drawn; the report judges what results
+    /// there are (empty: every study).
+    pub only: Vec<String>,
+}
+
+/// Every study `reproduce` runs: the thesis's, then those beyond it.
+pub fn study_names() -> Vec<&'static str> {
+    STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)).collect()
+}
+
+impl ReproduceOptions {
+    /// The studies to run, in report order; an unknown name in `only` is bad input.
+    fn studies(&self) -> Result<Vec<&'static str>> {
+        let all = study_names();
+        if let Some(u) = self.only.iter().find(|o| !all.contains(&o.as_str())) {
+            return Err(InputError::flag("--study", format!("unknown study `{u}` (known: {})", all.join(", "))).into());
+        }
+        Ok(all.into_iter().filter(|s| self.only.is_empty() || self.only.iter().any(|o| o == s)).collect())
+    }
 }
 
 /// What happened to one study.
@@ -147,9 +166,10 @@ pub fn inputs_key(layout: &Layout) -> Result<String> {
 /// Runs (or reuses) every study, judges the findings and writes the report; returns the
 /// report's path and a summary.
 pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, String)> {
+    let studies = opts.studies()?;
     let key = inputs_key(layout)?;
     let mut runs = Vec::new();
-    for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)) {
+    for study in studies.iter().copied() {
         let exp = layout.experiments().join(format!("{study}.toml"));
         let dir = layout.study_results(study);
         let stamp = dir.join(".reproduce-key");
@@ -195,7 +215,7 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     let tables = load_tables(&layout.experiments().join("thesis"))?;
     let errata = load_errata(&layout.experiments().join("thesis"))?;
     let out = layout.results().join("report");
-    let viewers = Viewers::draw(layout, opts);
+    let viewers = Viewers::draw(layout, opts, &studies);
     let doc = Document::build(layout, &runs, &judged, &tables, &errata, &viewers)?;
     write_bytes_atomically(&out.join("findings.md"), findings::render(&judged).as_bytes())?;
     write_bytes_atomically(&out.join("report.md"), doc.markdown.as_bytes())?;
@@ -230,21 +250,21 @@ struct Viewers {
 }
 
 impl Viewers {
-    fn draw(layout: &Layout, opts: &ReproduceOptions) -> Self {
+    fn draw(layout: &Layout, opts: &ReproduceOptions, studies: &[&str]) -> Self {
         use crate::report::viewer;
         let mut sections = std::collections::BTreeMap::new();
         let three = match viewer::ThreeJs::locate_or_install() {
             Ok(t) => t,
             Err(e) => {
                 eprintln!("reproduce: the report goes without its trial viewers: {e}");
-                for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)) {
+                for study in studies {
                     sections.insert(study.to_string(), Err(format!("not drawn: {e}")));
                 }
                 return Self { head: None, sections };
             }
         };
         let run_opts = RunOptions { quiet: true, kinds: opts.kinds.clone(), ..Default::default() };
-        for study in STUDIES.iter().map(|s| s.0).chain(BEYOND.iter().map(|b| b.study)) {
+        for &study in studies {
             let runs = layout.study_runs(study);
             let drawn = viewer::choose(&runs)
                 .and_then(|chosen| viewer::draw_chosen(Some(layout), &runs, &chosen, &run_opts))
@@ -732,7 +752,9 @@ impl Document {
                 let _ = writeln!(md, "![{name}](../{study}/figures/{name})");
                 html += &inline_figure(&f)?;
             }
-            if let Some(goals) = goals {
+            // Judged on the study's inputs (its grasp models, learned when missing): only
+            // for a study that was run, so a report of other studies learns no model.
+            if let Some(goals) = goals.filter(|_| layout.study_runs(study).exists()) {
                 let goals = goals(layout)?;
                 let _ = write!(md, "\n#### Goals\n\n{goals}\n");
                 let _ = write!(html, "<h4>Goals</h4><div class=\"wrap\">{}</div>", md_to_html(&goals));

@@ -3,6 +3,7 @@
 mod common;
 
 mod analyze;
+mod anywhere;
 mod cli_errors;
 mod extending;
 mod grasp;
