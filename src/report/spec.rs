@@ -238,6 +238,11 @@ impl AnalysisSpec {
     /// The numbers a spec gives must be in range: quadrature points 1–50, positive shading
     /// radii and path counts, thesis rates in [0, 1] and times positive.
     fn validate(&self, path: &Path) -> Result<(), InputError> {
+        for d in &self.descriptives {
+            if d.by.is_empty() {
+                return Err(InputError::new(path, format!("descriptives[{}].by", d.table), "needs at least one grouping column"));
+            }
+        }
         for m in &self.models {
             if !(1..=50).contains(&m.n_agq) {
                 return Err(InputError::new(path, format!("models[{}].n_agq", m.table), format!("must be between 1 and 50, got {}", m.n_agq)));
@@ -276,5 +281,24 @@ pub fn study_rows(layout: &Layout, study: &str) -> PathBuf {
         csv
     } else {
         parquet
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_descriptive_table_without_grouping_columns_is_bad_input_naming_it() {
+        let dir = std::env::temp_dir().join(format!("reachgrasp-spec-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("s.toml");
+        let text = "study = \"s\"\n[[descriptives]]\ntable = \"4\"\ntitle = \"t\"\nresponse = \"success\"\nby = []\n";
+        std::fs::write(&p, text).unwrap();
+        let e = AnalysisSpec::read(&p).unwrap_err();
+        assert_eq!((e.field.as_str(), e.message.as_str()), ("descriptives[4].by", "needs at least one grouping column"));
+        std::fs::write(&p, text.replace("by = []", "by = [\"algorithm\"]")).unwrap();
+        assert_eq!(AnalysisSpec::read(&p).unwrap().descriptives[0].by, ["algorithm"]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -548,7 +548,7 @@ fn the_controller_serve_command_answers_and_quits_in_step_mode() {
 
 /// A small tree of its own: the UP6 and the home gripper, a can (a cylinder whose grasp model
 /// learns in seconds) on home #3's table, and a hardware study of it.
-fn mini(dir: &Path) -> std::path::PathBuf {
+pub(crate) fn mini(dir: &Path) -> std::path::PathBuf {
     let e = dir.join("experiments");
     for sub in ["robots", "grippers", "objects", "scenes"] {
         std::fs::create_dir_all(e.join(sub)).unwrap();
@@ -669,10 +669,10 @@ fn a_bad_hardware_experiment_names_its_field() {
 
 #[test]
 fn the_object_aware_approach_refuses_blocked_approaches_while_planning() {
-    // Beyond the thesis (issue 28 II): with the target object in the planner's model and each
-    // goal's straight approach checked before the goal becomes a root, no execution ends in a
-    // finger–object alarm and no approach is found blocked after planning; the planner refuses
-    // such goals itself. Its none and final trials are the hardware study's, row for row.
+    // Beyond the thesis (object-aware reaching): with the target object in the planner's model
+    // and each goal's straight approach checked before the goal becomes a root, no execution ends
+    // in a finger–object alarm and no approach is found blocked after planning; the planner
+    // refuses such goals itself. Its none and final trials are the hardware study's, row for row.
     use reachgrasp::hardware::study::{approach_goals, HardwareRow, HardwareStudy};
     use reachgrasp::runner::{self, RunOptions};
     std::env::set_current_dir(root()).unwrap();
