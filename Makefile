@@ -1,7 +1,8 @@
 # reachgrasp — the studies and the tests. Each clone builds into its own ./target (plain
-# cargo does the same), so a build here never changes what another clone runs; a compiler
-# cache shared by the clones (sccache, installed by `make tools` and used through
-# .cargo/rustc-wrapper) spares a second clone the ~250 registry crates.
+# cargo does the same), so a build here never changes what another clone runs; a fresh
+# clone starts from a copy of the registry crates' artefacts an earlier build on this
+# machine kept (.ci/target-seed, under ~/.cache/reachgrasp-seed; SEED=0 skips it), which
+# spares it the ~250 registry crates.
 CARGO ?= cargo
 BIN := $(or $(CARGO_TARGET_DIR),$(CURDIR)/target)/release/reachgrasp
 THREADS ?=
@@ -15,38 +16,38 @@ FORCE ?=
 FORCE_FLAG := $(if $(FORCE),--force,)
 run_study = $(BIN) run experiments/$(1).toml $(THREAD_FLAG) $(FORCE_FLAG) $(if $(REPS),--repetitions $(REPS) --out results/$(1)-reps$(REPS),)
 analyze_study = $(BIN) analyze $(1) $(if $(REPS),--data results/$(1)-reps$(REPS)/runs.parquet --out results/$(1)-reps$(REPS),)
-# sccache, from its official PyPI wheel, into a venv shared by the clones.
-TOOLS := $(HOME)/.cache/reachgrasp-tools
-SCCACHE_VERSION := 0.16.0
+# The registry crates' artefacts shared by copying (restore before a build, save after).
+SEED := .ci/target-seed
 
-.PHONY: all build tools test test-full bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test test-full bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
-build: tools
+build:
+	@$(SEED) restore
 	$(CARGO) build --release --locked
-
-## The compiler cache the clones share (SCCACHE=0 skips it; builds then take the full time).
-tools:
-	@if [ "$${SCCACHE:-1}" != 0 ] && [ ! -x $(TOOLS)/venv/bin/sccache ] && ! command -v sccache >/dev/null; then \
-	  echo "installing sccache $(SCCACHE_VERSION) into $(TOOLS)/venv (the clones' shared compiler cache)"; \
-	  python3 -m venv $(TOOLS)/venv && $(TOOLS)/venv/bin/pip install -q sccache==$(SCCACHE_VERSION) \
-	    || echo "could not install sccache: building without a compiler cache"; \
-	fi
+	@$(SEED) save
 
 ## The contributor's loop: every test but the few that learn the apple's grasp model
 ## (about 100 s of CPU each time); under 2 minutes on 2 cores after the build.
-test: tools
+test:
+	@$(SEED) restore
+	$(CARGO) test --release --locked --workspace --no-run
+	@$(SEED) save
 	$(CARGO) test --release --locked --workspace
 
 ## Every test, the apple's included: what CI runs (.ci/run).
-test-full: tools
+test-full:
+	@$(SEED) restore
+	$(CARGO) test --release --locked --workspace --no-run
+	@$(SEED) save
 	$(CARGO) test --release --locked --workspace -- --include-ignored
 
 ## Criterion benches of the hot paths (the planar, KD-tree and grid checkers, nearest
 ## neighbours, RRT-Connect on map 6 and goal-biased RRT on map 7, triple and classical
 ## smoothing); reports under target/criterion/.
-bench: tools
+bench:
+	@$(SEED) restore
 	$(CARGO) bench --locked --bench pipeline
 
 ## Rows of the three studies from commit REF against this tree, column by column (timing

@@ -52,6 +52,8 @@ fn ctrl_c_saves_the_finished_trials_says_how_to_resume_and_the_rerun_completes()
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
+    // Off a terminal, the first progress line comes with the first trial, not seconds later.
+    assert!(err.lines().find(|l| l.contains(" trials (")).is_some_and(|l| l.starts_with("tiny-study: 1/320 trials (")), "{err}");
     let line = err.lines().find(|l| l.contains("interrupted")).unwrap_or_else(|| panic!("says it was interrupted: {err}"));
     assert!(line.starts_with("tiny-study: interrupted; ") && line.contains("run the same command again to resume"), "{line}");
     assert!(line.contains(parts.to_str().unwrap()), "names the parts folder: {line}");
