@@ -118,6 +118,15 @@ fn headline_table_sets_our_rates_beside_the_thesis() {
     assert_eq!(t.rows[0][1..].to_vec(), ["2", "100.0 %", "100.0 %", "50.0 %", "85.5 %", "300", "1656", "1.00", "1.00"]);
     assert_eq!(t.rows[1][1..].to_vec(), ["2", "50.0 %", "100.0 %", "0.0 %", "0.6 %", "1500", "1569", "5.00", "0.95"]);
     assert_eq!(t.header[8], "Time / GR-RRT's");
+    assert_eq!(t.rows.len(), 2);
+    assert!(!t.notes.iter().any(|n| n.starts_with("Not in the thesis")));
+    // A planner the thesis does not have (one's own beside them) is listed after its
+    // planners, with no thesis figures, and named in a note.
+    f.insert("algorithm", Col::Str(["gr-rrt", "own", "ikbirrt", "ikbirrt"].map(|s| Some(s.to_string())).to_vec()));
+    let t = headline_table(&f, &h).unwrap();
+    assert_eq!(t.rows.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(), ["GR-RRT (gr-rrt)", "IKBiRRT (ikbirrt)", "own"]);
+    assert_eq!(t.rows[2][1..].to_vec(), ["1", "100.0 %", "—", "0.0 %", "—", "400", "—", "2.00", "—"]);
+    assert_eq!(t.notes.last().map(String::as_str), Some("Not in the thesis (—): own."));
     use reachgrasp::report::run::significant;
     assert_eq!([significant(0.482), significant(0.00123), significant(15.66), significant(0.0)], ["0.482", "0.00123", "15.7", "0"]);
 }
