@@ -17,37 +17,37 @@ FORCE_FLAG := $(if $(FORCE),--force,)
 run_study = $(BIN) run experiments/$(1).toml $(THREAD_FLAG) $(FORCE_FLAG) $(if $(REPS),--repetitions $(REPS) --out results/$(1)-reps$(REPS),)
 analyze_study = $(BIN) analyze $(1) $(if $(REPS),--data results/$(1)-reps$(REPS)/runs.parquet --out results/$(1)-reps$(REPS),)
 # The registry crates' artefacts shared by copying (restore before a build, save after).
-SEED := .ci/target-seed
+SEED_SCRIPT := .ci/target-seed
 
 .PHONY: all build test test-full bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
 build:
-	@$(SEED) restore
+	@$(SEED_SCRIPT) restore
 	$(CARGO) build --release --locked
-	@$(SEED) save
+	@$(SEED_SCRIPT) save
 
-## The contributor's loop: every test but the few that learn the apple's grasp model
-## (about 100 s of CPU each time); under 2 minutes on 2 cores after the build.
+## The contributor's loop: every test but the six that learn the apple's grasp model (about
+## 100 s of CPU); 68 s on 2 cores once the test targets are built (README).
 test:
-	@$(SEED) restore
+	@$(SEED_SCRIPT) restore
 	$(CARGO) test --release --locked --workspace --no-run
-	@$(SEED) save
+	@$(SEED_SCRIPT) save
 	$(CARGO) test --release --locked --workspace
 
 ## Every test, the apple's included: what CI runs (.ci/run).
 test-full:
-	@$(SEED) restore
+	@$(SEED_SCRIPT) restore
 	$(CARGO) test --release --locked --workspace --no-run
-	@$(SEED) save
+	@$(SEED_SCRIPT) save
 	$(CARGO) test --release --locked --workspace -- --include-ignored
 
 ## Criterion benches of the hot paths (the planar, KD-tree and grid checkers, nearest
 ## neighbours, RRT-Connect on map 6 and goal-biased RRT on map 7, triple and classical
 ## smoothing); reports under target/criterion/.
 bench:
-	@$(SEED) restore
+	@$(SEED_SCRIPT) restore
 	$(CARGO) bench --locked --bench pipeline
 
 ## Rows of the three studies from commit REF against this tree, column by column (timing

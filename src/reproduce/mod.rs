@@ -753,8 +753,9 @@ impl Document {
                 html += &inline_figure(&f)?;
             }
             // Judged on the study's inputs (its grasp models, learned when missing): only
-            // for a study that was run, so a report of other studies learns no model.
-            if let Some(goals) = goals.filter(|_| layout.study_runs(study).exists()) {
+            // for a study this reproduction ran or reused, so a report of other studies
+            // (`--study`) learns no model.
+            if let Some(goals) = goals.filter(|_| runs.iter().any(|r| r.study == *study)) {
                 let goals = goals(layout)?;
                 let _ = write!(md, "\n#### Goals\n\n{goals}\n");
                 let _ = write!(html, "<h4>Goals</h4><div class=\"wrap\">{}</div>", md_to_html(&goals));

@@ -31,6 +31,7 @@ fn run(cwd: &Path, three: &Path, args: &[&str]) -> Output {
     let o = Command::new(env!("CARGO_BIN_EXE_reachgrasp"))
         .current_dir(cwd)
         .env_remove("REACHGRASP_ROOT")
+        .env_remove("REACHGRASP_MODEL_CACHE")
         .env("REACHGRASP_VIEWER_DIR", three)
         .args(args)
         .output()
@@ -103,6 +104,7 @@ fn analyze_reproduce_view_and_regress_work_from_a_subfolder_and_from_outside() {
     let view = |cwd: &Path, root: Option<&str>| {
         let mut args = root.map(|r| vec!["--root", r]).unwrap_or_default();
         args.extend(["view", runs.to_str().unwrap(), "--trial", &key, "--json", "--out", json.to_str().unwrap()]);
+        let _ = std::fs::remove_file(&json);
         run(cwd, &three, &args);
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         assert_eq!(v[0]["key"], key.as_str());
@@ -130,6 +132,9 @@ fn analyze_reproduce_view_and_regress_work_from_a_subfolder_and_from_outside() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("smoothing-study: 560 rows"), "{out}");
     assert!(!out.contains("home-env:"), "only the study asked for: {out}");
+    // A report of the smoothing study learns no grasp model (the other studies' goals are
+    // judged only when those studies are run).
+    assert!(!tree.join("results/grasp-models").exists() && !tree.join("results/grasp-maps").exists(), "no model learned");
     let html = std::fs::read_to_string(tree.join("results/report/index.html")).unwrap();
     assert!(html.contains("Appendix: what we chose where the thesis is silent"));
     // An unknown study is bad input naming the known ones.

@@ -20,6 +20,16 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A child process killed when the test ends, passed or failed.
+struct Killed(std::process::Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 /// Exit 2 and one line on stderr containing every `part`.
 fn assert_bad(o: &Output, parts: &[&str]) {
     let e = String::from_utf8_lossy(&o.stderr);
@@ -36,10 +46,10 @@ fn ctrl_c_saves_the_finished_trials_says_how_to_resume_and_the_rerun_completes()
     let dir = common::tempdir();
     // Many short trials, one thread, a part per trial: the sweep is still running when the
     // first part is on disk.
-    let study = common::small_study(dir.path(), 40);
+    let study = common::small_study(dir.path(), 150);
     let out = dir.path().join("res");
     let args = ["run", study.to_str().unwrap(), "--threads", "1", "--checkpoint-every", "1", "--out", out.to_str().unwrap()];
-    let child = bin().args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut child = Killed(bin().args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap());
     let parts = out.join(".parts");
     let started = Instant::now();
     let has_part = || std::fs::read_dir(&parts).map(|d| d.flatten().any(|e| e.file_name().to_string_lossy().ends_with(".runs.parquet"))).unwrap_or(false);
@@ -48,30 +58,33 @@ fn ctrl_c_saves_the_finished_trials_says_how_to_resume_and_the_rerun_completes()
         std::thread::sleep(Duration::from_millis(5));
     }
     // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert_eq!(unsafe { libc::kill(child.0.id() as libc::pid_t, libc::SIGINT) }, 0);
+    // Its stderr to the end (it closes when the process ends), then its status.
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.0.stderr.take().unwrap(), &mut err).unwrap();
+    let status = child.0.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{err}");
     // Off a terminal, the first progress line comes with the first trial, not seconds later.
-    assert!(err.lines().find(|l| l.contains(" trials (")).is_some_and(|l| l.starts_with("tiny-study: 1/320 trials (")), "{err}");
+    assert!(err.lines().find(|l| l.contains(" trials (")).is_some_and(|l| l.starts_with("tiny-study: 1/1200 trials (")), "{err}");
     let line = err.lines().find(|l| l.contains("interrupted")).unwrap_or_else(|| panic!("says it was interrupted: {err}"));
     assert!(line.starts_with("tiny-study: interrupted; ") && line.contains("run the same command again to resume"), "{line}");
     assert!(line.contains(parts.to_str().unwrap()), "names the parts folder: {line}");
-    // "N trial(s) of this run saved … (N of 320 done in all)"
+    // "N trial(s) of this run saved … (N of 1200 done in all)"
     let saved: usize = line.split("interrupted; ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-    // 2 planners x 2 maps x 2 smoothers (each its own plan) x 40 repetitions.
-    assert!((1..320).contains(&saved), "{line}");
-    assert!(line.contains(&format!("({saved} of 320 done in all)")), "{line}");
+    // 2 planners x 2 maps x 2 smoothers (each its own plan) x 150 repetitions.
+    assert!((1..1200).contains(&saved), "{line}");
+    assert!(line.contains(&format!("({saved} of 1200 done in all)")), "{line}");
     assert!(!out.join("runs.parquet").exists(), "no results file from an interrupted run");
     // The same command resumes: the saved trials are not run again, and the results are whole.
     let o = bin().args(args).arg("--quiet").output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains(&format!("running the remaining {} of 320", 320 - saved)), "{err}");
+    assert!(err.contains(&format!("running the remaining {} of 1200", 1200 - saved)), "{err}");
     let rows: Vec<reachgrasp::runner::planar::RunRow> = reachgrasp::runner::read_rows(&out.join("runs.parquet")).unwrap();
-    let mut trials: Vec<u64> = rows.iter().map(|r| r.core.trial).collect();
-    trials.dedup();
-    assert_eq!(trials, (0..320).collect::<Vec<u64>>(), "every trial once, in design order");
+    // One smoother per trial: one row each.
+    assert_eq!(rows.len(), 1200);
+    let trials: Vec<u64> = rows.iter().map(|r| r.core.trial).collect();
+    assert_eq!(trials, (0..1200).collect::<Vec<u64>>(), "every trial once, in design order");
 }
 
 #[test]
@@ -113,8 +126,16 @@ fn analyze_names_the_study_a_runs_file_holds_when_it_is_another() {
     let o = bin().args(["run", study.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The tiny study's rows given to the home environment's spec.
-    let o = bin().current_dir(root()).args(["analyze", "home-env", "--data"]).arg(out.join("runs.parquet")).output().unwrap();
+    let o = bin()
+        .current_dir(root())
+        .args(["analyze", "home-env", "--data"])
+        .arg(out.join("runs.parquet"))
+        .arg("--out")
+        .arg(dir.path().join("analysis"))
+        .output()
+        .unwrap();
     assert_bad(&o, &["runs.parquet", "study", "holds rows of study `tiny-study`", "analyses study `home-env`"]);
+    assert!(!dir.path().join("analysis").exists(), "nothing written");
 }
 
 #[test]
@@ -134,17 +155,22 @@ fn help_names_the_mixed_models_and_every_object_of_the_tree() {
 
 /// A controller of the tree at `root` on free ports; returns it with its motion and state
 /// ports, read from its first line.
-fn serve(root: &Path, args: &[&str]) -> (std::process::Child, u16, u16) {
-    let mut child = bin()
-        .current_dir(root)
-        .args(["controller", "serve", "--motion-port", "0", "--state-port", "0", "--seconds", "60"])
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+fn serve(root: &Path, args: &[&str]) -> (Killed, u16, u16) {
+    let mut child = Killed(
+        bin()
+            .current_dir(root)
+            .args(["controller", "serve", "--motion-port", "0", "--state-port", "0", "--seconds", "60"])
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut err = BufReader::new(child.0.stderr.take().unwrap());
     let mut line = String::new();
-    BufReader::new(child.stderr.take().unwrap()).read_line(&mut line).unwrap();
+    err.read_line(&mut line).unwrap();
+    // The rest of its stderr is drained, so that it never writes into a closed pipe.
+    std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
     let port = |key: &str| -> u16 {
         let addr = line.split_whitespace().skip_while(|w| *w != key).nth(1).unwrap_or_else(|| panic!("{line}"));
         addr.rsplit(':').next().unwrap().parse().unwrap()
@@ -174,7 +200,7 @@ fn a_planned_trial_runs_on_a_running_controller_and_a_busy_port_names_its_flags(
     // A trial whose execution in the study completed, sent to a controller of its scene.
     let rows: Vec<reachgrasp::hardware::study::HardwareRow> = reachgrasp::runner::read_rows(&runs).unwrap();
     let done = rows.iter().find(|r| r.kind.1.execution == "completed").expect("a completed execution");
-    let (mut ctrl, m, s) = serve(dir.path(), &["--scene", "bench", "--target", "can", "--speedup", "10"]);
+    let (ctrl, m, s) = serve(dir.path(), &["--scene", "bench", "--target", "can", "--speedup", "10"]);
     let o = bin()
         .current_dir(dir.path())
         .args(["hardware", "send", "out/runs.parquet", "--trial", &done.core.trial_key, "--speed-scale", "1"])
@@ -202,8 +228,7 @@ fn a_planned_trial_runs_on_a_running_controller_and_a_busy_port_names_its_flags(
     // A trial it does not hold, and a controller not there: the flag named.
     let o = bin().current_dir(dir.path()).args(["hardware", "send", "out/runs.parquet", "--trial", "nope"]).output().unwrap();
     assert_bad(&o, &["--trial", "no trial `nope`"]);
-    let _ = ctrl.kill();
-    let _ = ctrl.wait();
+    drop(ctrl);
     let o = bin()
         .current_dir(dir.path())
         .args(["hardware", "send", "out/runs.parquet", "--trial", &done.core.trial_key])
