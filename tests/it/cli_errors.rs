@@ -53,6 +53,9 @@ fn unknown_algorithm_and_smoother() {
     assert_bad(&p, "study.toml", "blocks[0].factors.algorithm");
     let p = edit(dir.path(), "methods = [\"classical\", \"triple\"]", "methods = [\"classical\", \"quadruple\"]");
     assert_bad(&p, "study.toml", "smoothing.methods");
+    // Triple smoothing's readings of Fig. 34 are named; another is refused, listing them.
+    let p = edit(dir.path(), "triple_k = 16", "triple_k = 16\ntriple_reading = \"sideways\"");
+    assert_bad(&p, "study.toml", "unknown variant `sideways`, expected one of `sub-path-below-k`, `sub-path-up-to-k`, `path-below-k`");
 }
 
 #[test]

@@ -45,13 +45,48 @@ impl Smoother {
     }
 }
 
+/// When triple smoothing tries its two shifted splits (thesis Fig. 34, step 4.3). The thesis's
+/// prose and its pseudo-code differ, and neither is what this crate first did, so all three
+/// are kept and a study names the one it uses (`smoothing.triple_reading`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TripleReading {
+    /// The sub-path [first, last] has fewer than k vertices (`last - first + 1 < k`): this
+    /// crate's first reading, the default so that recorded results keep their meaning. A
+    /// shifted split must lie strictly inside the sub-path, so with k <= 4 none ever runs.
+    #[default]
+    SubPathBelowK,
+    /// The prose of Appendix I: "the subset of nodes V contains up to k nodes", the sub-path
+    /// [first, last] holding at most k vertices (`last - first + 1 <= k`).
+    SubPathUpToK,
+    /// The pseudo-code taken literally: `|V| < k`, with V the whole path being smoothed in
+    /// this pass (not the sub-path), so the shifted splits run everywhere or nowhere.
+    PathBelowK,
+}
+
+impl TripleReading {
+    /// Whether the shifted splits are tried on the sub-path [first, last] of a pass over a
+    /// path of `path_len` vertices.
+    pub fn tries_shifted(self, k: usize, first: usize, last: usize, path_len: usize) -> bool {
+        match self {
+            Self::SubPathBelowK => last - first + 1 < k,
+            Self::SubPathUpToK => last - first < k,
+            Self::PathBelowK => path_len < k,
+        }
+    }
+}
+
 /// Smoothing parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SmoothingSettings {
-    /// Triple smoothing also tries the two shifted splits when a sub-path has fewer than `k`
-    /// vertices (default 16; the thesis does not publish its k).
+    /// Triple smoothing's k: it also tries the two shifted splits on sub-paths this small, as
+    /// `triple_reading` reads "small" (default 16; the thesis does not publish its k).
     pub triple_k: usize,
+    /// When the shifted splits are tried against `triple_k` (default the sub-path below k;
+    /// [`TripleReading`]).
+    #[serde(skip_serializing_if = "is_default_reading")]
+    pub triple_reading: TripleReading,
     /// Safety cap on passes; each pass that changes the path removes at least one vertex, so
     /// a path of n vertices converges in < n passes anyway (default 10,000).
     pub max_passes: usize,
@@ -74,9 +109,20 @@ fn is_true(b: &bool) -> bool {
     *b
 }
 
+fn is_default_reading(r: &TripleReading) -> bool {
+    *r == TripleReading::default()
+}
+
 impl Default for SmoothingSettings {
     fn default() -> Self {
-        Self { triple_k: 16, max_passes: 10_000, memory_matrix: false, triple_memory_matrix: true, triple_max_passes: None }
+        Self {
+            triple_k: 16,
+            triple_reading: TripleReading::default(),
+            max_passes: 10_000,
+            memory_matrix: false,
+            triple_memory_matrix: true,
+            triple_max_passes: None,
+        }
     }
 }
 
@@ -93,6 +139,10 @@ pub struct SmoothingOutcome {
     pub pair_checks: u64,
     /// Passes run, including the final one that removed nothing.
     pub passes: usize,
+    /// Triple smoothing: shifted-split alternatives evaluated (0 for classical smoothing).
+    pub shifted_tried: u64,
+    /// Triple smoothing: shifted splits that replaced the best split so far (fewer vertices).
+    pub shifted_won: u64,
 }
 
 /// Smooths `path` with `method`; the validator's checker counts the CD calls.
@@ -109,7 +159,17 @@ pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settin
         Smoother::Classical => settings.max_passes,
     };
     let mut memo = MemoryMatrix::new(if memoise { verts.len() } else { 0 });
-    let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion, k: settings.triple_k, memoise, unmemoised: 0 };
+    let mut ctx = Ctx {
+        verts: &verts,
+        memo: &mut memo,
+        motion,
+        k: settings.triple_k,
+        reading: settings.triple_reading,
+        memoise,
+        unmemoised: 0,
+        shifted_tried: 0,
+        shifted_won: 0,
+    };
     let mut current: Vec<u32> = (0..verts.len() as u32).collect();
     let mut passes = 0;
     while passes < max_passes {
@@ -127,7 +187,7 @@ pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settin
             break;
         }
     }
-    let unmemoised = ctx.unmemoised;
+    let (unmemoised, shifted_tried, shifted_won) = (ctx.unmemoised, ctx.shifted_tried, ctx.shifted_won);
     let out: Vec<&[f64]> = current.iter().map(|&i| verts[i as usize]).collect();
     SmoothingOutcome {
         path: if out.is_empty() { path.clone() } else { Path::from_vertices(&out) },
@@ -135,6 +195,8 @@ pub fn smooth<V: ValidityChecker + ?Sized>(method: Smoother, path: &Path, settin
         smoothing_time_s: started.elapsed().as_secs_f64(),
         pair_checks: memo.misses() + unmemoised,
         passes,
+        shifted_tried,
+        shifted_won,
     }
 }
 
@@ -143,10 +205,14 @@ struct Ctx<'a, 'm, 'v, 'c, 'b, V: ValidityChecker + ?Sized> {
     memo: &'m mut MemoryMatrix,
     motion: &'v MotionValidator<'c, 'b, V>,
     k: usize,
+    reading: TripleReading,
     /// Whether pair verdicts are kept in `memo`.
     memoise: bool,
     /// Pair validations made without the memory matrix.
     unmemoised: u64,
+    /// Shifted splits evaluated, and those that won.
+    shifted_tried: u64,
+    shifted_won: u64,
 }
 
 /// Appends `v` unless it repeats the last vertex (adjacent halves share their split vertex).
@@ -195,11 +261,13 @@ impl<V: ValidityChecker + ?Sized> Ctx<'_, '_, '_, '_, '_, V> {
         }
         let mid = (first + last) / 2;
         let mut best = self.split(v, first, mid, last);
-        if last - first + 1 < self.k {
+        if self.reading.tries_shifted(self.k, first, last, v.len()) {
             for split in [mid - 1, mid + 1] {
                 if split > first && split < last {
+                    self.shifted_tried += 1;
                     let cand = self.split(v, first, split, last);
                     if cand.len() < best.len() {
+                        self.shifted_won += 1;
                         best = cand;
                     }
                 }

@@ -83,7 +83,17 @@ fn memory_matrix_prevents_repeated_pair_checks() {
         let p = path(&vs);
         let verts = p.vertices();
         let mut memo = MemoryMatrix::new(verts.len());
-        let mut ctx = Ctx { verts: &verts, memo: &mut memo, motion: &mv, k: 16, memoise: true, unmemoised: 0 };
+        let mut ctx = Ctx {
+            verts: &verts,
+            memo: &mut memo,
+            motion: &mv,
+            k: 16,
+            reading: TripleReading::default(),
+            memoise: true,
+            unmemoised: 0,
+            shifted_tried: 0,
+            shifted_won: 0,
+        };
         let idx: Vec<u32> = (0..12).collect();
         let s = match m {
             Smoother::Classical => {
@@ -181,4 +191,60 @@ fn triple_switches_turn_off_its_memory_matrix_and_cap_its_passes() {
     let once = run(SmoothingSettings { triple_max_passes: Some(1), triple_memory_matrix: false, ..Default::default() });
     assert_eq!(once.3, 1);
     assert!(once.0 >= bare.0 && once.2 < bare.2, "one pass keeps at least as many vertices for fewer calls: {once:?} vs {bare:?}");
+}
+
+/// Valid at the listed vertices and on the straight segment between two of them.
+struct VerticesAndOneSegment(Vec<[f64; 2]>, [f64; 2], [f64; 2]);
+impl ValidityChecker for VerticesAndOneSegment {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        let ([ax, ay], [bx, by]) = (self.1, self.2);
+        let cross = (bx - ax) * (q[1] - ay) - (by - ay) * (q[0] - ax);
+        let within = (q[0] - ax) * (q[0] - bx) <= 0.0 && (q[1] - ay) * (q[1] - by) <= 0.0;
+        self.0.iter().any(|v| v[0] == q[0] && v[1] == q[1]) || (cross.abs() < 1e-9 && within)
+    }
+}
+
+#[test]
+fn the_three_readings_of_when_shifted_splits_run() {
+    // Four vertices, no shortcut: at [0, 3] the middle split is 1 and the only shifted split
+    // strictly inside is 2.
+    let vs: Vec<[f64; 2]> = vec![[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 1.0]];
+    let run = |reading: TripleReading, k: usize| {
+        let w = OnlyVertices(vs.clone());
+        let c = CountingChecker::new(&w);
+        let mv = MotionValidator::new(&c, 0.1);
+        let out = smooth(Smoother::Triple, &path(&vs), &SmoothingSettings { triple_k: k, triple_reading: reading, ..Default::default() }, &mv);
+        assert_eq!(out.path.len(), 4, "nothing can be removed");
+        (out.shifted_tried, out.shifted_won)
+    };
+    // Fewer than k vertices in the sub-path: at k = 4 the 4-vertex path is not below k, and the
+    // 3-vertex sub-paths have no shifted split strictly inside, so none ever runs.
+    assert_eq!(run(TripleReading::SubPathBelowK, 4), (0, 0));
+    assert_eq!(run(TripleReading::SubPathBelowK, 5), (1, 0));
+    // Up to k vertices (the prose): the 4-vertex sub-path is tried at k = 4.
+    assert_eq!(run(TripleReading::SubPathUpToK, 4), (1, 0));
+    assert_eq!(run(TripleReading::SubPathUpToK, 3), (0, 0));
+    // |V| < k over the whole path (the pseudo-code taken literally).
+    assert_eq!(run(TripleReading::PathBelowK, 4), (0, 0));
+    assert_eq!(run(TripleReading::PathBelowK, 5), (1, 0));
+    assert!(TripleReading::SubPathUpToK.tries_shifted(3, 10, 12, 100) && !TripleReading::SubPathBelowK.tries_shifted(3, 10, 12, 100));
+    assert!(TripleReading::PathBelowK.tries_shifted(3, 10, 90, 2) && !TripleReading::PathBelowK.tries_shifted(3, 0, 1, 3));
+}
+
+#[test]
+fn a_shifted_split_that_finds_a_shortcut_wins_and_is_counted() {
+    // Only 0-3 is a free shortcut: the middle split (2) cannot use it, the shifted split 3 does.
+    let vs: Vec<[f64; 2]> = vec![[0.0, 0.0], [1.0, 5.0], [2.0, -5.0], [3.0, 0.0], [4.0, 5.0]];
+    let w = VerticesAndOneSegment(vs.clone(), vs[0], vs[3]);
+    let c = CountingChecker::new(&w);
+    let mv = MotionValidator::new(&c, 0.1);
+    let classical = smooth(Smoother::Classical, &path(&vs), &SmoothingSettings::default(), &mv);
+    assert_eq!(classical.path.len(), 5, "the middle split alone finds no shortcut");
+    assert_eq!((classical.shifted_tried, classical.shifted_won), (0, 0));
+    let triple = smooth(Smoother::Triple, &path(&vs), &SmoothingSettings::default(), &mv);
+    assert_eq!(triple.path.vertices(), vec![&vs[0][..], &vs[3][..], &vs[4][..]]);
+    assert!(triple.shifted_tried >= 2 && triple.shifted_won >= 1, "{} tried, {} won", triple.shifted_tried, triple.shifted_won);
 }
