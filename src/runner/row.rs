@@ -84,6 +84,8 @@ pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
                 cd_calls_planning: s.cd_calls,
                 cd_calls_smoothing: smoothed.as_ref().map(|o| o.cd_calls),
                 smoothing_passes: smoothed.as_ref().map(|o| o.passes as u64),
+                shifted_splits_tried: smoothed.as_ref().map(|o| o.shifted_tried),
+                shifted_splits_won: smoothed.as_ref().map(|o| o.shifted_won),
                 raw: PathColumns::of(raw.as_ref()),
                 smoothed: PathColumns::of(m.as_ref()),
             };

@@ -87,6 +87,10 @@ crate::row_schema! {
         pub cd_calls_smoothing: Option<u64>,
         /// Smoothing passes (the last removes nothing).
         pub smoothing_passes: Option<u64>,
+        /// Shifted-split alternatives triple smoothing evaluated (thesis Fig. 34 step 4.3; 0 for classical smoothing, and for triple smoothing whose reading and k never try one).
+        pub shifted_splits_tried: Option<u64>,
+        /// Shifted splits that replaced the best split so far (fewer vertices).
+        pub shifted_splits_won: Option<u64>,
         /// The raw path's metrics.
         pub raw: PathColumns<Raw>,
         /// The smoothed path's metrics.
