@@ -256,6 +256,7 @@ fn cell(v: Option<Verdict>) -> &'static str {
         Some(Verdict::NotReproduced) => "N",
         Some(Verdict::NotRun) => "–",
         Some(Verdict::Context) => "c",
+        Some(Verdict::Calibrated) => "C",
     }
 }
 
@@ -264,7 +265,7 @@ fn cell(v: Option<Verdict>) -> &'static str {
 /// within a choice's range is marked.
 pub fn render(s: &Sensitivity, file: &SensitivityFile, seconds: f64) -> String {
     let mut o = format!(
-        "Each unpublished choice at the ends of its range, the studies it affects rerun at reduced repetitions ({}) and judged; R reproduced, p partly, N not reproduced, – not run, · not affected. Cells are low / high; a finding whose verdict changes with a choice is marked ⚑. {:.0} s.\n\n",
+        "Each unpublished choice at the ends of its range, the studies it affects rerun at reduced repetitions ({}) and judged; R reproduced, C calibrated, p partly, N not reproduced, – not run, · not affected. Cells are low / high; a finding whose verdict changes with a choice is marked ⚑. {:.0} s.\n\n",
         file.sensitivity.repetitions.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "),
         seconds
     );

@@ -152,6 +152,10 @@ pub struct Check {
     /// Whether it reads wall-clock times (default: detected from the column, or from the
     /// model's response in the study's analysis spec).
     pub timing: Option<bool>,
+    /// The reconstruction choice that was calibrated on this check's thesis number (the
+    /// title of its docs/RECONSTRUCTION.md row): agreement then follows from the choice, so
+    /// the check's verdict is `calibrated`, shown with what the band says, never `reproduced`.
+    pub calibrated_by: Option<String>,
 }
 
 fn yes() -> bool {
@@ -171,6 +175,9 @@ pub enum Verdict {
     NotRun,
     /// Shown for context, not judged (`judged = false`).
     Context,
+    /// Its thesis number is one a reconstruction choice was calibrated to (`calibrated_by`):
+    /// agreement by construction, so its own class, never counted as reproduced.
+    Calibrated,
 }
 
 impl Verdict {
@@ -182,6 +189,7 @@ impl Verdict {
             Verdict::NotReproduced => "not reproduced",
             Verdict::NotRun => "not run",
             Verdict::Context => "context",
+            Verdict::Calibrated => "calibrated",
         }
     }
 }
@@ -755,10 +763,13 @@ fn fmt_p(p: f64) -> String {
     }
 }
 
-/// A finding's verdict from its checks'.
+/// A finding's verdict from its checks': calibrated checks are left out, as context is; a
+/// finding whose judged checks are all calibrated is itself `calibrated`.
 pub fn combine(v: &[Verdict]) -> Verdict {
-    let judged: Vec<Verdict> = v.iter().copied().filter(|v| !matches!(v, Verdict::NotRun | Verdict::Context)).collect();
-    if judged.is_empty() {
+    let judged: Vec<Verdict> = v.iter().copied().filter(|v| !matches!(v, Verdict::NotRun | Verdict::Context | Verdict::Calibrated)).collect();
+    if judged.is_empty() && v.contains(&Verdict::Calibrated) {
+        Verdict::Calibrated
+    } else if judged.is_empty() {
         Verdict::NotRun
     } else if judged.iter().all(|v| *v == Verdict::Reproduced) {
         Verdict::Reproduced
@@ -795,7 +806,17 @@ fn judge_check(c: &Check, src: &mut Sources) -> Judged {
                 (_, true, None, Some((lo, hi))) if lo.is_finite() && hi.is_finite() => judge_interval(c, lo, hi),
                 _ => judge_value(c, v.value),
             };
-            Judged { ours: Some(v.p_value.unwrap_or(v.value)), shown: shown(&v), interval: v.interval, verdict, ..base.clone() }
+            match (&c.calibrated_by, verdict) {
+                (Some(choice), Verdict::Reproduced | Verdict::Partly | Verdict::NotReproduced) => Judged {
+                    ours: Some(v.p_value.unwrap_or(v.value)),
+                    shown: format!("{} (band: {})", shown(&v), verdict.name()),
+                    interval: v.interval,
+                    verdict: Verdict::Calibrated,
+                    note: Some(format!("calibrated: the reconstruction's \"{choice}\" was chosen on this number")),
+                    ..base.clone()
+                },
+                _ => Judged { ours: Some(v.p_value.unwrap_or(v.value)), shown: shown(&v), interval: v.interval, verdict, ..base.clone() },
+            }
         }
         Ok(v) => not_run(format!("not a number ({})", v.value)),
         Err(why) => not_run(why),
@@ -837,16 +858,17 @@ pub fn render(judged: &[JudgedFinding]) -> String {
                 j.display_id(),
                 format!("{} ({})", j.finding.claim, j.finding.source),
                 format!("**{}**", j.verdict.name()),
-                format!("{passed}/{}", j.checks.iter().filter(|c| c.verdict != Verdict::Context).count()),
+                format!("{passed}/{}", j.checks.iter().filter(|c| !matches!(c.verdict, Verdict::Context | Verdict::Calibrated)).count()),
             ]
         })
         .collect();
     let mut s = table(&["finding", "claim (thesis)", "verdict", "checks passed"], summary);
     let count = |v: Verdict| judged.iter().filter(|j| j.verdict == v).count();
     s += &format!(
-        "\n{} findings: {} reproduced, {} partly, {} not reproduced, {} not run.\n",
+        "\n{} findings: {} reproduced, {} calibrated, {} partly, {} not reproduced, {} not run.\n",
         judged.len(),
         count(Verdict::Reproduced),
+        count(Verdict::Calibrated),
         count(Verdict::Partly),
         count(Verdict::NotReproduced),
         count(Verdict::NotRun)
@@ -881,6 +903,19 @@ mod tests {
 
     fn check(toml_text: &str) -> Check {
         toml::from_str(toml_text).unwrap()
+    }
+
+    #[test]
+    fn calibrated_checks_are_their_own_class_and_stay_out_of_the_finding_verdict() {
+        use Verdict::*;
+        assert_eq!(combine(&[Calibrated, Reproduced]), Reproduced);
+        assert_eq!(combine(&[Calibrated, NotReproduced, Reproduced]), Partly);
+        assert_eq!(combine(&[Calibrated, Calibrated]), Calibrated);
+        assert_eq!(combine(&[Calibrated, Context, NotRun]), Calibrated);
+        assert_eq!(combine(&[NotRun, Context]), NotRun);
+        assert_eq!(Calibrated.name(), "calibrated");
+        let c = check("label = 'x'\nkind = 'mean'\nstudy = 's'\ncolumn = 'c'\nthesis = 0.93\ntolerance = 0.05\ncalibrated_by = 'Iteration limit'");
+        assert_eq!(c.calibrated_by.as_deref(), Some("Iteration limit"));
     }
 
     #[test]

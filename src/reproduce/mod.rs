@@ -227,8 +227,9 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     }
     let _ = writeln!(
         summary,
-        "findings: {} reproduced, {} partly, {} not reproduced, {} not run\nwrote {} and {}",
+        "findings: {} reproduced, {} calibrated, {} partly, {} not reproduced, {} not run\nwrote {} and {}",
         count(Verdict::Reproduced),
+        count(Verdict::Calibrated),
         count(Verdict::Partly),
         count(Verdict::NotReproduced),
         count(Verdict::NotRun),
@@ -558,7 +559,7 @@ const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1100px;marg
 table{border-collapse:collapse;margin:.5em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}pre,code{white-space:pre-wrap;overflow-wrap:anywhere}p,li,h1,h2,h3,h4,figcaption{overflow-wrap:anywhere}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
 th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
 figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
-span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}p.erratum{background:#fdf1dc;padding:.3em .5em;border-left:3px solid #d9a030}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
+span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}.v-calibrated{background:#dde8f6}p.erratum{background:#fdf1dc;padding:.3em .5em;border-left:3px solid #d9a030}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
 nav#contents ol{margin:.2em 0;padding-left:1.4em}nav#contents>ol>li{margin:.2em 0}a.top{font-size:.6em;text-decoration:none;margin-left:.4em}\
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
@@ -601,7 +602,7 @@ impl Document {
                 slug(&j.finding.id),
                 j.verdict.name(),
                 passed,
-                j.checks.iter().filter(|c| c.verdict != Verdict::Context).count()
+                j.checks.iter().filter(|c| !matches!(c.verdict, Verdict::Context | Verdict::Calibrated)).count()
             );
         }
         html += "</table></div>";

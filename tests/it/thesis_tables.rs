@@ -101,6 +101,40 @@ fn the_seventeen_findings_read_and_every_check_has_a_rule() {
 }
 
 #[test]
+fn checks_whose_thesis_number_a_choice_was_calibrated_to_say_so() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let f = reachgrasp::report::findings::read_findings(&root.join("experiments/thesis/findings.toml")).unwrap();
+    // The choices documented as calibrated on a thesis number, and the checks that read it:
+    // the iteration limit on goal-biased RRT's 93 %, the home compositions on the IsLOS
+    // figures, the apple's friction on Table 17's rates (and so its odds ratios), the apple's
+    // lattice on its map size.
+    let want = [
+        ("F1", "goal-biased RRT success rate", "Iteration limit"),
+        ("F9", "IsLOS rate", "Home scene"),
+        ("F9", "environment 1: every path line of sight", "Home scene"),
+        ("F9", "environment 3: every path line of sight", "Home scene"),
+        ("F13", "odds ratio GR-RRT / IKBiRRT|Bounded", "Apple"),
+        ("F13", "odds ratio GR-RRT / IKBiRRT|Bounding", "Apple"),
+        ("F16", "apple map size", "Apple map"),
+    ];
+    let recon = std::fs::read_to_string(root.join("docs/RECONSTRUCTION.md")).unwrap();
+    let rows: Vec<&str> = recon.lines().filter_map(|l| l.strip_prefix("| ")).filter_map(|l| l.split(" | ").next()).collect();
+    let mut labelled = Vec::new();
+    for fd in &f.findings {
+        for c in &fd.checks {
+            if let Some(choice) = &c.calibrated_by {
+                assert!(rows.contains(&choice.as_str()), "{}: `{}` names no docs/RECONSTRUCTION.md row `{choice}`", fd.id, c.label);
+                labelled.push((fd.id.as_str(), c.label.as_str(), choice.as_str()));
+            }
+        }
+    }
+    for w in want {
+        assert!(labelled.contains(&w), "{} `{}` is calibrated on {} and must say so (calibrated_by)", w.0, w.1, w.2);
+    }
+    assert_eq!(labelled.len(), want.len(), "a new calibrated check joins the list above: {labelled:?}");
+}
+
+#[test]
 fn the_errata_hold_on_the_printed_numbers() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/thesis");
     let errata = reachgrasp::analysis::thesis::load_errata(&dir).unwrap();
