@@ -4,7 +4,7 @@
 //! analysis/, the reconstruction notes) in a temporary folder runs the smoothing study,
 //! analyses it, draws it, checks it against a baseline of its own and reproduces it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use crate::common;
@@ -40,17 +40,6 @@ fn run(cwd: &Path, three: &Path, args: &[&str]) -> Output {
     o
 }
 
-fn stand_in_three(dir: &Path) -> PathBuf {
-    let three = dir.join("three");
-    let pkg = three.join("node_modules/three");
-    std::fs::create_dir_all(pkg.join("build")).unwrap();
-    std::fs::create_dir_all(pkg.join("examples/jsm/controls")).unwrap();
-    std::fs::write(pkg.join("package.json"), format!("{{\"version\":\"{}\"}}", reachgrasp::report::viewer::THREE_VERSION)).unwrap();
-    std::fs::write(pkg.join("build/three.module.min.js"), "export const REVISION = 'stand-in';").unwrap();
-    std::fs::write(pkg.join("examples/jsm/controls/OrbitControls.js"), "export class OrbitControls {}").unwrap();
-    three
-}
-
 #[test]
 fn analyze_reproduce_view_and_regress_work_from_a_subfolder_and_from_outside() {
     let dir = common::tempdir();
@@ -60,7 +49,7 @@ fn analyze_reproduce_view_and_regress_work_from_a_subfolder_and_from_outside() {
     std::fs::create_dir_all(tree.join("docs/notes")).unwrap();
     std::fs::copy(root().join("docs/RECONSTRUCTION.md"), tree.join("docs/RECONSTRUCTION.md")).unwrap();
     let (sub, outside) = (tree.join("docs/notes"), dir.path().to_path_buf());
-    let three = stand_in_three(dir.path());
+    let three = common::stand_in_three(dir.path());
     let tree_s = tree.to_str().unwrap();
     let res = tree.join("results/smoothing-study");
 

@@ -114,3 +114,17 @@ pub fn tempdir() -> TempDir {
     std::fs::create_dir_all(&p).unwrap();
     TempDir(p)
 }
+
+/// A stand-in for the pinned three.js npm package under `dir/three` (no npm in tests): the
+/// viewer inlines whatever the folder holds, here `REVISION = 'stand-in'` and an empty
+/// `OrbitControls`. Point `REACHGRASP_VIEWER_DIR` at the returned folder.
+pub fn stand_in_three(dir: &Path) -> PathBuf {
+    let three = dir.join("three");
+    let pkg = three.join("node_modules/three");
+    std::fs::create_dir_all(pkg.join("build")).unwrap();
+    std::fs::create_dir_all(pkg.join("examples/jsm/controls")).unwrap();
+    std::fs::write(pkg.join("package.json"), format!("{{\"version\":\"{}\"}}", reachgrasp::report::viewer::THREE_VERSION)).unwrap();
+    std::fs::write(pkg.join("build/three.module.min.js"), "export const REVISION = 'stand-in';").unwrap();
+    std::fs::write(pkg.join("examples/jsm/controls/OrbitControls.js"), "export class OrbitControls {}").unwrap();
+    three
+}

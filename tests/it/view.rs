@@ -116,13 +116,7 @@ fn the_page_inlines_three_js_and_carries_the_trials_it_was_asked_for() {
     let dir = common::tempdir();
     let runs = planar_runs(dir.path());
     // A stand-in for the npm package: the page inlines whatever the pinned folder holds.
-    let three = dir.path().join("three");
-    let pkg = three.join("node_modules/three");
-    std::fs::create_dir_all(pkg.join("build")).unwrap();
-    std::fs::create_dir_all(pkg.join("examples/jsm/controls")).unwrap();
-    std::fs::write(pkg.join("package.json"), format!("{{\"version\":\"{}\"}}", reachgrasp::report::viewer::THREE_VERSION)).unwrap();
-    std::fs::write(pkg.join("build/three.module.min.js"), "export const REVISION = 'stand-in';").unwrap();
-    std::fs::write(pkg.join("examples/jsm/controls/OrbitControls.js"), "export class OrbitControls {}").unwrap();
+    let three = common::stand_in_three(dir.path());
     let page = dir.path().join("view.html");
     let o = bin().current_dir(dir.path()).env("REACHGRASP_VIEWER_DIR", &three).arg("view").arg(&runs).arg("--out").arg(&page).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
