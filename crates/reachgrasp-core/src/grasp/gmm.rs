@@ -31,11 +31,17 @@ pub struct GmmSettings {
     /// cell variance; empty: none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub variance_floor: Vec<f64>,
+    /// BIC selection stops once its minimum has held for this many further K, in the order
+    /// the K are offered (None: every K is fitted). The curve past the stop is not needed to
+    /// place the minimum, only to confirm it; a minimum at the last K fitted is still "no
+    /// estimate" ([`select_by_bic_over`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bic_patience: Option<usize>,
 }
 
 impl Default for GmmSettings {
     fn default() -> Self {
-        Self { tol: 1e-3, reg_covar: 1e-6, max_iter: 100, n_init: 3, variance_floor: Vec::new() }
+        Self { tol: 1e-3, reg_covar: 1e-6, max_iter: 100, n_init: 3, variance_floor: Vec::new(), bic_patience: None }
     }
 }
 
@@ -501,18 +507,28 @@ pub fn select_by_bic<R: Rng>(
 }
 
 /// Fits every K of `ks` (those ≤ the number of points) and keeps the lowest BIC; returns it
-/// with every (K, BIC). A sparse grid of K keeps large mixtures affordable.
+/// with every (K, BIC) fitted. A sparse grid of K keeps large mixtures affordable; with
+/// [`GmmSettings::bic_patience`] the fits stop once the minimum has held for that many further
+/// K, and the curve returned ends there.
 pub fn select_by_bic_over<R: Rng>(data: &[DVector<f64>], ks: &[usize], settings: &GmmSettings, rng: &mut R) -> Result<(Gmm, Vec<(usize, f64)>), GmmError> {
     let k_min = ks.iter().copied().min().unwrap_or(1);
     let mut scores = Vec::new();
     let mut best: Option<(Gmm, f64)> = None;
     let pts = Points::new(data);
+    // K fitted since the current minimum.
+    let mut since_best = 0;
     for &k in ks.iter().filter(|&&k| k >= 1 && k <= data.len()) {
+        if settings.bic_patience.is_some_and(|p| since_best >= p) {
+            break;
+        }
         let (g, _) = fit_points(&pts, k, settings, rng)?;
         let b = g.bic_of(&pts)?;
         scores.push((k, b));
         if best.as_ref().is_none_or(|x| b < x.1) {
             best = Some((g, b));
+            since_best = 0;
+        } else {
+            since_best += 1;
         }
     }
     best.map(|(g, _)| (g, scores)).ok_or(GmmError::TooFewPoints { k: k_min, n: data.len() })
@@ -557,6 +573,22 @@ mod tests {
         assert_eq!(g.weights.len(), 2, "BIC scores {scores:?}");
         assert_eq!(scores.len(), 5);
         assert_eq!(g.n_parameters(), 2 * 3 + 2 * 2 + 1);
+    }
+
+    #[test]
+    fn the_search_stops_once_the_minimum_has_held_for_its_patience() {
+        let data = two_blobs(3);
+        let ks: Vec<usize> = (1..=12).collect();
+        let all = select_by_bic_over(&data, &ks, &GmmSettings::default(), &mut Pcg64::seed_from_u64(4)).unwrap();
+        let patient = GmmSettings { bic_patience: Some(3), ..GmmSettings::default() };
+        let stopped = select_by_bic_over(&data, &ks, &patient, &mut Pcg64::seed_from_u64(4)).unwrap();
+        // The same fits up to the stop (one stream, K in order), the same choice, and the
+        // curve ends three K past its minimum.
+        assert_eq!(stopped.0, all.0);
+        assert_eq!(stopped.1[..], all.1[..stopped.1.len()]);
+        assert_eq!(stopped.0.weights.len(), 2);
+        assert_eq!(stopped.1.iter().map(|(k, _)| *k).collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
+        assert_eq!(all.1.len(), 12);
     }
 
     #[test]

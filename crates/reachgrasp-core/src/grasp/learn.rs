@@ -198,6 +198,9 @@ pub fn learn(obj: &GraspObject, map: &[MapRow], s: &LearnSettings, input_key: St
     if let Some([lo, hi]) = obj.file.gmm_components {
         s.components = (lo.max(1)..=hi).collect();
     }
+    if obj.file.gmm_patience.is_some() {
+        s.gmm.bic_patience = obj.file.gmm_patience;
+    }
     let s = &s;
     let pos: Vec<Vector3<f64>> = ok.iter().map(|r| Vector3::new(r.x, r.y, r.z)).collect();
     let mut rng = Pcg64::seed_from_u64(s.seed);

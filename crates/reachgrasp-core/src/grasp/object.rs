@@ -130,6 +130,10 @@ pub struct ObjectFile {
     /// settings' list).
     #[serde(default)]
     pub gmm_components: Option<[usize; 2]>,
+    /// The K search stops once BIC's minimum has held for this many further K (default:
+    /// every K of the range is fitted; [`super::gmm::GmmSettings::bic_patience`]).
+    #[serde(default)]
+    pub gmm_patience: Option<usize>,
 }
 
 fn default_depths() -> Vec<f64> {
