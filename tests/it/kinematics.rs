@@ -70,6 +70,35 @@ fn round_trip(name: &str, samples: usize, seed: u64) {
     eprintln!("{name}: solutions per pose histogram {counts:?}");
 }
 
+/// With the ±2π copies off, each pose's solutions are its solutions with copies, one per
+/// distinct configuration modulo 2π; with them on the UP6's T axis (±360°) doubles or triples
+/// some.
+#[test]
+fn ik_without_turn_copies_keeps_one_angle_per_joint() {
+    let with = robot("up6");
+    let mut without = with.clone();
+    without.file.ik_turn_copies = false;
+    let (a, b) = (IkSolver::new(&with).unwrap(), IkSolver::new(&without).unwrap());
+    let mut rng = Pcg64::seed_from_u64(11);
+    let (mut n_with, mut n_without) = (0, 0);
+    let modulo = |s: &[f64]| s.iter().map(|v| (v.rem_euclid(std::f64::consts::TAU) * 1e6).round() as i64).collect::<Vec<_>>();
+    for _ in 0..200 {
+        let q: Vec<f64> = with.limits().iter().map(|(lo, hi)| rng.random_range(*lo..*hi)).collect();
+        let t = with.tcp(&q);
+        let (sa, sb) = (a.solve(&t), b.solve(&t));
+        n_with += sa.len();
+        n_without += sb.len();
+        let mut classes: Vec<Vec<i64>> = sa.iter().map(|s| modulo(s)).collect();
+        classes.sort();
+        classes.dedup();
+        assert_eq!(sb.len(), classes.len(), "one solution per class modulo 2π: {sb:?} vs {sa:?}");
+        for s in &sb {
+            assert!(sa.iter().any(|x| x.iter().zip(s).all(|(u, v)| (u - v).abs() < 1e-9)), "{s:?} is a solution with copies too");
+        }
+    }
+    assert!(n_with > n_without && n_without > 0, "{n_with} with copies, {n_without} without");
+}
+
 #[test]
 fn up6_ik_round_trips_on_random_poses() {
     round_trip("up6", 400, 1);

@@ -340,13 +340,19 @@ impl IkSolver {
         })
     }
 
-    /// The solution and its ±2π copies that lie within the joint limits.
+    /// The solution and its ±2π copies that lie within the joint limits (if the robot file
+    /// turns the copies off, per joint the first of v, v − 2π, v + 2π within them).
     fn wraps_within_limits(&self, q: &[f64]) -> Vec<Vec<f64>> {
         let lims = self.chain.limits();
+        let copies = self.chain.file.ik_turn_copies;
         let mut sets: Vec<Vec<f64>> = vec![vec![]];
         for (v, (lo, hi)) in q.iter().zip(lims) {
-            let opts: Vec<f64> =
-                [v - std::f64::consts::TAU, *v, v + std::f64::consts::TAU].into_iter().filter(|x| *x >= lo - 1e-9 && *x <= hi + 1e-9).collect();
+            let within = |x: &f64| *x >= lo - 1e-9 && *x <= hi + 1e-9;
+            let opts: Vec<f64> = if copies {
+                [v - std::f64::consts::TAU, *v, v + std::f64::consts::TAU].into_iter().filter(within).collect()
+            } else {
+                [*v, v - std::f64::consts::TAU, v + std::f64::consts::TAU].into_iter().find(within).into_iter().collect()
+            };
             sets = sets.into_iter().flat_map(|s| opts.iter().map(move |o| s.iter().copied().chain(std::iter::once(*o)).collect::<Vec<f64>>())).collect();
         }
         sets

@@ -70,6 +70,20 @@ pub struct RobotFile {
     /// the simulated controller, never by a planner (thesis ch. 5, Fig. 33).
     #[serde(default)]
     pub unmodelled: Vec<Attachment>,
+    /// Whether IK also returns each solution's ±2π copies that lie inside a joint range wider
+    /// than 2π (the UP6's T axis: up to 16 solutions a pose), so a goal-region planner roots
+    /// its goal tree at each (default true; false keeps one angle per joint, an ablation of
+    /// the goal roots).
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub ik_turn_copies: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 /// The Denavit–Hartenberg convention of a robot file's rows.
