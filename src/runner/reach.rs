@@ -90,6 +90,13 @@ pub struct ReachWorld {
     pub kind: WorldKind,
     /// Folder of scene files, relative to the experiment file.
     pub scenes_dir: String,
+    /// Whether the planner's collision model carries the open gripper (adapter, palm and
+    /// fingers as capsules, [`crate::grasp::object::Gripper::body_segments`]) against the
+    /// obstacles, as the thesis's arm did (ch. 5: the fingers were kept clear of the
+    /// obstacles, not of the object, which the workspace cloud left out). Default false: the
+    /// skeleton ends at the flange.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub gripper_in_model: bool,
 }
 
 impl Experiment<ReachWorld> {
@@ -158,6 +165,11 @@ pub struct ReachResources {
     pub solvers: BTreeMap<(String, String), IkSolver>,
     /// The planners, once per name (set by [`Self::planners_for`]).
     planners: PlannerCache,
+    /// Whether the planner's model carries each object's gripper ([`ReachWorld::gripper_in_model`]).
+    pub gripper_in_model: bool,
+    /// With the gripper in the model: the checkers per (scene, gripper file, checker index
+    /// as in [`LoadedScene::checkers`]).
+    tool_checkers: BTreeMap<(String, String, usize), Arc<CloudChecker>>,
 }
 
 /// The stream of a trial's seed the viewer's sample of grasp draws comes from (the plan
@@ -184,7 +196,15 @@ impl ReachResources {
     /// the registry of `opts`.
     pub fn new<W>(exp: &Experiment<W>, grasp: GraspSection, opts: &RunOptions) -> Result<Self> {
         let planners = PlannerCache::new(exp, &opts.planners, GoalKind::Region)?;
-        Ok(Self { grasp, scenes: BTreeMap::new(), models: BTreeMap::new(), solvers: BTreeMap::new(), planners })
+        Ok(Self {
+            grasp,
+            scenes: BTreeMap::new(),
+            models: BTreeMap::new(),
+            solvers: BTreeMap::new(),
+            planners,
+            gripper_in_model: false,
+            tool_checkers: BTreeMap::new(),
+        })
     }
 
     /// Resolves the (algorithm, scene, target) levels of design point `p` (its first three
@@ -222,6 +242,21 @@ impl ReachResources {
             let mut arm = ls.arm.clone();
             arm.tool = learned.object.gripper.tool_transform();
             slot.insert(IkSolver::new(&arm).map_err(|e| InputError::new(&ls.path, "robot", e.to_string()))?);
+        }
+        if self.gripper_in_model {
+            let which = if self.grasp.target_as_obstacle { ti } else { 0 };
+            let key = (scene.clone(), learned.object.file.gripper.clone(), which);
+            if let std::collections::btree_map::Entry::Vacant(slot) = self.tool_checkers.entry(key) {
+                let mut arm = ls.arm.clone();
+                let adapter = arm.file.link_radius.last().copied().unwrap_or(0.0);
+                arm.tool_body = learned.object.gripper.body_segments(adapter);
+                let c = ls.checker_for(arm, self.grasp.target_as_obstacle.then_some(ti), ls.file.d_min)?;
+                if !c.is_valid(&ls.file.q_init_deg) {
+                    let msg = format!("the initial configuration collides with gripper `{}` in the arm's model", learned.object.file.gripper);
+                    return Err(InputError::new(&ls.path, "q_init_deg", msg).into());
+                }
+                slot.insert(Arc::new(c));
+            }
         }
         Ok(ReachLevels { algorithm, scene: (scene.clone(), *scene_pos as i64 + 1), target: ti, object: obj })
     }
@@ -287,8 +322,12 @@ impl ReachResources {
 
     /// The checker the planner uses for a trial (obstacles; the target too when asked).
     pub fn checker(&self, t: &ReachLevels) -> &CloudChecker {
-        let s = &self.scenes[&t.scene.0];
-        &s.checkers[if self.grasp.target_as_obstacle { t.target } else { 0 }]
+        let which = if self.grasp.target_as_obstacle { t.target } else { 0 };
+        if self.gripper_in_model {
+            let gripper = &self.models[&t.object].object.file.gripper;
+            return &self.tool_checkers[&(t.scene.0.clone(), gripper.clone(), which)];
+        }
+        &self.scenes[&t.scene.0].checkers[which]
     }
 
     /// Joints of the arm.
@@ -515,6 +554,7 @@ impl Study for ReachStudy {
 
     fn resolve(exp: Experiment<ReachWorld>, design: Vec<DesignPoint>, opts: &RunOptions) -> Result<Self> {
         let mut res = ReachResources::new(&exp, exp.file.grasp.clone().unwrap_or_default(), opts)?;
+        res.gripper_in_model = exp.file.world.gripper_in_model;
         let mut trials = Vec::with_capacity(design.len());
         for p in &design {
             res.check_levels(&exp, &exp.file.world.scenes_dir, p, opts)?;
