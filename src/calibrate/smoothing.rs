@@ -1,13 +1,18 @@
-//! k of triple smoothing ("a predetermined constant", thesis Appendix I, line 777): the
-//! triple method checks the two extra split points of a sub-path while it holds at most k
-//! vertices. The thesis does not give k. The sweep (`experiments/calibration/triple-k.toml`,
-//! `reachgrasp calibrate smoothing`) reruns the smoothing study for each candidate k on its
-//! own seed and measures, per planner, what the thesis weighs triple smoothing by: the CD
-//! calls smoothing costs and the vertices it keeps, each against classical smoothing of the
-//! same design. Chosen: the k with the fewest smoothing CD calls relative to classical on
-//! RRT-Connect's paths (the planner the thesis recommends the method for) among those keeping
-//! no more vertices than classical smoothing; `--write` sets it in the studies' experiment
-//! files. Planning and smoothing times (finding F4) are not read.
+//! k of triple smoothing ("a predetermined constant", thesis Appendix I, line 777) and the
+//! reading of Fig. 34's step 4.3 it is used with. The thesis gives no k, and its prose ("the
+//! subset of nodes V contains up to k nodes") and pseudo-code (`|V| < k`) differ
+//! ([`TripleReading`]). The sweep (`experiments/calibration/triple-k.toml`, `reachgrasp
+//! calibrate smoothing`) reruns every listed study with triple smoothing on its own seed for
+//! each candidate k and each reading, and measures only whether the method does what makes it
+//! triple: on what share of the paths that smoothing has to split (the raw path's ends not
+//! directly connectable, so the smoothed path keeps ≥ 3 vertices, and ≥ 4 raw vertices, so a
+//! shifted split can lie inside) at least one shifted split is evaluated.
+//!
+//! Chosen: the file's first reading and the smallest k at which that share exceeds
+//! `min_share` in every study. Nothing the findings judge is read: not CD calls, not times,
+//! not kept vertices (Table 9's and Fig. 35's quantities). A k chosen on those would make
+//! finding F4 a calibrated check; the earlier rule of this sweep did (it scored smoothing CD
+//! calls, which a method whose shifted splits never run wins by construction).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -15,10 +20,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::base::{parse_toml, write_bytes_atomically, InputError, IoContext, Layout, Result};
-use crate::runner::experiment::Experiment;
-use crate::runner::planar::PlanarStudy;
-use crate::runner::{self, RunOptions, Study};
+use crate::analysis::frame::Frame;
+use crate::base::{write_bytes_atomically, InputError, IoContext, Layout, Result};
+use crate::regress::{patched_experiment, Override};
+use crate::runner::RunOptions;
+use crate::smoothing::TripleReading;
 
 /// The sweep file.
 #[derive(Debug, Clone, Deserialize)]
@@ -26,6 +32,8 @@ use crate::runner::{self, RunOptions, Study};
 pub struct SmoothingSweepFile {
     /// `[search]`.
     pub search: SmoothingSweep,
+    /// The studies swept, each at its own repetitions.
+    pub studies: Vec<SweptStudy>,
 }
 
 /// `[search]`.
@@ -34,134 +42,164 @@ pub struct SmoothingSweepFile {
 pub struct SmoothingSweep {
     /// Name of the run (its results folder).
     pub name: String,
-    /// The smoothing study's experiment file, relative to this file.
-    pub experiment: String,
     /// Candidate k.
     pub values: Vec<u32>,
-    /// Repetitions of every block.
-    pub repetitions: u32,
-    /// Master seed of the sweep's runs (not the study's own).
+    /// Readings swept; the first is the one chosen with, the others are shown beside it.
+    pub readings: Vec<TripleReading>,
+    /// The share of splitting paths with a shifted split that every study must exceed.
+    pub min_share: f64,
+    /// Master seed of the sweep's runs (not the studies' own).
     pub seed: u64,
-    /// The planner the choice is made on.
-    pub planner: String,
-    /// Experiment files whose `smoothing.triple_k` `--write` sets, relative to this file.
+    /// Experiment files whose `smoothing.triple_k` and `triple_reading` `--write` sets,
+    /// relative to this file.
     #[serde(default)]
     pub write_to: Vec<String>,
 }
 
-/// One k's measurements per planner: mean smoothing CD calls and kept vertices, triple and
-/// classical.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// `[[studies]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweptStudy {
+    /// Its experiment file, relative to the sweep file.
+    pub experiment: String,
+    /// Repetitions of every block.
+    pub repetitions: u32,
+}
+
+/// What triple smoothing did in one study at one (reading, k).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SplitCounts {
+    /// Solved plans smoothed by the triple method.
+    pub paths: usize,
+    /// Of them, those smoothing had to split that could hold a shifted split.
+    pub splitting: usize,
+    /// Of those, the paths on which at least one shifted split was evaluated.
+    pub tried: usize,
+    /// Paths on which at least one shifted split won.
+    pub won: usize,
+    /// Shifted splits evaluated, all paths.
+    pub evaluated: u64,
+}
+
+impl SplitCounts {
+    /// `tried / splitting` (0 when nothing had to split).
+    pub fn share(&self) -> f64 {
+        if self.splitting == 0 {
+            0.0
+        } else {
+            self.tried as f64 / self.splitting as f64
+        }
+    }
+}
+
+/// One (reading, k): the counts per study, in the file's order.
+#[derive(Debug, Clone, PartialEq)]
 pub struct KPoint {
+    /// The reading.
+    pub reading: TripleReading,
     /// k.
     pub k: u32,
-    /// Per planner: (triple CD calls, classical CD calls, triple vertices, classical vertices).
-    pub by_planner: BTreeMap<String, (f64, f64, f64, f64)>,
+    /// Per study name.
+    pub by_study: Vec<(String, SplitCounts)>,
 }
 
-/// The k chosen: fewest triple / classical CD calls on `planner` among the k whose triple
-/// paths keep no more vertices than classical ones.
-pub fn choose(points: &[KPoint], planner: &str) -> Option<usize> {
-    (0..points.len()).filter(|&i| points[i].by_planner.get(planner).is_some_and(|p| p.2 <= p.3 + 1e-9)).min_by(|&a, &b| {
-        let r = |i: usize| points[i].by_planner.get(planner).map_or(f64::INFINITY, |p| p.0 / p.1);
-        r(a).total_cmp(&r(b))
-    })
+/// The chosen point: among the points of `reading`, the smallest k whose share exceeds
+/// `min_share` in every study.
+pub fn choose(points: &[KPoint], reading: TripleReading, min_share: f64) -> Option<usize> {
+    (0..points.len())
+        .filter(|&i| points[i].reading == reading && !points[i].by_study.is_empty() && points[i].by_study.iter().all(|(_, c)| c.share() > min_share))
+        .min_by_key(|&i| points[i].k)
 }
 
-/// Runs the sweep at `path`; with `write`, sets the chosen k in the `write_to` files.
+/// Counts what triple smoothing did on the rows of `f` (any study kind's columns).
+pub fn count(f: &Frame) -> Result<SplitCounts, InputError> {
+    let smoother = f.col("smoother")?;
+    let (success, raw, smoothed) = (f.num("success")?, f.num("vertices_raw")?, f.num("vertices_smoothed")?);
+    let (tried, won) = (f.num("shifted_splits_tried")?, f.num("shifted_splits_won")?);
+    let mut c = SplitCounts::default();
+    for i in 0..f.len() {
+        if smoother.label(i).as_deref() != Some("triple") || success[i] != Some(1.0) {
+            continue;
+        }
+        c.paths += 1;
+        let t = tried[i].unwrap_or(0.0);
+        c.evaluated += t as u64;
+        if won[i].unwrap_or(0.0) > 0.0 {
+            c.won += 1;
+        }
+        if raw[i].unwrap_or(0.0) >= 4.0 && smoothed[i].unwrap_or(0.0) >= 3.0 {
+            c.splitting += 1;
+            if t > 0.0 {
+                c.tried += 1;
+            }
+        }
+    }
+    Ok(c)
+}
+
+fn study_name(path: &Path) -> String {
+    path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+/// Runs the sweep at `path`; with `write`, sets the chosen k and reading in the `write_to`
+/// files.
 pub fn run(layout: &Layout, path: &Path, write: bool, opts: &RunOptions) -> Result<(Vec<KPoint>, Option<usize>, String)> {
     let file: SmoothingSweepFile = crate::base::read_toml(path, "smoothing sweep file")?;
     let s = &file.search;
-    if s.values.is_empty() || s.repetitions == 0 || s.values.contains(&0) {
-        return Err(InputError::new(path, "search", "needs values of k from 1 and repetitions from 1").into());
+    if s.values.is_empty() || s.values.contains(&0) {
+        return Err(InputError::new(path, "search.values", "needs values of k from 1").into());
+    }
+    if s.readings.is_empty() {
+        return Err(InputError::new(path, "search.readings", "needs at least one reading").into());
+    }
+    if file.studies.is_empty() || file.studies.iter().any(|st| st.repetitions == 0) {
+        return Err(InputError::new(path, "studies", "needs studies with repetitions from 1").into());
+    }
+    if !(0.0..1.0).contains(&s.min_share) {
+        return Err(InputError::new(path, "search.min_share", "must lie in [0, 1)").into());
     }
     let dir = path.parent().unwrap_or(Path::new("."));
-    let exp_path = dir.join(&s.experiment);
-    let source = std::fs::read_to_string(&exp_path).map_err(|e| InputError::new(&exp_path, "file", e.to_string()))?;
-    let quiet = RunOptions { quiet: true, repetitions: Some(s.repetitions), ..opts.clone() };
     let started = std::time::Instant::now();
     let mut points = Vec::new();
-    for &k in &s.values {
-        let mut doc: toml::Table = parse_toml(&exp_path, &source)?;
-        let sm = doc.entry("smoothing").or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        let sm = sm.as_table_mut().ok_or_else(|| InputError::new(&exp_path, "smoothing", "is not a table"))?;
-        sm.insert("triple_k".into(), (k as i64).into());
-        sm.insert("methods".into(), toml::Value::Array(vec!["classical".into(), "triple".into()]));
-        if let Some(st) = doc.get_mut("study").and_then(|t| t.as_table_mut()) {
-            st.insert("master_seed".into(), ((s.seed >> 1) as i64).into());
-        }
-        let text = toml::to_string(&doc).map_err(|e| InputError::new(&exp_path, "file", e.to_string()))?;
-        let study: PlanarStudy = runner::resolve(Experiment::parse(&exp_path, text, PlanarStudy::FACTORS)?, &quiet)?;
-        let sweep = runner::sweep(&study, &quiet)?;
-        let mut acc: BTreeMap<(String, String), (f64, f64, usize)> = BTreeMap::new();
-        for r in sweep.rows.iter().filter(|r| r.core.success) {
-            let e = acc.entry((r.core.algorithm.clone(), r.core.smoother.clone())).or_default();
-            e.0 += r.core.cd_calls_smoothing.unwrap_or(0) as f64;
-            e.1 += r.core.smoothed.vertices.unwrap_or(0) as f64;
-            e.2 += 1;
-        }
-        let mean = |a: &str, m: &str| acc.get(&(a.to_string(), m.to_string())).map_or((f64::NAN, f64::NAN), |e| (e.0 / e.2 as f64, e.1 / e.2 as f64));
-        let planners: std::collections::BTreeSet<String> = acc.keys().map(|(a, _)| a.clone()).collect();
-        let by_planner = planners
-            .into_iter()
-            .map(|a| {
-                let (t, c) = (mean(&a, "triple"), mean(&a, "classical"));
-                (a, (t.0, c.0, t.1, c.1))
-            })
-            .collect();
-        if !opts.quiet {
-            eprintln!("{}: k = {k} ({:.0} s)", s.name, started.elapsed().as_secs_f64());
-        }
-        points.push(KPoint { k, by_planner });
-    }
-    let chosen = choose(&points, &s.planner);
-    let mut report = format!(
-        "# Calibration sweep `{}`\n\nThe smoothing study ({}) at {} repetitions per block, seed {}, for each k; means over solved plans. Chosen on {}: the fewest smoothing CD calls relative to classical smoothing among the k whose triple paths keep no more vertices.\n\n| k | planner | CD calls triple | classical | triple / classical | vertices triple | classical |\n| --- | --- | --- | --- | --- | --- | --- |\n",
-        s.name, s.experiment, s.repetitions, s.seed, s.planner
-    );
-    for (i, p) in points.iter().enumerate() {
-        for (a, (tc, cc, tv, cv)) in &p.by_planner {
-            let mark = if chosen == Some(i) && a == &s.planner { " (chosen)" } else { "" };
-            let _ = writeln!(report, "| {}{mark} | {a} | {tc:.1} | {cc:.1} | {:.3} | {tv:.2} | {cv:.2} |", p.k, tc / cc);
-        }
-    }
-    match chosen {
-        Some(i) => {
-            let k = points[i].k;
-            let _ = writeln!(report, "\nChosen: k = {k}.");
-            if write {
-                let mut written: Vec<PathBuf> = Vec::new();
-                for w in &s.write_to {
-                    let f = dir.join(w);
-                    let text = std::fs::read_to_string(&f).at(&f)?;
-                    let mut done = false;
-                    let lines: Vec<String> = text
-                        .lines()
-                        .map(|l| {
-                            if !done && l.starts_with("triple_k = ") {
-                                done = true;
-                                let comment = l.find('#').map(|c| format!("  {}", &l[c..])).unwrap_or_default();
-                                format!("triple_k = {k}{comment}")
-                            } else {
-                                l.to_string()
-                            }
-                        })
-                        .collect();
-                    if done {
-                        write_bytes_atomically(&f, (lines.join("\n") + "\n").as_bytes())?;
-                        written.push(f);
-                    }
-                }
-                let _ = writeln!(report, "Written to {}.", written.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+    for &reading in &s.readings {
+        let reading_name = reading_name(reading);
+        for &k in &s.values {
+            let mut by_study = Vec::new();
+            for st in &file.studies {
+                let exp = dir.join(&st.experiment);
+                let overrides = [
+                    Override { key: "study.master_seed".into(), value: ((s.seed >> 1) as i64).into() },
+                    Override { key: "smoothing.triple_k".into(), value: (k as i64).into() },
+                    Override { key: "smoothing.triple_reading".into(), value: reading_name.clone().into() },
+                ];
+                let text = patched_experiment(&exp, &overrides)?;
+                let quiet = RunOptions { quiet: true, repetitions: Some(st.repetitions), ..opts.clone() };
+                let df = opts.kinds.frame(&exp, text, &quiet)?;
+                let c = count(&Frame::from_dataframe(&df, &exp, None)?)?;
+                by_study.push((study_name(&exp), c));
             }
+            if !opts.quiet {
+                eprintln!("{}: {reading_name}, k = {k} ({:.0} s)", s.name, started.elapsed().as_secs_f64());
+            }
+            points.push(KPoint { reading, k, by_study });
         }
-        None => report += "\nNo k keeps as few vertices as classical smoothing: nothing chosen.\n",
+    }
+    let chosen = choose(&points, s.readings[0], s.min_share);
+    let report = render(&file, &points, chosen, started.elapsed().as_secs_f64());
+    let mut report = report;
+    match chosen {
+        Some(i) if write => {
+            let written = write_choice(dir, &s.write_to, points[i].k, points[i].reading)?;
+            let _ = writeln!(report, "Written to {}.", written.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+        }
+        _ => {}
     }
     let out = layout.results().join("calibration").join(&s.name);
-    let mut csv = String::from("k,planner,cd_calls_triple,cd_calls_classical,vertices_triple,vertices_classical\n");
+    let mut csv = String::from("reading,k,study,paths,splitting,tried,won,evaluated,share\n");
     for p in &points {
-        for (a, (tc, cc, tv, cv)) in &p.by_planner {
-            let _ = writeln!(csv, "{},{a},{tc:.3},{cc:.3},{tv:.4},{cv:.4}", p.k);
+        for (name, c) in &p.by_study {
+            let _ =
+                writeln!(csv, "{},{},{name},{},{},{},{},{},{:.4}", reading_name(p.reading), p.k, c.paths, c.splitting, c.tried, c.won, c.evaluated, c.share());
         }
     }
     write_bytes_atomically(&out.join("sweep.csv"), csv.as_bytes())?;
@@ -169,16 +207,136 @@ pub fn run(layout: &Layout, path: &Path, write: bool, opts: &RunOptions) -> Resu
     Ok((points, chosen, report))
 }
 
+fn reading_name(r: TripleReading) -> String {
+    serde_json::to_value(r).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
+}
+
+/// The report: the rule, then per (reading, k) each study's counts.
+pub fn render(file: &SmoothingSweepFile, points: &[KPoint], chosen: Option<usize>, seconds: f64) -> String {
+    let s = &file.search;
+    let studies = file.studies.iter().map(|st| format!("{} ({} repetitions)", st.experiment, st.repetitions)).collect::<Vec<_>>().join(", ");
+    let mut o = format!(
+        "# Calibration sweep `{}`\n\nStudies: {studies}; seed {}; {:.0} s. Per (reading, k) and study: solved triple-smoothed paths, those smoothing had to split that could hold a shifted split (raw ≥ 4 vertices, smoothed ≥ 3), the share of these on which a shifted split was evaluated, and the paths where one won. Chosen: reading `{}` (the first listed) and the smallest k whose share exceeds {:.0} % in every study. Not read: CD calls, times, kept vertices.\n\n| reading | k | study | paths | splitting | shifted tried | share | won |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        s.name,
+        s.seed,
+        seconds,
+        reading_name(s.readings[0]),
+        100.0 * s.min_share
+    );
+    for (i, p) in points.iter().enumerate() {
+        let mark = if chosen == Some(i) { " (chosen)" } else { "" };
+        for (name, c) in &p.by_study {
+            let _ = writeln!(
+                o,
+                "| {} | {}{mark} | {name} | {} | {} | {} | {:.1} % | {} |",
+                reading_name(p.reading),
+                p.k,
+                c.paths,
+                c.splitting,
+                c.tried,
+                100.0 * c.share(),
+                c.won
+            );
+        }
+    }
+    match chosen {
+        Some(i) => {
+            let _ = writeln!(o, "\nChosen: `{}`, k = {}.", reading_name(points[i].reading), points[i].k);
+        }
+        None => {
+            let _ = writeln!(o, "\nNo k of `{}` exceeds the share in every study: nothing chosen.", reading_name(s.readings[0]));
+        }
+    }
+    o
+}
+
+/// Sets `triple_k = k` and `triple_reading` on the line after it in each of `files` (relative
+/// to `dir`) that has a `triple_k` line; returns the files written.
+fn write_choice(dir: &Path, files: &[String], k: u32, reading: TripleReading) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for w in files {
+        let f = dir.join(w);
+        let text = std::fs::read_to_string(&f).at(&f)?;
+        let mut out: Vec<String> = Vec::new();
+        let mut done = false;
+        for l in text.lines() {
+            if l.starts_with("triple_reading = ") {
+                continue;
+            }
+            if !done && l.starts_with("triple_k = ") {
+                done = true;
+                let comment = l.find('#').map(|c| format!("  {}", &l[c..])).unwrap_or_default();
+                out.push(format!("triple_k = {k}{comment}"));
+                out.push(format!("triple_reading = \"{}\"", reading_name(reading)));
+            } else {
+                out.push(l.to_string());
+            }
+        }
+        if done {
+            write_bytes_atomically(&f, (out.join("\n") + "\n").as_bytes())?;
+            written.push(f);
+        }
+    }
+    Ok(written)
+}
+
+/// Studies in `points` by name, for tests and callers that want one study's curve.
+pub fn by_study(points: &[KPoint]) -> BTreeMap<String, Vec<(TripleReading, u32, SplitCounts)>> {
+    let mut m: BTreeMap<String, Vec<_>> = BTreeMap::new();
+    for p in points {
+        for (name, c) in &p.by_study {
+            m.entry(name.clone()).or_default().push((p.reading, p.k, *c));
+        }
+    }
+    m
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn counts(splitting: usize, tried: usize) -> SplitCounts {
+        SplitCounts { paths: splitting + 5, splitting, tried, won: 0, evaluated: tried as u64 }
+    }
+
     #[test]
-    fn the_cheapest_k_keeping_no_more_vertices_is_chosen() {
-        let p = |k: u32, tc: f64, tv: f64| KPoint { k, by_planner: BTreeMap::from([("rrt-connect".to_string(), (tc, 100.0, tv, 5.0))]) };
-        // k = 3 is cheapest but keeps more vertices than classical (5.0).
-        let points = [p(3, 60.0, 5.5), p(4, 80.0, 4.9), p(8, 120.0, 4.8)];
-        assert_eq!(choose(&points, "rrt-connect"), Some(1));
-        assert_eq!(choose(&points, "goal-biased-rrt"), None);
+    fn the_smallest_k_above_the_share_in_every_study_is_chosen() {
+        let up = TripleReading::SubPathUpToK;
+        let p = |reading, k: u32, a: (usize, usize), b: (usize, usize)| KPoint {
+            reading,
+            k,
+            by_study: vec![("planar".into(), counts(a.0, a.1)), ("home".into(), counts(b.0, b.1))],
+        };
+        let points = [
+            p(up, 3, (100, 0), (40, 0)),
+            // Most planar paths, but only half of the home ones (not more than half).
+            p(up, 4, (100, 92), (40, 20)),
+            p(up, 5, (100, 96), (40, 31)),
+            p(up, 6, (100, 97), (40, 33)),
+            // The other reading passes at a smaller k; only the first reading is chosen from.
+            p(TripleReading::PathBelowK, 2, (100, 99), (40, 40)),
+        ];
+        assert_eq!(choose(&points, up, 0.5), Some(2));
+        assert_eq!(choose(&points, up, 0.9), None);
+        assert_eq!(choose(&points, TripleReading::SubPathBelowK, 0.5), None);
+        assert_eq!(counts(0, 0).share(), 0.0);
+        assert_eq!(by_study(&points)["home"].len(), 5);
+    }
+
+    #[test]
+    fn the_choice_is_written_beside_k_and_replaces_an_old_reading() {
+        let d = std::env::temp_dir().join(format!("reachgrasp-triple-write-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("a.toml"), "[smoothing]\ntriple_k = 3  # why\ntriple_reading = \"path-below-k\"\nmethods = [\"triple\"]\n").unwrap();
+        std::fs::write(d.join("b.toml"), "[smoothing]\nmethods = [\"triple\"]\n").unwrap();
+        let w = write_choice(&d, &["a.toml".into(), "b.toml".into()], 5, TripleReading::SubPathUpToK).unwrap();
+        assert_eq!(w, vec![d.join("a.toml")]);
+        assert_eq!(
+            std::fs::read_to_string(d.join("a.toml")).unwrap(),
+            "[smoothing]\ntriple_k = 5  # why\ntriple_reading = \"sub-path-up-to-k\"\nmethods = [\"triple\"]\n"
+        );
+        assert_eq!(std::fs::read_to_string(d.join("b.toml")).unwrap(), "[smoothing]\nmethods = [\"triple\"]\n");
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

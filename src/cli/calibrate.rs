@@ -17,8 +17,8 @@ pub struct CalibrateArgs {
 
 #[derive(Debug, Subcommand)]
 enum CalibrateCommand {
-    /// k of triple smoothing, from a sweep of its smoothing CD calls and kept vertices
-    /// against classical smoothing.
+    /// k of triple smoothing and the reading of Fig. 34 it is used with: the smallest k at
+    /// which shifted splits run on most of the paths smoothing splits, in every study swept.
     Smoothing(SmoothingArgs),
     /// One grasp parameter of the home objects (the pads' friction), swept so uniform WGR
     /// draws succeed as the thesis's IKBiRRT does (Table 1), region draws above their floors.

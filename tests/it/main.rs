@@ -22,4 +22,5 @@ mod shift_vs_scipy;
 mod stats_vs_r;
 mod sweep;
 mod thesis_tables;
+mod triple;
 mod view;
