@@ -62,6 +62,10 @@ pub struct Choice {
     pub chosen: toml::Value,
     /// The high end.
     pub high: toml::Value,
+    /// The key may be absent from the files, its default then being the chosen value (the
+    /// ends are inserted; the files' own sections refuse a misspelt key when parsed).
+    #[serde(default)]
+    pub insert: bool,
 }
 
 /// Verdicts per finding (in findings order) at one level of one choice; None where the
@@ -105,8 +109,9 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Sets dotted `key` to `value` in the TOML file `path` (the rest of the file kept as parsed).
-fn set_key(path: &Path, key: &str, value: &toml::Value) -> Result<()> {
+/// Sets dotted `key` to `value` in the TOML file `path` (the rest of the file kept as parsed);
+/// a key not in the file is refused unless `insert`.
+fn set_key(path: &Path, key: &str, value: &toml::Value, insert: bool) -> Result<()> {
     let mut doc: toml::Table = crate::base::read_toml(path, "experiment file")?;
     let parts: Vec<&str> = key.split('.').collect();
     let mut t = &mut doc;
@@ -117,7 +122,7 @@ fn set_key(path: &Path, key: &str, value: &toml::Value) -> Result<()> {
             .as_table_mut()
             .ok_or_else(|| InputError::new(path, key, format!("`{p}` is not a table")))?;
     }
-    if !t.contains_key(parts[parts.len() - 1]) {
+    if !insert && !t.contains_key(parts[parts.len() - 1]) {
         return Err(InputError::new(path, key, "no such key to vary").into());
     }
     t.insert(parts[parts.len() - 1].to_string(), value.clone());
@@ -227,7 +232,7 @@ pub fn run(layout: &Layout, path: &Path, opts: &RunOptions) -> Result<(Sensitivi
                     }
                     std::fs::copy(&from, &at).at(&at)?;
                 } else {
-                    set_key(&at, &c.key, v)?;
+                    set_key(&at, &c.key, v, c.insert)?;
                 }
             }
             let judged = judge_tree(&tree, &file, &c.studies, opts, &mut failed)?;
@@ -372,12 +377,15 @@ mod tests {
         let d = scratch("key");
         let f = d.join("e.toml");
         std::fs::write(&f, "name = \"x\"\n[smoothing]\ntriple_k = 3\nmethod = \"triple\"\n").unwrap();
-        set_key(&f, "smoothing.triple_k", &toml::Value::Integer(16)).unwrap();
+        set_key(&f, "smoothing.triple_k", &toml::Value::Integer(16), false).unwrap();
         let t: toml::Table = toml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
         assert_eq!(t["smoothing"]["triple_k"].as_integer(), Some(16));
         assert_eq!(t["smoothing"]["method"].as_str(), Some("triple"));
-        let e = set_key(&f, "smoothing.tripel_k", &toml::Value::Integer(4)).unwrap_err().to_string();
+        let e = set_key(&f, "smoothing.tripel_k", &toml::Value::Integer(4), false).unwrap_err().to_string();
         assert!(e.contains("smoothing.tripel_k") && e.contains("no such key"), "{e}");
+        set_key(&f, "smoothing.max_passes", &toml::Value::Integer(1), true).unwrap();
+        let t: toml::Table = toml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
+        assert_eq!(t["smoothing"]["max_passes"].as_integer(), Some(1));
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -392,6 +400,7 @@ mod tests {
             low: 3.into(),
             chosen: 3.into(),
             high: 16.into(),
+            insert: false,
         };
         let s = Sensitivity {
             findings: vec!["F1".into(), "F2".into()],
