@@ -96,6 +96,13 @@ pub struct SearchSection {
     /// Goal draws per algorithm × object for that rule.
     #[serde(default = "default_draws")]
     pub reachability_draws: u32,
+    /// The rule's share is taken relative to the same objects' pose on the bare table (no
+    /// cubes, same q_init): the cubes must leave at least `min_reachable` of the collision-free
+    /// goal draws the table alone leaves. With the gripper in the planner's model the table
+    /// itself blocks most of the uniform WGR draws around a pan, so an absolute share would
+    /// refuse the compositions without cubes. Default false: the absolute share.
+    #[serde(default)]
+    pub reachable_relative_to_table: bool,
     /// A rule on the start: the arm carrying each target's gripper must be free at q_init
     /// with this clearance too (the hardware stage plans these compositions with the gripper
     /// in the model and d_min up to 50 mm). 0: the arm alone at the scene's d_min.
@@ -632,10 +639,17 @@ fn plan_scenes(search: &HomeSearch, names: &[String], scenes_dir: &Path, reps: u
 /// goal draws with an IK solution within the joint limits that also have a collision-free one
 /// (what the planner would take as goal roots): how much of the reachable grasping the cubes
 /// leave. Nothing is planned.
-fn reachability(search: &HomeSearch, names: &[String], scenes_dir: &Path, draws: u32, seed: u64, opts: &RunOptions) -> Result<BTreeMap<String, f64>> {
+fn reachability(
+    search: &HomeSearch,
+    names: &[String],
+    scenes_dir: &Path,
+    draws: u32,
+    seed: u64,
+    opts: &RunOptions,
+) -> Result<BTreeMap<String, BTreeMap<String, f64>>> {
     let study = home_study(search, names, scenes_dir, 1, seed, opts)?;
     let res = &study.res;
-    let mut least: BTreeMap<String, f64> = BTreeMap::new();
+    let mut shares: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
     for trial in &study.trials {
         let t = &trial.levels;
         let learned = &res.models[&t.object];
@@ -664,10 +678,27 @@ fn reachability(search: &HomeSearch, names: &[String], scenes_dir: &Path, draws:
             }
         }
         let share = if solvable == 0 { 0.0 } else { hit as f64 / solvable as f64 };
-        let e = least.entry(t.scene.0.clone()).or_insert(1.0);
-        *e = e.min(share);
+        shares.entry(t.scene.0.clone()).or_default().insert(format!("{} x {}", t.algorithm.name(), t.object), share);
     }
-    Ok(least)
+    Ok(shares)
+}
+
+/// The least over a scene's algorithms × objects of its share, or of its share relative to
+/// `bare`'s (the same pose without cubes; a pair the bare table already blocks entirely
+/// counts as kept).
+fn least_share(scene: Option<&BTreeMap<String, f64>>, bare: Option<&BTreeMap<String, f64>>) -> f64 {
+    let Some(scene) = scene else { return 0.0 };
+    scene
+        .iter()
+        .map(|(k, &v)| match bare {
+            None => v,
+            Some(b) => match b.get(k).copied() {
+                Some(r) if r > 0.0 => v / r,
+                Some(_) => 1.0,
+                None => 0.0,
+            },
+        })
+        .fold(1.0, f64::min)
 }
 
 /// The home study's experiment over the scenes `names` of `scenes_dir`, one block of `reps`.
@@ -758,10 +789,28 @@ pub fn run(layout: &Layout, path: &Path, write: bool, opts: &RunOptions) -> Resu
         if s.min_reachable > 0.0 {
             let all: Vec<String> = mine.iter().flatten().map(|c| c.id.clone()).collect();
             if !all.is_empty() {
-                let share = reachability(&search, &all, &dir, s.reachability_draws, splitmix64(s.seed ^ fnv1a(b"reach") ^ q as u64), &quiet)?;
+                let seed = splitmix64(s.seed ^ fnv1a(b"reach") ^ q as u64);
+                let mut share = reachability(&search, &all, &dir, s.reachability_draws, seed, &quiet)?;
+                if s.reachable_relative_to_table {
+                    // The pose on the bare table beside each candidate that misses the absolute
+                    // share (one that meets it meets the relative one: the bare share is ≤ 1).
+                    let mut bare_names = Vec::new();
+                    for c in mine.iter().flatten().filter(|c| least_share(share.get(&c.id), None) < s.min_reachable) {
+                        let bare = Candidate { towers: Vec::new(), ..c.clone() };
+                        let name = format!("{}-bare", c.id);
+                        write_scene(&dir.join(format!("{name}.toml")), "", &search.scene(&bare, &name, &q_init))?;
+                        bare_names.push(name);
+                    }
+                    if !bare_names.is_empty() {
+                        share.extend(reachability(&search, &bare_names, &dir, s.reachability_draws, seed, &quiet)?);
+                    }
+                }
                 for slot in mine.iter_mut() {
                     let before = slot.len();
-                    slot.retain(|c| share.get(&c.id).is_some_and(|&v| v >= s.min_reachable));
+                    slot.retain(|c| {
+                        let bare = s.reachable_relative_to_table.then(|| share.get(&format!("{}-bare", c.id))).flatten();
+                        least_share(share.get(&c.id), bare) >= s.min_reachable
+                    });
                     unreachable += before - slot.len();
                 }
             }
