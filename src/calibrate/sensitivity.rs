@@ -257,6 +257,7 @@ fn cell(v: Option<Verdict>) -> &'static str {
         Some(Verdict::NotRun) => "–",
         Some(Verdict::Context) => "c",
         Some(Verdict::Calibrated) => "C",
+        Some(Verdict::Undecided) => "U",
     }
 }
 
@@ -265,7 +266,7 @@ fn cell(v: Option<Verdict>) -> &'static str {
 /// within a choice's range is marked.
 pub fn render(s: &Sensitivity, file: &SensitivityFile, seconds: f64) -> String {
     let mut o = format!(
-        "Each unpublished choice at the ends of its range, the studies it affects rerun at reduced repetitions ({}) and judged; R reproduced, C calibrated, p partly, N not reproduced, – not run, · not affected. Cells are low / high; a finding whose verdict changes with a choice is marked ⚑. {:.0} s.\n\n",
+        "Each unpublished choice at the ends of its range, the studies it affects rerun at reduced repetitions ({}) and judged; R reproduced, C calibrated, p partly, U undecided (a timing check's share in its band between 20 and 80 %), N not reproduced, – not run, · not affected. Cells are low / high; a finding whose verdict changes with a choice is marked ⚑. {:.0} s.\n\n",
         file.sensitivity.repetitions.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "),
         seconds
     );
@@ -302,6 +303,7 @@ fn colour(v: Option<Verdict>) -> RGBColor {
         Some(Verdict::Reproduced) => RGBColor(120, 190, 120),
         Some(Verdict::Partly) => RGBColor(240, 205, 90),
         Some(Verdict::NotReproduced) => RGBColor(220, 110, 110),
+        Some(Verdict::Undecided) => RGBColor(190, 150, 215),
         _ => RGBColor(190, 190, 190),
     }
 }

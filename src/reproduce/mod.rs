@@ -220,22 +220,11 @@ pub fn reproduce(layout: &Layout, opts: &ReproduceOptions) -> Result<(PathBuf, S
     write_bytes_atomically(&out.join("findings.md"), findings::render(&judged).as_bytes())?;
     write_bytes_atomically(&out.join("report.md"), doc.markdown.as_bytes())?;
     write_bytes_atomically(&out.join("index.html"), doc.html.as_bytes())?;
-    let count = |v: Verdict| judged.iter().filter(|j| j.verdict == v).count();
     let mut summary = String::new();
     for r in &runs {
         let _ = writeln!(summary, "{}: {} rows, {} ({:.1} s)", r.study, r.rows, if r.reused { "reused" } else { "run" }, r.seconds);
     }
-    let _ = writeln!(
-        summary,
-        "findings: {} reproduced, {} calibrated, {} partly, {} not reproduced, {} not run\nwrote {} and {}",
-        count(Verdict::Reproduced),
-        count(Verdict::Calibrated),
-        count(Verdict::Partly),
-        count(Verdict::NotReproduced),
-        count(Verdict::NotRun),
-        out.join("report.md").display(),
-        out.join("index.html").display()
-    );
+    let _ = writeln!(summary, "findings: {}\nwrote {} and {}", findings::counts(&judged), out.join("report.md").display(), out.join("index.html").display());
     Ok((out.join("index.html"), summary))
 }
 
@@ -559,7 +548,7 @@ const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1100px;marg
 table{border-collapse:collapse;margin:.5em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}pre,code{white-space:pre-wrap;overflow-wrap:anywhere}p,li,h1,h2,h3,h4,figcaption{overflow-wrap:anywhere}td,th{border:1px solid #bbb;padding:.2em .4em;vertical-align:top}\
 th{background:#eee}.wrap{overflow-x:auto}.side{display:flex;flex-wrap:wrap;gap:1em}.side>div{flex:1 1 420px;min-width:0;overflow-x:auto}\
 figure{margin:.5em 0;max-width:100%}figure svg,figure img{max-width:100%;height:auto}figcaption{font-size:.8em;color:#555}\
-span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}.v-calibrated{background:#dde8f6}p.erratum{background:#fdf1dc;padding:.3em .5em;border-left:3px solid #d9a030}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
+span[class^=\"v-\"]{padding:0 .3em;margin-right:.3em}.v-reproduced{background:#d9f2d9}.v-partly{background:#fff2cc}.v-not-reproduced{background:#f8d0d0}.v-not-run{background:#e6e6e6}.v-calibrated{background:#dde8f6}.v-undecided{background:#ead9f2}p.erratum{background:#fdf1dc;padding:.3em .5em;border-left:3px solid #d9a030}td.same{background:#d9f2d9}td.diff{background:#f8d0d0;font-weight:bold}\
 nav#contents ol{margin:.2em 0;padding-left:1.4em}nav#contents>ol>li{margin:.2em 0}a.top{font-size:.6em;text-decoration:none;margin-left:.4em}\
 @media print{.side{display:block}figure{break-inside:avoid}}";
 
@@ -606,9 +595,8 @@ impl Document {
             );
         }
         html += "</table></div>";
-        if judged.iter().any(findings::JudgedFinding::timing) {
-            let _ = write!(html, "<p>{}</p>", escape(findings::TIMING_NOTE));
-        }
+        let _ = write!(html, "<p>{} findings: {}.</p>", judged.len(), escape(&findings::counts(judged)));
+        let _ = write!(html, "<p>{}</p>", escape(findings::VERDICT_NOTE));
         let whys = findings::whys(judged);
         if !whys.is_empty() {
             html += "<p>Why a finding is not (fully) reproduced:</p><ul>";
@@ -617,7 +605,7 @@ impl Document {
             }
             html += "</ul>";
         }
-        html += "<details id=\"checks\"><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>verdict</th></tr>";
+        html += "<details id=\"checks\"><summary>Every check</summary><div class=\"wrap\"><table><tr><th>finding</th><th>check</th><th>ours</th><th>rule</th><th>band from</th><th>verdict</th></tr>";
         for j in judged {
             for (k, c) in j.checks.iter().enumerate() {
                 let ours = &c.shown;
@@ -625,11 +613,12 @@ impl Document {
                 let anchor = if k == 0 { format!(" id=\"checks-{}\"", slug(&j.finding.id)) } else { String::new() };
                 let _ = write!(
                     html,
-                    "<tr{anchor}><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"v-{}\">{}</td></tr>",
+                    "<tr{anchor}><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"v-{}\">{}</td></tr>",
                     escape(&j.finding.id),
                     escape(&if c.timing { format!("{} (timing)", c.label) } else { c.label.clone() }),
                     escape(ours),
                     escape(&c.rule),
+                    escape(&c.band_source),
                     c.verdict.name().replace(' ', "-"),
                     c.verdict.name()
                 );

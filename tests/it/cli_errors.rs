@@ -254,6 +254,7 @@ denominator = { algorithm = "rrt-connect" }
 thesis = 4.41
 rel_tolerance = 0.5
 partly = [1.0, 1e9]
+band_source = "ours: a test's band"
 [[findings.checks]]
 label = "success rate"
 kind = "mean"
@@ -261,6 +262,7 @@ study = "s"
 column = "success"
 thesis = 1.0
 tolerance = 0.01
+band_source = "ours: a test's band"
 "#,
     )
     .unwrap();
@@ -275,4 +277,19 @@ tolerance = 0.01
     let ratio_line = a.lines().find(|l| l.contains("goal-biased / RRT-Connect")).unwrap();
     assert!(ratio_line.contains('[') && ratio_line.contains(']'), "the interval is shown: {ratio_line}");
     assert!(dir.path().join("results/report/findings.md").exists());
+    // A band field misspelt, or a judged check without a band source: one line naming the
+    // file and the field, exit 2.
+    let file = thesis.join("findings.toml");
+    let good = std::fs::read_to_string(&file).unwrap();
+    for (text, field) in [
+        (good.replacen("band_source =", "band_sorce =", 1), "findings[0].checks[0].band_sorce"),
+        (good.replacen("band_source = \"ours: a test's band\"\n", "", 1), "findings[0].checks[0].band_source"),
+    ] {
+        std::fs::write(&file, text).unwrap();
+        let o = run_in(dir.path(), &["findings"]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        assert!(e.contains("findings.toml") && e.contains(field), "{e}");
+    }
 }

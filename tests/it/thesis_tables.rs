@@ -179,3 +179,136 @@ fn the_errata_hold_on_the_printed_numbers() {
     assert!(((0.040f64 + 1.96 * 0.048).exp() - printed_hi).abs() < 0.002, "the upper bound is right");
     assert!(((0.040f64 - 1.96 * 0.048).exp() - 0.947).abs() < 0.001 && (printed_lo - 0.947).abs() > 0.02, "the lower bound is not");
 }
+
+fn findings() -> reachgrasp::report::findings::FindingsFile {
+    reachgrasp::report::findings::read_findings(&Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/thesis/findings.toml")).unwrap()
+}
+
+/// The check of finding `id` whose label starts with `label`.
+fn finding_check<'a>(f: &'a reachgrasp::report::findings::FindingsFile, id: &str, label: &str) -> &'a reachgrasp::report::findings::Check {
+    let fd = f.findings.iter().find(|x| x.id == id).unwrap();
+    fd.checks.iter().find(|c| c.label.starts_with(label)).unwrap_or_else(|| panic!("{id}: no check `{label}`"))
+}
+
+#[test]
+fn every_judged_check_names_where_its_band_comes_from() {
+    let f = findings();
+    let numbers: Vec<u32> = tables().iter().map(|t| t.entry.number).collect();
+    let mut ours = Vec::new();
+    for fd in &f.findings {
+        for c in fd.checks.iter().filter(|c| c.judged) {
+            let source = c.band_source.as_deref().unwrap_or_else(|| panic!("{} `{}` names no band_source", fd.id, c.label));
+            if c.band_is_ours() {
+                let why = source.strip_prefix("ours: ").unwrap_or_else(|| panic!("{}: `{source}` reads `ours: <why>`", fd.id));
+                assert!(why.len() >= 10, "{} `{}`: ours, and why: `{source}`", fd.id, c.label);
+                ours.push(fd.id.as_str());
+            } else {
+                // A citation: the table (one the transcriptions hold) or the text line.
+                let table = source.strip_prefix("Table ").and_then(|r| r.split(|ch: char| !ch.is_ascii_digit()).next()).and_then(|n| n.parse::<u32>().ok());
+                assert!(
+                    table.is_some_and(|n| numbers.contains(&n)) || source.starts_with("line ") || source.starts_with("Appendix"),
+                    "{} `{}`: `{source}` cites no table, line or appendix",
+                    fd.id,
+                    c.label
+                );
+            }
+        }
+    }
+    // The bands the thesis prints no interval for: F2's trend and F5's map 6 (directions),
+    // the 100 % rates without an N (F6, F12), the IsLOS rate and mean ND (F9, F10), counts
+    // (F11, F16 but its one region) and chapter 5's hypotheses (F17).
+    ours.dedup();
+    assert_eq!(ours, ["F2", "F5", "F6", "F9", "F10", "F11", "F12", "F16", "F17"]);
+}
+
+#[test]
+fn bands_from_the_thesis_are_the_intervals_its_tables_give() {
+    let (all, f) = (tables(), findings());
+    let num = |t: u32, r: usize, c: usize| reachgrasp::analysis::thesis::number(&table(&all, t).cells[r][c]).unwrap();
+    let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1.5e-3, "{what}: {a} against {b}");
+    let within = |id: &str, label: &str| finding_check(&f, id, label).within.unwrap_or_else(|| panic!("{id} `{label}` has no `within`"));
+    // F1: Table 4's SD over √N, ± 1.96 SE; RRT-Connect's SD .000 gives a band of 1 alone.
+    let se = num(4, 2, 4) / num(4, 2, 2).sqrt();
+    close(finding_check(&f, "F1", "goal-biased").tolerance.unwrap(), 1.96 * se, "F1 goal-biased");
+    assert_eq!((num(4, 3, 4), finding_check(&f, "F1", "RRT-Connect").tolerance), (0.0, Some(0.0)));
+    // F2: Table 7's ratio of means, its interval by the delta method on the log ratio.
+    for (level, row) in [(1, 2), (2, 4), (3, 6)] {
+        let (m1, n1, s1) = (num(7, row, 2), num(7, row, 3), num(7, row, 4));
+        let (m2, n2, s2) = (num(7, row + 1, 2), num(7, row + 1, 3), num(7, row + 1, 4));
+        let (r, se) = (m1 / m2, ((s1 / m1).powi(2) / n1 + (s2 / m2).powi(2) / n2).sqrt());
+        let [lo, hi] = within("F2", &format!("total planning time goal-biased / RRT-Connect, level {level}"));
+        close(lo, r * (-1.96 * se).exp(), &format!("F2 level {level} low"));
+        close(hi, r * (1.96 * se).exp(), &format!("F2 level {level} high"));
+        assert!(hi / r - 1.0 < 0.36 && 1.0 - lo / r < 0.26, "about ± 26-30 %, not ± 50 %: {lo} {r} {hi}");
+    }
+    // F4: Table 9's classical / triple means, their SEs taken as independent.
+    for level in 1..=3 {
+        let (a, sa, b, sb) = (num(9, 2 + level, 2), num(9, 2 + level, 3), num(9, 5 + level, 2), num(9, 5 + level, 3));
+        let (r, se) = (a / b, ((sa / a).powi(2) + (sb / b).powi(2)).sqrt());
+        let [lo, hi] = within("F4", &format!("RRT-Connect, level {level}"));
+        close(lo, r * (-1.96 * se).exp(), "F4 low");
+        close(hi, r * (1.96 * se).exp(), "F4 high");
+    }
+    // F7: Table 1's b0 and b1 with their SEs; b0 + b1's SE as sqrt(se1² − se0²), at the
+    // widest the printed SEs' rounding allows.
+    let (b0, b1) = (table(&all, 1).coef("Intercept").unwrap(), table(&all, 1).coef("Algorithm = GR-RRT").unwrap());
+    let (se0, se1) = (b0.se.unwrap(), b1.se.unwrap());
+    let [lo, hi] = within("F7", "IKBiRRT");
+    close(lo, logistic(b0.estimate - 1.96 * se0), "F7 b0 low");
+    close(hi, logistic(b0.estimate + 1.96 * se0), "F7 b0 high");
+    let se = ((se1 + 0.0005).powi(2) - (se0 - 0.0005).powi(2)).sqrt();
+    let [lo, hi] = within("F7", "GR-RRT: predicted");
+    close(lo, logistic(b0.estimate + b1.estimate - 1.96 * se), "F7 b0 + b1 low");
+    close(hi, logistic(b0.estimate + b1.estimate + 1.96 * se), "F7 b0 + b1 high");
+    assert!(hi - lo < 0.03, "about ± 0.01-0.02, not ± 0.05: [{lo}, {hi}]");
+    let [lo, hi] = within("F7", "GR-RRT's coefficient");
+    close(lo, b1.estimate - 1.96 * se1, "F7 b1 low");
+    close(hi, b1.estimate + 1.96 * se1, "F7 b1 high");
+    // F8 and F14: the printed intervals of exp(b).
+    let printed = |t: u32, label: &str| {
+        let r = table(&all, t).row(label).unwrap();
+        [2, 3, 4].map(|c| reachgrasp::analysis::thesis::number(&r[c]).unwrap() / 100.0)
+    };
+    let [lo, _, hi] = printed(2, "[Algorithm = GR-RRT] * [Object=Pan]");
+    let [wlo, whi] = within("F8", "planning-time ratio");
+    close(wlo, lo, "F8 low");
+    close(whi, hi, "F8 high");
+    for (label, row) in
+        [("planning time IKBiRRT|Bounding", "Algorithm= $IKBiRRT _{Bounding}$"), ("planning time IKBiRRT|Bounded", "Algorithm= $IKBiRRT _{Bounded}$")]
+    {
+        let [lo, mid, hi] = printed(18, row);
+        let c = finding_check(&f, "F14", label);
+        let ([wlo, whi], t) = (c.within.unwrap(), c.thesis.unwrap());
+        close(wlo, lo, label);
+        close(whi, hi, label);
+        close(t, mid, label);
+    }
+    // F13: ln OR ± 1.96 SE of Table 17.
+    for (label, row) in [
+        ("odds ratio GR-RRT / IKBiRRT|Bounded", "Algorithm= <i>IKBiRRT</i> _{Bounded}"),
+        ("odds ratio GR-RRT / IKBiRRT|Bounding", "Algorithm= <i>IKBiRRT</i> _{Bounding}"),
+    ] {
+        let b = table(&all, 17).coef(row).unwrap();
+        close(finding_check(&f, "F13", label).log_tolerance.unwrap(), 1.96 * b.se.unwrap(), label);
+    }
+    // F15: exp(b ± 1.96 SE) at level 1; at levels 2 and 3 the main effect plus the
+    // interaction, whose SE in the saturated model is sqrt(se_i² − se_a²).
+    let t19 = table(&all, 19);
+    let row19 = |needle: &[&str]| {
+        let r = t19.cells.iter().find(|r| needle.iter().all(|n| r[0].contains(n)) && (needle.len() > 1 || !r[0].contains("Level"))).unwrap();
+        reachgrasp::analysis::thesis::Coef::parse(&r[1]).unwrap()
+    };
+    for alg in ["Bounded", "Bounding"] {
+        let a = row19(&[alg]);
+        let [lo, hi] = within("F15", &format!("level 1: path length IKBiRRT|{alg}"));
+        close(lo, (a.estimate - 1.96 * a.se.unwrap()).exp(), "F15 level 1 low");
+        close(hi, (a.estimate + 1.96 * a.se.unwrap()).exp(), "F15 level 1 high");
+        for level in [2, 3] {
+            let i = row19(&[&format!("[Level={level}]"), alg]);
+            let (b, se) = (a.estimate + i.estimate, (i.se.unwrap().powi(2) - a.se.unwrap().powi(2)).sqrt());
+            let [lo, hi] = within("F15", &format!("level {level}: path length IKBiRRT|{alg}"));
+            close(lo, (b - 1.96 * se).exp(), &format!("F15 level {level} {alg} low"));
+            close(hi, (b + 1.96 * se).exp(), &format!("F15 level {level} {alg} high"));
+        }
+    }
+}
