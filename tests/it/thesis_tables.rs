@@ -273,9 +273,10 @@ fn bands_from_the_thesis_are_the_intervals_its_tables_give() {
     let [wlo, whi] = within("F8", "planning-time ratio");
     close(wlo, lo, "F8 low");
     close(whi, hi, "F8 high");
-    for (label, row) in
-        [("planning time IKBiRRT|Bounding", "Algorithm= $IKBiRRT _{Bounding}$"), ("planning time IKBiRRT|Bounded", "Algorithm= $IKBiRRT _{Bounded}$")]
-    {
+    for (label, row) in [
+        ("planning-time ratio IKBiRRT|Bounding", "Algorithm= $IKBiRRT _{Bounding}$"),
+        ("planning-time ratio IKBiRRT|Bounded", "Algorithm= $IKBiRRT _{Bounded}$"),
+    ] {
         let [lo, mid, hi] = printed(18, row);
         let c = finding_check(&f, "F14", label);
         let ([wlo, whi], t) = (c.within.unwrap(), c.thesis.unwrap());
@@ -311,4 +312,61 @@ fn bands_from_the_thesis_are_the_intervals_its_tables_give() {
             close(hi, (b + 1.96 * se).exp(), &format!("F15 level {level} {alg} high"));
         }
     }
+}
+
+#[test]
+fn f14_reads_exp_b_of_our_table_18_model_not_a_ratio_of_means() {
+    use reachgrasp::report::findings::{judge, Kind, Verdict};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let f = findings();
+    let f14 = f.findings.iter().find(|x| x.id == "F14").unwrap();
+    let judged: Vec<_> = f14.checks.iter().filter(|c| c.judged).collect();
+    assert_eq!(judged.len(), 2);
+    for c in &judged {
+        assert_eq!(
+            (c.kind, c.study.as_deref(), c.table.as_deref(), c.transform.as_deref()),
+            (Kind::Coef, Some("apple-harvest"), Some("18"), Some("exp")),
+            "{}",
+            c.label
+        );
+        assert!(c.terms.len() == 1 && c.terms[0].starts_with("algorithmikbirrt-"), "{:?}", c.terms);
+    }
+    // Our Table 18 is the planning-time model with the thesis's reference levels: GR-RRT and
+    // the difficult level 3, against which Table 18's level rows are printed.
+    let spec = std::fs::read_to_string(root.join("analysis/apple-harvest.toml")).unwrap();
+    let spec: toml::Value = toml::from_str(&spec).unwrap();
+    let m18 = spec["models"].as_array().unwrap().iter().find(|m| m["table"].as_str() == Some("18")).unwrap();
+    assert!(m18["formula"].as_str().unwrap().starts_with("planning_time_s ~ level * algorithm"));
+    assert_eq!((spec["reference"]["algorithm"].as_str(), m18["reference"]["level"].as_str()), (Some("gr-rrt"), Some("3")));
+    // Judged on a fitted model alone (no rows: the pooled means are not run): the
+    // coefficients decide, by the share of their normal sampling distribution (timing).
+    let dir = std::env::temp_dir().join(format!("reachgrasp-f14-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("analysis")).unwrap();
+    std::fs::create_dir_all(dir.join("results/apple-harvest/tables")).unwrap();
+    std::fs::copy(root.join("analysis/apple-harvest.toml"), dir.join("analysis/apple-harvest.toml")).unwrap();
+    let layout = reachgrasp::Layout::new(&dir);
+    let verdicts = |bounding: f64, bounded: f64| {
+        let coef = |term: &str, ratio: f64| serde_json::json!({"term": term, "estimate": ratio.ln(), "std_error": 0.03, "ci_low": ratio.ln() - 0.0588, "ci_high": ratio.ln() + 0.0588});
+        let models = serde_json::json!([{"table": "18", "stage": "full", "error": null, "report": {"coefficients": [
+            coef("algorithmikbirrt-bounding", bounding), coef("algorithmikbirrt-bounded", bounded)]}}]);
+        std::fs::write(dir.join("results/apple-harvest/tables/models.json"), models.to_string()).unwrap();
+        let one = reachgrasp::report::findings::FindingsFile { findings: vec![f14.clone()] };
+        let j = judge(&layout, &one).remove(0);
+        assert!(j.checks[0].timing && j.checks[1].timing, "a model of planning time is timing");
+        (j.verdict, j.checks[0].verdict, j.checks[1].verdict, j.checks[0].shown.clone())
+    };
+    // The thesis's own numbers: reproduced.
+    let (v, a, b, shown) = verdicts(0.8171, 0.9213);
+    assert_eq!((v, a, b), (Verdict::Reproduced, Verdict::Reproduced, Verdict::Reproduced), "{shown}");
+    assert!(shown.starts_with("0.817 [") && shown.ends_with("]; 100 % in band"), "{shown}");
+    // Bounding no faster (exp(b) 1.08, as our pooled means say): not reproduced, the
+    // finding partly.
+    let (v, a, b, shown) = verdicts(1.08, 0.9213);
+    assert_eq!((v, a, b), (Verdict::Partly, Verdict::NotReproduced, Verdict::Reproduced), "{shown}");
+    // On the band's edge: half the distribution in it, undecided, and so is the finding.
+    let (v, a, _, shown) = verdicts(0.9158, 0.9213);
+    assert_eq!((v, a), (Verdict::Undecided, Verdict::Undecided), "{shown}");
+    assert!(shown.contains("; 50 % in band"), "{shown}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

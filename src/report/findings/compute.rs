@@ -153,11 +153,13 @@ fn label_of(v: &toml::Value) -> Vec<String> {
     }
 }
 
-/// The fit of `table` at `stage` in models.json.
+/// The fit of `table` at `stage` in models.json (`final`: the table's last fit, its `final`
+/// one when elimination dropped terms, else its only one).
 pub(super) fn model_record<'a>(models: &'a serde_json::Value, table: &str, stage: &str) -> std::result::Result<&'a serde_json::Value, String> {
-    let m = models
-        .as_array()
-        .and_then(|ms| ms.iter().rev().find(|m| m["table"].as_str() == Some(table) && m["stage"].as_str() == Some(stage)))
+    let fits = || models.as_array().into_iter().flatten().rev().filter(|m| m["table"].as_str() == Some(table));
+    let m = fits()
+        .find(|m| m["stage"].as_str() == Some(stage))
+        .or_else(|| if stage == "final" { fits().find(|m| m["stage"].as_str() != Some("anova")) } else { None })
         .ok_or_else(|| format!("no model {table} at stage {stage}"))?;
     if let Some(e) = m["error"].as_str() {
         return Err(format!("model {table} was not fitted: {e}"));

@@ -133,7 +133,8 @@ pub struct Check {
     pub equals: Option<toml::Value>,
     /// Model table id (`term`, `coef`, `emm_ratio`).
     pub table: Option<String>,
-    /// Model stage (`term`): full, step, final or anova.
+    /// Model stage: full, step, final or anova. `final` is the table's final model: its
+    /// `final` fit when elimination dropped terms, else its only fit.
     pub stage: Option<String>,
     /// Term or ANOVA source (`term`).
     pub term: Option<String>,

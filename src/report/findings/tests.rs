@@ -1,6 +1,6 @@
 use std::path::Path;
 
-use super::compute::{compute, term_p, Computed, Scale, Sources, Spread};
+use super::compute::{compute, model_record, term_p, Computed, Scale, Sources, Spread};
 use super::rules::bands;
 use super::*;
 use crate::analysis::frame::{Col, Frame};
@@ -331,6 +331,21 @@ fn model_coefficients_marginal_means_trends_and_interval_rules() {
     let c = check("label = 'c'\nkind = 'mean'\nstudy = 's'\ncolumn = 't'\njudged = false");
     assert_eq!(judge_check(&c, &mut src).verdict, Verdict::Context);
     assert_eq!(combine(&[Verdict::Reproduced, Verdict::Context]), Verdict::Reproduced);
+}
+
+#[test]
+fn the_final_stage_is_a_tables_last_fit() {
+    let m = serde_json::json!([
+        {"table": "18", "stage": "full", "error": null, "report": {"coefficients": [{"term": "a", "estimate": 1.0}]}},
+        {"table": "1", "stage": "full", "error": null, "report": {"coefficients": [{"term": "a", "estimate": 2.0}]}},
+        {"table": "1", "stage": "final", "error": null, "report": {"coefficients": [{"term": "a", "estimate": 3.0}]}},
+        {"table": "11", "stage": "anova", "error": null}
+    ]);
+    let est = |table: &str, stage: &str| model_record(&m, table, stage).map(|r| r["report"]["coefficients"][0]["estimate"].as_f64().unwrap());
+    assert_eq!(est("18", "final"), Ok(1.0), "fitted once: its full fit is its final one");
+    assert_eq!((est("1", "final"), est("1", "full")), (Ok(3.0), Ok(2.0)));
+    assert!(model_record(&m, "11", "final").is_err(), "an ANOVA is no fit of a final model");
+    assert!(est("18", "step").is_err());
 }
 
 #[test]
