@@ -242,7 +242,7 @@ findings: build
 	$(BIN) findings
 
 ## Which findings depend on what the thesis left open: each choice of experiments/sensitivity.toml
-## at the ends of its range, the studies it affects rerun (reduced) and judged (about 15 min;
+## at the ends of its range, the studies it affects rerun (reduced) and judged (about 6 min with the grasp models cached;
 ## results/sensitivity/, shown by make reproduce).
 sensitivity: build
 	$(BIN) sensitivity $(THREAD_FLAG)

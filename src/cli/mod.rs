@@ -103,7 +103,7 @@ enum Command {
     /// (files under experiments/calibration/; results under results/calibration/<name>/).
     Calibrate(calibrate::CalibrateArgs),
     /// Every finding's verdict with each unpublished choice of experiments/sensitivity.toml
-    /// at the ends of its range (results/sensitivity/; about 15 minutes).
+    /// at the ends of its range (results/sensitivity/; about 6 minutes with the grasp models cached).
     Sensitivity(sensitivity::SensitivityArgs),
     /// Compare two Parquet result files column by column (wall-clock columns aside); exit 1
     /// when they differ.

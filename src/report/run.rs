@@ -89,11 +89,20 @@ pub fn run(spec: &AnalysisSpec, spec_path: &Path, base: &Frame) -> Result<Analys
                 let random_test = match (m.test_random, &formula.random_intercept) {
                     (true, Some(_)) => {
                         req.formula = formula.to_r();
-                        let t = random_intercept_test(&f, &req)?;
-                        if t.p_value > ALPHA {
-                            formula.random_intercept = None;
+                        match random_intercept_test(&f, &req) {
+                            Ok(t) => {
+                                if t.p_value > ALPHA {
+                                    formula.random_intercept = None;
+                                }
+                                Some(t)
+                            }
+                            // A model the data separate cannot be tested either: the fits
+                            // below meet the same separation and record it (or refit by
+                            // Firth's likelihood where the spec says so), as a result of this
+                            // model, so the spec's other models are still fitted.
+                            Err(Error::Fit { source: FitError::Separation | FitError::NotConverged(_), .. }) => None,
+                            Err(e) => return Err(e),
                         }
-                        Some(t)
                     }
                     _ => None,
                 };
