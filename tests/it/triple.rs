@@ -55,12 +55,22 @@ fn shifted_splits(path: &Path, reps: u32) -> (u64, usize) {
     (sum, paths)
 }
 
+/// Repetitions each study runs at: one, or more where one repetition's paths are nearly all
+/// straight (the Panda's scaled homes: one repetition's 24 paths split too rarely).
+fn repetitions(path: &Path, reps: u32) -> u32 {
+    if path.file_stem().is_some_and(|s| s == "beyond-panda") {
+        reps * 8
+    } else {
+        reps
+    }
+}
+
 fn check(apple: bool, reps: u32) {
     let studies = triple_studies(apple);
     assert!(!studies.is_empty());
     for p in &studies {
         let started = std::time::Instant::now();
-        let (sum, paths) = shifted_splits(p, reps);
+        let (sum, paths) = shifted_splits(p, repetitions(p, reps));
         eprintln!("{}: {paths} triple-smoothed paths, {sum} shifted splits ({:.1} s)", p.display(), started.elapsed().as_secs_f64());
         assert!(paths > 0, "{}: no triple-smoothed path", p.display());
         assert!(sum > 0, "{}: {paths} triple-smoothed paths and not one shifted split evaluated", p.display());
