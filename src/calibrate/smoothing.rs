@@ -14,7 +14,6 @@
 //! finding F4 a calibrated check; the earlier rule of this sweep did (it scored smoothing CD
 //! calls, which a method whose shifted splits never run wins by construction).
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -185,14 +184,10 @@ pub fn run(layout: &Layout, path: &Path, write: bool, opts: &RunOptions) -> Resu
         }
     }
     let chosen = choose(&points, s.readings[0], s.min_share);
-    let report = render(&file, &points, chosen, started.elapsed().as_secs_f64());
-    let mut report = report;
-    match chosen {
-        Some(i) if write => {
-            let written = write_choice(dir, &s.write_to, points[i].k, points[i].reading)?;
-            let _ = writeln!(report, "Written to {}.", written.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
-        }
-        _ => {}
+    let mut report = render(&file, &points, chosen, started.elapsed().as_secs_f64());
+    if let (Some(i), true) = (chosen, write) {
+        let written = write_choice(dir, &s.write_to, points[i].k, points[i].reading)?;
+        let _ = writeln!(report, "Written to {}.", written.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
     }
     let out = layout.results().join("calibration").join(&s.name);
     let mut csv = String::from("reading,k,study,paths,splitting,tried,won,evaluated,share\n");
@@ -280,17 +275,6 @@ fn write_choice(dir: &Path, files: &[String], k: u32, reading: TripleReading) ->
     Ok(written)
 }
 
-/// Studies in `points` by name, for tests and callers that want one study's curve.
-pub fn by_study(points: &[KPoint]) -> BTreeMap<String, Vec<(TripleReading, u32, SplitCounts)>> {
-    let mut m: BTreeMap<String, Vec<_>> = BTreeMap::new();
-    for p in points {
-        for (name, c) in &p.by_study {
-            m.entry(name.clone()).or_default().push((p.reading, p.k, *c));
-        }
-    }
-    m
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -320,7 +304,7 @@ mod tests {
         assert_eq!(choose(&points, up, 0.9), None);
         assert_eq!(choose(&points, TripleReading::SubPathBelowK, 0.5), None);
         assert_eq!(counts(0, 0).share(), 0.0);
-        assert_eq!(by_study(&points)["home"].len(), 5);
+        assert!((counts(40, 31).share() - 0.775).abs() < 1e-12);
     }
 
     #[test]
