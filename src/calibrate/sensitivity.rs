@@ -213,7 +213,7 @@ pub fn run(layout: &Layout, path: &Path, opts: &RunOptions) -> Result<(Sensitivi
         for (level, v) in [("low", &c.low), ("high", &c.high)] {
             let affected = |i: usize| reads[i].iter().any(|s| c.studies.contains(s) || (s == "learn" && c.files.iter().any(|f| f.starts_with("objects/"))));
             if v == &c.chosen {
-                // An end of the range that is the chosen value (k = 3 is the sweep's smallest):
+                // An end of the range that is the chosen value (the gripper in the home model is on):
                 // the chosen tree's verdicts, not a second run of the same tree.
                 levels.push((0..base.len()).map(|i| affected(i).then_some(base[i].verdict)).collect::<Verdicts>());
                 note(&format!("{} = {v}: the chosen value", c.name));
