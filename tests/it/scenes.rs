@@ -174,9 +174,20 @@ fn clouds_are_deterministic_and_targets_kept_apart() {
 }
 
 /// Collision-free IK solutions for TCP poses at the target's centre, approaching along
-/// `dirs` Fibonacci directions with `rolls` rolls each.
-fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usize) -> usize {
-    let chk = loaded(p).checker(None).unwrap();
+/// `dirs` Fibonacci directions with `rolls` rolls each. With `gripper` the arm carries the
+/// target's gripper (open, as the planners model it; the target itself is no obstacle) and
+/// the TCP is placed there; without it the flange is (a home object's centre lies too close
+/// to the table for the pads, which reach below the TCP).
+fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usize, gripper: bool) -> usize {
+    let ps = loaded(p);
+    let mut arm = ps.arm.clone();
+    if gripper {
+        let object = s.targets[target].object.as_deref().expect("the target names its object");
+        let g = reachgrasp::grasp::object::GraspObject::load(&Layout::new(root()), object).unwrap().gripper;
+        arm.tool = g.tool_transform();
+        arm.tool_body = g.body_segments(arm.file.link_radius.last().copied().unwrap_or(0.0));
+    }
+    let chk = ps.checker_for(arm, None, s.d_min).unwrap();
     let ik = IkSolver::new(&chk.arm.chain).unwrap();
     let c = s.targets[target].center();
     let mut ok = 0;
@@ -199,13 +210,15 @@ fn valid_grasps(s: &SceneFile, p: &Path, target: usize, dirs: usize, rolls: usiz
 
 #[test]
 fn every_apple_location_admits_collision_free_grasps_and_difficult_ones_are_deep() {
+    // With the open gripper in the model, as apple-harvest plans: the gaps in the foliage are
+    // sized for it (docs/RECONSTRUCTION.md, Apple locations).
     let (s, p) = scene("orchard");
     let clouds = loaded(&p).clouds;
     let depth = |i: usize| clouds.obstacles.iter().filter(|q| (Vector3::from(**q) - s.targets[i].center()).norm() < 25.0).count();
     let levels: Vec<&str> = s.targets.iter().map(|t| t.level.name()).collect();
     assert_eq!(levels, ["simple", "simple", "moderate", "moderate", "difficult", "difficult"]);
     for i in 0..6 {
-        let n = valid_grasps(&s, &p, i, 150, 2);
+        let n = valid_grasps(&s, &p, i, 150, 2, true);
         assert!(n > 0, "location {} has no collision-free grasp", i + 1);
     }
     let simple = depth(0).max(depth(1));
@@ -235,7 +248,7 @@ fn six_home_compositions_with_mug_and_pan_at_one_pose() {
         let chk = loaded(&p).checker(None).unwrap();
         assert!(chk.is_valid(&s.q_init_deg), "home-{k}: q_init valid");
         for t in 0..2 {
-            assert!(valid_grasps(&s, &p, t, 60, 2) > 0, "home-{k}: target {t} reachable");
+            assert!(valid_grasps(&s, &p, t, 60, 2, false) > 0, "home-{k}: target {t} reachable");
         }
     }
 }
@@ -261,7 +274,7 @@ fn six_panda_compositions_are_the_homes_scaled_for_its_reach() {
         let chk = loaded(&p).checker(None).unwrap();
         assert!(chk.is_valid(&s.q_init_deg), "panda-home-{k}: the ready pose is collision-free");
         for t in 0..2 {
-            assert!(valid_grasps(&s, &p, t, 40, 2) > 0, "panda-home-{k}: target {t} reachable");
+            assert!(valid_grasps(&s, &p, t, 40, 2, false) > 0, "panda-home-{k}: target {t} reachable");
         }
     }
 }
