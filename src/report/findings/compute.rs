@@ -133,11 +133,14 @@ pub(super) struct Computed {
     pub p_value: Option<f64>,
     pub spread: Option<Spread>,
     pub trend: Option<Trend>,
+    /// A model coefficient read from an earlier fit than the final one, as the final model
+    /// dropped its term: that fit's stage (`step`, `full`).
+    pub from_stage: Option<String>,
 }
 
 impl Computed {
     pub(super) fn of(value: f64) -> Self {
-        Self { value, interval: None, p_value: None, spread: None, trend: None }
+        Self { value, interval: None, p_value: None, spread: None, trend: None, from_stage: None }
     }
 }
 
@@ -317,7 +320,24 @@ pub(super) fn compute(c: &Check, src: &mut Sources) -> std::result::Result<Compu
             Ok(Computed { p_value: Some(p), ..Computed::of((p < 0.05) as u8 as f64) })
         }
         Kind::Coef => {
-            let m = model_record(src.models(study)?, c.table.as_deref().unwrap_or(""), c.stage.as_deref().unwrap_or("final"))?;
+            let (table, stage) = (c.table.as_deref().unwrap_or(""), c.stage.as_deref().unwrap_or("final"));
+            let models = src.models(study)?;
+            let mut m = model_record(models, table, stage)?;
+            let holds = |m: &serde_json::Value| {
+                let terms: Vec<&str> = m["report"]["coefficients"].as_array().into_iter().flatten().filter_map(|x| x["term"].as_str()).collect();
+                c.terms.iter().all(|t| terms.contains(&t.as_str()))
+            };
+            // Backward elimination dropped the terms: their estimate is the one of the last
+            // fit that still held them (the step before the drop), so the check still reads
+            // the effect the thesis's table reports; the value says which fit it came from.
+            let mut from_stage = None;
+            if stage == "final" && !holds(m) {
+                let earlier = models.as_array().into_iter().flatten().rev().filter(|x| x["table"].as_str() == Some(table) && x["error"].is_null());
+                if let Some(x) = earlier.filter(|x| x["stage"].as_str() != Some("anova")).find(|x| holds(x)) {
+                    from_stage = Some(x["stage"].as_str().unwrap_or("earlier").to_string());
+                    m = x;
+                }
+            }
             let coefs = m["report"]["coefficients"].as_array().ok_or("the model has no coefficients")?;
             let find = |t: &str| {
                 coefs.iter().find(|x| x["term"].as_str() == Some(t)).ok_or_else(|| format!("no term `{t}` in model {}", c.table.as_deref().unwrap_or("")))
@@ -342,6 +362,7 @@ pub(super) fn compute(c: &Check, src: &mut Sources) -> std::result::Result<Compu
             Ok(Computed {
                 interval: interval.map(|(a, b)| (f(a), f(b))),
                 spread: se.filter(|s| s.is_finite()).map(|sd| Spread::Normal { mean: sum, sd, scale }),
+                from_stage,
                 ..Computed::of(f(sum))
             })
         }

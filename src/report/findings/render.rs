@@ -20,6 +20,9 @@ pub(super) fn shown(v: &Computed, shares: Option<Shares>) -> String {
         (None, Some((lo, hi)), None) if lo.is_finite() && hi.is_finite() => format!("{} [{}, {}]", fmt_value(v.value), fmt_value(lo), fmt_value(hi)),
         _ => fmt_value(v.value),
     };
+    if let Some(stage) = &v.from_stage {
+        s += &format!(" (the `{stage}` fit: the final model dropped the term)");
+    }
     if let Some(sh) = shares {
         s += &format!("; {} in band", pct(sh.band));
         if let (Some(p), true) = (sh.partly, sh.band <= super::SHARE_RULE.0) {

@@ -349,6 +349,30 @@ fn the_final_stage_is_a_tables_last_fit() {
 }
 
 #[test]
+fn a_coefficient_the_elimination_dropped_is_read_from_the_last_fit_that_held_it() {
+    let dir = std::env::temp_dir().join("reachgrasp-findings-dropped");
+    let layout = Layout::new(&dir);
+    let coef = |t: &str, b: f64| serde_json::json!({"term": t, "estimate": b, "std_error": 0.1, "ci_low": b - 0.2, "ci_high": b + 0.2});
+    let models = serde_json::json!([
+        {"table": "18", "stage": "full", "error": null, "report": {"coefficients": [coef("(Intercept)", -6.0), coef("a", -0.3), coef("l:a", 0.1)]}},
+        {"table": "18", "stage": "step", "error": null, "report": {"coefficients": [coef("(Intercept)", -6.0), coef("a", -0.2)]}},
+        {"table": "18", "stage": "final", "error": null, "report": {"coefficients": [coef("(Intercept)", -6.1)]}}
+    ]);
+    let mut src = sources(&layout, None, Some(models));
+    let a = check("label = 'a'\nkind = 'coef'\nstudy = 's'\ntable = '18'\nterms = ['a']\ntransform = 'exp'\nthesis = 0.8\nwithin = [0.7, 0.9]");
+    let v = compute(&a, &mut src).unwrap();
+    assert!((v.value - (-0.2f64).exp()).abs() < 1e-12, "the step fit's estimate, not the full one's: {}", v.value);
+    assert_eq!(v.from_stage.as_deref(), Some("step"));
+    assert!(render::shown(&v, None).ends_with("(the `step` fit: the final model dropped the term)"), "{}", render::shown(&v, None));
+    // A term the final model keeps is read there, and one no fit holds is an error.
+    let i = check("label = 'i'\nkind = 'coef'\nstudy = 's'\ntable = '18'\nterms = ['(Intercept)']\ntransform = 'exp'\nthesis = 0.002\nwithin = [0.001, 0.003]");
+    let v = compute(&i, &mut src).unwrap();
+    assert!((v.value - (-6.1f64).exp()).abs() < 1e-15 && v.from_stage.is_none());
+    let z = check("label = 'z'\nkind = 'coef'\nstudy = 's'\ntable = '18'\nterms = ['zz']\nthesis = 1.0\ntolerance = 0.1");
+    assert!(compute(&z, &mut src).is_err());
+}
+
+#[test]
 fn findings_tables_escape_bars_in_cells() {
     let c = check("label = 'IKBiRRT|Bounded / GR-RRT'\nkind = 'mean'\nstudy = 's'\ncolumn = 'c'\nthesis = 1.0\ntolerance = 0.1\nband_source = 'ours: a test'");
     let f = Finding { id: "F14".into(), claim: "IKBiRRT|Bounded no different".into(), source: "Table 18".into(), checks: vec![c.clone()], why: None };
