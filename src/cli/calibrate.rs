@@ -65,6 +65,11 @@ struct HomeArgs {
     /// Write the chosen compositions into experiments/scenes/.
     #[arg(long)]
     write: bool,
+    /// Search nothing: from this candidates.csv of a search run, write per slot with cubes the
+    /// candidate of the largest mean ND (the all-line-of-sight slots as chosen) into
+    /// experiments/calibration/home-hard/, the high end of `composition difficulty`.
+    #[arg(long, value_name = "CSV", conflicts_with = "write")]
+    hardest_from: Option<PathBuf>,
     /// Worker threads (default: one per core). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -115,6 +120,12 @@ impl HomeArgs {
         let run = g.run_options(self.threads, None, self.quiet);
         run.validate()?;
         let file = self.file.unwrap_or_else(|| layout.experiments().join("calibration/home-difficulty.toml"));
+        if let Some(csv) = self.hardest_from {
+            let search = calibrate::home::HomeSearch::load(&layout, &file)?;
+            let out = layout.experiments().join("calibration/home-hard");
+            print!("{}", calibrate::home_hard::write(&layout, &search, &csv, &out)?);
+            return Ok(());
+        }
         let (_, report) = calibrate::home::run(&layout, &file, self.write, &run)?;
         print!("{report}");
         Ok(())

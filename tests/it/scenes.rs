@@ -342,3 +342,23 @@ fn scene_values_are_checked_when_read() {
     let e = bad("d_min = ", "d_min = nan #");
     assert_eq!(e.field, "d_min", "{e}");
 }
+
+#[test]
+fn the_hardest_home_set_is_the_committed_searchs_hardest_candidates() {
+    // experiments/calibration/home-hard/ (the high end of `composition difficulty`) is what
+    // `calibrate home --hardest-from` writes from the committed search output: it goes stale
+    // when the search is rerun and the set is not rewritten.
+    let layout = Layout::new(root());
+    let search = reachgrasp::calibrate::home::HomeSearch::load(&layout, &root().join("experiments/calibration/home-difficulty.toml")).unwrap();
+    let dir = common::tempdir();
+    let csv = root().join("docs/calibration/home-difficulty/candidates.csv");
+    let report = reachgrasp::calibrate::home_hard::write(&layout, &search, &csv, dir.path()).unwrap();
+    assert_eq!(report.lines().filter(|l| l.contains("as chosen")).count(), 2, "#1 and #3 as chosen: {report}");
+    let body = |p: &Path| -> String { std::fs::read_to_string(p).unwrap().lines().skip_while(|l| l.starts_with('#')).collect::<Vec<_>>().join("\n") };
+    for k in 1..=6 {
+        let name = format!("home-{k}.toml");
+        let committed = body(&root().join("experiments/calibration/home-hard").join(&name));
+        assert_eq!(body(&dir.path().join(&name)), committed, "home-hard/{name}");
+        assert!(committed.contains("[[targets]]"), "home-hard/{name} is a scene");
+    }
+}
