@@ -118,7 +118,7 @@ impl Study for PointStudy {
 
 /// The runner's kinds plus `point-discs`.
 pub fn kinds() -> Kinds {
-    let mut k = Kinds::runner();
+    let mut k = reachgrasp::runner::kind::runner();
     k.register(KindOf::<PointStudy>::boxed());
     k
 }

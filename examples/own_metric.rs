@@ -119,7 +119,7 @@ impl Study for WithSegments {
 
 /// The runner's kinds with the planar kind replaced by the one with the metric.
 pub fn kinds() -> Kinds {
-    let mut k = Kinds::runner();
+    let mut k = reachgrasp::runner::kind::runner();
     k.register(KindOf::<WithSegments>::boxed());
     k
 }

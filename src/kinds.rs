@@ -12,7 +12,7 @@ use crate::runner::RunOptions;
 
 /// Every study kind of the harness.
 pub fn all() -> Kinds {
-    let mut k = Kinds::runner();
+    let mut k = crate::runner::kind::runner();
     k.register(KindOf::<HardwareStudy>::boxed());
     k
 }

@@ -5,9 +5,9 @@
 //! that made it. Held-out figures (findings the search does not score) are never read here.
 //!
 //! - [`home`]: the home compositions and the arm's initial configuration, searched so the
-//!   home study's line-of-sight rate and path-length measures meet the thesis's (§4.6).
-//! - [`home_hard`]: the hardest candidates of a home search, the high end of the sensitivity
-//!   choice "composition difficulty".
+//!   home study's line-of-sight rate and path-length measures meet the thesis's (§4.6); its
+//!   [`home::hardest`] candidates are the high end of the sensitivity choice "composition
+//!   difficulty".
 //! - [`grasp`]: one grasp parameter of the home objects (the pads' friction), swept so
 //!   IKBiRRT's uniform WGR draws succeed as the thesis's IKBiRRT does (Table 1).
 //! - [`smoothing`]: k of triple smoothing, from its smoothing CD calls and kept vertices
@@ -17,6 +17,5 @@
 
 pub mod grasp;
 pub mod home;
-pub mod home_hard;
 pub mod sensitivity;
 pub mod smoothing;

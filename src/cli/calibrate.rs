@@ -123,7 +123,7 @@ impl HomeArgs {
         if let Some(csv) = self.hardest_from {
             let search = calibrate::home::HomeSearch::load(&layout, &file)?;
             let out = layout.experiments().join("calibration/home-hard");
-            print!("{}", calibrate::home_hard::write(&layout, &search, &csv, &out)?);
+            print!("{}", calibrate::home::hardest::write(&layout, &search, &csv, &out)?);
             return Ok(());
         }
         let (_, report) = calibrate::home::run(&layout, &file, self.write, &run)?;

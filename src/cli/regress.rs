@@ -56,7 +56,7 @@ impl RegressArgs {
         run.validate()?;
         let layout = g.tree()?;
         let config = self.config.unwrap_or_else(|| layout.at(regress::CONFIG));
-        let perturbations = self.perturbations.unwrap_or_else(|| layout.at(selftest::PERTURBATIONS));
+        let perturbations = self.perturbations.unwrap_or_else(|| layout.at(crate::regress::config::PERTURBATIONS));
         let out = self.out.unwrap_or_else(|| layout.results().join("regress"));
         if self.update_baseline {
             for p in regress::update_baselines(layout.root(), &config, &self.studies, &run)? {

@@ -17,7 +17,7 @@ pub struct SummaryArgs {
 impl SummaryArgs {
     /// Prints the summary, its kind read from the file's metadata.
     pub fn exec(self, g: &Globals) -> crate::Result<()> {
-        print!("{}", g.kinds().summarize_file(&self.runs)?);
+        print!("{}", crate::runner::kind::summarize_file(g.kinds(), &self.runs)?);
         Ok(())
     }
 }

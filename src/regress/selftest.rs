@@ -8,77 +8,12 @@
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-use super::{compare, read_baseline, run_design, CheckOptions, Config, Override, StudyReport};
+use super::config::Perturbations;
+use super::{compare, read_baseline, run_design, CheckOptions, Config, StudyReport};
 use crate::analysis::shift::clopper_pearson;
-use crate::base::fs::read_input;
-use crate::base::toml::parse_toml;
-use crate::base::{write_bytes_atomically, Error, InputError, Result};
-
-/// The default perturbations file.
-pub const PERTURBATIONS: &str = "tests/baselines/perturbations.toml";
-
-/// `tests/baselines/perturbations.toml`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Perturbations {
-    /// The study rerun with many seeds for the false-alarm rate.
-    pub false_alarm_study: String,
-    /// How many seeds (the check's seed + 1, + 2, …).
-    pub false_alarm_seeds: u64,
-    /// The perturbations.
-    pub perturbations: Vec<Perturbation>,
-}
-
-/// One deliberate change that the check must catch.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Perturbation {
-    /// Name (`--perturb <name>`).
-    pub name: String,
-    /// What it changes, in words.
-    pub description: String,
-    /// Studies it is applied to; a shift in any of them catches it.
-    pub studies: Vec<String>,
-    /// Experiment settings changed, by dotted key.
-    pub set: toml::Table,
-}
-
-impl Perturbation {
-    /// The settings as overrides.
-    pub fn overrides(&self) -> Vec<Override> {
-        self.set.iter().map(|(k, v)| Override { key: k.clone(), value: v.clone() }).collect()
-    }
-}
-
-impl Perturbations {
-    /// Reads the perturbations file at `path`, checking its studies against `cfg`.
-    pub fn load(path: &Path, cfg: &Config) -> Result<Self, InputError> {
-        let p: Perturbations = parse_toml(path, &read_input(path, "perturbations file")?)?;
-        let known = |s: &str| cfg.studies.iter().any(|c| c.name == s);
-        if !known(&p.false_alarm_study) {
-            return Err(InputError::new(path, "false_alarm_study", format!("`{}` is not a study of the regression configuration", p.false_alarm_study)));
-        }
-        for (i, x) in p.perturbations.iter().enumerate() {
-            if let Some(s) = x.studies.iter().find(|s| !known(s)) {
-                return Err(InputError::new(path, format!("perturbations[{i}].studies"), format!("`{s}` is not a study of the regression configuration")));
-            }
-            if x.set.is_empty() || x.studies.is_empty() {
-                return Err(InputError::new(path, format!("perturbations[{i}]"), "needs `studies` and at least one setting in `set`"));
-            }
-        }
-        Ok(p)
-    }
-
-    /// The perturbation called `name`.
-    pub fn get(&self, name: &str) -> Result<&Perturbation, InputError> {
-        self.perturbations.iter().find(|p| p.name == name).ok_or_else(|| {
-            let known: Vec<&str> = self.perturbations.iter().map(|p| p.name.as_str()).collect();
-            InputError::flag("--perturb", format!("unknown perturbation `{name}` (known: {})", known.join(", ")))
-        })
-    }
-}
+use crate::base::{write_bytes_atomically, Error, Result};
 
 /// What one perturbation did in one study.
 #[derive(Debug, Clone, Serialize)]

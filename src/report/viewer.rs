@@ -226,7 +226,7 @@ pub fn choose(runs: &Path) -> Result<Vec<Chosen>> {
 /// outcome's execution first.
 pub fn draw_chosen(layout: Option<&crate::base::Layout>, runs: &Path, chosen: &[Chosen], opts: &crate::runner::RunOptions) -> Result<Vec<TrialView>> {
     let keys: Vec<String> = chosen.iter().map(|c| c.key.clone()).collect();
-    let mut views = opts.kinds.view_file(layout, runs, &keys, opts)?;
+    let mut views = crate::runner::kind::view_file(&opts.kinds, layout, runs, &keys, opts)?;
     for (v, c) in views.iter_mut().zip(chosen) {
         v.label = c.label.clone();
         if let Some(s) = &c.smoother {

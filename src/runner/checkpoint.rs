@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::TrialOutput;
+use super::output::TrialOutput;
 use crate::base::seed::fnv1a;
 use crate::base::{write_bytes_atomically, Error, InputError, Result};
 use crate::store::{self, Columns, CoreRow, PathRow, ProgressRow, Row};

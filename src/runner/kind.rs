@@ -1,6 +1,7 @@
 //! The study-kind seam's implementations: [`KindOf`] makes any [`Study`] a [`StudyKind`] (the
-//! trait and the [`Kinds`] registry live beside `Study`, in `study.rs`), and [`Kinds::runner`]
-//! holds the runner's own two kinds; the harness's whole set is `crate::kinds::all`.
+//! trait and the [`Kinds`] registry live beside `Study`, in `study.rs`), [`runner`] holds the
+//! runner's own two kinds (the harness's whole set is `crate::kinds::all`), and
+//! [`view_file`] and [`summarize_file`] read a runs file by its recorded kind.
 
 use std::collections::BTreeMap;
 use std::marker::PhantomData;
@@ -14,8 +15,8 @@ pub use super::study::{Kinds, StudyKind};
 use super::view::{rerun_differences, TrialView};
 use super::{planar, reach, read_meta, read_rows, run_study, sweep};
 use crate::base::{InputError, Result};
-use crate::store::schema::{markdown_table, ColumnDoc, Columns};
-use crate::store::{CoreRow, Row};
+use crate::store::schema::{ColumnDoc, Columns};
+use crate::store::Row;
 
 /// The [`StudyKind`] of a [`Study`] type.
 pub struct KindOf<S>(PhantomData<fn() -> S>);
@@ -67,80 +68,60 @@ impl<S: Study + 'static> StudyKind for KindOf<S> {
     }
 }
 
-impl Kinds {
-    /// The runner's own kinds: `planar-arm` and `reach-to-grasp`.
-    pub fn runner() -> Self {
-        Self::new(vec![KindOf::<planar::PlanarStudy>::boxed(), KindOf::<reach::ReachStudy>::boxed()])
-    }
-
-    /// The trials `keys` of the runs file `runs` re-run and drawn by its kind (the experiment
-    /// as the file recorded it: its text, and its repetitions override; the scenes and maps
-    /// it names are read from where the file was run, or else from `layout`'s experiments,
-    /// also when the experiment file itself is gone).
-    pub fn view_file(&self, layout: Option<&crate::base::Layout>, runs: &Path, keys: &[String], opts: &RunOptions) -> Result<Vec<TrialView>> {
-        not_a_side_file(runs)?;
-        let meta = read_meta(runs)?;
-        let kind = kind_of(runs, &meta)?;
-        let source = meta
-            .get("reachgrasp.experiment")
-            .cloned()
-            .ok_or_else(|| InputError::new(runs, "reachgrasp.experiment", "the file's metadata holds no experiment text"))?;
-        let recorded = std::path::PathBuf::from(meta.get("reachgrasp.experiment_file").cloned().unwrap_or_default());
-        let path = if recorded.is_file() {
-            recorded
-        } else {
-            let missing = || {
-                InputError::new(
-                    runs,
-                    "reachgrasp.experiment_file",
-                    format!("`{}` is not there (run from the tree the results were made in, or name it with --root)", recorded.display()),
-                )
-            };
-            // The text is stored; only the folder its scenes and maps are named from is
-            // needed: the tree's experiments folder, whether or not the file is still there.
-            let name = recorded.file_name().ok_or_else(missing)?;
-            layout.map(|l| l.experiments().join(name)).ok_or_else(missing)?
-        };
-        let repetitions = meta
-            .get("reachgrasp.resolved_settings")
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(t).ok())
-            .and_then(|v| v.get("repetitions_override")?.as_u64())
-            .map(|r| r as u32);
-        let opts = RunOptions { repetitions, ..opts.clone() };
-        self.get(runs, "reachgrasp.kind", &kind)?.view(&path, source, &opts, runs, keys)
-    }
-
-    /// The summary of a runs file, its kind from the file's metadata.
-    pub fn summarize_file(&self, runs: &Path) -> Result<String> {
-        not_a_side_file(runs)?;
-        let kind = kind_of(runs, &read_meta(runs)?)?;
-        self.get(runs, "reachgrasp.kind", &kind)?.summarize(runs)
-    }
-
-    /// The columns of every kind's runs files, as docs/RESULTS.md lists them: the core's,
-    /// then each kind's own, generated from the row declarations (`reachgrasp schema
-    /// --markdown`).
-    pub fn schema_markdown(&self) -> String {
-        let mut out = String::from("### Core columns (every study)\n\n");
-        out.push_str(&markdown_table(&CoreRow::docs()));
-        let mut kinds: Vec<&dyn StudyKind> = self.entries.iter().map(|k| k.as_ref()).collect();
-        kinds.sort_by_key(|k| k.name());
-        for k in kinds {
-            out.push_str(&format!("\n### `world.kind = \"{}\"`\n\n", k.name()));
-            let cols = k.columns();
-            if cols.is_empty() {
-                out.push_str("No columns beyond the core.\n");
-            } else {
-                out.push_str(&markdown_table(&cols));
-            }
-        }
-        out
-    }
+/// The runner's own kinds: `planar-arm` and `reach-to-grasp` (free functions here, not methods
+/// of [`Kinds`], whose whole `impl` lives in `study.rs`: the registry sits below the kinds).
+pub fn runner() -> Kinds {
+    Kinds::new(vec![KindOf::<planar::PlanarStudy>::boxed(), KindOf::<reach::ReachStudy>::boxed()])
 }
 
+/// The trials `keys` of the runs file `runs` re-run and drawn by its kind among `kinds` (the experiment
+/// as the file recorded it: its text, and its repetitions override; the scenes and maps
+/// it names are read from where the file was run, or else from `layout`'s experiments,
+/// also when the experiment file itself is gone).
+pub fn view_file(kinds: &Kinds, layout: Option<&crate::base::Layout>, runs: &Path, keys: &[String], opts: &RunOptions) -> Result<Vec<TrialView>> {
+    not_a_side_file(runs)?;
+    let meta = read_meta(runs)?;
+    let kind = kind_of(runs, &meta)?;
+    let source = meta
+        .get("reachgrasp.experiment")
+        .cloned()
+        .ok_or_else(|| InputError::new(runs, "reachgrasp.experiment", "the file's metadata holds no experiment text"))?;
+    let recorded = std::path::PathBuf::from(meta.get("reachgrasp.experiment_file").cloned().unwrap_or_default());
+    let path = if recorded.is_file() {
+        recorded
+    } else {
+        let missing = || {
+            InputError::new(
+                runs,
+                "reachgrasp.experiment_file",
+                format!("`{}` is not there (run from the tree the results were made in, or name it with --root)", recorded.display()),
+            )
+        };
+        // The text is stored; only the folder its scenes and maps are named from is
+        // needed: the tree's experiments folder, whether or not the file is still there.
+        let name = recorded.file_name().ok_or_else(missing)?;
+        layout.map(|l| l.experiments().join(name)).ok_or_else(missing)?
+    };
+    let repetitions = meta
+        .get("reachgrasp.resolved_settings")
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(t).ok())
+        .and_then(|v| v.get("repetitions_override")?.as_u64())
+        .map(|r| r as u32);
+    let opts = RunOptions { repetitions, ..opts.clone() };
+    kinds.get(runs, "reachgrasp.kind", &kind)?.view(&path, source, &opts, runs, keys)
+}
+
+/// The summary of a runs file by its kind among `kinds`, the kind from the file's metadata.
+pub fn summarize_file(kinds: &Kinds, runs: &Path) -> Result<String> {
+    not_a_side_file(runs)?;
+    let kind = kind_of(runs, &read_meta(runs)?)?;
+    kinds.get(runs, "reachgrasp.kind", &kind)?.summarize(runs)
+}
+
+/// The runner's own kinds ([`runner`]): what a default [`RunOptions`] can run.
 impl Default for Kinds {
     fn default() -> Self {
-        Self::runner()
+        runner()
     }
 }
 

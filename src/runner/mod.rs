@@ -15,6 +15,7 @@ pub mod experiment;
 pub mod interrupt;
 pub mod kind;
 pub mod map_generation;
+pub mod output;
 pub mod planar;
 pub mod progress;
 pub mod reach;
@@ -28,9 +29,10 @@ pub mod sweep;
 pub mod view;
 
 pub use experiment::{DesignPoint, Experiment, Factor, FactorValues, Trial, WorldKind};
+pub use output::{Sweep, TrialOutput};
 pub use results::{metadata, read_meta, read_rows, run_experiment, run_study, write_results};
 pub use row::{progress_rows, record_trial, Identity};
-pub use study::{load, resolve, OutputOptions, RunOptions, RunReport, Study, Sweep, TrialOutput};
+pub use study::{load, resolve, OutputOptions, RunOptions, RunReport, Study};
 pub use sweep::{execution_order, sweep};
 
 pub use checkpoint::merge;

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::checkpoint;
-use super::study::{OutputOptions, RunOptions, RunReport, Study, Sweep};
+use super::output::Sweep;
+use super::study::{OutputOptions, RunOptions, RunReport, Study};
 use super::sweep::{streams_paths, sweep_durable};
 use crate::base::{write_bytes_atomically, InputError, Result};
 use crate::store::{self, Columns, Format, PathRow, ProgressRow, Row};

@@ -2,7 +2,7 @@
 //! it with each smoother, fill the core columns beside the kind's).
 
 use super::experiment::{Experiment, Trial};
-use super::study::TrialOutput;
+use super::output::TrialOutput;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::metrics::PathMetrics;
 use crate::planner::{Path as CPath, PlanOutcome};
@@ -96,7 +96,7 @@ pub fn record_trial<W, L, V: ValidityChecker + ?Sized, K: Clone>(
 }
 
 /// An anytime planner's progress samples as rows of trial `trial`.
-pub fn progress_rows(trial: u64, samples: &[crate::planner::anytime::Progress]) -> Vec<crate::store::ProgressRow> {
+pub fn progress_rows(trial: u64, samples: &[crate::planner::Progress]) -> Vec<crate::store::ProgressRow> {
     samples
         .iter()
         .enumerate()

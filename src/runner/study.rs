@@ -12,10 +12,11 @@ use serde::Serialize;
 
 use super::checkpoint;
 use super::experiment::{self, DesignPoint, Experiment, Factor, Trial, WorldKind};
+use super::output::TrialOutput;
 use super::view::TrialView;
 use crate::base::{InputError, Result};
-use crate::store::schema::ColumnDoc;
-use crate::store::{Columns, Format, PathRow, ProgressRow, Row};
+use crate::store::schema::{markdown_table, ColumnDoc};
+use crate::store::{Columns, CoreRow, Format, Row};
 
 /// A study kind: how its experiment files resolve into trials and how one trial runs.
 pub trait Study: Sized + Sync {
@@ -83,30 +84,6 @@ impl RunOptions {
         }
         Ok(())
     }
-}
-
-/// What one trial produced: a row per smoother and the paths.
-#[derive(Debug, Clone)]
-pub struct TrialOutput<K> {
-    /// One row per smoother, in file order.
-    pub rows: Vec<Row<K>>,
-    /// Raw and smoothed path vertices.
-    pub paths: Vec<PathRow>,
-    /// An anytime planner's progress samples (empty for the others).
-    pub progress: Vec<ProgressRow>,
-}
-
-/// Rows and paths of a whole sweep, in design order.
-#[derive(Debug, Clone)]
-pub struct Sweep<K> {
-    /// Every row.
-    pub rows: Vec<Row<K>>,
-    /// Every path vertex.
-    pub paths: Vec<PathRow>,
-    /// Every progress sample (anytime planners only).
-    pub progress: Vec<ProgressRow>,
-    /// Wall time of the sweep, seconds.
-    pub wall_time_s: f64,
 }
 
 /// Parses and resolves the experiment file at `path` as study kind `S`.
@@ -266,6 +243,26 @@ impl Kinds {
     pub fn frame(&self, path: &Path, source: String, opts: &RunOptions) -> Result<DataFrame> {
         let kind = experiment::kind_of_text(path, &source)?;
         self.get(path, "world.kind", kind.name())?.frame(path, source, opts)
+    }
+
+    /// The columns of every kind's runs files, as docs/RESULTS.md lists them: the core's,
+    /// then each kind's own, generated from the row declarations (`reachgrasp schema
+    /// --markdown`).
+    pub fn schema_markdown(&self) -> String {
+        let mut out = String::from("### Core columns (every study)\n\n");
+        out.push_str(&markdown_table(&CoreRow::docs()));
+        let mut kinds: Vec<&dyn StudyKind> = self.entries.iter().map(|k| k.as_ref()).collect();
+        kinds.sort_by_key(|k| k.name());
+        for k in kinds {
+            out.push_str(&format!("\n### `world.kind = \"{}\"`\n\n", k.name()));
+            let cols = k.columns();
+            if cols.is_empty() {
+                out.push_str("No columns beyond the core.\n");
+            } else {
+                out.push_str(&markdown_table(&cols));
+            }
+        }
+        out
     }
 }
 

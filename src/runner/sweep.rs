@@ -9,8 +9,9 @@ use rayon::prelude::*;
 
 use super::checkpoint;
 use super::experiment::Trial;
+use super::output::{Sweep, TrialOutput};
 use super::progress::Progress;
-use super::study::{OutputOptions, RunOptions, Study, Sweep, TrialOutput};
+use super::study::{OutputOptions, RunOptions, Study};
 use crate::base::{Error, Result};
 
 /// Runs every trial of `study` on a pool of `opts.threads` with a progress report, and

@@ -141,7 +141,7 @@ fn an_unknown_study_kind_is_bad_input_naming_the_known_ones() {
     }
     assert!(!dir.path().join("out").exists(), "nothing written");
     // The runner's own registry has no hardware kind: the CLI's has.
-    assert_eq!(reachgrasp::runner::kind::Kinds::runner().known(), "planar-arm, reach-to-grasp");
+    assert_eq!(reachgrasp::runner::kind::runner().known(), "planar-arm, reach-to-grasp");
 }
 
 #[path = "../../examples/own_kind.rs"]
@@ -170,7 +170,7 @@ fn a_study_kind_outside_the_harness_runs_with_its_own_column() {
     assert!(kinds
         .schema_markdown()
         .contains("### `world.kind = \"point-discs\"`\n\n| column | type | meaning |\n| --- | --- | --- |\n| min_clearance | float64? |"));
-    assert_eq!(kinds.summarize_file(&report.file).unwrap(), "point-discs: 16 of 16 rows solved\n");
+    assert_eq!(reachgrasp::runner::kind::summarize_file(&kinds, &report.file).unwrap(), "point-discs: 16 of 16 rows solved\n");
     assert_eq!(kinds.known(), "point-discs, planar-arm, reach-to-grasp");
 }
 

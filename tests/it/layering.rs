@@ -113,6 +113,115 @@ fn strip_comments(text: &str) -> String {
     code
 }
 
+/// One `use` leaf: the path as written, the name it binds (`as` or its last segment), or a
+/// glob (`a::*`, the name `*`).
+#[derive(Debug, Clone, PartialEq)]
+struct UseLeaf {
+    path: Vec<String>,
+    name: String,
+}
+
+/// Expands a use tree (`a::{b, c::{d as e, *}, self}`) under `prefix`.
+fn expand_use(tree: &str, prefix: &[String], out: &mut Vec<UseLeaf>) {
+    let tree = tree.trim();
+    if tree.is_empty() {
+        return;
+    }
+    if let Some(open) = tree.find('{') {
+        let head: Vec<String> = tree[..open].trim().trim_end_matches("::").split("::").map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect();
+        let inner = &tree[open + 1..tree.rfind('}').unwrap_or(tree.len())];
+        let base: Vec<String> = prefix.iter().cloned().chain(head).collect();
+        let (mut depth, mut from) = (0, 0);
+        for (i, c) in inner.char_indices() {
+            match c {
+                '{' => depth += 1,
+                '}' => depth -= 1,
+                ',' if depth == 0 => {
+                    expand_use(&inner[from..i], &base, out);
+                    from = i + 1;
+                }
+                _ => {}
+            }
+        }
+        expand_use(&inner[from..], &base, out);
+        return;
+    }
+    let (path, alias) = match tree.split_once(" as ") {
+        Some((p, a)) => (p.trim(), Some(a.trim().to_string())),
+        None => (tree, None),
+    };
+    let mut full: Vec<String> = prefix.to_vec();
+    full.extend(path.split("::").map(|x| x.trim().to_string()).filter(|x| !x.is_empty()));
+    if full.last().map(String::as_str) == Some("self") {
+        full.pop();
+    }
+    let name = alias.unwrap_or_else(|| full.last().cloned().unwrap_or_default());
+    if name != "_" {
+        out.push(UseLeaf { path: full, name });
+    }
+}
+
+/// The `use` statements of `code` (any visibility), expanded; and the code without them.
+fn uses_of(code: &str) -> (Vec<UseLeaf>, String) {
+    let mut leaves = Vec::new();
+    let mut rest = String::new();
+    let mut s = code;
+    loop {
+        // A statement-level `use` (after a line start, `pub`, `pub(crate)` …).
+        let found = s.match_indices("use ").find(|(i, _)| {
+            let before = s[..*i].rsplit('\n').next().unwrap_or("").trim();
+            before.is_empty() || before == "pub" || (before.starts_with("pub(") && before.ends_with(')'))
+        });
+        let Some((i, _)) = found else {
+            rest.push_str(s);
+            break;
+        };
+        let Some(end) = s[i..].find(';') else {
+            rest.push_str(s);
+            break;
+        };
+        rest.push_str(&s[..i]);
+        expand_use(&s[i + 4..i + end], &[], &mut leaves);
+        s = &s[i + end + 1..];
+    }
+    (leaves, rest)
+}
+
+/// The names a file defines at any visibility: structs, enums, unions, traits, type aliases,
+/// functions, constants, statics, macros and inline modules.
+fn items_of(code: &str) -> BTreeSet<String> {
+    let mut items = BTreeSet::new();
+    for line in code.lines() {
+        let mut words =
+            line.split(|c: char| c.is_whitespace() || c == '(' || c == '<' || c == '{' || c == ':' || c == ';' || c == '!').filter(|w| !w.is_empty());
+        while let Some(w) = words.next() {
+            match w {
+                "pub" | "crate" | "super" | "self" | "async" | "unsafe" | "extern" | "default" | ")" | "in" => continue,
+                "struct" | "enum" | "union" | "trait" | "type" | "fn" | "const" | "static" | "mod" | "macro_rules" => {
+                    if let Some(n) = words.next() {
+                        let n = n.trim_start_matches("mut ").trim_end_matches(')');
+                        if n.chars().all(ident_char) && !n.is_empty() && n != "fn" {
+                            items.insert(n.to_string());
+                        }
+                    }
+                    break;
+                }
+                _ => break,
+            }
+        }
+    }
+    items
+}
+
+/// What one file holds for the resolver.
+struct FileInfo {
+    module: Vec<String>,
+    items: BTreeSet<String>,
+    uses: Vec<UseLeaf>,
+    /// The code without comments, unit tests and `use` statements.
+    body: String,
+}
+
 struct Graph {
     files: BTreeMap<Vec<String>, String>,
     edges: BTreeMap<String, BTreeSet<String>>,
@@ -127,23 +236,114 @@ fn outside(rel: &str) -> bool {
     rel == "main.rs" || rel == "cli.rs" || rel == "lib.rs" || rel.starts_with("cli/")
 }
 
-fn graph() -> Graph {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+/// Resolves paths to the file that defines what they name: through modules (files), then
+/// the item's definition, a `use` of the module holding it (re-exports and private imports
+/// alike, as child modules may name both through `super::`), or a glob.
+struct Resolver {
+    files: BTreeMap<Vec<String>, String>,
+    info: BTreeMap<String, FileInfo>,
+}
+
+impl Resolver {
+    fn is_module(&self, m: &[String]) -> bool {
+        self.files.contains_key(m)
+    }
+
+    /// The absolute module path `path` (as written in module `from`) starts at, and the rest.
+    fn anchor(&self, from: &[String], path: &[String], depth: usize) -> Option<(Vec<String>, Vec<String>)> {
+        let first = path.first()?.as_str();
+        match first {
+            "crate" | "reachgrasp_core" | "reachgrasp" => Some((Vec::new(), path[1..].to_vec())),
+            "self" => Some((from.to_vec(), path[1..].to_vec())),
+            "super" => {
+                let mut m = from.to_vec();
+                let mut i = 0;
+                while path.get(i).map(String::as_str) == Some("super") {
+                    m.pop();
+                    i += 1;
+                }
+                Some((m, path[i..].to_vec()))
+            }
+            _ => {
+                let child: Vec<String> = from.iter().cloned().chain([first.to_string()]).collect();
+                if self.is_module(&child) {
+                    return Some((from.to_vec(), path.to_vec()));
+                }
+                // A name the file imported (`use crate::runner; runner::x()`).
+                let file = self.files.get(from)?;
+                let leaf = self.info[file].uses.iter().find(|u| u.name == first && u.path.first().map(String::as_str) != Some(first))?;
+                if depth > 8 {
+                    return None;
+                }
+                let mut p = leaf.path.clone();
+                p.extend(path[1..].iter().cloned());
+                self.anchor(from, &p, depth + 1)
+            }
+        }
+    }
+
+    /// The file defining what `path`, written in module `from`, names; None outside the
+    /// crates (std, other crates).
+    fn resolve(&self, from: &[String], path: &[String], depth: usize) -> Option<String> {
+        if depth > 8 {
+            return None;
+        }
+        let (mut cur, rest) = self.anchor(from, path, depth)?;
+        for (i, seg) in rest.iter().enumerate() {
+            let next: Vec<String> = cur.iter().cloned().chain([seg.clone()]).collect();
+            if self.is_module(&next) {
+                cur = next;
+                continue;
+            }
+            let file = self.files.get(&cur)?;
+            let info = &self.info[file];
+            if info.items.contains(seg) {
+                return Some(file.clone());
+            }
+            if let Some(u) = info.uses.iter().find(|u| &u.name == seg) {
+                let mut p = u.path.clone();
+                p.extend(rest[i + 1..].iter().cloned());
+                return self.resolve(&cur, &p, depth + 1).or_else(|| Some(file.clone()));
+            }
+            for g in info.uses.iter().filter(|u| u.name == "*") {
+                let mut p = g.path[..g.path.len() - 1].to_vec();
+                p.extend(rest[i..].iter().cloned());
+                if let Some(f) = self.resolve(&cur, &p, depth + 1) {
+                    return Some(f);
+                }
+            }
+            return Some(file.clone());
+        }
+        self.files.get(&cur).cloned()
+    }
+}
+
+/// Whether `name` occurs as a whole word in `code`.
+fn mentions(code: &str, name: &str) -> bool {
+    code.match_indices(name).any(|(i, _)| {
+        let before = code[..i].chars().last().is_none_or(|c| !ident_char(c));
+        let after = code[i + name.len()..].chars().next().is_none_or(|c| !ident_char(c));
+        before && after
+    })
+}
+
+/// The import graph of the Rust files under `roots` (each a crate's src/): an edge from a file
+/// to every file defining an item its code names by path or brings in by `use` (a `use`
+/// counts where its name is used in the file, so a module's re-exports for others do not).
+fn graph_of(roots: &[PathBuf]) -> Graph {
     // (absolute path, path relative to its crate's src/); the stage names of the two crates
     // do not overlap, so one module namespace holds both.
     let mut paths: Vec<(PathBuf, String)> = Vec::new();
-    for root in ROOTS {
-        let src = manifest.join(root);
+    for src in roots {
         let mut found = Vec::new();
-        rust_files(&src, &mut found);
+        rust_files(src, &mut found);
         paths.extend(found.into_iter().map(|p| {
-            let r = p.strip_prefix(&src).unwrap().to_string_lossy().replace('\\', "/");
+            let r = p.strip_prefix(src).unwrap().to_string_lossy().replace('\\', "/");
             (p, r)
         }));
     }
     let files: BTreeMap<Vec<String>, String> = paths.iter().filter(|(_, r)| !outside(r)).map(|(_, r)| (module_of(r), r.clone())).collect();
-    let resolve = |path: &[String]| (1..=path.len()).rev().find_map(|n| files.get(&path[..n]).cloned());
-    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut info = BTreeMap::new();
     for (p, r) in &paths {
         if outside(r) {
             continue;
@@ -151,18 +351,26 @@ fn graph() -> Graph {
         let code = strip_comments(&std::fs::read_to_string(p).unwrap());
         // Unit tests may reach anywhere; they are not part of the layering.
         let code = code.split("#[cfg(test)]").next().unwrap_or("").to_string();
-        let me = module_of(r);
-        let parent: Vec<String> = if r.ends_with("mod.rs") { me.clone() } else { me[..me.len().saturating_sub(1)].to_vec() };
-        let parent_of_parent: Vec<String> = parent[..parent.len().saturating_sub(1)].to_vec();
-        let mut targets: Vec<Vec<String>> = paths_after(&code, "crate::");
-        targets.extend(paths_after(&code, "reachgrasp_core::"));
-        for p in paths_after(&code, "super::") {
-            // `super::` in a mod.rs names the parent folder's module.
-            let base = if r.ends_with("mod.rs") { parent_of_parent.clone() } else { parent.clone() };
-            targets.push(base.into_iter().chain(p).collect());
+        let (uses, body) = uses_of(&code);
+        info.insert(r.clone(), FileInfo { module: module_of(r), items: items_of(&body), uses, body });
+    }
+    let res = Resolver { files: files.clone(), info };
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (r, fi) in &res.info {
+        let me = &fi.module;
+        let mut targets: Vec<Vec<String>> = fi.uses.iter().filter(|u| u.name == "*" || mentions(&fi.body, &u.name)).map(|u| u.path.clone()).collect();
+        for prefix in ["crate::", "reachgrasp_core::", "super::", "self::"] {
+            let head = prefix.trim_end_matches("::").to_string();
+            targets.extend(paths_after(&fi.body, prefix).into_iter().map(|p| std::iter::once(head.clone()).chain(p).collect()));
+        }
+        // Paths through a child module (`goal_regions::GoalStats` in planner/mod.rs).
+        for (m, _) in files.iter().filter(|(m, _)| m.len() == me.len() + 1 && m.starts_with(me)) {
+            let child = m.last().unwrap();
+            targets.extend(paths_after(&fi.body, &format!("{child}::")).into_iter().map(|p| std::iter::once(child.clone()).chain(p).collect()));
         }
         for t in targets {
-            if let Some(f) = resolve(&t) {
+            let t: Vec<String> = t.into_iter().filter(|x| x != "*").collect();
+            if let Some(f) = res.resolve(me, &t, 0) {
                 if &f != r {
                     edges.entry(r.clone()).or_default().insert(f);
                 }
@@ -170,6 +378,11 @@ fn graph() -> Graph {
         }
     }
     Graph { files, edges }
+}
+
+fn graph() -> Graph {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    graph_of(&ROOTS.iter().map(|r| manifest.join(r)).collect::<Vec<_>>())
 }
 
 fn folder(file: &str) -> &str {
@@ -210,6 +423,36 @@ fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
     None
 }
 
+/// The groups of files that reach each other through imports (strongly connected components
+/// of more than one file), each with the edges inside it, for the failure message.
+fn tangles(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    let reach = |from: &str| {
+        let mut seen = BTreeSet::new();
+        let mut todo = vec![from.to_string()];
+        while let Some(v) = todo.pop() {
+            for w in edges.get(&v).into_iter().flatten() {
+                if seen.insert(w.clone()) {
+                    todo.push(w.clone());
+                }
+            }
+        }
+        seen
+    };
+    let reached: BTreeMap<&String, BTreeSet<String>> = edges.keys().map(|v| (v, reach(v))).collect();
+    let mut done = BTreeSet::new();
+    let mut out = Vec::new();
+    for v in edges.keys() {
+        if done.contains(v) || !reached[v].contains(v) {
+            continue;
+        }
+        let group: Vec<String> = reached[v].iter().filter(|w| reached.get(w).is_some_and(|r| r.contains(v))).cloned().collect();
+        done.extend(group.iter().cloned());
+        let inside: BTreeSet<&String> = group.iter().collect();
+        out.push(group.iter().flat_map(|a| edges[a].iter().filter(|b| inside.contains(b)).map(move |b| format!("{a} -> {b}"))).collect());
+    }
+    out
+}
+
 #[test]
 fn the_parser_sees_grouped_and_nested_imports() {
     let p = paths_after("use crate::runner::{self, experiment::Trial, RunOptions};\nlet x = crate::base::seed::trial_seed(1, k);", "crate::");
@@ -219,11 +462,54 @@ fn the_parser_sees_grouped_and_nested_imports() {
     assert_eq!(find_cycle(&c), Some(vec!["a".to_string(), "b".to_string()]));
 }
 
+/// Writes `files` (relative path, text) under a fresh folder and returns its graph.
+fn planted(files: &[(&str, &str)]) -> Graph {
+    let dir = crate::common::tempdir();
+    for (rel, text) in files {
+        let p = dir.path().join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, text).unwrap();
+    }
+    graph_of(&[dir.path().to_path_buf()])
+}
+
+#[test]
+fn relative_paths_super_and_re_exports_resolve_to_the_defining_file() {
+    // planner/mod.rs holds a record of goal.rs by a relative path, and goal.rs names the
+    // context of mod.rs through `super::`: a cycle the file graph must show.
+    let g = planted(&[
+        ("planner/mod.rs", "pub mod goal;\npub mod tree;\npub use goal::Stats;\npub struct Context { pub stats: Stats, pub t: tree::Tree }\n"),
+        ("planner/goal.rs", "use super::Context;\npub struct Stats;\npub fn step(c: &mut Context) {}\n"),
+        ("planner/tree.rs", "pub struct Tree;\n"),
+    ]);
+    assert_eq!(g.edges["planner/mod.rs"], BTreeSet::from(["planner/goal.rs".to_string(), "planner/tree.rs".to_string()]));
+    assert_eq!(g.edges["planner/goal.rs"], BTreeSet::from(["planner/mod.rs".to_string()]));
+    assert!(find_cycle(&g.edges).is_some(), "the planted cycle is found");
+    // Through a re-export: `super::TrialOutput` in study.rs names checkpoint.rs, where it is
+    // defined, not mod.rs, which re-exports it; a re-export no one in mod.rs uses is no edge.
+    let g = planted(&[
+        ("runner/mod.rs", "pub mod checkpoint;\npub mod study;\npub use checkpoint::{merge, TrialOutput as Out};\npub use study::RunOptions;\n"),
+        ("runner/checkpoint.rs", "use crate::runner::study::ResumeMode;\npub struct TrialOutput;\npub fn merge(m: ResumeMode) {}\n"),
+        ("runner/study.rs", "pub enum ResumeMode { A }\npub struct RunOptions;\npub fn run() -> super::Out { todo!() }\n"),
+    ]);
+    assert_eq!(g.edges.get("runner/mod.rs"), None, "{:?}", g.edges);
+    assert_eq!(g.edges["runner/study.rs"], BTreeSet::from(["runner/checkpoint.rs".to_string()]));
+    assert_eq!(find_cycle(&g.edges).map(|c| c.len()), Some(2), "{:?}", g.edges);
+    // The same files without the back edge: no cycle.
+    let g = planted(&[
+        ("runner/mod.rs", "pub mod checkpoint;\npub mod study;\npub use checkpoint::{merge, TrialOutput as Out};\n"),
+        ("runner/checkpoint.rs", "pub struct TrialOutput;\npub fn merge() {}\n"),
+        ("runner/study.rs", "pub fn run() -> super::Out { todo!() }\n"),
+    ]);
+    assert_eq!(find_cycle(&g.edges), None);
+}
+
 #[test]
 fn no_cycle_between_files() {
     let g = graph();
     assert!(g.files.len() > 50, "found the source files ({})", g.files.len());
     assert!(g.edges.get("runner/row.rs").is_some_and(|e| e.contains("planner/mod.rs")), "found imports: {:?}", g.edges.get("runner/row.rs"));
+    assert_eq!(tangles(&g.edges), Vec::<Vec<String>>::new(), "files that import each other through a chain");
     assert_eq!(find_cycle(&g.edges), None);
 }
 

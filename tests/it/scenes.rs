@@ -352,7 +352,7 @@ fn the_hardest_home_set_is_the_committed_searchs_hardest_candidates() {
     let search = reachgrasp::calibrate::home::HomeSearch::load(&layout, &root().join("experiments/calibration/home-difficulty.toml")).unwrap();
     let dir = common::tempdir();
     let csv = root().join("docs/calibration/home-difficulty/candidates.csv");
-    let report = reachgrasp::calibrate::home_hard::write(&layout, &search, &csv, dir.path()).unwrap();
+    let report = reachgrasp::calibrate::home::hardest::write(&layout, &search, &csv, dir.path()).unwrap();
     assert_eq!(report.lines().filter(|l| l.contains("as chosen")).count(), 2, "#1 and #3 as chosen: {report}");
     let body = |p: &Path| -> String { std::fs::read_to_string(p).unwrap().lines().skip_while(|l| l.starts_with('#')).collect::<Vec<_>>().join("\n") };
     for k in 1..=6 {

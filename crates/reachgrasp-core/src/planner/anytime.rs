@@ -26,30 +26,15 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::entry::{OwnSettings, PlannerEntry};
-use super::goal_regions::{self, GoalRegionSettings, GoalSampler};
+use super::goal_regions::{self, GoalRegionSettings};
 use super::tree::TreeSnapshot;
 use super::{
-    rrt_connect, sample_uniform, with_nn_for_dim, Context, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
-    StopCondition, WithNn,
+    rrt_connect, sample_uniform, with_nn_for_dim, Context, Goal, GoalKind, GoalSampler, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Progress,
+    Request, Status, StopCondition, WithNn,
 };
 use crate::base::JointBounds;
 use crate::collision::{euclidean, MotionValidator};
 use crate::grasp::sampler::{pose_source, PoseSourceKind};
-
-/// One sample of an anytime run's progress: taken when the best cost improves.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Progress {
-    /// Seconds since planning began.
-    pub time_s: f64,
-    /// Iterations done (the first path's included).
-    pub iterations: u64,
-    /// Best cost: length + λ·(1 − grade).
-    pub best_cost: f64,
-    /// Grade of the best path's goal (`None` for a goal configuration).
-    pub best_grade: Option<f64>,
-    /// Length of the best path, degrees.
-    pub best_length_deg: f64,
-}
 
 /// The anytime planner's own settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

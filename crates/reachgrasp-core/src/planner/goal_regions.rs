@@ -9,47 +9,19 @@
 //! workspace goal regions, GR-RRT from the mixtures of learned grasp regions
 //! (`crate::grasp::sampler`).
 
-use rand::{Rng, RngCore};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::entry::OwnSettings;
 use super::rrt_connect::{iterate, Scratch};
 use super::tree::{keep, Tree, TreeSink};
-use super::{with_nn_for_dim, Context, Goal, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status, StopCondition, WithNn};
+use super::{
+    with_nn_for_dim, Context, Goal, GoalKind, GoalSampler, GoalStats, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
+    StopCondition, WithNn,
+};
 use crate::base::JointBounds;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::grasp::sampler::PoseSourceKind;
-
-/// Draws goal configurations: one goal pose per call, mapped to every IK solution.
-pub trait GoalSampler {
-    /// Pushes the configurations (degrees) of one freshly drawn goal pose onto `out`; none
-    /// when the pose is unreachable. Every random draw comes from `rng`.
-    fn sample_goals(&mut self, rng: &mut dyn RngCore, out: &mut Vec<Vec<f64>>);
-
-    /// A last test of a collision-free goal configuration before it becomes a root, such as
-    /// its straight final approach (the object-aware reach of [`super::pose_goals`]). The
-    /// default accepts every one.
-    fn accept(&mut self, _q_deg: &[f64]) -> bool {
-        true
-    }
-
-    /// The grade of the grasp a goal configuration reaches, for planners whose cost counts
-    /// it (the grasp-aware anytime planner); `None` when the sampler cannot grade.
-    fn grade(&mut self, _q_deg: &[f64]) -> Option<f64> {
-        None
-    }
-}
-
-/// Counters of the goal tree's roots.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct GoalStats {
-    /// Goal poses drawn.
-    pub samples: u64,
-    /// IK solutions returned for them.
-    pub ik_solutions: u64,
-    /// Collision-free solutions the sampler accepted, added as roots.
-    pub roots: u64,
-}
 
 /// The goal-region engine's own settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

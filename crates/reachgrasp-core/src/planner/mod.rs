@@ -27,7 +27,7 @@ pub mod tree;
 use std::path::Path as FsPath;
 use std::time::Instant;
 
-use rand::Rng;
+use rand::{Rng, RngCore};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,7 @@ pub use crate::base::path::Path;
 use crate::base::{InputError, JointBounds};
 use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
 pub use entry::{Named, OwnSettings, PlannerEntry};
-pub use goal_regions::{add_goal_roots, GoalRegionPlanner, GoalRegionSettings, GoalSampler, GoalStats};
+pub use goal_regions::{add_goal_roots, GoalRegionPlanner, GoalRegionSettings};
 pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
 pub use pose_goals::PoseGoalSampler;
 pub use registry::Registry;
@@ -116,6 +116,52 @@ impl PlannerSettings {
     }
 }
 
+/// Draws goal configurations: one goal pose per call, mapped to every IK solution.
+pub trait GoalSampler {
+    /// Pushes the configurations (degrees) of one freshly drawn goal pose onto `out`; none
+    /// when the pose is unreachable. Every random draw comes from `rng`.
+    fn sample_goals(&mut self, rng: &mut dyn RngCore, out: &mut Vec<Vec<f64>>);
+
+    /// A last test of a collision-free goal configuration before it becomes a root, such as
+    /// its straight final approach (the object-aware reach of [`pose_goals`]). The
+    /// default accepts every one.
+    fn accept(&mut self, _q_deg: &[f64]) -> bool {
+        true
+    }
+
+    /// The grade of the grasp a goal configuration reaches, for planners whose cost counts
+    /// it (the grasp-aware anytime planner); `None` when the sampler cannot grade.
+    fn grade(&mut self, _q_deg: &[f64]) -> Option<f64> {
+        None
+    }
+}
+
+/// Counters of the goal tree's roots.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GoalStats {
+    /// Goal poses drawn.
+    pub samples: u64,
+    /// IK solutions returned for them.
+    pub ik_solutions: u64,
+    /// Collision-free solutions the sampler accepted, added as roots.
+    pub roots: u64,
+}
+
+/// One sample of an anytime run's progress: taken when the best cost improves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Seconds since planning began.
+    pub time_s: f64,
+    /// Iterations done (the first path's included).
+    pub iterations: u64,
+    /// Best cost: length + λ·(1 − grade).
+    pub best_cost: f64,
+    /// Grade of the best path's goal (`None` for a goal configuration).
+    pub best_grade: Option<f64>,
+    /// Length of the best path, degrees.
+    pub best_length_deg: f64,
+}
+
 /// What a plan must reach.
 pub enum Goal<'a> {
     /// One goal configuration, degrees.
@@ -169,7 +215,7 @@ pub struct Context<'r, 'c> {
     /// Goal-region counters (untouched by configuration planners).
     pub goals: &'r mut GoalStats,
     /// Progress samples of an anytime planner (others leave it empty).
-    pub progress: &'r mut Vec<anytime::Progress>,
+    pub progress: &'r mut Vec<Progress>,
     /// Where the planner leaves its trees when it stops, when they are recorded
     /// ([`plan_recording`]; `None` in a sweep). [`tree::keep`] fills it.
     pub trees: tree::TreeSink<'r>,
@@ -387,7 +433,7 @@ pub struct Planned {
     /// Goal poses drawn, their IK solutions and the roots they gave.
     pub goals: GoalStats,
     /// An anytime planner's progress samples (empty for the others).
-    pub progress: Vec<anytime::Progress>,
+    pub progress: Vec<Progress>,
     /// The trees as they stood at the end (only from [`plan_recording`] with `record`).
     pub trees: Vec<tree::TreeSnapshot>,
 }

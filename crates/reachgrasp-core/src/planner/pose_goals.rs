@@ -19,8 +19,8 @@ use rand::{Rng, RngCore};
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
 use super::entry::{OwnSettings, PlannerEntry};
-use super::goal_regions::{GoalRegionPlanner, GoalRegionSettings, GoalSampler};
-use super::{GoalKind, Planner};
+use super::goal_regions::{GoalRegionPlanner, GoalRegionSettings};
+use super::{GoalKind, GoalSampler, Planner};
 use crate::grasp::sampler::{pose_source, PoseSource};
 use crate::robot::ik::IkSolver;
 

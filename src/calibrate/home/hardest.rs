@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use super::home::HomeSearch;
+use super::geometry::HomeSearch;
 use crate::base::{write_bytes_atomically, Error, InputError, IoContext, Layout, Result};
 
 /// The columns of `candidates.csv` read here.
