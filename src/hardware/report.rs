@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 
-use super::study::{approach_comparison, approach_goals, per_trial, Approach, ApproachTally, HardwareColumns, HardwareRow};
+use super::account::{approach_comparison, approach_goals, per_trial, ApproachTally};
+use super::row::{Approach, HardwareColumns, HardwareRow};
 use super::study::{HardwareLevels, HardwareStudy};
 use crate::base::{write_bytes_atomically, InputError, Result};
 use crate::plots::charts::{write_categorical, CategoricalChart, Estimate};
@@ -53,7 +54,7 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         by_trial.entry((p.trial, p.path)).or_default().push(p.q_deg);
     }
     let levels: BTreeMap<&str, &HardwareLevels> = study.trials().iter().map(|t| (t.key.as_str(), &t.levels)).collect();
-    let (text, md) = super::study::account(&rows);
+    let (text, md) = super::account::account(&rows);
     let tables = dir.join("tables");
     write_bytes_atomically(&tables.join("account.md"), format!("# Hardware stage — account (thesis ch. 5)\n\n{md}").as_bytes())?;
     let mut out = format!("{text}\nwrote {}\n", tables.join("account.md").display());

@@ -5,6 +5,7 @@
 //! too, so the CLI only parses flags.
 
 pub mod bench;
+pub mod document;
 pub mod figures;
 pub mod findings;
 pub mod kinematics;

@@ -673,7 +673,8 @@ fn the_object_aware_approach_refuses_blocked_approaches_while_planning() {
     // and each goal's straight approach checked before the goal becomes a root, no execution ends
     // in a finger–object alarm and no approach is found blocked after planning; the planner
     // refuses such goals itself. Its none and final trials are the hardware study's, row for row.
-    use reachgrasp::hardware::study::{approach_goals, HardwareRow, HardwareStudy};
+    use reachgrasp::hardware::account::approach_goals;
+    use reachgrasp::hardware::study::{HardwareRow, HardwareStudy};
     use reachgrasp::runner::{self, RunOptions};
     std::env::set_current_dir(root()).unwrap();
     let opts = RunOptions { quiet: true, repetitions: Some(2), ..Default::default() };

@@ -25,7 +25,7 @@ pub mod schema;
 pub mod scoring;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::base::seed::{fnv1a, splitmix64};
 use crate::base::{write_bytes_atomically, InputError, IoContext, Layout, Result};
@@ -39,24 +39,7 @@ use output::{candidates_csv, fmt_q, render, write_scene};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 pub use schema::{Composition, CubeRanges, ObjectRanges, QInitRanges, SearchFile, SearchSection, Targets};
-pub use scoring::{choose, objective, scores, Pick, Scores};
-
-/// One run of the search: what was tried and what was chosen.
-pub struct SearchRun {
-    /// Every candidate that met the rules, with its scores.
-    pub candidates: Vec<(Candidate, Scores)>,
-    /// Per initial configuration: its angles and its pick.
-    pub per_q: Vec<(Vec<f64>, Pick)>,
-    /// The best initial configuration (its combination is the chosen one unless each
-    /// composition keeps its own).
-    pub best_q: Option<usize>,
-    /// The chosen candidate per slot (indices into `candidates`) and the objective.
-    pub chosen: Pick,
-    /// The chosen compositions rechecked on the final seed set: scores per slot and overall.
-    pub recheck: Option<(Vec<Scores>, Scores)>,
-    /// Where the chosen scene files were written.
-    pub chosen_dir: PathBuf,
-}
+pub use scoring::{choose, objective, scores, Pick, Scores, SearchRun};
 
 /// Plans every scene of `scenes_dir` named in `names` with the home study's experiment
 /// (its algorithms and targets), `reps` times each, master seed `seed`; rows by scene.

@@ -5,8 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::geometry::HomeSearch;
-use super::scoring::Scores;
-use super::SearchRun;
+use super::scoring::{Scores, SearchRun};
 use crate::base::{write_bytes_atomically, Error, Result};
 use crate::world::scene::SceneFile;
 

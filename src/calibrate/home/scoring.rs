@@ -2,6 +2,9 @@
 //! ([`scores`]), their distance to the targets ([`objective`]), and the one candidate per slot
 //! whose combination comes closest ([`choose`]).
 
+use std::path::PathBuf;
+
+use super::geometry::Candidate;
 use super::schema::{Composition, Targets};
 use crate::runner::reach::ReachRow;
 
@@ -134,6 +137,23 @@ pub fn choose(t: &Targets, slots: &[Composition], scored: &[Vec<Scores>]) -> Opt
 /// `SearchRun::candidates`) and the objective; None where an all-line-of-sight slot missed its
 /// minimum.
 pub type Pick = Option<(Vec<usize>, f64)>;
+
+/// One run of the search: what was tried and what was chosen.
+pub struct SearchRun {
+    /// Every candidate that met the rules, with its scores.
+    pub candidates: Vec<(Candidate, Scores)>,
+    /// Per initial configuration: its angles and its pick.
+    pub per_q: Vec<(Vec<f64>, Pick)>,
+    /// The best initial configuration (its combination is the chosen one unless each
+    /// composition keeps its own).
+    pub best_q: Option<usize>,
+    /// The chosen candidate per slot (indices into `candidates`) and the objective.
+    pub chosen: Pick,
+    /// The chosen compositions rechecked on the final seed set: scores per slot and overall.
+    pub recheck: Option<(Vec<Scores>, Scores)>,
+    /// Where the chosen scene files were written.
+    pub chosen_dir: PathBuf,
+}
 
 #[cfg(test)]
 mod tests {
