@@ -20,6 +20,7 @@ use rand_pcg::Pcg64;
 use super::bench::fastest_of;
 use crate::analysis::twosample::median;
 use crate::base::fs::write_bytes_atomically;
+use crate::base::seed::trial_seed;
 use crate::base::{Error, InputError, Layout, Result};
 use crate::collision::{PlanarArmChecker, ValidityChecker};
 use crate::planner::{self, sample_uniform, GoalBiasedRrt, OwnSettings, Planner, PlannerSettings, Problem, RrtConnect, RrtSettings, Status};
@@ -239,7 +240,7 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
     for (&id, map) in &study.maps {
         let pbm = s.out.join(format!("map_{id:02}.pbm"));
         write_bytes_atomically(&pbm, &map.grid.to_pbm_bytes())?;
-        let qs = random_configs(&study, s.configs, s.seed ^ (id as u64) << 32);
+        let qs = random_configs(&study, s.configs, trial_seed(s.seed, &format!("ompl-bench/map-{id}/configs")));
         let cpath = s.out.join(format!("configs_{id:02}.txt"));
         let text: String = qs.iter().map(|q| q.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(" ") + "\n").collect();
         write_bytes_atomically(&cpath, text.as_bytes())?;
@@ -296,7 +297,7 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
             let mut ours = Side::default();
             let ours_planner = algorithm.planner(&rrt);
             for run in 0..s.runs {
-                let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + algorithm as u64));
+                let mut rng = Pcg64::seed_from_u64(trial_seed(s.seed, &format!("ompl-bench/map-{id}/run-{run}/{}", ours_planner.name())));
                 let o = planner::plan_to(ours_planner.as_ref(), &problem, &settings, checker, &mut rng);
                 ours.solved += (o.status == Status::Solved) as usize;
                 ours.times.push(o.stats.planning_time_s);
@@ -317,8 +318,8 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
                 let budget = PlannerSettings { time_limit_s: b, ..settings.clone() };
                 let mut ours = Vec::new();
                 for run in 0..s.runs {
-                    // The seeds of the two planners above take offsets 0 and 1; RRT* takes 2.
-                    let mut rng = Pcg64::seed_from_u64(s.seed.wrapping_add((*id as u64) * 1_000_003 + run as u64 * 7 + 2));
+                    // Each run's stream is keyed by map, run and planner, as a trial's is.
+                    let mut rng = Pcg64::seed_from_u64(trial_seed(s.seed, &format!("ompl-bench/map-{id}/run-{run}/rrt-star")));
                     let o = planner::plan_to(star.as_ref(), &problem, &budget, checker, &mut rng);
                     if let Some(p) = o.path.filter(|_| o.status == Status::Solved) {
                         ours.push(crate::metrics::PathMetrics::of(&p).length_deg);
