@@ -1,7 +1,8 @@
 //! The statistics engine: formulas, design matrices, GLMs by IRLS, linear models with Type
-//! III ANOVA and marginal means, and two-sample tests — the analyses of thesis §4.5 and
-//! Appendix I, validated against R (tests/fixtures/stats/).
+//! III ANOVA and marginal means, two-sample tests and the seeded bootstrap — the analyses of
+//! thesis §4.5 and Appendix I, validated against R (tests/fixtures/stats/).
 
+pub mod bootstrap;
 pub mod design;
 pub mod firth;
 pub mod fit;

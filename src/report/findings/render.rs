@@ -2,8 +2,7 @@
 //! Markdown tables, the summary line.
 
 use super::compute::Computed;
-use super::rules::{fmt_value, Shares};
-use super::{JudgedFinding, Verdict, VERDICT_NOTE};
+use super::spec::{JudgedFinding, Shares, Verdict, SHARE_RULE};
 
 /// How a judged value reads: `p = 0.003: significant`, `7.30 [5.12, 9.81]`, `0.855`, with a
 /// timing check's share in its band (`; 62 % in band`), a trend's ratios.
@@ -25,7 +24,7 @@ pub(super) fn shown(v: &Computed, shares: Option<Shares>) -> String {
     }
     if let Some(sh) = shares {
         s += &format!("; {} in band", pct(sh.band));
-        if let (Some(p), true) = (sh.partly, sh.band <= super::SHARE_RULE.0) {
+        if let (Some(p), true) = (sh.partly, sh.band <= SHARE_RULE.0) {
             s += &format!(", {} in band or partly range", pct(p));
         }
     }
@@ -105,4 +104,21 @@ pub fn render(judged: &[JudgedFinding]) -> String {
     s += "\n";
     s += &table(&["finding", "check", "ours", "rule", "band from", "verdict"], every);
     s
+}
+
+/// How verdicts are reached, for the note under the findings table.
+pub const VERDICT_NOTE: &str = "Every check is judged by its point estimate against its band (the thesis's own SE or interval where it prints one, else ours, as the band column says); the 95 % interval beside it is shown, not judged. (timing): the finding reads wall-clock times, which differ from run to run of the same commit and seed. Its means, ratios and model estimates are judged by the share of their sampling distribution inside the band (2,000 seeded bootstrap resamples over trials, or the model estimate's normal distribution): at least 80 % reproduced, at most 20 % not reproduced (partly when at least 80 % lie in the band or the partly range), in between undecided; never reproduced with the point estimate outside the band. Its model terms are judged by the p-value: a claim of significance needs p < 0.0005 (partly up to 0.5), a claim of none holds at p >= 0.05 (partly down to 0.0005). A finding is undecided when its verdict turns on undecided checks. Trials run in an interleaved order, so a machine busier for a while slows every algorithm alike.";
+
+/// A number as the findings print it: integers whole, large numbers to one decimal, else three.
+pub(super) fn fmt_value(x: f64) -> String {
+    if x.fract() == 0.0 && x.abs() < 1e9 {
+        format!("{}", x as i64)
+    } else if x.abs() >= 100.0 {
+        format!("{x:.1}")
+    } else if x.abs() < 0.01 && x != 0.0 {
+        // Small rates (a 0.6 % prediction, its band) keep two significant digits.
+        format!("{x:.*}", (1 - x.abs().log10().floor() as i32).max(3) as usize)
+    } else {
+        format!("{x:.3}")
+    }
 }

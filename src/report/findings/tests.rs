@@ -1,7 +1,8 @@
 use std::path::Path;
 
 use super::compute::{compute, model_record, term_p, Computed, Scale, Sources, Spread};
-use super::rules::bands;
+use super::judge::{bands, judge_check, shares};
+use super::render::shown;
 use super::*;
 use crate::analysis::frame::{Col, Frame};
 
@@ -161,7 +162,7 @@ fn timing_checks_are_judged_by_their_share_in_the_band_so_run_to_run_noise_keeps
     assert_eq!(judge_timing_term(&sig, 0.3), Verdict::Partly);
     assert_eq!(judge_timing_term(&sig, 0.7), Verdict::NotReproduced);
     let p = Computed { p_value: Some(0.003), ..Computed::of(1.0) };
-    assert_eq!(render::shown(&p, None), "p = 0.003: significant");
+    assert_eq!(shown(&p, None), "p = 0.003: significant");
 }
 
 #[test]
@@ -193,7 +194,7 @@ fn the_share_rule_decides_at_80_and_20_percent() {
     // The shares of real resamples at the boundaries: 1,600 and 400 of 2,000 in the band.
     let resamples = |inside: usize| Spread::Resamples((0..BOOTSTRAP_RESAMPLES).map(|i| if i < inside { 1.0 } else { 2.0 }).collect());
     let at = |inside: usize, point: f64| {
-        let sh = rules::shares(&c, &resamples(inside));
+        let sh = shares(&c, &resamples(inside));
         (sh.band, judge_shares(&c, point, sh))
     };
     assert_eq!(at(1600, 1.0), (0.8, Verdict::Reproduced));
@@ -202,7 +203,7 @@ fn the_share_rule_decides_at_80_and_20_percent() {
     assert_eq!(at(401, 2.0), (0.2005, Verdict::Undecided));
     // 2.0 lies in the partly range: 400 in the band and the other 1,600 in the range.
     assert_eq!(at(400, 2.0), (0.2, Verdict::Partly));
-    assert_eq!(judge_shares(&bare, 2.0, rules::shares(&bare, &resamples(400))), Verdict::NotReproduced);
+    assert_eq!(judge_shares(&bare, 2.0, shares(&bare, &resamples(400))), Verdict::NotReproduced);
 }
 
 #[test]
@@ -306,7 +307,7 @@ fn model_coefficients_marginal_means_trends_and_interval_rules() {
     assert_eq!(judge_value(&e, v.value), Verdict::Reproduced, "exp(7) = 1097 within [500, 2000]");
     assert_eq!(judge_value(&e, 2500.0), Verdict::NotReproduced);
     // [500, 2000] is b in [6.215, 7.601]: Φ(1.202) − Φ(−1.571) = 0.827 of N(7, 0.5).
-    let sh = rules::shares(&e, v.spread.as_ref().unwrap());
+    let sh = shares(&e, v.spread.as_ref().unwrap());
     assert!((sh.band - 0.8272).abs() < 1e-3, "{sh:?}");
     assert_eq!(judge_shares(&e, v.value, sh), Verdict::Reproduced);
     // The ratio of two marginal means.
@@ -316,7 +317,7 @@ fn model_coefficients_marginal_means_trends_and_interval_rules() {
     let r = check("label = 'r'\nkind = 'ratio_trend'\nstudy = 's'\ncolumn = 't'\nby = 'level'\nnumerator = { algorithm = 'slow' }\ndenominator = { algorithm = 'fast' }\ntiming = true\nband_source = 'ours: a test'");
     let v = compute(&r, &mut src).unwrap();
     assert_eq!(v.value, 1.0);
-    assert_eq!(rules::shares(&r, v.spread.as_ref().unwrap()).band, 1.0);
+    assert_eq!(shares(&r, v.spread.as_ref().unwrap()).band, 1.0);
     let j = judge_check(&r, &mut src);
     assert_eq!(j.verdict, Verdict::Reproduced);
     assert_eq!(j.shown, "increasing (level 1, 2, 3: 2, 4, 6); 100 % in band");
@@ -363,7 +364,7 @@ fn a_coefficient_the_elimination_dropped_is_read_from_the_last_fit_that_held_it(
     let v = compute(&a, &mut src).unwrap();
     assert!((v.value - (-0.2f64).exp()).abs() < 1e-12, "the step fit's estimate, not the full one's: {}", v.value);
     assert_eq!(v.from_stage.as_deref(), Some("step"));
-    assert!(render::shown(&v, None).ends_with("(the `step` fit: the final model dropped the term)"), "{}", render::shown(&v, None));
+    assert!(shown(&v, None).ends_with("(the `step` fit: the final model dropped the term)"), "{}", render::shown(&v, None));
     // A term the final model keeps is read there, and one no fit holds is an error.
     let i = check("label = 'i'\nkind = 'coef'\nstudy = 's'\ntable = '18'\nterms = ['(Intercept)']\ntransform = 'exp'\nthesis = 0.002\nwithin = [0.001, 0.003]");
     let v = compute(&i, &mut src).unwrap();

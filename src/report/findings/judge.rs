@@ -1,27 +1,11 @@
 //! How a check's number becomes a verdict: its band, the point-estimate rule, the share rule
 //! of timing checks, the p-value rule of timing terms, and a finding's verdict from its
-//! checks'.
+//! checks', and the findings judged on a tree's results.
 
-use super::compute::Spread;
-use super::{Check, Kind, Verdict};
-
-/// A timing check's shares of its sampling distribution: in the band, and in the band or the
-/// `partly` range (when the check has one).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Shares {
-    /// In the band.
-    pub band: f64,
-    /// In the band or the `partly` range.
-    pub partly: Option<f64>,
-}
-
-/// The shares that decide a timing check: at most the first, not in the band; at least the
-/// second, in it; in between, undecided.
-pub const SHARE_RULE: (f64, f64) = (0.2, 0.8);
-
-/// The p-values a timing model term is judged by: below the first, strong evidence of an
-/// effect; above the second, none (a hundredth of 0.05 and ten times it).
-pub const TIMING_P_BAND: (f64, f64) = (0.0005, 0.5);
+use super::compute::{compute, Sources, Spread};
+use super::render::{fmt_value, shown};
+use super::spec::{Check, FindingsFile, Judged, JudgedFinding, Kind, Shares, Verdict, SHARE_RULE, TIMING_P_BAND};
+use crate::base::Layout;
 
 /// The band of values that pass `c`'s rule, and its `partly` range. A trend's band is the
 /// increase itself: its value is 1 when the ratio increases.
@@ -181,16 +165,66 @@ pub fn rule_text(c: &Check) -> String {
     s
 }
 
-/// A number as the findings print it: integers whole, large numbers to one decimal, else three.
-pub(super) fn fmt_value(x: f64) -> String {
-    if x.fract() == 0.0 && x.abs() < 1e9 {
-        format!("{}", x as i64)
-    } else if x.abs() >= 100.0 {
-        format!("{x:.1}")
-    } else if x.abs() < 0.01 && x != 0.0 {
-        // Small rates (a 0.6 % prediction, its band) keep two significant digits.
-        format!("{x:.*}", (1 - x.abs().log10().floor() as i32).max(3) as usize)
-    } else {
-        format!("{x:.3}")
+/// Judges every finding of `file` on the results under `layout`.
+pub fn judge(layout: &Layout, file: &FindingsFile) -> Vec<JudgedFinding> {
+    let mut src = Sources::new(layout);
+    file.findings
+        .iter()
+        .map(|fd| {
+            let checks: Vec<Judged> = fd.checks.iter().map(|c| judge_check(c, &mut src)).collect();
+            let verdict = combine(&checks.iter().map(|c| c.verdict).collect::<Vec<_>>());
+            JudgedFinding { finding: fd.clone(), checks, verdict }
+        })
+        .collect()
+}
+
+/// One check judged: its point estimate against the band, or for a timing check the share
+/// of its sampling distribution in the band ([`judge_shares`]) or its term's p-value.
+pub(super) fn judge_check(c: &Check, src: &mut Sources) -> Judged {
+    let timing = src.is_timing(c);
+    let base = Judged {
+        label: c.label.clone(),
+        ours: None,
+        shown: String::new(),
+        interval: None,
+        shares: None,
+        timing,
+        rule: rule_text(c),
+        band_source: c.band_source.clone().unwrap_or_default(),
+        verdict: Verdict::NotRun,
+        note: None,
+    };
+    let not_run = |note: String| Judged { shown: format!("— ({note})"), note: Some(note), ..base.clone() };
+    match compute(c, src) {
+        Ok(v) if v.value.is_finite() => {
+            let shares = match (&v.spread, timing && c.judged && v.p_value.is_none()) {
+                (Some(s), true) => Some(shares(c, s)),
+                _ => None,
+            };
+            let verdict = match (c.judged, timing, v.p_value, shares) {
+                (false, ..) => Verdict::Context,
+                (_, true, Some(p), _) => judge_timing_term(c, p),
+                (_, true, None, Some(s)) => judge_shares(c, v.value, s),
+                // A timing check without a sampling distribution (a count, a coefficient sum
+                // whose covariance models.json does not hold) is judged by its value.
+                _ => judge_value(c, v.value),
+            };
+            let shown = shown(&v, shares);
+            let ours = Some(v.p_value.unwrap_or(v.value));
+            match (&c.calibrated_by, verdict) {
+                (Some(choice), Verdict::Reproduced | Verdict::Partly | Verdict::NotReproduced | Verdict::Undecided) => Judged {
+                    ours,
+                    shown: format!("{shown} (band: {})", verdict.name()),
+                    interval: v.interval,
+                    shares,
+                    verdict: Verdict::Calibrated,
+                    note: Some(format!("calibrated: the reconstruction's \"{choice}\" was chosen on this number")),
+                    ..base.clone()
+                },
+                _ => Judged { ours, shown, interval: v.interval, shares, verdict, ..base.clone() },
+            }
+        }
+        Ok(v) => not_run(format!("not a number ({})", v.value)),
+        Err(why) => not_run(why),
     }
 }
