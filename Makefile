@@ -200,7 +200,7 @@ bench-cd: build
 	$(BIN) bench cd
 
 ## OMPL's RRTConnect and RRT beside ours on the twelve planar maps, measured in one run
-## (src/report/ompl.rs): builds the C++ driver benches/ompl/bench_ompl.cpp against Debian's
+## (src/ops/ompl.rs): builds the C++ driver benches/ompl/bench_ompl.cpp against Debian's
 ## libompl-dev, installing it when missing, then `reachgrasp bench ompl` writes the problems,
 ## runs the driver and our planners, and prints (and writes results/bench/ompl/report.md) the
 ## per-map medians, the geometric-mean ratios and each checker's cost per CD call.

@@ -69,7 +69,7 @@ fn checkers(c: &mut Criterion) {
 type Motion = (Vec<f64>, Vec<f64>);
 
 fn motions(kd: &CloudChecker, lims: &[(f64, f64)], seed: u64) -> (Vec<Motion>, Vec<Motion>) {
-    let near = reachgrasp::report::bench::near_contact(kd, &configs(lims, 4000, seed), 300);
+    let near = reachgrasp::ops::bench::near_contact(kd, &configs(lims, 4000, seed), 300);
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut towards = |a: &Vec<f64>, len: f64| {
         let dir: Vec<f64> = a.iter().map(|_| rng.random_range(-1.0..1.0)).collect();

@@ -30,7 +30,7 @@ use reachgrasp::grasp::sampler::{pose_source, PoseSourceKind};
 use reachgrasp::planner::tree::{keep, Tree};
 use reachgrasp::planner::{
     add_goal_roots, connect, iterate, join, with_nn_for_dim, Context, Extend, Goal, GoalKind, GoalSampler, Named, NearestNeighbors, OwnSettings, Path as CPath,
-    Planner, Registry, Request, Scratch, Status, WithNn,
+    Planner, Registry, Request, Scratch, SettingError, Status, WithNn,
 };
 
 /// The planner's own settings, read from the experiment's `[planner]` table. `p_sample` is
@@ -51,12 +51,12 @@ impl Default for BiasedSettings {
 }
 
 impl OwnSettings for BiasedSettings {
-    fn validate(&self) -> Result<(), (String, String)> {
+    fn validate(&self) -> Result<(), SettingError> {
         if !(self.p_sample > 0.0 && self.p_sample <= 1.0) {
-            return Err(("p_sample".into(), format!("must lie in (0, 1], got {}", self.p_sample)));
+            return Err(SettingError::new("p_sample", format!("must lie in (0, 1], got {}", self.p_sample)));
         }
         if !(0.0..=1.0).contains(&self.root_bias) {
-            return Err(("root_bias".into(), format!("must lie in [0, 1], got {}", self.root_bias)));
+            return Err(SettingError::new("root_bias", format!("must lie in [0, 1], got {}", self.root_bias)));
         }
         Ok(())
     }

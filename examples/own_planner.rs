@@ -15,7 +15,7 @@ use reachgrasp::collision::{euclidean, MotionValidator};
 use reachgrasp::planner::tree::Tree;
 use reachgrasp::planner::{
     extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, Named, NearestNeighbors, OwnSettings, Path as CPath, Planner, Registry,
-    Request, Status,
+    Request, SettingError, Status,
 };
 use reachgrasp::runner::{self, OutputOptions, RunOptions, RunReport};
 use reachgrasp::store::Format;
@@ -36,11 +36,11 @@ impl Default for GreedySettings {
 }
 
 impl OwnSettings for GreedySettings {
-    fn validate(&self) -> Result<(), (String, String)> {
+    fn validate(&self) -> Result<(), SettingError> {
         if (0.0..=1.0).contains(&self.greed) {
             Ok(())
         } else {
-            Err(("greed".into(), format!("must lie in [0, 1], got {}", self.greed)))
+            Err(SettingError::new("greed", format!("must lie in [0, 1], got {}", self.greed)))
         }
     }
 }

@@ -1,12 +1,13 @@
-//! The harness's typed errors: every failure of the planning core
-//! ([`reachgrasp_core::Error`], variant for variant) plus the harness's own: tables (polars),
-//! CSV, figures and model fits. Callers match on variants, never on text; the CLI turns
-//! [`Error::Input`] into one line on stderr and exit code 2, every other variant into exit
-//! code 1.
+//! The harness's typed errors: the planning core's ([`CoreError`], wrapped whole, so its
+//! variants are written once) plus the harness's own: tables (polars), CSV, figures and
+//! model fits. Callers match on variants, never on text; the CLI turns bad input
+//! ([`Error::is_input`]) into one line on stderr and exit code 2, every other failure into
+//! exit code 1.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use reachgrasp_core::base::InputError;
+pub use reachgrasp_core::Error as CoreError;
 
 /// Why a statistical fit produced no estimates.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,27 +37,16 @@ pub enum FitError {
 /// Everything a harness call can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// Bad input: the file (or flag) and field to change. Exit code 2 in the CLI.
+    /// A failure of the planning core, which the harness shares: bad input (exit code 2 in
+    /// the CLI), I/O on a path, JSON, or a failure with only a message.
     #[error(transparent)]
-    Input(#[from] InputError),
-    /// Reading or writing a file failed for a reason outside the input (disk, permissions).
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
-    },
+    Core(#[from] CoreError),
     /// Building, writing or reading a columnar table failed.
     #[error("parquet: {0}")]
     Parquet(#[from] polars::error::PolarsError),
     /// Writing or reading CSV failed.
     #[error("csv: {0}")]
     Csv(#[from] csv::Error),
-    /// Serialising JSON failed.
-    #[error("json: {0}")]
-    Json(#[from] serde_json::Error),
     /// Drawing a figure failed (what the plotting backend said).
     #[error("drawing failed: {0}")]
     Plot(String),
@@ -69,37 +59,51 @@ pub enum Error {
         #[source]
         source: FitError,
     },
-    /// A computation of the pipeline gave up (a grasp model with no successful pose, a map
-    /// generator with no acceptable candidate): the input is well formed but yields nothing.
-    #[error("{0}")]
-    Failed(String),
 }
 
 /// `Result` with the harness's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-impl From<reachgrasp_core::Error> for Error {
-    fn from(e: reachgrasp_core::Error) -> Self {
-        use reachgrasp_core::Error as Core;
-        match e {
-            Core::Input(e) => Self::Input(e),
-            Core::Io { path, source } => Self::Io { path, source },
-            Core::Json(e) => Self::Json(e),
-            Core::Failed(m) => Self::Failed(m),
-        }
+impl From<InputError> for Error {
+    fn from(e: InputError) -> Self {
+        Self::Core(e.into())
+    }
+}
+
+impl From<serde_json::Error> for Error {
+    fn from(e: serde_json::Error) -> Self {
+        Self::Core(e.into())
     }
 }
 
 impl Error {
     /// An I/O error on `path`.
     pub fn io(path: impl AsRef<Path>, source: std::io::Error) -> Self {
-        Self::Io { path: path.as_ref().to_path_buf(), source }
+        Self::Core(CoreError::io(path, source))
+    }
+
+    /// A failure with only a message, where no variant says more.
+    pub fn failed(message: impl Into<String>) -> Self {
+        Self::Core(CoreError::Failed(message.into()))
+    }
+
+    /// Whether it is bad input.
+    pub fn is_input(&self) -> bool {
+        matches!(self, Self::Core(CoreError::Input(_)))
+    }
+
+    /// The bad input it is, or itself when it is another failure.
+    pub fn into_input(self) -> std::result::Result<InputError, Self> {
+        match self {
+            Self::Core(CoreError::Input(e)) => Ok(e),
+            other => Err(other),
+        }
     }
 
     /// The exit code the CLI ends with: 2 for bad input, 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Self::Input(_) => 2,
+            Self::Core(e) => e.exit_code(),
             _ => 1,
         }
     }

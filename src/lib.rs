@@ -17,7 +17,7 @@
 pub use reachgrasp_core::{collision, grasp, metrics, planner, robot, smoothing, world};
 
 /// The core's [`reachgrasp_core::base`], with the harness's [`Error`](crate::error::Error)
-/// (the core's variants plus tables, CSV, figures and fits) in place of the core's.
+/// (the core's wrapped whole, plus tables, CSV, figures and fits) in place of the core's.
 pub mod base {
     pub use crate::error::{Error, FitError, Result};
     pub use reachgrasp_core::base::*;
@@ -32,6 +32,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod hardware;
 pub mod kinds;
+pub mod ops;
 pub mod plots;
 pub mod regress;
 pub mod report;

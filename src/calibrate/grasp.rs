@@ -136,9 +136,9 @@ pub fn run(layout: &Layout, path: &Path, write: bool, quiet: bool) -> Result<(Ve
             let gname = if in_gripper { format!("{g}-{}-{}", s.parameter, label(v)) } else { g.clone() };
             gdoc.insert("name".into(), gname.clone().into());
             doc.insert("gripper".into(), gname.clone().into());
-            let gbody = toml::to_string(&gdoc).map_err(|e| Error::Failed(format!("cannot write {gname}: {e}")))?;
+            let gbody = toml::to_string(&gdoc).map_err(|e| Error::failed(format!("cannot write {gname}: {e}")))?;
             write_bytes_atomically(&variant.gripper(&gname), gbody.as_bytes())?;
-            let body = toml::to_string(&doc).map_err(|e| Error::Failed(format!("cannot write {name}: {e}")))?;
+            let body = toml::to_string(&doc).map_err(|e| Error::failed(format!("cannot write {name}: {e}")))?;
             write_bytes_atomically(&variant.object(&name), body.as_bytes())?;
             let learned = load_or_learn_with(&variant, &name, &LearnSettings::default(), false, false)?;
             let (gr, wgr) = sampler_success(&learned.object, &learned.model, s.draws, s.seed);

@@ -126,7 +126,7 @@ fn set_key(path: &Path, key: &str, value: &toml::Value, insert: bool) -> Result<
         return Err(InputError::new(path, key, "no such key to vary").into());
     }
     t.insert(parts[parts.len() - 1].to_string(), value.clone());
-    let body = toml::to_string(&doc).map_err(|e| Error::Failed(format!("cannot write {}: {e}", path.display())))?;
+    let body = toml::to_string(&doc).map_err(|e| Error::failed(format!("cannot write {}: {e}", path.display())))?;
     Ok(write_bytes_atomically(path, body.as_bytes())?)
 }
 
@@ -140,7 +140,7 @@ fn judge_tree(
     failures: &mut Vec<String>,
 ) -> Result<Vec<findings::JudgedFinding>> {
     for s in studies {
-        let reps = *file.sensitivity.repetitions.get(s).ok_or_else(|| Error::Failed(format!("no repetitions for study `{s}` in [sensitivity]")))?;
+        let reps = *file.sensitivity.repetitions.get(s).ok_or_else(|| Error::failed(format!("no repetitions for study `{s}` in [sensitivity]")))?;
         let exp = layout.experiments().join(format!("{s}.toml"));
         let run = RunOptions { repetitions: Some(reps), quiet: true, ..opts.clone() };
         let mut out = OutputOptions::new(Some(layout.study_results(s)), Format::Parquet);

@@ -1,9 +1,9 @@
 //! `reachgrasp bench cd|ompl`: the collision checkers' speed, and OMPL's planners beside ours
-//! ([`crate::report::bench`], [`crate::report::ompl`]).
+//! ([`crate::ops::bench`], [`crate::ops::ompl`]).
 
 use std::path::PathBuf;
 
-use crate::report::{bench, ompl};
+use crate::ops::{bench, ompl};
 use clap::{Args, Subcommand};
 
 use super::Globals;

@@ -1,7 +1,7 @@
 //! `reachgrasp learn`: an object's grasp knowledge learned (or read from the cache)
-//! ([`crate::report::learn`]).
+//! ([`crate::ops::learn`]).
 
-use crate::report;
+use crate::ops;
 use clap::Args;
 
 use super::Globals;
@@ -31,7 +31,7 @@ fn object_help() -> String {
 impl LearnArgs {
     /// Learns the object; prints the report.
     pub fn exec(self, g: &Globals) -> crate::Result<()> {
-        print!("{}", report::learn::learn_object(&g.tree()?, &self.object, self.force)?);
+        print!("{}", ops::learn::learn_object(&g.tree()?, &self.object, self.force)?);
         Ok(())
     }
 }

@@ -1,9 +1,9 @@
 //! `reachgrasp maps generate|render`: the twelve planar maps written from a seed, or drawn
-//! with the arm ([`crate::runner::map_generation`], [`crate::report::render`]).
+//! with the arm ([`crate::runner::map_generation`], [`crate::ops::maps`]).
 
 use std::path::PathBuf;
 
-use crate::report;
+use crate::ops;
 use crate::runner::map_generation;
 use clap::{Args, Subcommand};
 
@@ -82,7 +82,7 @@ impl RenderArgs {
         let layout = g.tree()?;
         let exp = self.experiment.unwrap_or_else(|| layout.default_experiment());
         let out = self.out.unwrap_or_else(|| layout.map_renders());
-        report::render::render_maps(&exp, &self.maps, &out)?.iter().for_each(|p| println!("wrote {}", p.display()));
+        ops::maps::render_maps(&exp, &self.maps, &out)?.iter().for_each(|p| println!("wrote {}", p.display()));
         Ok(())
     }
 }

@@ -1,6 +1,6 @@
 //! The command line, as a library entry point: flags parsed with clap, then one library call
 //! per command, each command a module of its own (its args struct and one `exec`). Bad input
-//! (a [`crate::Error::Input`]) ends with one line on stderr and exit code 2; any other failure
+//! (a [`crate::Error::is_input`] one) ends with one line on stderr and exit code 2; any other failure
 //! with exit code 1.
 //!
 //! The `reachgrasp` binary is [`main`]. A crate of one's own gets the same command line with
@@ -203,7 +203,7 @@ pub fn exit_code_with(args: Vec<String>, ext: Extensions) -> i32 {
     let g = Globals { root: cli.root, planners: Arc::new(ext.planners), kinds: Arc::new(ext.kinds) };
     match dispatch(cli.command, &g) {
         Ok(()) => 0,
-        Err(e @ crate::Error::Input(_)) => {
+        Err(e) if e.is_input() => {
             eprintln!("{e}");
             e.exit_code()
         }

@@ -1,7 +1,7 @@
 //! `reachgrasp robot fk|ik`: a robot's forward and inverse kinematics
-//! ([`crate::report::kinematics`]).
+//! ([`crate::ops::robot`]).
 
-use crate::report::kinematics;
+use crate::ops::robot;
 use clap::{Args, Subcommand};
 
 use super::Globals;
@@ -61,7 +61,7 @@ impl RobotArgs {
 impl FkArgs {
     /// Prints the TCP pose.
     fn exec(self, g: &Globals) -> crate::Result<()> {
-        kinematics::forward_kinematics(&g.tree()?, &self.robot, &self.q)?.print();
+        robot::forward_kinematics(&g.tree()?, &self.robot, &self.q)?.print();
         Ok(())
     }
 }
@@ -69,7 +69,7 @@ impl FkArgs {
 impl IkArgs {
     /// Prints every solution.
     fn exec(self, g: &Globals) -> crate::Result<()> {
-        kinematics::inverse_kinematics(&g.tree()?, &self.robot, &self.pose, self.free)?.print();
+        robot::inverse_kinematics(&g.tree()?, &self.robot, &self.pose, self.free)?.print();
         Ok(())
     }
 }

@@ -1,9 +1,9 @@
 //! `reachgrasp scene render`: a 3D scene's cloud drawn with the arm as PNG
-//! ([`crate::report::render`]).
+//! ([`crate::ops::scene`]).
 
 use std::path::PathBuf;
 
-use crate::report;
+use crate::ops;
 use clap::{Args, Subcommand};
 
 use super::Globals;
@@ -49,7 +49,7 @@ impl SceneArgs {
 impl RenderArgs {
     /// Draws the scene; prints the file written.
     fn exec(self, g: &Globals) -> crate::Result<()> {
-        let file = report::render::render_scene_file(&g.tree()?, &self.scene, &self.config, self.target.as_deref(), self.out)?;
+        let file = ops::scene::render_scene_file(&g.tree()?, &self.scene, &self.config, self.target.as_deref(), self.out)?;
         println!("wrote {}", file.display());
         Ok(())
     }

@@ -97,7 +97,7 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         };
         write_poses(&figs.join(stem), &f)?;
         written.push(format!("{stem}.png"));
-        let e = study.execute(t, &q, true).map_err(|e| crate::base::Error::Failed(format!("re-executing {}: {e}", r.core.trial_key)))?;
+        let e = study.execute(t, &q, true).map_err(|e| crate::base::Error::failed(format!("re-executing {}: {e}", r.core.trial_key)))?;
         let traces = JointTraces {
             title: format!("Joint trajectories ({}): commanded vs fed back", label(r)),
             time_s: e.trace.iter().map(|s| s.time_s).collect(),
@@ -127,7 +127,7 @@ pub fn report(experiment: &Path, results: Option<PathBuf>) -> Result<String> {
         };
         let t = levels[r.core.trial_key.as_str()];
         let (q, _) = executed(r);
-        let e = study.execute(t, &q, false).map_err(|e| crate::base::Error::Failed(format!("re-executing {}: {e}", r.core.trial_key)))?;
+        let e = study.execute(t, &q, false).map_err(|e| crate::base::Error::failed(format!("re-executing {}: {e}", r.core.trial_key)))?;
         let (Some(first), Some(at)) = (q.first(), e.alarm_q_deg.as_ref()) else { continue };
         let (obstacles, target) = scene_points(t);
         let (b0, _) = body(&study, t, first);

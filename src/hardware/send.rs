@@ -79,7 +79,7 @@ pub fn send(layout: &Layout, runs: &Path, o: &SendOptions) -> Result<String> {
             .into()
     };
     let mut client = MotoClient::connect(o.motion, o.state, WallClock).map_err(unreachable)?;
-    let e = client.execute(&points).map_err(|e| crate::base::Error::Failed(format!("executing trial `{}`: {e}", o.trial)))?;
+    let e = client.execute(&points).map_err(|e| crate::base::Error::failed(format!("executing trial `{}`: {e}", o.trial)))?;
     let _ = client.close();
     let outcome = match e.outcome {
         Outcome::Completed => "completed".to_string(),

@@ -102,7 +102,7 @@ pub fn serve(layout: &Layout, o: &ServeOptions) -> Result<String> {
                 format!("{what} (choose free ports with --motion-port and --state-port, or another --bind)"),
             )
             .into(),
-            _ => Error::Failed(what),
+            _ => Error::failed(what),
         }
     })?;
     stop_on_signals();

@@ -218,8 +218,8 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
     let arm = &study.exp.file.world.arm;
     let ps: &PlannerSettings = &study.exp.file.planner;
     let settings = PlannerSettings { max_iterations: u64::MAX, time_limit_s: s.time_limit_s, ..ps.clone() };
-    let rrt = RrtSettings::from_table(&settings.own).map_err(|(k, m)| InputError::new(&exp_path, format!("planner.{k}"), m))?;
-    std::fs::create_dir_all(&s.out).map_err(|e| Error::Io { path: s.out.clone(), source: e })?;
+    let rrt = RrtSettings::from_table(&settings.own).map_err(|e| InputError::new(&exp_path, format!("planner.{}", e.key), e.message))?;
+    std::fs::create_dir_all(&s.out).map_err(|e| Error::io(s.out.clone(), e))?;
     let mut problem = String::from("# written by `reachgrasp bench ompl`: the smoothing study's arm, settings and maps\n");
     let _ = writeln!(problem, "base {:?} {:?}", arm.base[0], arm.base[1]);
     for (l, r) in arm.link_lengths.iter().zip(&arm.joint_ranges_deg) {
@@ -257,11 +257,11 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
         .arg(s.runs.to_string())
         .arg(s.seed.to_string())
         .output()
-        .map_err(|e| Error::Io { path: s.driver.clone(), source: e })?;
+        .map_err(|e| Error::io(s.driver.clone(), e))?;
     if !out.status.success() {
-        return Err(Error::Failed(format!("{}: {}", s.driver.display(), String::from_utf8_lossy(&out.stderr).trim())));
+        return Err(Error::failed(format!("{}: {}", s.driver.display(), String::from_utf8_lossy(&out.stderr).trim())));
     }
-    let driver = parse_driver_output(&String::from_utf8_lossy(&out.stdout)).map_err(|e| Error::Failed(format!("{}: {e}", s.driver.display())))?;
+    let driver = parse_driver_output(&String::from_utf8_lossy(&out.stdout)).map_err(|e| Error::failed(format!("{}: {e}", s.driver.display())))?;
 
     let mut rows = Vec::new();
     for (id, qs) in &configs {
@@ -269,17 +269,17 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
         let (ours, secs) = verdicts(|q| checker.is_valid(q), qs);
         let (by_traversal, traversal_secs) = verdicts(|q| checker.is_valid_by_traversal(q), qs);
         if by_traversal != ours {
-            return Err(Error::Failed(format!("map {id}: the clearance walk and the traversal disagree")));
+            return Err(Error::failed(format!("map {id}: the clearance walk and the traversal disagree")));
         }
         let (n, ompl_secs, theirs) = driver
             .checks
             .iter()
             .find(|c| c.0 == *id)
             .map(|c| (c.1, c.2, c.3.as_str()))
-            .ok_or_else(|| Error::Failed(format!("{}: no check line for map {id}", s.driver.display())))?;
+            .ok_or_else(|| Error::failed(format!("{}: no check line for map {id}", s.driver.display())))?;
         let agree = ours.bytes().zip(theirs.bytes()).filter(|(a, b)| a == b).count();
         if n != qs.len() || agree != qs.len() {
-            return Err(Error::Failed(format!(
+            return Err(Error::failed(format!(
                 "map {id}: the C++ checker agrees with ours on {agree} of {} configurations ({n} checked): not the same collision model",
                 qs.len()
             )));
@@ -314,7 +314,7 @@ pub fn bench_ompl(layout: &Layout, s: &OmplBenchSettings) -> Result<Vec<MapBench
                 let solved = theirs.len();
                 let star = crate::planner::Registry::builtin()
                     .resolve("rrt-star", crate::planner::GoalKind::Config, &toml::Table::new())
-                    .map_err(|_| Error::Failed("the registry has no rrt-star".into()))?;
+                    .map_err(|_| Error::failed("the registry has no rrt-star"))?;
                 let budget = PlannerSettings { time_limit_s: b, ..settings.clone() };
                 let mut ours = Vec::new();
                 for run in 0..s.runs {

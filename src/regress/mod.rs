@@ -60,7 +60,7 @@ pub fn failure(reports: &[StudyReport]) -> Option<Error> {
         .filter(|r| !r.passed())
         .map(|r| format!("{}: {}", r.study, r.shifted().map(|c| format!("{} [{}]", c.metric, c.cell)).collect::<Vec<_>>().join(", ")))
         .collect();
-    (!shifted.is_empty()).then(|| Error::Failed(format!("regress: distributions shifted: {}", shifted.join("; "))))
+    (!shifted.is_empty()).then(|| Error::failed(format!("regress: distributions shifted: {}", shifted.join("; "))))
 }
 
 #[cfg(test)]

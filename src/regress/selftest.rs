@@ -170,7 +170,7 @@ pub fn run(o: &CheckOptions, file: &Path) -> Result<SelfTest> {
 pub fn failure(t: &SelfTest) -> Option<Error> {
     (!t.passed()).then(|| {
         let missed = t.missed();
-        Error::Failed(format!(
+        Error::failed(format!(
             "regress self-test failed: {} false alarms in {} seeds; not caught: {}",
             t.false_alarms,
             t.seeds,

@@ -49,7 +49,7 @@ pub const BEYOND: [BeyondStudy; 4] = [
         study: "beyond-grasp-inference",
         title: "Grasp inference from all graspability data (GR-RRT-all)",
         what: "GR-RRT against GR-RRT-all, whose region draws are kept with their probability of success estimated from the map's successes and failures both (the thesis, ch. 6: \"using all graspability data for inference, including unsuccessful grasps data\"); docs/RECONSTRUCTION.md, \"Beyond the thesis\", gives the method. The figures show each sampler's region draws over the map's successes and failures.",
-        goals: Some(|layout| crate::report::learn::beyond_draws_table(layout, &["mug", "pan", "apple"])),
+        goals: Some(|layout| crate::report::draws::beyond_draws_table(layout, &["mug", "pan", "apple"])),
         tables: &["tables.md"],
         figures: &["grasp-models/figures/mug_draws.png", "grasp-models/figures/pan_draws.png", "grasp-models/figures/apple_draws.png"],
     },

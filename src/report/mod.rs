@@ -1,17 +1,14 @@
-//! The report stage, at the top of the pipeline: what the commands show a person. An
-//! analysis spec turns a study's rows into the thesis's tables, models and figures
-//! ([`analyze`]); the grasp-learning report ([`learn`]), the CD benchmark ([`bench`]), the
-//! scene and map drawings ([`render`]) and the kinematics output ([`kinematics`]) live here
-//! too, so the CLI only parses flags.
+//! The report stage: what a study's results say. An analysis spec turns a study's rows into
+//! the thesis's tables, models and figures ([`analyze`]); the findings are judged against
+//! the thesis ([`findings`]); the grasp samplers' draws are compared ([`draws`]); and the
+//! reproduction's document is built from all of them ([`document`], with its 3D
+//! [`viewer`]). The commands that only compute and print (benchmarks, kinematics, drawings,
+//! learning) live in `crate::ops`.
 
-pub mod bench;
 pub mod document;
+pub mod draws;
 pub mod figures;
 pub mod findings;
-pub mod kinematics;
-pub mod learn;
-pub mod ompl;
-pub mod render;
 pub mod run;
 pub mod spec;
 pub mod viewer;

@@ -62,7 +62,7 @@ impl ThreeJs {
         eprintln!("viewer: installing three@{THREE_VERSION} from the npm registry into {}", dir.display());
         let io = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| Error::Io { path, source }
+            move |source| Error::io(path, source)
         };
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let pkg = dir.join("package.json");
@@ -73,11 +73,11 @@ impl ThreeJs {
             .args(["install", &format!("three@{THREE_VERSION}"), "--no-audit", "--no-fund", "--silent"])
             .current_dir(&dir)
             .status()
-            .map_err(|e| Error::Failed(format!("viewer: three.js is not in {} and npm could not run ({e}); install Node's npm, or set {THREE_DIR_VAR} to a folder holding node_modules/three {THREE_VERSION}", dir.display())))?;
+            .map_err(|e| Error::failed(format!("viewer: three.js is not in {} and npm could not run ({e}); install Node's npm, or set {THREE_DIR_VAR} to a folder holding node_modules/three {THREE_VERSION}", dir.display())))?;
         if !status.success() {
-            return Err(Error::Failed(format!("viewer: `npm install three@{THREE_VERSION}` in {} failed ({status})", dir.display())));
+            return Err(Error::failed(format!("viewer: `npm install three@{THREE_VERSION}` in {} failed ({status})", dir.display())));
         }
-        Self::read(&dir).ok_or_else(|| Error::Failed(format!("viewer: npm ran but {} holds no three {THREE_VERSION}", dir.display())))
+        Self::read(&dir).ok_or_else(|| Error::failed(format!("viewer: npm ran but {} holds no three {THREE_VERSION}", dir.display())))
     }
 
     /// The `<head>` part every page with viewers needs: their style and the import map that
@@ -119,7 +119,7 @@ pub fn widget(id: &str, trials: &[TrialView]) -> Result<String> {
     }
     let json = serde_json::to_vec(&serde_json::json!({ "scenes": scenes, "trials": shown }))?;
     let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-    let packed = gz.write_all(&json).and_then(|_| gz.finish()).map_err(|e| Error::Failed(format!("viewer: compressing the trials: {e}")))?;
+    let packed = gz.write_all(&json).and_then(|_| gz.finish()).map_err(|e| Error::failed(format!("viewer: compressing the trials: {e}")))?;
     let b64 = base64::engine::general_purpose::STANDARD.encode(packed);
     Ok(format!("<div class=\"rgv\" data-trials=\"{id}\"></div><script type=\"application/gzip+base64\" id=\"{id}\">{b64}</script>"))
 }

@@ -56,7 +56,7 @@ impl ReproduceOptions {
 /// A key of everything a study's rows depend on: this binary's bytes and every file under
 /// `experiments/` (paths and contents, in path order).
 pub fn inputs_key(layout: &Layout) -> Result<String> {
-    let exe = std::env::current_exe().map_err(|e| Error::Io { path: PathBuf::from("/proc/self/exe"), source: e })?;
+    let exe = std::env::current_exe().map_err(|e| Error::io(PathBuf::from("/proc/self/exe"), e))?;
     let mut files = Vec::new();
     let mut stack = vec![layout.experiments()];
     while let Some(d) = stack.pop() {

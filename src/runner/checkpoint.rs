@@ -361,8 +361,7 @@ impl Checkpoint {
         let mut index: BTreeMap<u64, (usize, usize, usize)> = BTreeMap::new();
         for (k, f) in files.iter().enumerate() {
             let t = store::read_parquet_slice(f, Some(&["trial"][..]), None)?;
-            let t = <u64 as crate::store::schema::ColumnValue>::extract(t.column("trial").map_err(|e| Error::Failed(e.to_string()))?)
-                .map_err(|e| InputError::new(f, "columns", e.to_string()))?;
+            let t = <u64 as crate::store::schema::ColumnValue>::extract(t.column("trial")?).map_err(|e| InputError::new(f, "columns", e.to_string()))?;
             let mut i = 0;
             while i < t.len() {
                 let mut j = i + 1;
@@ -396,7 +395,7 @@ impl Checkpoint {
                     match stacked.as_mut() {
                         None => stacked = Some(piece),
                         Some(d) => {
-                            d.vstack_mut(&piece).map_err(|e| Error::Failed(e.to_string()))?;
+                            d.vstack_mut(&piece)?;
                         }
                     }
                 }
@@ -408,7 +407,7 @@ impl Checkpoint {
                         (*start..start + len).map(move |r| (at + r - lo) as IdxSize)
                     })
                     .collect();
-                sink(all.take(&IdxCa::from_vec("idx".into(), idx)).map_err(|e| Error::Failed(e.to_string()))?)?;
+                sink(all.take(&IdxCa::from_vec("idx".into(), idx))?)?;
             }
             Ok(())
         })

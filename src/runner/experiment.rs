@@ -413,7 +413,7 @@ impl PlannerCache {
     /// Checks `exp`'s `[planner]` keys against `registry` (each key read by a registered
     /// planner, each value valid) for a study that offers `kind` goals.
     pub fn new<W>(exp: &Experiment<W>, registry: &Registry, kind: GoalKind) -> Result<Self, InputError> {
-        registry.check_settings(&exp.file.planner.own).map_err(|(k, m)| InputError::new(&exp.path, format!("planner.{k}"), m))?;
+        registry.check_settings(&exp.file.planner.own).map_err(|e| InputError::new(&exp.path, format!("planner.{}", e.key), e.message))?;
         Ok(Self { kind, by_name: BTreeMap::new() })
     }
 

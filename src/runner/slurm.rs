@@ -45,7 +45,7 @@ pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Res
         return Err(InputError::flag("--cpus-per-task", "must be at least 1").into());
     }
     let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let exe = std::env::current_exe().map_err(|e| Error::Failed(format!("cannot find this binary: {e}")))?;
+    let exe = std::env::current_exe().map_err(|e| Error::failed(format!("cannot find this binary: {e}")))?;
     let exp = abs(exp);
     std::fs::create_dir_all(results).map_err(|e| InputError::new(results, "output", format!("cannot write here: {e}")))?;
     let results = abs(results);
@@ -93,9 +93,9 @@ pub fn write_jobs(exp: &Path, results: Option<PathBuf>, o: &SlurmOptions) -> Res
     let mut out = format!("wrote {} and {}\n", ap.display(), mp.display());
     if o.submit {
         let sbatch = |args: &[&str]| -> Result<String> {
-            let r = std::process::Command::new("sbatch").args(args).output().map_err(|e| Error::Failed(format!("cannot run sbatch: {e}")))?;
+            let r = std::process::Command::new("sbatch").args(args).output().map_err(|e| Error::failed(format!("cannot run sbatch: {e}")))?;
             if !r.status.success() {
-                return Err(Error::Failed(format!("sbatch {}: {}", args.join(" "), String::from_utf8_lossy(&r.stderr).trim())));
+                return Err(Error::failed(format!("sbatch {}: {}", args.join(" "), String::from_utf8_lossy(&r.stderr).trim())));
             }
             Ok(String::from_utf8_lossy(&r.stdout).trim().split(';').next().unwrap_or_default().to_string())
         };

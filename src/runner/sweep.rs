@@ -41,7 +41,7 @@ fn run_trials<S: Study>(
     if let Some(n) = opts.threads {
         builder = builder.num_threads(n);
     }
-    let pool = builder.build().map_err(|e| Error::Failed(format!("cannot start {} worker threads: {e}", opts.threads.unwrap_or(0))))?;
+    let pool = builder.build().map_err(|e| Error::failed(format!("cannot start {} worker threads: {e}", opts.threads.unwrap_or(0))))?;
     let progress = Progress::new(&study.experiment().file.study.name, (done + trials.len()) as u64, opts.quiet);
     progress.advance(done as u64);
     let failed: std::sync::Mutex<Option<Error>> = std::sync::Mutex::new(None);
@@ -180,7 +180,7 @@ pub(super) fn sweep_durable<S: Study>(
             keep_paths,
         );
         drop(send);
-        (new, writer.join().unwrap_or_else(|_| Err(Error::Failed("the part writer panicked".into()))))
+        (new, writer.join().unwrap_or_else(|_| Err(Error::failed("the part writer panicked"))))
     });
     written?;
     let new = new?;

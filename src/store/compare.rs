@@ -46,7 +46,7 @@ impl Comparison {
     /// The failure of a comparison of files `a` and `b` that are not [`identical`](Self::identical)
     /// (`reachgrasp compare` exits 1 with it); `None` when they are.
     pub fn failure(&self, a: &Path, b: &Path) -> Option<Error> {
-        (!self.identical()).then(|| Error::Failed(format!("{} and {} differ", a.display(), b.display())))
+        (!self.identical()).then(|| Error::failed(format!("{} and {} differ", a.display(), b.display())))
     }
 }
 
@@ -162,9 +162,9 @@ pub fn compare_files(a: &Path, b: &Path) -> Result<Comparison> {
         if !p.exists() {
             return Err(InputError::new(p, "file", "does not exist").into());
         }
-        super::read_table(p).map_err(|e| match e {
-            crate::base::Error::Input(i) => i.into(),
-            e => InputError::new(p, "file", format!("not a readable results file: {e}")).into(),
+        super::read_table(p).map_err(|e| match e.into_input() {
+            Ok(i) => i.into(),
+            Err(e) => InputError::new(p, "file", format!("not a readable results file: {e}")).into(),
         })
     };
     Ok(compare_frames(&read(a)?, &read(b)?, TIMING_COLUMNS))

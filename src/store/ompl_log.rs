@@ -50,7 +50,7 @@ enum Values {
 }
 
 fn bad(column: &str, e: impl std::fmt::Display) -> Error {
-    Error::Failed(format!("column `{column}`: {e}"))
+    Error::failed(format!("column `{column}`: {e}"))
 }
 
 fn values(c: &Column) -> Result<Values> {
@@ -136,7 +136,7 @@ const PROGRESS: [(&str, &str, &str); 5] = [
 /// Each trial's progress samples as OMPL writes a run's progress: per sample its values
 /// (PROGRESS order) each followed by `,`, the sample followed by `;`.
 fn progress_lines(progress: &DataFrame) -> Result<BTreeMap<u64, String>> {
-    let bad = |e: PolarsError| Error::Failed(format!("progress table: {e}"));
+    let bad = |e: PolarsError| Error::failed(format!("progress table: {e}"));
     let trial = progress.column("trial").map_err(bad)?.cast(&DataType::UInt64).map_err(bad)?;
     let trial: Vec<Option<u64>> = trial.u64().map_err(bad)?.iter().collect();
     let cols: Vec<Values> = PROGRESS.iter().map(|(_, _, c)| progress.column(c).map_err(bad).and_then(values)).collect::<Result<_>>()?;
@@ -164,11 +164,11 @@ pub fn to_ompl_log_with_progress(df: &DataFrame, progress: Option<&DataFrame>, m
         Some(Values::Unsigned(v)) => v,
         _ => vec![None; df.height()],
     };
-    let col = |n: &str| df.column(n).map_err(|_| Error::Failed(format!("no `{n}` column: not a reachgrasp runs table")));
+    let col = |n: &str| df.column(n).map_err(|_| Error::failed(format!("no `{n}` column: not a reachgrasp runs table")));
     let algorithm = values(col("algorithm")?)?;
     let smoother = values(col("smoother")?)?;
     let (Values::Enum(alg, alg_names), Values::Enum(sm, sm_names)) = (&algorithm, &smoother) else {
-        return Err(Error::Failed("`algorithm` and `smoother` must be text columns".into()));
+        return Err(Error::failed("`algorithm` and `smoother` must be text columns"));
     };
     let mut props: Vec<(String, Values)> = Vec::new();
     for c in df.columns() {
@@ -267,9 +267,9 @@ pub fn export(runs: &Path, out: &Path) -> Result<usize> {
     if !runs.exists() {
         return Err(InputError::new(runs, "file", "does not exist").into());
     }
-    let df = super::read_table(runs).map_err(|e| match e {
-        crate::base::Error::Input(i) => i,
-        e => InputError::new(runs, "file", format!("not a readable results file: {e}")),
+    let df = super::read_table(runs).map_err(|e| match e.into_input() {
+        Ok(i) => i,
+        Err(e) => InputError::new(runs, "file", format!("not a readable results file: {e}")),
     })?;
     let meta = super::read_table_metadata(runs)?;
     let made = std::fs::metadata(runs).and_then(|m| m.modified()).unwrap_or_else(|_| std::time::SystemTime::now());

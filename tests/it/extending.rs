@@ -72,9 +72,10 @@ fn the_registry_names_the_planners_and_their_settings() {
         format!("`gr-rrt` plans to sampled goal regions; this study gives a goal configuration (its planners: greedy-rrt, {builtin})")
     );
     assert!(r.check_settings(&own("greed = 0.2\ngoal_bias = 0.3\np_sample = 0.5")).is_ok());
-    let (k, m) = Registry::builtin().check_settings(&own("greed = 0.2")).unwrap_err();
-    assert_eq!(k, "greed");
-    assert!(m.contains("goal_bias") && m.contains("p_sample"), "{m}");
+    let e = Registry::builtin().check_settings(&own("greed = 0.2")).unwrap_err();
+    assert_eq!(e.key, "greed");
+    assert!(e.message.contains("goal_bias") && e.message.contains("p_sample"), "{}", e.message);
+    assert!(e.to_string().starts_with("planner.greed: unknown setting"), "{e}");
 }
 
 #[test]
@@ -88,8 +89,10 @@ fn a_study_refuses_a_planner_it_cannot_take_naming_the_field() {
             &exp,
             &RunOptions { quiet: true, planners: Arc::new(Registry::builtin()), ..Default::default() },
         ) {
-            Err(reachgrasp::Error::Input(e)) => (e.field, e.message),
-            Err(e) => panic!("not an input error: {e}"),
+            Err(e) => match e.into_input() {
+                Ok(e) => (e.field, e.message),
+                Err(e) => panic!("not an input error: {e}"),
+            },
             Ok(_) => panic!("accepted"),
         }
     };
@@ -133,7 +136,8 @@ fn an_unknown_study_kind_is_bad_input_naming_the_known_ones() {
     std::fs::write(&exp, text).unwrap();
     let out = reachgrasp::runner::OutputOptions::new(Some(dir.path().join("out")), reachgrasp::store::Format::Parquet);
     match reachgrasp::kinds::all().run_experiment(&exp, &RunOptions { quiet: true, ..Default::default() }, &out) {
-        Err(reachgrasp::Error::Input(e)) => {
+        Err(e) if e.is_input() => {
+            let e = e.into_input().unwrap();
             assert_eq!(e.field, "world.kind");
             assert_eq!(e.message, "unknown study kind `planar-arms` (known: hardware, planar-arm, reach-to-grasp)");
         }

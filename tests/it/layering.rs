@@ -33,6 +33,7 @@ const STAGES: &[&str] = &[
     "calibrate",
     "reproduce",
     "kinds",
+    "ops",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -213,6 +214,32 @@ fn items_of(code: &str) -> BTreeSet<String> {
     items
 }
 
+/// `code` without its unit tests, which may reach anywhere and are not part of the layering:
+/// an inline `#[cfg(test)] mod tests { … }` (by convention the file's last item) is cut to the
+/// end; a `#[cfg(test)] mod tests;` declaration drops only its two lines (the file after it is
+/// still the module's code).
+fn without_unit_tests(code: &str) -> String {
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = String::new();
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim() == "#[cfg(test)]" {
+            let next = lines.get(i + 1).map(|l| l.trim()).unwrap_or("");
+            if next.starts_with("mod ") && next.ends_with(';') {
+                i += 2;
+                continue;
+            }
+            if next.starts_with("mod ") {
+                break;
+            }
+        }
+        out.push_str(lines[i]);
+        out.push('\n');
+        i += 1;
+    }
+    out
+}
+
 /// What one file holds for the resolver.
 struct FileInfo {
     module: Vec<String>,
@@ -349,11 +376,29 @@ fn graph_of(roots: &[PathBuf]) -> Graph {
             continue;
         }
         let code = strip_comments(&std::fs::read_to_string(p).unwrap());
-        // Unit tests may reach anywhere; they are not part of the layering.
-        let code = code.split("#[cfg(test)]").next().unwrap_or("").to_string();
+        let code = without_unit_tests(&code);
         let (uses, body) = uses_of(&code);
         info.insert(r.clone(), FileInfo { module: module_of(r), items: items_of(&body), uses, body });
     }
+    // The harness's `crate::base` is the core's base with the harness's own error types in
+    // place of the core's (lib.rs: `pub mod base { pub use crate::error::{…}; … }`), and its
+    // root re-exports them (`crate::Error`): those names go to the harness's error.rs.
+    let mut own_errors: BTreeSet<String> = BTreeSet::new();
+    let mut harness: BTreeSet<String> = BTreeSet::new();
+    for src in roots {
+        let lib = std::fs::read_to_string(src.join("lib.rs")).unwrap_or_default();
+        let Some(names) = lib.split_once("pub mod base {").and_then(|(_, b)| b.split_once("pub use crate::error::{")).and_then(|(_, n)| n.split_once('}'))
+        else {
+            continue;
+        };
+        own_errors.extend(names.0.split(',').map(|n| n.trim().to_string()).filter(|n| !n.is_empty()));
+        harness.extend(paths.iter().filter(|(p, _)| p.starts_with(src)).map(|(_, r)| r.clone()));
+    }
+    let own_error = |t: &[String]| match t {
+        [c, b, name, ..] if c == "crate" && b == "base" => own_errors.contains(name),
+        [c, name, ..] if c == "crate" => own_errors.contains(name),
+        _ => false,
+    };
     let res = Resolver { files: files.clone(), info };
     let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for (r, fi) in &res.info {
@@ -370,6 +415,12 @@ fn graph_of(roots: &[PathBuf]) -> Graph {
         }
         for t in targets {
             let t: Vec<String> = t.into_iter().filter(|x| x != "*").collect();
+            if harness.contains(r) && own_error(&t) {
+                if r != "error.rs" {
+                    edges.entry(r.clone()).or_default().insert("error.rs".to_string());
+                }
+                continue;
+            }
             if let Some(f) = res.resolve(me, &t, 0) {
                 if &f != r {
                     edges.entry(r.clone()).or_default().insert(f);
@@ -502,6 +553,14 @@ fn relative_paths_super_and_re_exports_resolve_to_the_defining_file() {
         ("runner/study.rs", "pub fn run() -> super::Out { todo!() }\n"),
     ]);
     assert_eq!(find_cycle(&g.edges), None);
+    // A test module declared at the top of a file does not hide the code after it.
+    let g = planted(&[
+        ("f/mod.rs", "#[cfg(test)]\nmod tests;\nmod judge;\npub enum Verdict { A }\npub fn run() { judge::value(); }\n"),
+        ("f/judge.rs", "use super::Verdict;\npub fn value() -> Verdict { Verdict::A }\n"),
+        ("f/tests.rs", "use super::*;\n"),
+    ]);
+    assert_eq!(g.edges.get("f/mod.rs"), Some(&BTreeSet::from(["f/judge.rs".to_string()])));
+    assert!(find_cycle(&g.edges).is_some());
 }
 
 #[test]
@@ -558,4 +617,86 @@ fn the_core_crate_holds_exactly_the_core_stages() {
     for dep in ["polars", "plotters", "csv", "clap"] {
         assert!(!manifest.lines().any(|l| l.trim_start().starts_with(dep)), "reachgrasp-core depends on {dep}");
     }
+}
+
+/// Each stage folder and the stage folders its files import directly, from the code.
+fn stage_imports(g: &Graph) -> BTreeMap<String, BTreeSet<String>> {
+    let mut folders: BTreeMap<String, BTreeSet<String>> = STAGES.iter().map(|s| (s.to_string(), BTreeSet::new())).collect();
+    for (a, bs) in &g.edges {
+        for b in bs {
+            let (fa, fb) = (folder(a), folder(b));
+            if fa != fb {
+                folders.entry(fa.to_string()).or_default().insert(fb.to_string());
+            }
+        }
+    }
+    folders
+}
+
+/// The stage graph as docs/ARCHITECTURE.md shows it, between its markers: a Mermaid picture
+/// of the direct imports that no longer chain implies (the transitive reduction), and the
+/// table of every direct import.
+fn stage_graph_markdown(imports: &BTreeMap<String, BTreeSet<String>>) -> String {
+    let reach = |from: &str, skip: &str| {
+        let mut seen = BTreeSet::new();
+        let mut todo: Vec<String> = imports[from].iter().filter(|b| b.as_str() != skip).cloned().collect();
+        while let Some(v) = todo.pop() {
+            if seen.insert(v.clone()) {
+                todo.extend(imports.get(&v).into_iter().flatten().cloned());
+            }
+        }
+        seen
+    };
+    let mut s = String::from("```mermaid\nflowchart BT\n");
+    for a in STAGES {
+        for b in &imports[*a] {
+            if !reach(a, b).contains(b) {
+                s += &format!("    {a} --> {b}\n");
+            }
+        }
+    }
+    s += "```\n\n| stage | imports directly |\n| --- | --- |\n";
+    for a in STAGES {
+        let list: Vec<&str> = STAGES.iter().copied().filter(|b| imports[*a].contains(*b)).collect();
+        s += &format!("| {a} | {} |\n", if list.is_empty() { "—".to_string() } else { list.join(", ") });
+    }
+    s
+}
+
+#[test]
+fn the_readme_table_and_the_architecture_picture_follow_the_code() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The README's stage table lists the stages in the order this test enforces.
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let table: Vec<&str> = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("| Stage | Folder |"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_start_matches('|').split('|').next().unwrap_or("").trim())
+        .collect();
+    assert_eq!(table, STAGES.to_vec(), "README.md's stage table, in order");
+    // docs/ARCHITECTURE.md's stage graph is the one the code has.
+    let doc = std::fs::read_to_string(root.join("docs/ARCHITECTURE.md")).unwrap();
+    let (begin, end) = ("<!-- stage-graph:begin (written by tests/it/layering.rs) -->\n", "<!-- stage-graph:end -->");
+    let inside = doc.split_once(begin).and_then(|(_, rest)| rest.split_once(end)).map(|(g, _)| g).unwrap_or("");
+    let want = stage_graph_markdown(&stage_imports(&graph()));
+    assert!(inside == want, "docs/ARCHITECTURE.md's stage graph differs from the code's; between its markers it should read:\n{want}");
+}
+
+#[test]
+fn the_stage_graph_drops_the_imports_a_chain_implies() {
+    let g = planted(&[
+        ("runner/mod.rs", "pub mod a;\n"),
+        ("runner/a.rs", "use crate::store::b::B;\nuse crate::error::E;\npub fn f(_: B, _: E) {}\n"),
+        ("store/mod.rs", "pub mod b;\n"),
+        ("store/b.rs", "use crate::error::E;\npub struct B(pub E);\n"),
+        ("error.rs", "pub struct E;\n"),
+    ]);
+    let imports = stage_imports(&g);
+    assert_eq!(imports["runner"], BTreeSet::from(["error".to_string(), "store".to_string()]));
+    let md = stage_graph_markdown(&imports);
+    assert!(md.contains("    runner --> store\n") && md.contains("    store --> error\n"), "{md}");
+    assert!(!md.contains("runner --> error"), "{md}");
+    assert!(md.contains("| runner | error, store |"), "{md}");
 }

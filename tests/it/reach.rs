@@ -284,7 +284,7 @@ fn the_report_judges_gr_rrt_all_region_draws_against_the_goals_set_for_it() {
     // The report's "Beyond the thesis" goals, on the committed apple model and its map: 4,000
     // seeded draws of each sampler, GR-RRT-all's successful share and its kept TCP spread.
     std::env::set_current_dir(root()).unwrap();
-    let md = reachgrasp::report::learn::beyond_draws_table(&Layout::new(root()), &["apple"]).unwrap();
+    let md = reachgrasp::report::draws::beyond_draws_table(&Layout::new(root()), &["apple"]).unwrap();
     assert!(md.contains("| apple | 88.1 % | 94.9 % | not met | 93 % | met |"), "{md}");
 }
 

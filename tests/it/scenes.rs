@@ -72,7 +72,7 @@ fn grid_checker_gives_the_kdtree_verdict_at_random_and_near_contact() {
         for (q, v) in qs.iter().zip(&verdicts) {
             assert_eq!(grid.is_valid(q), *v, "{name}: grid and KD-tree differ at {q:?}");
         }
-        let near = reachgrasp::report::bench::near_contact(&kd, &qs, 300);
+        let near = reachgrasp::ops::bench::near_contact(&kd, &qs, 300);
         assert_eq!(near.len(), 600, "{name}: 300 pairs bisected");
         for (k, q) in near.iter().enumerate() {
             let v = kd.is_valid(q);
@@ -100,7 +100,7 @@ fn lanes_give_the_sequential_verdicts_and_counts() {
         let lims = kd.arm.chain.limits();
         let mut rng = Pcg64::seed_from_u64(21);
         let random: Vec<Vec<f64>> = (0..1500).map(|_| lims.iter().map(|(lo, hi)| rng.random_range(*lo..*hi).to_degrees()).collect()).collect();
-        let near = reachgrasp::report::bench::near_contact(&kd, &random, 150);
+        let near = reachgrasp::ops::bench::near_contact(&kd, &random, 150);
         assert_eq!(near.len(), 300, "{name}: 150 pairs bisected");
         let all: Vec<&Vec<f64>> = random.iter().chain(&near).collect();
         let (valid, invalid): (Vec<&Vec<f64>>, Vec<&Vec<f64>>) = all.iter().partition(|q| kd.is_valid(q));

@@ -19,10 +19,7 @@ trait InputOf {
 
 impl InputOf for reachgrasp::Error {
     fn input(self) -> reachgrasp::InputError {
-        match self {
-            reachgrasp::Error::Input(e) => e,
-            other => panic!("expected an input error, got {other:?}"),
-        }
+        self.into_input().unwrap_or_else(|other| panic!("expected an input error, got {other:?}"))
     }
 }
 

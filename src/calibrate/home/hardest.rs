@@ -92,7 +92,7 @@ pub fn write(layout: &Layout, search: &HomeSearch, csv: &Path, out: &Path) -> Re
         let cand = search.candidate(q, slot, i).filter(|k| k.id == *id).ok_or_else(bad)?;
         let what = format!("candidate {id}, the largest mean ND of its slot\n# (ND_e {nd_e:.4}, ND_cb {nd_cb:.4}, IsLOS {is_los:.4} on the search seeds, with its own initial configuration)");
         let scene = search.scene(&cand, &c.name, &search.q_init(q));
-        let body = toml::to_string(&scene).map_err(|e| Error::Failed(format!("cannot write scene {}: {e}", c.name)))?;
+        let body = toml::to_string(&scene).map_err(|e| Error::failed(format!("cannot write scene {}: {e}", c.name)))?;
         files.push((to, format!("{}{body}", intro(&c.name, &what))));
         report += &format!("{}: {id} (ND_e {nd_e:.4}, ND_cb {nd_cb:.4}, IsLOS {is_los:.4})\n", c.name);
     }

@@ -10,7 +10,7 @@ use crate::base::{write_bytes_atomically, Error, Result};
 use crate::world::scene::SceneFile;
 
 pub(super) fn write_scene(path: &Path, header: &str, s: &SceneFile) -> Result<()> {
-    let body = toml::to_string(s).map_err(|e| Error::Failed(format!("cannot write scene {}: {e}", s.name)))?;
+    let body = toml::to_string(s).map_err(|e| Error::failed(format!("cannot write scene {}: {e}", s.name)))?;
     Ok(write_bytes_atomically(path, format!("{header}{body}").as_bytes())?)
 }
 

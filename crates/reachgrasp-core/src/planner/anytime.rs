@@ -25,7 +25,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::entry::{OwnSettings, PlannerEntry};
+use super::entry::{OwnSettings, PlannerEntry, SettingError};
 use super::goal_regions::{self, GoalRegionSettings};
 use super::tree::TreeSnapshot;
 use super::{
@@ -54,12 +54,12 @@ impl Default for AnytimeSettings {
 }
 
 impl OwnSettings for AnytimeSettings {
-    fn validate(&self) -> Result<(), (String, String)> {
+    fn validate(&self) -> Result<(), SettingError> {
         if !(self.anytime_lambda_deg.is_finite() && self.anytime_lambda_deg >= 0.0) {
-            return Err(("anytime_lambda_deg".into(), format!("must be a finite number of degrees ≥ 0, got {}", self.anytime_lambda_deg)));
+            return Err(SettingError::new("anytime_lambda_deg", format!("must be a finite number of degrees ≥ 0, got {}", self.anytime_lambda_deg)));
         }
         if !(0.0..=1.0).contains(&self.anytime_goal_bias) {
-            return Err(("anytime_goal_bias".into(), format!("must lie in [0, 1], got {}", self.anytime_goal_bias)));
+            return Err(SettingError::new("anytime_goal_bias", format!("must lie in [0, 1], got {}", self.anytime_goal_bias)));
         }
         Ok(())
     }
@@ -183,27 +183,28 @@ impl AnytimePlanner {
             limits.time_limit_s = limits.time_limit_s.min(b);
         }
         let stop = StopCondition::new(&limits);
+        // 1. The first path, as the thesis's planner finds it: the trial's context with this
+        //    planner's budget and its own counts.
+        let mut first_stats = PlanStats::default();
+        let (status, first) = {
+            let mut first_ctx = Context {
+                checker: ctx.checker,
+                settings: ctx.settings,
+                stop: &stop,
+                rng: &mut *ctx.rng,
+                stats: &mut first_stats,
+                goals: &mut *ctx.goals,
+                progress: &mut *ctx.progress,
+                trees: ctx.trees.as_deref_mut(),
+            };
+            match goal {
+                Goal::Config(g) => rrt_connect::solve::<N>(start, g, bounds, &mut first_ctx),
+                Goal::Region(s) => goal_regions::grow::<N>(start, bounds, &self.engine, &mut **s, &mut first_ctx),
+            }
+        };
         let settings = ctx.settings;
         let checker = ctx.checker;
         let rng = &mut *ctx.rng;
-        // 1. The first path, as the thesis's planner finds it.
-        let mut first_stats = PlanStats::default();
-        let (status, first) = match goal {
-            Goal::Config(g) => rrt_connect::solve::<N, _, _>(start, g, bounds, settings, checker, &stop, rng, &mut first_stats, ctx.trees.as_deref_mut()),
-            Goal::Region(s) => goal_regions::grow::<N, _, _>(
-                start,
-                bounds,
-                settings,
-                &self.engine,
-                &mut **s,
-                checker,
-                &stop,
-                rng,
-                &mut first_stats,
-                ctx.goals,
-                ctx.trees.as_deref_mut(),
-            ),
-        };
         let Some(first) = first else {
             *ctx.stats = first_stats;
             return (status, None);
@@ -367,7 +368,7 @@ impl PlannerEntry for AnytimeEntry {
         }
         k
     }
-    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, (String, String)>> {
+    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, SettingError>> {
         let budget_s = budget_of(self.family, name)?;
         let poses = match self.source {
             Some(s) => Some(pose_source(s, None)?),
@@ -378,7 +379,7 @@ impl PlannerEntry for AnytimeEntry {
             Ok(Box::new(AnytimePlanner { name: name.to_string(), settings, engine, budget_s, poses }) as Box<dyn Planner>)
         }))
     }
-    fn check(&self, own: &toml::Table) -> Result<(), (String, String)> {
+    fn check(&self, own: &toml::Table) -> Result<(), SettingError> {
         AnytimeSettings::from_table(own).map(drop)
     }
 }

@@ -7,12 +7,30 @@ use serde::Serialize;
 
 use super::{GoalKind, Planner};
 
+/// A `[planner]` setting that is out of range or of the wrong type: its key and what is
+/// wrong. The harness reports it as bad input at `planner.<key>` of the experiment file.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("planner.{key}: {message}")]
+pub struct SettingError {
+    /// The `[planner]` key.
+    pub key: String,
+    /// What is wrong with its value.
+    pub message: String,
+}
+
+impl SettingError {
+    /// The error of `key`.
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { key: key.into(), message: message.into() }
+    }
+}
+
 /// A planner's own settings: the keys of the `[planner]` table it reads. Serde with
 /// `Default`; the keys are the fields (found by serialising the default, so they are the
 /// serde names); [`Self::validate`] checks the values.
 pub trait OwnSettings: Serialize + DeserializeOwned + Default {
-    /// `Err((key, message))` for a value out of range.
-    fn validate(&self) -> Result<(), (String, String)>;
+    /// The key and what is wrong, for a value out of range.
+    fn validate(&self) -> Result<(), SettingError>;
 
     /// The keys this planner reads: the fields of its serialised default. A field the default
     /// does not serialise (an `Option` that defaults to `None`, one with
@@ -22,12 +40,12 @@ pub trait OwnSettings: Serialize + DeserializeOwned + Default {
     }
 
     /// Reads this planner's keys out of the `[planner]` table's own keys (the other planners'
-    /// are theirs) and checks them: `Err((key, message))`.
-    fn from_table(own: &toml::Table) -> Result<Self, (String, String)> {
+    /// are theirs) and checks them.
+    fn from_table(own: &toml::Table) -> Result<Self, SettingError> {
         let keys = Self::keys();
         let mine: toml::Table = own.iter().filter(|(k, _)| keys.contains(k)).map(|(k, v)| (k.clone(), v.clone())).collect();
         let first = mine.keys().next().cloned().unwrap_or_default();
-        let s: Self = toml::Value::Table(mine).try_into().map_err(|e: toml::de::Error| (first, e.message().to_string()))?;
+        let s: Self = toml::Value::Table(mine).try_into().map_err(|e: toml::de::Error| SettingError::new(first, e.message()))?;
         s.validate()?;
         Ok(s)
     }
@@ -35,13 +53,13 @@ pub trait OwnSettings: Serialize + DeserializeOwned + Default {
 
 /// No settings of its own.
 impl OwnSettings for () {
-    fn validate(&self) -> Result<(), (String, String)> {
+    fn validate(&self) -> Result<(), SettingError> {
         Ok(())
     }
     fn keys() -> Vec<String> {
         Vec::new()
     }
-    fn from_table(_: &toml::Table) -> Result<Self, (String, String)> {
+    fn from_table(_: &toml::Table) -> Result<Self, SettingError> {
         Ok(())
     }
 }
@@ -55,10 +73,10 @@ pub trait PlannerEntry: Send + Sync {
     /// The `[planner]` keys its planners read.
     fn keys(&self) -> Vec<String>;
     /// The planner `name` stands for, its settings read from `own`; `None` when `name` is not
-    /// this entry's, `Err((key, message))` for a bad setting.
-    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, (String, String)>>;
-    /// Checks the values of its keys in `own`: `Err((key, message))`.
-    fn check(&self, own: &toml::Table) -> Result<(), (String, String)>;
+    /// this entry's, an error for a bad setting.
+    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, SettingError>>;
+    /// Checks the values of its keys in `own`.
+    fn check(&self, own: &toml::Table) -> Result<(), SettingError>;
 }
 
 /// An entry for a planner with one name and settings `S`, made by `make`.
@@ -81,10 +99,10 @@ impl<S: OwnSettings + 'static> PlannerEntry for Named<S> {
     fn keys(&self) -> Vec<String> {
         S::keys()
     }
-    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, (String, String)>> {
+    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, SettingError>> {
         (name == self.name).then(|| S::from_table(own).map(self.make))
     }
-    fn check(&self, own: &toml::Table) -> Result<(), (String, String)> {
+    fn check(&self, own: &toml::Table) -> Result<(), SettingError> {
         S::from_table(own).map(drop)
     }
 }

@@ -12,13 +12,10 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::entry::OwnSettings;
+use super::entry::{OwnSettings, SettingError};
 use super::rrt_connect::{iterate, Scratch};
-use super::tree::{keep, Tree, TreeSink};
-use super::{
-    with_nn_for_dim, Context, Goal, GoalKind, GoalSampler, GoalStats, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request, Status,
-    StopCondition, WithNn,
-};
+use super::tree::{keep, Tree};
+use super::{with_nn_for_dim, Context, Goal, GoalKind, GoalSampler, GoalStats, NearestNeighbors, Path, Planner, Request, Status, WithNn};
 use crate::base::JointBounds;
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 use crate::grasp::sampler::PoseSourceKind;
@@ -38,9 +35,9 @@ impl Default for GoalRegionSettings {
 }
 
 impl OwnSettings for GoalRegionSettings {
-    fn validate(&self) -> Result<(), (String, String)> {
+    fn validate(&self) -> Result<(), SettingError> {
         if !(self.p_sample > 0.0 && self.p_sample <= 1.0) {
-            return Err(("p_sample".into(), format!("must lie in (0, 1], got {}", self.p_sample)));
+            return Err(SettingError::new("p_sample", format!("must lie in (0, 1], got {}", self.p_sample)));
         }
         Ok(())
     }
@@ -81,20 +78,7 @@ impl Planner for GoalRegionPlanner {
         impl WithNn for Run<'_, '_, '_, '_> {
             type Output = (Status, Option<Path>);
             fn run<N: NearestNeighbors>(self) -> Self::Output {
-                let c = self.ctx;
-                grow::<N, _, _>(
-                    self.start,
-                    self.bounds,
-                    c.settings,
-                    self.own,
-                    self.sampler,
-                    c.checker,
-                    c.stop,
-                    &mut *c.rng,
-                    c.stats,
-                    c.goals,
-                    c.trees.as_deref_mut(),
-                )
+                grow::<N>(self.start, self.bounds, self.own, self.sampler, self.ctx)
             }
         }
         let (start, bounds) = (request.start, request.bounds);
@@ -131,22 +115,19 @@ pub fn add_goal_roots<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     added
 }
 
-#[allow(clippy::too_many_arguments)]
-pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+/// The engine's loop from `start` inside `bounds`, its goal roots from `sampler`; counts go
+/// to the trial's [`Context`] (the anytime planner hands it one with its own stop and stats).
+pub(super) fn grow<N: NearestNeighbors>(
     start: &[f64],
     bounds: &JointBounds,
-    settings: &PlannerSettings,
     own: &GoalRegionSettings,
     sampler: &mut dyn GoalSampler,
-    checker: &CountingChecker<V>,
-    stop: &StopCondition,
-    rng: &mut R,
-    stats: &mut PlanStats,
-    goals: &mut GoalStats,
-    mut sink: TreeSink<'_>,
+    ctx: &mut Context<'_, '_>,
 ) -> (Status, Option<Path>) {
-    let eps = settings.epsilon_deg;
-    let motion = MotionValidator::new(checker, settings.resolution());
+    let eps = ctx.settings.epsilon_deg;
+    let (checker, stop) = (ctx.checker, ctx.stop);
+    let motion = MotionValidator::new(checker, ctx.settings.resolution());
+    let (rng, goals) = (&mut *ctx.rng, &mut *ctx.goals);
     let mut trees: [Tree<N>; 2] = [Tree::new(start), Tree::empty(start.len())];
     let mut a = 0usize;
     let mut buf = Scratch::default();
@@ -169,10 +150,10 @@ pub(super) fn grow<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
             break (Status::Solved, Some(p));
         }
     };
-    stats.iterations = done;
-    stats.nodes_start_tree = trees[0].len() as u64;
-    stats.nodes_goal_tree = trees[1].len() as u64;
-    debug_assert!(trees[0].well_formed() && trees[1].well_formed_with_roots(goals.roots as usize));
-    keep(&mut sink, &[("start", &trees[0]), ("goal", &trees[1])]);
+    ctx.stats.iterations = done;
+    ctx.stats.nodes_start_tree = trees[0].len() as u64;
+    ctx.stats.nodes_goal_tree = trees[1].len() as u64;
+    debug_assert!(trees[0].well_formed() && trees[1].well_formed_with_roots(ctx.goals.roots as usize));
+    keep(&mut ctx.trees, &[("start", &trees[0]), ("goal", &trees[1])]);
     result
 }

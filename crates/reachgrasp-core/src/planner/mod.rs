@@ -22,26 +22,27 @@ pub mod pose_goals;
 pub mod registry;
 pub mod rrt;
 pub mod rrt_connect;
+pub mod steps;
 pub mod tree;
 
 use std::path::Path as FsPath;
 use std::time::Instant;
 
-use rand::{Rng, RngCore};
+use rand::RngCore;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 pub use crate::base::path::Path;
 use crate::base::{InputError, JointBounds};
-use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
-pub use entry::{Named, OwnSettings, PlannerEntry};
+use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
+pub use entry::{Named, OwnSettings, PlannerEntry, SettingError};
 pub use goal_regions::{add_goal_roots, GoalRegionPlanner, GoalRegionSettings};
 pub use nn::{with_nn_for_dim, KiddoNn, LinearNn, NearestNeighbors, WithNn};
 pub use pose_goals::PoseGoalSampler;
 pub use registry::Registry;
 pub use rrt::{GoalBiasedRrt, RrtSettings};
-pub use rrt_connect::{connect, iterate, join, RrtConnect, Scratch};
-use tree::Tree;
+pub use rrt_connect::{iterate, join, RrtConnect, Scratch};
+pub use steps::{connect, extend, sample_uniform, Extend};
 
 /// A single-query problem: start, goal and the joint limits to sample within.
 #[derive(Debug, Clone)]
@@ -325,60 +326,6 @@ impl StopCondition {
     pub fn elapsed_s(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
     }
-}
-
-/// Result of one EXTEND (thesis Fig. 12).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Extend {
-    /// `q` itself was added (or was already a node).
-    Reached(u32),
-    /// A node ε towards `q` was added.
-    Advanced(u32),
-    /// The step collided; nothing was added.
-    Trapped,
-}
-
-/// EXTEND(τ, q): step ε from the nearest node towards `q`.
-///
-/// As in the thesis, q_new costs one CD call. When the segment resolution is finer than ε,
-/// the step's interior is checked at that resolution too, so every tree edge passes the
-/// final path check; at the default resolution (= ε) that adds no CD call.
-pub fn extend<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
-    tree: &mut Tree<N>,
-    q: &[f64],
-    epsilon: f64,
-    motion: &MotionValidator<V>,
-    scratch: &mut Vec<f64>,
-) -> Extend {
-    let near = tree.nearest(q);
-    let qn = tree.config(near);
-    let d = euclidean(qn, q);
-    if d == 0.0 {
-        return Extend::Reached(near);
-    }
-    scratch.clear();
-    let reached = d <= epsilon;
-    if reached {
-        scratch.extend_from_slice(q);
-    } else {
-        let s = epsilon / d;
-        scratch.extend(qn.iter().zip(q).map(|(a, b)| a + (b - a) * s));
-    }
-    if !motion.check_step(qn, scratch) {
-        return Extend::Trapped;
-    }
-    let idx = tree.add(scratch, near);
-    if reached {
-        Extend::Reached(idx)
-    } else {
-        Extend::Advanced(idx)
-    }
-}
-
-/// A uniform sample inside `bounds`.
-pub fn sample_uniform<R: Rng>(bounds: &JointBounds, rng: &mut R, out: &mut Vec<f64>) {
-    out.clear();
-    out.extend(bounds.lo.iter().zip(&bounds.hi).map(|(l, h)| l + (h - l) * rng.random::<f64>()));
 }
 
 /// A planner's path becomes a result only after every segment passes a check at the segment

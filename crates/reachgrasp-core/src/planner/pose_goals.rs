@@ -18,7 +18,7 @@ use rand::{Rng, RngCore};
 
 use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
 
-use super::entry::{OwnSettings, PlannerEntry};
+use super::entry::{OwnSettings, PlannerEntry, SettingError};
 use super::goal_regions::{GoalRegionPlanner, GoalRegionSettings};
 use super::{GoalKind, GoalSampler, Planner};
 use crate::grasp::sampler::{pose_source, PoseSource};
@@ -163,7 +163,7 @@ impl PlannerEntry for EngineEntry {
     fn keys(&self) -> Vec<String> {
         GoalRegionSettings::keys()
     }
-    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, (String, String)>> {
+    fn build(&self, name: &str, own: &toml::Table) -> Option<Result<Box<dyn Planner>, SettingError>> {
         let arg = if name == self.family {
             None
         } else if self.suffix {
@@ -177,7 +177,7 @@ impl PlannerEntry for EngineEntry {
                 .map(|settings| Box::new(GoalRegionPlanner { name: name.to_string(), settings, poses: Some(poses) }) as Box<dyn Planner>),
         )
     }
-    fn check(&self, own: &toml::Table) -> Result<(), (String, String)> {
+    fn check(&self, own: &toml::Table) -> Result<(), SettingError> {
         GoalRegionSettings::from_table(own).map(drop)
     }
 }

@@ -7,7 +7,7 @@
 //! from it, and a planner of one's own is one [`Registry::register`] call (or one line in
 //! `builtin`, for the harness's own).
 
-pub use super::entry::{Named, OwnSettings, PlannerEntry};
+pub use super::entry::{Named, OwnSettings, PlannerEntry, SettingError};
 use super::{GoalKind, Planner};
 
 /// Why a name did not resolve.
@@ -25,7 +25,7 @@ pub enum ResolveError {
         study: GoalKind,
     },
     /// A setting of the planner is out of range: its `[planner]` key and what is wrong.
-    Setting(String, String),
+    Setting(SettingError),
 }
 
 /// The planners a study can name.
@@ -70,7 +70,7 @@ impl Registry {
     pub fn resolve(&self, name: &str, kind: GoalKind, own: &toml::Table) -> Result<Box<dyn Planner>, ResolveError> {
         for e in &self.entries {
             if let Some(built) = e.build(name, own) {
-                let p = built.map_err(|(k, m)| ResolveError::Setting(k, m))?;
+                let p = built.map_err(ResolveError::Setting)?;
                 if p.goal_kind() != kind {
                     return Err(ResolveError::WrongGoal { name: name.into(), planner: p.goal_kind(), study: kind });
                 }
@@ -87,25 +87,25 @@ impl Registry {
             ResolveError::WrongGoal { name, planner, study } => {
                 format!("`{name}` plans to {}; this study gives {} (its planners: {})", planner.describe(), study.describe(), self.known(kind))
             }
-            ResolveError::Setting(k, m) => format!("planner.{k}: {m}"),
+            ResolveError::Setting(e) => e.to_string(),
         }
     }
 
     /// Checks the `[planner]` table's own keys: each read by some registered planner, each
     /// value valid for every planner that reads it (also those the study does not name, so a
-    /// bad value never waits for the study that uses it). `Err((key, message))`.
-    pub fn check_settings(&self, own: &toml::Table) -> Result<(), (String, String)> {
+    /// bad value never waits for the study that uses it).
+    pub fn check_settings(&self, own: &toml::Table) -> Result<(), SettingError> {
         self.check_keys(own)?;
         self.entries.iter().try_for_each(|e| e.check(own))
     }
 
     /// The first key of `own` that no registered planner reads, with the keys they do.
-    pub fn check_keys(&self, own: &toml::Table) -> Result<(), (String, String)> {
+    pub fn check_keys(&self, own: &toml::Table) -> Result<(), SettingError> {
         let mut known: Vec<String> = self.entries.iter().flat_map(|e| e.keys()).collect();
         known.sort();
         known.dedup();
         match own.keys().find(|k| !known.contains(k)) {
-            Some(k) => Err((
+            Some(k) => Err(SettingError::new(
                 k.clone(),
                 format!("unknown setting (shared: epsilon_deg, resolution_deg, max_iterations, time_limit_s; the planners': {})", known.join(", ")),
             )),

@@ -4,14 +4,12 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::entry::{Named, OwnSettings, PlannerEntry};
-use super::tree::{keep, Tree, TreeSink};
-use super::{
-    extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request,
-    Status, StopCondition,
-};
+use super::entry::{Named, OwnSettings, PlannerEntry, SettingError};
+use super::steps::{extend, sample_uniform, Extend};
+use super::tree::{keep, Tree};
+use super::{solve_to_config, ConfigLoop, Context, GoalKind, NearestNeighbors, Path, Planner, Request, Status};
 use crate::base::JointBounds;
-use crate::collision::{euclidean, CountingChecker, MotionValidator, ValidityChecker};
+use crate::collision::{euclidean, MotionValidator};
 
 /// The goal-biased RRT's own settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,9 +26,9 @@ impl Default for RrtSettings {
 }
 
 impl OwnSettings for RrtSettings {
-    fn validate(&self) -> Result<(), (String, String)> {
+    fn validate(&self) -> Result<(), SettingError> {
         if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(("goal_bias".into(), format!("must lie in [0, 1], got {}", self.goal_bias)));
+            return Err(SettingError::new("goal_bias", format!("must lie in [0, 1], got {}", self.goal_bias)));
         }
         Ok(())
     }
@@ -59,27 +57,24 @@ impl Planner for GoalBiasedRrt {
 
 impl ConfigLoop for GoalBiasedRrt {
     fn grow<N: NearestNeighbors>(&self, start: &[f64], goal: &[f64], bounds: &JointBounds, c: &mut Context<'_, '_>) -> (Status, Option<Path>) {
-        solve::<N, _, _>(start, goal, bounds, c.settings, &self.0, c.checker, c.stop, &mut *c.rng, c.stats, c.trees.as_deref_mut())
+        solve::<N>(start, goal, bounds, &self.0, c)
     }
 }
 
 /// Grows one tree until a node reaches the goal, or connects to it from within ε through a
 /// segment checked at the settings' resolution.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
+/// Everything else it reads (checker, settings, stop, stream) and writes (stats, the trees
+/// when recorded) is the trial's [`Context`].
+pub(super) fn solve<N: NearestNeighbors>(
     start: &[f64],
     goal: &[f64],
     bounds: &JointBounds,
-    settings: &PlannerSettings,
     own: &RrtSettings,
-    checker: &CountingChecker<V>,
-    stop: &StopCondition,
-    rng: &mut R,
-    stats: &mut PlanStats,
-    mut sink: TreeSink<'_>,
+    ctx: &mut Context<'_, '_>,
 ) -> (Status, Option<Path>) {
-    let eps = settings.epsilon_deg;
-    let motion = MotionValidator::new(checker, settings.resolution());
+    let eps = ctx.settings.epsilon_deg;
+    let motion = MotionValidator::new(ctx.checker, ctx.settings.resolution());
+    let (stop, rng) = (ctx.stop, &mut *ctx.rng);
     let mut tree: Tree<N> = Tree::new(start);
     let (mut q_rand, mut scratch) = (Vec::with_capacity(start.len()), Vec::new());
     let mut done = 0u64;
@@ -111,10 +106,10 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
             break (Status::Solved, Some(branch_path(&tree, g)));
         }
     };
-    stats.iterations = done;
-    stats.nodes_start_tree = tree.len() as u64;
+    ctx.stats.iterations = done;
+    ctx.stats.nodes_start_tree = tree.len() as u64;
     debug_assert!(tree.well_formed());
-    keep(&mut sink, &[("start", &tree)]);
+    keep(&mut ctx.trees, &[("start", &tree)]);
     result
 }
 

@@ -5,31 +5,11 @@
 use rand::Rng;
 
 use super::entry::{Named, PlannerEntry};
-use super::tree::{keep, Tree, TreeSink};
-use super::{
-    extend, sample_uniform, solve_to_config, ConfigLoop, Context, Extend, GoalKind, NearestNeighbors, Path, PlanStats, Planner, PlannerSettings, Request,
-    Status, StopCondition,
-};
+use super::steps::{connect, extend, sample_uniform, Extend};
+use super::tree::{keep, Tree};
+use super::{solve_to_config, ConfigLoop, Context, GoalKind, NearestNeighbors, Path, Planner, Request, Status};
 use crate::base::JointBounds;
-use crate::collision::{CountingChecker, MotionValidator, ValidityChecker};
-
-/// CONNECT(τ, q): EXTEND repeatedly until Reached or Trapped (thesis Fig. 13). A building
-/// block of any bidirectional planner: GR-RRT's and IKBiRRT's engine and RRT-Connect use it
-/// through [`iterate`].
-pub fn connect<N: NearestNeighbors, V: ValidityChecker + ?Sized>(
-    tree: &mut Tree<N>,
-    q: &[f64],
-    eps: f64,
-    motion: &MotionValidator<V>,
-    scratch: &mut Vec<f64>,
-) -> Extend {
-    loop {
-        match extend(tree, q, eps, motion, scratch) {
-            Extend::Advanced(_) => continue,
-            other => return other,
-        }
-    }
-}
+use crate::collision::{MotionValidator, ValidityChecker};
 
 /// Reusable buffers of one planning run of [`iterate`].
 #[derive(Debug, Default)]
@@ -70,20 +50,12 @@ pub fn iterate<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
     None
 }
 
-#[allow(clippy::too_many_arguments)]
-pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
-    start: &[f64],
-    goal: &[f64],
-    bounds: &JointBounds,
-    settings: &PlannerSettings,
-    checker: &CountingChecker<V>,
-    stop: &StopCondition,
-    rng: &mut R,
-    stats: &mut PlanStats,
-    mut sink: TreeSink<'_>,
-) -> (Status, Option<Path>) {
-    let eps = settings.epsilon_deg;
-    let motion = MotionValidator::new(checker, settings.resolution());
+/// RRT-Connect from `start` to `goal` inside `bounds`, reading and writing the trial's
+/// [`Context`] (the anytime planner hands it one with its own stop and stats).
+pub(super) fn solve<N: NearestNeighbors>(start: &[f64], goal: &[f64], bounds: &JointBounds, ctx: &mut Context<'_, '_>) -> (Status, Option<Path>) {
+    let eps = ctx.settings.epsilon_deg;
+    let motion = MotionValidator::new(ctx.checker, ctx.settings.resolution());
+    let (stop, rng) = (ctx.stop, &mut *ctx.rng);
     let mut trees: [Tree<N>; 2] = [Tree::new(start), Tree::new(goal)];
     // `a` is the tree extended towards the sample this iteration; trees[0] grows from the start.
     let mut a = 0usize;
@@ -98,11 +70,11 @@ pub(super) fn solve<N: NearestNeighbors, V: ValidityChecker + ?Sized, R: Rng>(
             break (Status::Solved, Some(p));
         }
     };
-    stats.iterations = done;
-    stats.nodes_start_tree = trees[0].len() as u64;
-    stats.nodes_goal_tree = trees[1].len() as u64;
+    ctx.stats.iterations = done;
+    ctx.stats.nodes_start_tree = trees[0].len() as u64;
+    ctx.stats.nodes_goal_tree = trees[1].len() as u64;
     debug_assert!(trees[0].well_formed() && trees[1].well_formed());
-    keep(&mut sink, &[("start", &trees[0]), ("goal", &trees[1])]);
+    keep(&mut ctx.trees, &[("start", &trees[0]), ("goal", &trees[1])]);
     result
 }
 
@@ -140,6 +112,6 @@ impl Planner for RrtConnect {
 
 impl ConfigLoop for RrtConnect {
     fn grow<N: NearestNeighbors>(&self, start: &[f64], goal: &[f64], bounds: &JointBounds, c: &mut Context<'_, '_>) -> (Status, Option<Path>) {
-        solve::<N, _, _>(start, goal, bounds, c.settings, c.checker, c.stop, &mut *c.rng, c.stats, c.trees.as_deref_mut())
+        solve::<N>(start, goal, bounds, c)
     }
 }
