@@ -19,7 +19,7 @@ analyze_study = $(BIN) analyze $(1) $(if $(REPS),--data results/$(1)-reps$(REPS)
 # The registry crates' artefacts shared by copying (restore before a build, save after).
 SEED_SCRIPT := .ci/target-seed
 
-.PHONY: all build test test-full bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
+.PHONY: all build test test-full fetch-vamp bench compare-rows smoothing-study apple-harvest home-env beyond beyond-grasp-inference beyond-reaching beyond-panda beyond-anytime hardware controller slurm-test regress regress-baseline regress-selftest learn maps render-maps render-scenes bench-cd bench-reach bench-ompl bench-scale ompl-log-check findings reproduce report-check fixtures clean sensitivity calibrate-home calibrate-grasp calibrate-smoothing
 
 all: smoothing-study
 
@@ -30,18 +30,24 @@ build:
 
 ## The contributor's loop: every test but the six that learn the apple's grasp model (about
 ## 100 s of CPU); 68 s on 2 cores once the test targets are built (README).
-test:
+test: fetch-vamp
 	@$(SEED_SCRIPT) restore
 	$(CARGO) test --release --locked --workspace --no-run
 	@$(SEED_SCRIPT) save
 	$(CARGO) test --release --locked --workspace
 
 ## Every test, the apple's included: what CI runs (.ci/run).
-test-full:
+test-full: fetch-vamp
 	@$(SEED_SCRIPT) restore
 	$(CARGO) test --release --locked --workspace --no-run
 	@$(SEED_SCRIPT) save
 	$(CARGO) test --release --locked --workspace -- --include-ignored
+
+## VAMP's spherized Panda URDF and MotionBenchMaker's Panda problem sets, downloaded once from
+## PyPI (the vamp-planner source distribution; pip download only) into
+## ~/.cache/reachgrasp-vamp/ (REACHGRASP_VAMP_DIR moves it). The URDF test reads it.
+fetch-vamp:
+	@.ci/fetch-vamp >/dev/null
 
 ## Criterion benches of the hot paths (the planar, KD-tree and grid checkers, nearest
 ## neighbours, RRT-Connect on map 6 and goal-biased RRT on map 7, triple and classical

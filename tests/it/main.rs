@@ -23,4 +23,5 @@ mod stats_vs_r;
 mod sweep;
 mod thesis_tables;
 mod triple;
+mod urdf;
 mod view;

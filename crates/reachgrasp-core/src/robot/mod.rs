@@ -3,9 +3,11 @@
 //! A_i = Rx(α_{i−1})·Tx(a_{i−1})·Rz(θ_i)·Tz(d_i), θ_i = q_i + offset_i): forward kinematics to every
 //! joint frame and the TCP (tool offset T_e^w, thesis eq. 4), joint limits and speeds, and
 //! the collision skeleton (points along every link). Robots are data files under
-//! `experiments/robots/`; closed-form inverse kinematics lives in [`ik`].
+//! `experiments/robots/`; closed-form inverse kinematics lives in [`ik`], robots read from
+//! URDF (joint origins and axes, collision primitives) in [`urdf`].
 
 pub mod ik;
+pub mod urdf;
 
 use std::path::Path;
 
