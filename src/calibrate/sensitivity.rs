@@ -158,9 +158,20 @@ fn judge_tree(
     Ok(findings::judge(layout, &f))
 }
 
-/// The studies a finding reads.
+/// The studies a finding reads, and `learn:<object>` for each grasp model it reads.
 fn studies_of(f: &findings::Finding) -> Vec<String> {
-    f.checks.iter().filter_map(|c| c.study.clone().or_else(|| c.object.as_ref().map(|_| "learn".into()))).collect()
+    f.checks.iter().filter_map(|c| c.study.clone().or_else(|| c.object.as_ref().map(|o| format!("learn:{o}")))).collect()
+}
+
+/// Whether a choice that reruns `studies` and edits `files` (paths under experiments/) can
+/// move what a finding reading `reads` judges: it reruns one of its studies, or edits the
+/// object file of a grasp model it reads (`objects/<object>.toml`; a model of another object
+/// is learned from other files and stays as it was).
+fn touches(reads: &[String], studies: &[String], files: &[String]) -> bool {
+    reads.iter().any(|s| match s.strip_prefix("learn:") {
+        Some(object) => files.iter().any(|f| f == &format!("objects/{object}.toml")),
+        None => studies.contains(s),
+    })
 }
 
 /// Runs the sweep of `path` under `layout`.
@@ -211,7 +222,7 @@ pub fn run(layout: &Layout, path: &Path, opts: &RunOptions) -> Result<(Sensitivi
     for c in &file.choices {
         let mut levels = Vec::new();
         for (level, v) in [("low", &c.low), ("high", &c.high)] {
-            let affected = |i: usize| reads[i].iter().any(|s| c.studies.contains(s) || (s == "learn" && c.files.iter().any(|f| f.starts_with("objects/"))));
+            let affected = |i: usize| touches(&reads[i], &c.studies, &c.files);
             if v == &c.chosen {
                 // An end of the range that is the chosen value (the gripper in the home model is on):
                 // the chosen tree's verdicts, not a second run of the same tree.
@@ -372,6 +383,21 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    #[test]
+    fn a_grasp_model_finding_is_touched_only_by_its_own_object_s_file() {
+        let v = |xs: &[&str]| xs.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let apple = v(&["learn:apple"]);
+        let mug_pan = v(&["learn:mug", "learn:pan"]);
+        let friction = v(&["objects/mug.toml", "objects/pan.toml"]);
+        assert!(!touches(&apple, &v(&["home-env"]), &friction), "the mug's and pan's friction leaves the apple's model");
+        assert!(touches(&mug_pan, &v(&["home-env"]), &friction));
+        assert!(touches(&apple, &[], &v(&["objects/apple.toml"])));
+        assert!(!touches(&mug_pan, &[], &v(&["objects/apple.toml"])));
+        // A study a finding reads is touched when the choice reruns it, whatever its files.
+        assert!(touches(&v(&["home-env", "learn:mug"]), &v(&["home-env"]), &v(&["scenes/home-1.toml"])));
+        assert!(!touches(&v(&["smoothing-study"]), &v(&["home-env"]), &v(&["home-env.toml"])));
     }
 
     #[test]
