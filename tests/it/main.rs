@@ -11,6 +11,7 @@ mod hardware;
 mod kinematics;
 mod layering;
 mod maps;
+mod moveit;
 mod newcomer;
 mod planners;
 mod reach;

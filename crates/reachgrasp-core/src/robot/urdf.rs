@@ -225,13 +225,15 @@ impl UrdfRobot {
                     urdf_rs::Geometry::Box { size } => {
                         Shape::Cuboid { half: [positive(size[0], "size")? / 2.0, positive(size[1], "size")? / 2.0, positive(size[2], "size")? / 2.0] }
                     }
-                    urdf_rs::Geometry::Mesh { filename, .. } => return Err(InputError::new(
-                        path,
-                        field,
-                        format!(
+                    urdf_rs::Geometry::Mesh { filename, .. } => {
+                        return Err(InputError::new(
+                            path,
+                            field,
+                            format!(
                             "a mesh collision element (`{filename}`) is not supported: give the link spheres, capsules, cylinders or boxes (a spherized URDF)"
                         ),
-                    )),
+                        ))
+                    }
                 };
                 collision.push(Collision { origin: pose(*el.origin.xyz, *el.origin.rpy), shape });
             }

@@ -1,10 +1,12 @@
 //! The world a planner works in: occupancy bitmaps, planar arms and the map files that
-//! pair a bitmap with a start and goal (thesis Appendix I, "Simulation Environment").
+//! pair a bitmap with a start and goal (thesis Appendix I, "Simulation Environment"), 3D
+//! scene files, and MoveIt planning scenes and motion plan requests ([`moveit`]).
 //!
 //! Nothing here counts collision checks or knows about planners; see [`crate::collision`].
 
 pub mod bitmap;
 pub mod map_file;
+pub mod moveit;
 pub mod planar_arm;
 pub mod scene;
 
