@@ -94,10 +94,22 @@ fn the_seventeen_findings_read_and_every_check_has_a_rule() {
     let f = reachgrasp::report::findings::read_findings(&path).expect("findings.toml is valid");
     assert_eq!(f.findings.iter().map(|x| x.id.clone()).collect::<Vec<_>>(), (1..=17).map(|i| format!("F{i}")).collect::<Vec<_>>());
     assert!(f.findings.iter().all(|x| !x.checks.is_empty()));
-    // With no results at all, every finding is "not run", never a verdict without data.
+    // With no results at all, every finding is "not run", never a verdict without data. The
+    // grasp models come from the model cache, which `REACHGRASP_MODEL_CACHE` may keep outside
+    // the tree (with its models in it, the findings that read only models are judged).
     let empty = reachgrasp::Layout::new(std::env::temp_dir().join("reachgrasp-no-results-here"));
     let judged = reachgrasp::report::findings::judge(&empty, &f);
-    assert!(judged.iter().all(|j| j.verdict == reachgrasp::report::findings::Verdict::NotRun));
+    let outside_cache = std::env::var_os("REACHGRASP_MODEL_CACHE").is_some_and(|d| !d.is_empty());
+    let mut not_run = 0;
+    for j in &judged {
+        let models_only = j.finding.checks.iter().all(|c| c.study.is_none());
+        if outside_cache && models_only {
+            continue;
+        }
+        assert_eq!(j.verdict, reachgrasp::report::findings::Verdict::NotRun, "{} without results", j.finding.id);
+        not_run += 1;
+    }
+    assert!(not_run >= 15, "{not_run} findings checked");
 }
 
 #[test]
