@@ -128,3 +128,12 @@ pub fn stand_in_three(dir: &Path) -> PathBuf {
     std::fs::write(pkg.join("examples/jsm/controls/OrbitControls.js"), "export class OrbitControls {}").unwrap();
     three
 }
+
+/// The folder `.ci/fetch-vamp` downloads VAMP's Panda resources into (`REACHGRASP_VAMP_DIR`,
+/// default `~/.cache/reachgrasp-vamp/0.6.4`), which the URDF and MoveIt tests read.
+pub fn vamp_dir() -> PathBuf {
+    std::env::var_os("REACHGRASP_VAMP_DIR").map(PathBuf::from).unwrap_or_else(|| {
+        let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
+        home.join(".cache").join("reachgrasp-vamp").join("0.6.4")
+    })
+}

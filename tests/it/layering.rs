@@ -576,7 +576,6 @@ fn no_cycle_between_files() {
 fn stage_folders_import_only_earlier_stages() {
     let g = graph();
     let rank = |f: &str| STAGES.iter().position(|s| *s == f);
-    let mut folders: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     let mut upward = Vec::new();
     for (a, bs) in &g.edges {
         for b in bs {
@@ -585,13 +584,12 @@ fn stage_folders_import_only_earlier_stages() {
                 continue;
             }
             assert!(rank(fa).is_some() && rank(fb).is_some(), "{a} -> {b}: every folder is a listed stage");
-            folders.entry(fa.to_string()).or_default().insert(fb.to_string());
             if rank(fb) > rank(fa) {
                 upward.push(format!("{a} -> {b}"));
             }
         }
     }
-    assert_eq!(find_cycle(&folders), None);
+    assert_eq!(find_cycle(&stage_imports(&g)), None);
     assert!(upward.is_empty(), "imports of a later stage: {upward:?}");
 }
 

@@ -3,24 +3,17 @@
 //! Panda's chain; bad input named by field.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use reachgrasp::robot::urdf::UrdfRobot;
-use reachgrasp::world::moveit::{MotionRequest, PlanningScene, Primitive};
-
-/// The folder `.ci/fetch-vamp` downloads VAMP's Panda resources into.
-fn vamp_dir() -> PathBuf {
-    std::env::var_os("REACHGRASP_VAMP_DIR").map(PathBuf::from).unwrap_or_else(|| {
-        let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
-        home.join(".cache").join("reachgrasp-vamp").join("0.6.4")
-    })
-}
+use reachgrasp::world::moveit::{MotionRequest, PlanningScene};
+use reachgrasp::world::solid::Solid;
 
 const SETS: [&str; 7] = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick"];
 
 #[test]
 fn motionbenchmaker_s_seven_panda_sets_read_whole() {
-    let dir = vamp_dir();
+    let dir = crate::common::vamp_dir();
     let problems = dir.join("problems");
     assert!(problems.is_dir(), "{} is missing: run .ci/fetch-vamp (make test and .ci/run do)", problems.display());
     let panda = UrdfRobot::load(&dir.join("panda_spherized.urdf"), "panda_link0", "panda_link8").unwrap();
@@ -36,9 +29,10 @@ fn motionbenchmaker_s_seven_panda_sets_read_whole() {
             for o in &scene.obstacles {
                 *kinds
                     .entry(match o.shape {
-                        Primitive::Cuboid { .. } => "box",
-                        Primitive::Sphere { .. } => "sphere",
-                        Primitive::Cylinder { .. } => "cylinder",
+                        Solid::Cuboid { .. } => "box",
+                        Solid::Sphere { .. } => "sphere",
+                        Solid::Cylinder { .. } => "cylinder",
+                        Solid::Capsule { .. } => "capsule",
                     })
                     .or_default() += 1;
             }
@@ -54,6 +48,7 @@ fn motionbenchmaker_s_seven_panda_sets_read_whole() {
     }
     // Boxes in every set, cylinders in the cans' and the bookshelves' sets.
     assert!(kinds["box"] > 700 && kinds.get("cylinder").copied().unwrap_or(0) > 0, "{kinds:?}");
+    assert!(!kinds.contains_key("capsule"), "MoveIt scenes have no capsules: {kinds:?}");
     assert_eq!(outside_limits, 0, "goal joint positions outside the URDF's limits");
 }
 
@@ -94,14 +89,14 @@ allowed_collision_matrix:
     let s = PlanningScene::parse(Path::new("s.yaml"), scene).unwrap();
     assert_eq!(s.name, "test");
     assert_eq!(s.obstacles.len(), 3);
-    assert_eq!(s.obstacles[0].shape, Primitive::Cylinder { radius: 0.05, length: 0.2 });
+    assert_eq!(s.obstacles[0].shape, Solid::Cylinder { radius: 0.05, length: 0.2 });
     // A quarter turn about z: the can's x axis is the scene's y.
     let x = s.obstacles[0].pose.rotation * nalgebra::Vector3::x();
     assert!((x - nalgebra::Vector3::y()).norm() < 1e-12 && (s.obstacles[0].pose.translation.vector - nalgebra::Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
-    assert_eq!(s.obstacles[1].shape, Primitive::Cuboid { half: [0.2, 0.1, 0.05] });
+    assert_eq!(s.obstacles[1].shape, Solid::Cuboid { half: [0.2, 0.1, 0.05] });
     // The object's pose composed with the primitive's.
     assert!((s.obstacles[1].pose.translation.vector - nalgebra::Vector3::new(0.5, 0.0, 1.0)).norm() < 1e-12);
-    assert_eq!(s.obstacles[2].shape, Primitive::Sphere { radius: 0.3 });
+    assert_eq!(s.obstacles[2].shape, Solid::Sphere { radius: 0.3 });
     assert_eq!(s.allowed, [("a".to_string(), "b".to_string())]);
 
     let request = r#"

@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use reachgrasp::robot::urdf::{parse_srdf_disabled, Shape, UrdfRobot};
+use reachgrasp::robot::urdf::{parse_srdf_disabled, UrdfRobot};
 use reachgrasp::robot::SerialChain;
+use reachgrasp::world::solid::Solid;
 
 /// A base, two revolute joints (about z, then about y), a prismatic one along x, a fixed tool
 /// and a fixed finger on a branch off the chain; shapes of every supported kind.
@@ -46,7 +47,7 @@ fn a_urdf_chain_moves_as_its_joint_origins_and_axes_say() {
     assert_eq!((r.joints[2].lower, r.joints[2].upper, r.joints[2].prismatic), (0.0, 0.1, true));
     assert_eq!(r.shape_counts(), [2, 1, 1, 1]);
     let base = r.link("base").unwrap();
-    assert!(matches!(r.links[base].collision[0].shape, Shape::Cuboid { half } if half == [0.2, 0.1, 0.05]));
+    assert!(matches!(r.links[base].collision[0].shape, Solid::Cuboid { half } if half == [0.2, 0.1, 0.05]));
     let mut rng = Pcg64::seed_from_u64(11);
     for _ in 0..100 {
         let q = [rng.random_range(-3.0..3.0), rng.random_range(-2.0..2.0), rng.random_range(0.0..0.1)];
@@ -119,17 +120,9 @@ fn self_collision_pairs_leave_out_adjacent_links_and_the_srdf_s_disabled_ones() 
     assert_eq!((e.field.as_str(), e.message.as_str()), ("disable_collisions[0].link2", "no link `thumb` in robot `test-arm`"));
 }
 
-/// The folder `.ci/fetch-vamp` downloads VAMP's Panda resources into.
-fn vamp_dir() -> PathBuf {
-    std::env::var_os("REACHGRASP_VAMP_DIR").map(PathBuf::from).unwrap_or_else(|| {
-        let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
-        home.join(".cache").join("reachgrasp-vamp").join("0.6.4")
-    })
-}
-
 #[test]
 fn the_spherized_panda_matches_our_dh_panda_in_the_flange_frame() {
-    let urdf = vamp_dir().join("panda_spherized.urdf");
+    let urdf = crate::common::vamp_dir().join("panda_spherized.urdf");
     assert!(urdf.exists(), "{} is missing: run .ci/fetch-vamp (make test and .ci/run do)", urdf.display());
     let panda = UrdfRobot::load(&urdf, "panda_link0", "panda_link8").unwrap();
     assert_eq!(panda.dof(), 7);

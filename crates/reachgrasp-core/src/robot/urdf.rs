@@ -25,7 +25,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::pose;
+use crate::base::fs::read_input;
 use crate::base::InputError;
+use crate::world::solid::Solid;
 
 /// How a joint moves its child link.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,43 +40,13 @@ pub enum Motion {
     Prismatic(Unit<Vector3<f64>>),
 }
 
-/// A collision primitive in its link's frame (URDF's conventions: a cylinder's and a
-/// capsule's axis is the frame's z, centred on its origin).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Shape {
-    /// A ball of this radius.
-    Sphere {
-        /// Radius.
-        radius: f64,
-    },
-    /// A cylinder of this radius whose straight part has this length, capped by half balls.
-    Capsule {
-        /// Radius.
-        radius: f64,
-        /// Length of the straight part along z.
-        length: f64,
-    },
-    /// A cylinder.
-    Cylinder {
-        /// Radius.
-        radius: f64,
-        /// Length along z.
-        length: f64,
-    },
-    /// A box of these half extents.
-    Cuboid {
-        /// Half of the box's size along x, y, z.
-        half: [f64; 3],
-    },
-}
-
 /// One collision element: a shape placed in its link's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Collision {
     /// The shape's pose in the link's frame.
     pub origin: Isometry3<f64>,
     /// The shape.
-    pub shape: Shape,
+    pub shape: Solid,
 }
 
 /// One link and the joint that places it in its parent's frame.
@@ -131,7 +103,7 @@ impl UrdfRobot {
     /// Reads the URDF at `path`; the configuration is the chain of actuated joints from link
     /// `base` to link `tip`.
     pub fn load(path: &Path, base: &str, tip: &str) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
+        let text = read_input(path, "a URDF robot")?;
         Self::parse(path, &text, base, tip)
     }
 
@@ -154,7 +126,8 @@ impl UrdfRobot {
         let [root] = roots[..] else {
             return Err(InputError::new(path, "links", format!("a robot is one tree of links; {} have no parent joint", roots.len())));
         };
-        // Parents before children: walk down from the root.
+        // Parents before children: walk down from the root. Every link has at most one
+        // parent, so the walk meets each link once; links it never meets hang in a cycle.
         let mut children: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
         for (&child, &j) in &from_parent {
             children.entry(index[robot.joints[j].parent.link.as_str()]).or_default().push(child);
@@ -164,9 +137,6 @@ impl UrdfRobot {
         while k < order.len() {
             order.extend(children.get(&order[k]).into_iter().flatten().copied());
             k += 1;
-            if order.len() > robot.links.len() {
-                return Err(InputError::new(path, "joints", "the joints make a cycle"));
-            }
         }
         if order.len() != robot.links.len() {
             return Err(InputError::new(path, "joints", "the joints make a cycle"));
@@ -215,15 +185,15 @@ impl UrdfRobot {
                     }
                 };
                 let shape = match &el.geometry {
-                    urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: positive(*radius, "radius")? },
+                    urdf_rs::Geometry::Sphere { radius } => Solid::Sphere { radius: positive(*radius, "radius")? },
                     urdf_rs::Geometry::Capsule { radius, length } => {
-                        Shape::Capsule { radius: positive(*radius, "radius")?, length: positive(*length, "length")? }
+                        Solid::Capsule { radius: positive(*radius, "radius")?, length: positive(*length, "length")? }
                     }
                     urdf_rs::Geometry::Cylinder { radius, length } => {
-                        Shape::Cylinder { radius: positive(*radius, "radius")?, length: positive(*length, "length")? }
+                        Solid::Cylinder { radius: positive(*radius, "radius")?, length: positive(*length, "length")? }
                     }
                     urdf_rs::Geometry::Box { size } => {
-                        Shape::Cuboid { half: [positive(size[0], "size")? / 2.0, positive(size[1], "size")? / 2.0, positive(size[2], "size")? / 2.0] }
+                        Solid::Cuboid { half: [positive(size[0], "size")? / 2.0, positive(size[1], "size")? / 2.0, positive(size[2], "size")? / 2.0] }
                     }
                     urdf_rs::Geometry::Mesh { filename, .. } => {
                         return Err(InputError::new(
@@ -333,10 +303,10 @@ impl UrdfRobot {
         let mut n = [0; 4];
         for c in self.links.iter().flat_map(|l| &l.collision) {
             n[match c.shape {
-                Shape::Sphere { .. } => 0,
-                Shape::Capsule { .. } => 1,
-                Shape::Cylinder { .. } => 2,
-                Shape::Cuboid { .. } => 3,
+                Solid::Sphere { .. } => 0,
+                Solid::Capsule { .. } => 1,
+                Solid::Cylinder { .. } => 2,
+                Solid::Cuboid { .. } => 3,
             }] += 1;
         }
         n
@@ -347,7 +317,7 @@ impl UrdfRobot {
 /// description); its other elements (groups, states, end effectors) are not read. A pair
 /// naming a link `robot` does not have is bad input.
 pub fn srdf_disabled_pairs(path: &Path, robot: &UrdfRobot) -> Result<Vec<(String, String)>, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
+    let text = read_input(path, "an SRDF")?;
     parse_srdf_disabled(path, &text, robot)
 }
 

@@ -22,30 +22,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::Deserialize;
 
+use crate::base::fs::read_input;
 use crate::base::InputError;
-
-/// A solid primitive in its own frame (MoveIt's conventions: a cylinder's axis is z, centred
-/// on its origin).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Primitive {
-    /// A box of these half extents.
-    Cuboid {
-        /// Half of the box's size along x, y, z.
-        half: [f64; 3],
-    },
-    /// A ball.
-    Sphere {
-        /// Radius.
-        radius: f64,
-    },
-    /// A cylinder along z.
-    Cylinder {
-        /// Radius.
-        radius: f64,
-        /// Height along z.
-        length: f64,
-    },
-}
+use crate::world::solid::Solid;
 
 /// One primitive of a collision object, placed in the scene's frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +34,7 @@ pub struct Obstacle {
     /// The primitive's pose in the scene's frame.
     pub pose: Isometry3<f64>,
     /// The primitive.
-    pub shape: Primitive,
+    pub shape: Solid,
 }
 
 /// A planning scene.
@@ -212,7 +191,7 @@ fn isometry(p: &PoseMsg) -> Isometry3<f64> {
 impl PlanningScene {
     /// Reads the planning scene at `path`.
     pub fn load(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
+        let text = read_input(path, "a planning scene")?;
         Self::parse(path, &text)
     }
 
@@ -258,13 +237,13 @@ impl PlanningScene {
                 let shape = match p.kind.to_ascii_lowercase().as_str() {
                     "box" => {
                         let d = dims(3)?;
-                        Primitive::Cuboid { half: [d[0] / 2.0, d[1] / 2.0, d[2] / 2.0] }
+                        Solid::Cuboid { half: [d[0] / 2.0, d[1] / 2.0, d[2] / 2.0] }
                     }
-                    "sphere" => Primitive::Sphere { radius: dims(1)?[0] },
+                    "sphere" => Solid::Sphere { radius: dims(1)?[0] },
                     // MoveIt's order: height, then radius.
                     "cylinder" => {
                         let d = dims(2)?;
-                        Primitive::Cylinder { radius: d[1], length: d[0] }
+                        Solid::Cylinder { radius: d[1], length: d[0] }
                     }
                     other => {
                         return Err(InputError::new(path, format!("{field}.type"), format!("`{other}` primitives are not supported (box, sphere, cylinder)")))
@@ -297,7 +276,7 @@ impl PlanningScene {
 impl MotionRequest {
     /// Reads the motion plan request at `path`.
     pub fn load(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", e.to_string()))?;
+        let text = read_input(path, "a motion plan request")?;
         Self::parse(path, &text)
     }
 
